@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.20)
+project(stmc VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+endif()
+
+option(STMC_BUILD_TESTS "Build the unit and conformance tests" ON)
+option(STMC_WERROR "Treat warnings as errors" OFF)
+
+add_compile_options(-Wall -Wextra)
+if(STMC_WERROR)
+  add_compile_options(-Werror)
+endif()
+
+find_package(nlohmann_json 3.10 REQUIRED)   # Debian: nlohmann-json3-dev
+find_package(CLI11 REQUIRED)                # Debian: libcli11-dev
+find_package(ZLIB REQUIRED)                 # Debian: zlib1g-dev (npz deflate, crc32)
+find_package(Threads REQUIRED)
+
+# The torch-free core: one static library, one folder per module (see docs/architecture.md).
+# Sources are collected per module folder so adding a file needs no CMake edit.
+set(STMC_CORE_DIRS core timeline motion io)
+set(STMC_CORE_SOURCES)
+foreach(dir ${STMC_CORE_DIRS})
+  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+  list(APPEND STMC_CORE_SOURCES ${_srcs})
+endforeach()
+add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
+target_include_directories(stmc_core PUBLIC include PRIVATE src)
+target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB Threads::Threads)
+
+file(GLOB STMC_APP_SOURCES CONFIGURE_DEPENDS apps/stmc/*.cpp)
+add_executable(stmc ${STMC_APP_SOURCES})
+target_include_directories(stmc PRIVATE src)
+target_link_libraries(stmc PRIVATE stmc_core CLI11::CLI11)
+
+if(STMC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,57 @@
+// The `stmc` command: sub-commands registered by cmd_*.cpp.
+#include <malloc.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <exception>
+#include <memory>
+
+#include "command.h"
+#include "stmc/error.h"
+
+namespace stmc::app {
+std::vector<Command>& command_registry() {
+  static std::vector<Command> registry;
+  return registry;
+}
+}  // namespace stmc::app
+
+int main(int argc, char** argv) {
+  // Large tensor buffers are costly to re-fault on small VMs: keep them mapped.
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+
+  using namespace stmc::app;
+  CLI::App app{"stmc: text-driven 3D human motion generation with multi-track timeline control"};
+  app.set_version_flag("--version", "stmc 0.1.0");
+  app.require_subcommand(1);
+
+  auto& registry = command_registry();
+  std::sort(registry.begin(), registry.end(),
+            [](const Command& a, const Command& b) { return a.name < b.name; });
+  std::function<int()> action;
+  for (auto& cmd : registry) {
+    CLI::App* sub = app.add_subcommand(cmd.name, cmd.help);
+    auto run = std::make_shared<std::function<int()>>(cmd.setup(sub));
+    sub->callback([run, &action] { action = *run; });
+  }
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? kExitOk : kExitBadInput;
+  }
+  try {
+    return action ? action() : kExitBadInput;
+  } catch (const stmc::Error& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    const bool bad_input = e.code() == stmc::ErrorCode::kInvalidInput ||
+                           e.code() == stmc::ErrorCode::kFormat ||
+                           e.code() == stmc::ErrorCode::kUnsupported;
+    return bad_input ? kExitBadInput : kExitFailure;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    return kExitFailure;
+  }
+}

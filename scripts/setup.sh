@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs stmc.cpp's dependencies (Debian packages) and builds it into ./build.
+#   scripts/setup.sh            # everything, Blender included (for the BVH import check)
+#   STMC_NO_BLENDER=1 scripts/setup.sh   # skip Blender (its test then skips with a message)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+pkgs=(
+  cmake g++ make pkg-config
+  nlohmann-json3-dev   # JSON (timelines, plans, motion JSON, model metadata)
+  libcli11-dev         # command-line parsing
+  libgtest-dev         # unit and conformance tests
+  zlib1g-dev           # deflate + crc32 for .npz (numpy zip) files
+  python3-numpy        # the real npz client in the tests (not used at run time)
+)
+if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then
+  pkgs+=(blender)      # the real BVH client in the tests (headless `blender -b`)
+fi
+
+missing=()
+for p in "${pkgs[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO=sudo
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo
+cmake --build build -j"$(nproc)"
+echo "setup: built ./build/stmc"

@@ -1,0 +1,31 @@
+#include "test_support.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace stmc::test {
+
+std::string golden_dir() {
+  const char* env = std::getenv("STMC_GOLDEN_DIR");
+  if (env != nullptr && *env != '\0') return env;
+  return STMC_DEFAULT_GOLDEN_DIR;
+}
+
+std::string golden_path(const std::string& rel) { return golden_dir() + "/" + rel; }
+
+std::string stmc_binary() { return STMC_BINARY_PATH; }
+
+std::string source_dir() { return STMC_SOURCE_DIR; }
+
+std::string temp_dir(const std::string& name) {
+  namespace fs = std::filesystem;
+  fs::path p = fs::temp_directory_path() /
+               ("stmc_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p.string();
+}
+
+}  // namespace stmc::test
