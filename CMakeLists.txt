@@ -19,7 +19,11 @@ endif()
 
 find_package(nlohmann_json 3.10 REQUIRED)   # Debian: nlohmann-json3-dev
 find_package(CLI11 REQUIRED)                # Debian: libcli11-dev
-find_package(ZLIB REQUIRED)                 # Debian: zlib1g-dev (npz deflate, crc32)
+find_package(ZLIB REQUIRED)                 # Debian: zlib1g-dev (deflate, crc32)
+# Debian: libzip-dev (npz files, PyTorch .pt/.ckpt zips). Its CMake config references the
+# zipcmp/zipmerge tools (package zip-tools), so use pkg-config instead.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(Threads REQUIRED)
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
@@ -32,12 +36,31 @@ foreach(dir ${STMC_CORE_DIRS})
 endforeach()
 add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
 target_include_directories(stmc_core PUBLIC include PRIVATE src)
-target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB Threads::Threads)
+target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads)
+
+# The libtorch part (model, sampler, engine): its own library so that the core builds and tests
+# fast without it. Only these folders may include <torch/torch.h>.
+option(STMC_WITH_TORCH "Build the libtorch model, sampler and engine" ON)
+if(STMC_WITH_TORCH)
+  find_package(Torch REQUIRED)              # Debian: libtorch-dev (1.13, CPU)
+  set(STMC_TORCH_SOURCES)
+  foreach(dir model sampler engine)
+    file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+    list(APPEND STMC_TORCH_SOURCES ${_srcs})
+  endforeach()
+  add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
+  target_include_directories(stmc_torch PUBLIC include PRIVATE src)
+  target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})
+  target_compile_definitions(stmc_torch PUBLIC STMC_WITH_TORCH=1)
+endif()
 
 file(GLOB STMC_APP_SOURCES CONFIGURE_DEPENDS apps/stmc/*.cpp)
 add_executable(stmc ${STMC_APP_SOURCES})
 target_include_directories(stmc PRIVATE src)
 target_link_libraries(stmc PRIVATE stmc_core CLI11::CLI11)
+if(STMC_WITH_TORCH)
+  target_link_libraries(stmc PRIVATE stmc_torch)
+endif()
 
 if(STMC_BUILD_TESTS)
   enable_testing()

@@ -10,7 +10,10 @@ pkgs=(
   nlohmann-json3-dev   # JSON (timelines, plans, motion JSON, model metadata)
   libcli11-dev         # command-line parsing
   libgtest-dev         # unit and conformance tests
-  zlib1g-dev           # deflate + crc32 for .npz (numpy zip) files
+  zlib1g-dev           # deflate + crc32
+  libzip-dev           # zip archives: .npz (numpy) files, PyTorch .pt/.ckpt checkpoints
+  libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
+  libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
 )
 if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then

@@ -16,6 +16,22 @@ target_compile_definitions(stmc_tests PRIVATE
 add_dependencies(stmc_tests stmc)
 gtest_discover_tests(stmc_tests DISCOVERY_TIMEOUT 60)
 
+# Tests of the libtorch part: a separate binary so the core tests build without torch.
+if(STMC_WITH_TORCH)
+  file(GLOB STMC_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*_test.cpp)
+  if(STMC_TORCH_TEST_SOURCES)
+    add_executable(stmc_torch_tests ${STMC_TORCH_TEST_SOURCES} test_support.cpp)
+    target_include_directories(stmc_torch_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+    target_link_libraries(stmc_torch_tests PRIVATE stmc_torch GTest::gtest GTest::gtest_main)
+    target_compile_definitions(stmc_torch_tests PRIVATE
+      STMC_DEFAULT_GOLDEN_DIR="${STMC_DEFAULT_GOLDEN}"
+      STMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+      STMC_BINARY_PATH="$<TARGET_FILE:stmc>")
+    add_dependencies(stmc_torch_tests stmc)
+    gtest_discover_tests(stmc_torch_tests DISCOVERY_TIMEOUT 120)
+  endif()
+endif()
+
 # Scripted checks against real clients (Blender, numpy); each skips with a message when the
 # client is not installed.
 file(GLOB STMC_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/*.sh)
