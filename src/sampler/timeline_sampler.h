@@ -1,0 +1,58 @@
+// Sampling one or more timelines with STMC or the SINC baselines (spec §3, reference
+// GaussianDiffusion.stmc_forward / sinc_baseline). `onetext` and `singletrack` are plain STMC on
+// timelines derived by the timeline module, so the sampler only knows these three modes.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <string>
+#include <vector>
+
+#include "sampler/crop_grouping.h"
+#include "sampler/crop_layout.h"
+#include "sampler/denoiser.h"
+#include "sampler/diffusion_loop.h"
+#include "sampler/guided_denoiser.h"
+#include "sampler/noise_schedule.h"
+#include "sampler/noise_source.h"
+#include "stmc/plan.h"
+
+namespace stmc::sampler {
+
+enum class SamplingMode {
+  kStmc,      // x_t on the full timeline, per-step combine with the transitions subtracted
+  kSinc,      // independent crops with their own x_t, hard combine at the end
+  kSincLerp,  // kSinc + the linear ramp over the bp_trans_info_lerp windows
+};
+enum class Solver { kDdpm, kDdim };
+
+// "stmc", "sinc", "sinc-lerp" (also "sinc_lerp"); throws Error(kInvalidInput) otherwise.
+SamplingMode parse_sampling_mode(const std::string& name);
+const char* sampling_mode_name(SamplingMode mode);
+
+struct SamplerOptions {
+  SamplingMode mode = SamplingMode::kStmc;
+  Solver solver = Solver::kDdpm;
+  NoiseScale noise_scale = NoiseScale::kReference;  // DDPM only
+  int ddim_steps = 0;                               // 0: all T steps
+  double ddim_eta = 0.0;
+  double guidance = 2.5;  // w in u + w(c − u); 1 disables the uncond pass
+  GroupingOptions grouping;
+  LoopHooks hooks;
+};
+
+struct SampleResult {
+  torch::Tensor x0;        // [n_seq, n_frames, F] float32, normalized; frames >= max_t[i] are 0
+  std::vector<int> max_t;  // per timeline
+  GroupingStats batching;  // per denoising step
+};
+
+// Runs the sampler over `plans` (one per timeline, padded to the longest). `texts` has one row
+// per crop in plan order (plan 0's all_intervals, then plan 1's, ...). SINC modes need plans made
+// with uncond = false. Everything is validated before the first forward.
+SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
+                              const std::vector<Plan>& plans, const CropTexts& texts,
+                              const BodyPartFeatures& features, NoiseSource& noise,
+                              const SamplerOptions& options);
+
+}  // namespace stmc::sampler

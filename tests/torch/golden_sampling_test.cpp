@@ -1,0 +1,192 @@
+// Golden sampling: every case of sampling_cases.json (golden README §5) through our sampler with
+// the reference's denoiser `a`, the golden noise generator and the case's plans. Compares
+// xt_after_tS (1e-5), x0_norm (1e-3), x0_unnorm (1e-3) and the decoded joints (2e-3 m).
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <memory>
+
+#include "core/file_util.h"
+#include "io/safetensors.h"
+#include "motion/feature_normalizer.h"
+#include "motion/smplrifke.h"
+#include "sampler/timeline_sampler.h"
+#include "test_support.h"
+
+#if __has_include("timeline/plan_json.h")
+#include "timeline/plan_json.h"
+#define STMC_TEST_HAVE_PLAN_JSON 1
+#endif
+
+using namespace stmc;
+using namespace stmc::sampler;
+
+namespace {
+
+// Wiring point: the MDM-SMPL denoiser of the model module, loaded from a golden
+// denoiser_X.safetensors. Returns nullptr until the model branch is merged (the test then skips).
+[[maybe_unused]] std::unique_ptr<Denoiser> load_golden_denoiser(const std::string& /*path*/) {
+  return nullptr;
+}
+
+[[maybe_unused]] nlohmann::json sampling_index() {
+  return nlohmann::json::parse(core::read_file(test::golden_path("sampling_cases.json")));
+}
+
+[[maybe_unused]] motion::FeatureNormalizer normalizer(const io::SafeTensors& st,
+                                                      const std::string& prefix) {
+  return motion::FeatureNormalizer(st.get(prefix + ".mean").to_f64(),
+                                   st.get(prefix + ".std").to_f64());
+}
+
+[[maybe_unused]] torch::Tensor to_tensor(const io::TensorData& t) {
+  std::vector<float> v = t.to_f32();
+  return torch::from_blob(v.data(), t.shape, torch::kFloat32).clone();
+}
+
+// [bs, K, 512] raw -> normalized (reference prepare_tx_emb, float32), mask all true (K = 1).
+[[maybe_unused]] torch::Tensor normalized_tokens(const io::TensorData& raw,
+                                                 const motion::FeatureNormalizer& n) {
+  std::vector<float> v = n.normalized(raw.to_f32());
+  return torch::from_blob(v.data(), raw.shape, torch::kFloat32).clone();
+}
+
+struct MaxErr {
+  double value = 0;
+  void add(const torch::Tensor& a, const torch::Tensor& b) {
+    value = std::max(value, (a - b).abs().max().item<double>());
+  }
+};
+
+#ifdef STMC_TEST_HAVE_PLAN_JSON
+std::vector<Plan> case_plans(const nlohmann::json& c) {
+  std::vector<Plan> plans;
+  for (const auto& p : c.at("plans")) plans.push_back(timeline::plan_from_json(p));
+  return plans;
+}
+#endif
+
+}  // namespace
+
+// SINC-lerp only post-processes the SINC result (same noise, same trajectory), so the golden
+// sinc x0 through our lerp must give the golden sinc_lerp x0. Needs no denoiser.
+TEST(GoldenSampling, SincLerpOfGoldenSincResult) {
+#ifndef STMC_TEST_HAVE_PLAN_JSON
+  GTEST_SKIP() << "needs timeline::plan_from_json (branch timeline) to read the case plans";
+#else
+  const auto index = sampling_index();
+  int n = 0;
+  for (const auto& c : index.at("cases")) {
+    if (c.at("mode") != "sinc_lerp") continue;
+    // Its sinc twin: the sinc case with the same noise seed.
+    const nlohmann::json* twin = nullptr;
+    for (const auto& o : index.at("cases")) {
+      if (o.at("mode") == "sinc" && o.at("noise_seed") == c.at("noise_seed")) twin = &o;
+    }
+    ASSERT_NE(twin, nullptr) << c.at("name");
+    const auto lerp = io::SafeTensors::load(test::golden_path(c.at("file")));
+    const auto sinc = io::SafeTensors::load(test::golden_path(twin->at("file")));
+    const CropLayout layout(case_plans(c), smplrifke_body_part_features(), 205);
+    MaxErr err;
+    err.add(layout.lerp_transitions(to_tensor(sinc.get("x0_norm"))),
+            to_tensor(lerp.get("x0_norm")));
+    std::printf("[ golden  ] %-28s lerp of golden sinc x0: max err %.3g\n",
+                c.at("name").get<std::string>().c_str(), err.value);
+    EXPECT_LE(err.value, 1e-6) << c.at("name");
+    ++n;
+  }
+  EXPECT_GT(n, 0);
+  std::printf("[ golden  ] %d sinc_lerp cases\n", n);
+#endif
+}
+
+TEST(GoldenSampling, EveryCaseWithDenoiserA) {
+#ifndef STMC_TEST_HAVE_PLAN_JSON
+  GTEST_SKIP() << "needs timeline::plan_from_json (branch timeline) to read the case plans";
+#else
+  const auto index = sampling_index();
+  int n_cases = 0;
+  for (const auto& c : index.at("cases")) {
+    const std::string name = c.at("name");
+    const std::string den_file = c.at("denoiser").get<std::string>() + ".safetensors";
+    std::unique_ptr<Denoiser> den = load_golden_denoiser(test::golden_path(den_file));
+    if (!den) {
+      GTEST_SKIP() << "needs the MDM-SMPL denoiser of the model module (branch model): wire "
+                      "load_golden_denoiser() in this file";
+    }
+    const auto weights = io::SafeTensors::load(test::golden_path(den_file));
+    const auto text_norm = normalizer(weights, "text_normalizer");
+    const auto motion_norm = normalizer(weights, "motion_normalizer");
+    const auto data = io::SafeTensors::load(test::golden_path(c.at("file")));
+    const std::vector<Plan> plans = case_plans(c);
+
+    CropTexts texts;
+    texts.tx = normalized_tokens(data.get("tx_raw"), text_norm);                // [bs, 1, 512]
+    texts.tx_uncond = normalized_tokens(data.get("tx_uncond_raw"), text_norm);  // [bs, 1, 512]
+    texts.tx_mask = torch::ones({texts.tx.size(0), texts.tx.size(1)}, torch::kBool);
+    texts.tx_uncond_mask = torch::ones({texts.tx.size(0), texts.tx.size(1)}, torch::kBool);
+    for (int64_t k = 0; k < texts.tx.size(0); ++k) {
+      texts.cond_is_uncond.push_back(texts.tx[k].equal(texts.tx_uncond[k]));
+    }
+
+    const std::string mode = c.at("mode");
+    SamplerOptions opt;
+    opt.mode = mode == "sinc"        ? SamplingMode::kSinc
+               : mode == "sinc_lerp" ? SamplingMode::kSincLerp
+                                     : SamplingMode::kStmc;  // stmc, onetext, singletrack
+    opt.guidance = c.at("guidance");
+    const auto debug_steps = c.at("debug_steps").get<std::vector<int> >();
+    const bool sinc = opt.mode != SamplingMode::kStmc;
+    const std::vector<int> lengths = c.at("all_lengths").get<std::vector<int> >();
+    MaxErr xt_err;
+    int xt_checked = 0;
+    opt.hooks.on_step = [&](int t, const torch::Tensor& x) {
+      if (std::find(debug_steps.begin(), debug_steps.end(), t) == debug_steps.end()) return;
+      const torch::Tensor want = to_tensor(data.get("xt_after_t" + std::to_string(t)));
+      ASSERT_EQ(want.sizes(), x.sizes()) << name << " t=" << t;
+      if (!sinc) {
+        xt_err.add(x, want);
+      } else {  // padded crop frames carry the reference denoiser's garbage: valid frames only
+        for (size_t k = 0; k < lengths.size(); ++k) {
+          xt_err.add(x[k].narrow(0, 0, lengths[k]), want[k].narrow(0, 0, lengths[k]));
+        }
+      }
+      ++xt_checked;
+    };
+    GoldenNoise noise(c.at("noise_seed").get<uint64_t>());
+    const NoiseSchedule schedule = NoiseSchedule::cosine(c.at("timesteps"));
+    const SampleResult r =
+        sample_timelines(*den, schedule, plans, texts, smplrifke_body_part_features(), noise, opt);
+    EXPECT_EQ(noise.draws(), c.at("noise_draws").get<int64_t>()) << name;
+    EXPECT_EQ(xt_checked, static_cast<int>(debug_steps.size())) << name;
+
+    MaxErr x0_err, unnorm_err, joints_err;
+    const torch::Tensor x0 = r.x0.contiguous();  // [S, T, 205]
+    x0_err.add(x0, to_tensor(data.get("x0_norm")));
+    std::vector<float> un(x0.data_ptr<float>(), x0.data_ptr<float>() + x0.numel());
+    un = motion_norm.unnormalized(std::move(un));
+    const torch::Tensor x0_un = torch::from_blob(un.data(), x0.sizes(), torch::kFloat32).clone();
+    if (data.has("x0_unnorm")) unnorm_err.add(x0_un, to_tensor(data.get("x0_unnorm")));
+    for (size_t i = 0; i < plans.size(); ++i) {
+      const int max_t = plans[i].max_t;
+      const torch::Tensor seq = x0_un[i].narrow(0, 0, max_t).contiguous();  // [max_t, 205]
+      const auto dec = motion::smplrifke::decode(seq.data_ptr<float>(), max_t);
+      const torch::Tensor joints =
+          torch::tensor(dec.joints, torch::kFloat64).view({max_t, 24, 3}).to(torch::kFloat32);
+      joints_err.add(joints, to_tensor(data.get("joints." + std::to_string(i))));
+    }
+    std::printf(
+        "[ golden  ] %-32s xt(%zu steps) %.2e  x0_norm %.2e  x0_unnorm %.2e%s  joints %.2e m\n",
+        name.c_str(), debug_steps.size(), xt_err.value, x0_err.value, unnorm_err.value,
+        data.has("x0_unnorm") ? "" : "(n/a)", joints_err.value);
+    EXPECT_LE(xt_err.value, 1e-5) << name;
+    EXPECT_LE(x0_err.value, 1e-3) << name;
+    EXPECT_LE(unnorm_err.value, 1e-3) << name;
+    EXPECT_LE(joints_err.value, 2e-3) << name;
+    ++n_cases;
+  }
+  EXPECT_GT(n_cases, 0);
+  std::printf("[ golden  ] %d sampling cases checked\n", n_cases);
+#endif
+}

@@ -1,0 +1,334 @@
+// The sampler against fake denoisers with known outputs: the combine, the batching, the loops.
+#include "sampler/timeline_sampler.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+
+#include "sampler_fixtures.h"
+#include "stmc/error.h"
+
+using namespace stmc;
+using namespace stmc::sampler;
+using stmc::test::kFeatures;
+
+namespace {
+
+const NoiseSchedule& schedule() {
+  static const NoiseSchedule s = NoiseSchedule::cosine(100);
+  return s;
+}
+
+bool is_arm_feature(const BodyPartFeatures& f, int feat) {
+  for (int bp : {0, 1}) {
+    for (int i : f[bp]) {
+      if (i == feat) return true;
+    }
+  }
+  return false;
+}
+
+float max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
+  return (a - b).abs().max().item<float>();
+}
+
+// Per crop: token 0 = a value, token dim 1 = the crop index (for "perfect" denoisers).
+CropTexts indexed_texts(const std::vector<float>& values, float uncond) {
+  CropTexts t = test::constant_texts(values, uncond);
+  for (int64_t k = 0; k < t.tx.size(0); ++k) {
+    t.tx[k][0][1] = static_cast<float>(k);
+    t.tx_uncond[k][0][1] = static_cast<float>(k);
+  }
+  return t;
+}
+
+}  // namespace
+
+TEST(CropLayout, CombineOfCropsIsTheIdentityWithNetWeightOne) {
+  const auto features = test::load_bp_features();
+  const CropLayout layout({test::circle_arms_plan(), test::single_text_plan(50)}, features,
+                          kFeatures);
+  EXPECT_EQ(layout.n_frames(), 160);
+  EXPECT_EQ(layout.n_crops(), 5);
+  EXPECT_EQ(layout.offsets(), (std::vector<int>{0, 4}));
+  EXPECT_EQ(layout.is_transition(), (std::vector<bool>{false, false, true, true, false}));
+  const torch::Tensor x = torch::randn({2, 160, kFeatures});  // [S, T, F]
+  const torch::Tensor crops = layout.crop(x);                 // [N, Lmax, F]
+  ASSERT_EQ(crops.sizes(), (std::vector<int64_t>{5, 160, kFeatures}));
+  EXPECT_EQ(max_abs_diff(crops[1].narrow(0, 0, 70), x[0].narrow(0, 35, 70)), 0.0f);
+  EXPECT_EQ(crops[1].narrow(0, 70, 90).abs().max().item<float>(), 0.0f);  // padding
+  const torch::Tensor back = layout.combine(crops);
+  EXPECT_LT(max_abs_diff(back[0], x[0]), 1e-5);
+  EXPECT_LT(max_abs_diff(back[1].narrow(0, 0, 50), x[1].narrow(0, 0, 50)), 1e-6);
+  EXPECT_EQ(back[1].narrow(0, 50, 110).abs().max().item<float>(), 0.0f);  // >= max_t
+}
+
+// A denoiser returning a constant per crop: wherever one text covers a body part the output is
+// that constant; in a transition window it is text A + text B − transition (spec §3 step 4).
+TEST(TimelineSampler, StmcCombineIsExactWithConstantCrops) {
+  const auto features = test::load_bp_features();
+  const std::vector<Plan> plans = {test::circle_arms_plan(), test::single_text_plan(50)};
+  for (double w : {1.0, 2.5}) {
+    test::ConstantDenoiser den;
+    // Crops: walk 1, raise 2, transitions "" (value = uncond 0.5), second timeline 3.
+    const CropTexts texts = test::constant_texts({1, 2, 0.5f, 0.5f, 3}, 0.5f);
+    SamplerOptions opt;
+    opt.guidance = w;
+    GoldenNoise noise(1);
+    const SampleResult r = sample_timelines(den, schedule(), plans, texts, features, noise, opt);
+    ASSERT_EQ(r.x0.sizes(), (std::vector<int64_t>{2, 160, kFeatures}));
+    EXPECT_EQ(r.max_t, (std::vector<int>{160, 50}));
+    const auto cfg = [&](float c) { return static_cast<float>(0.5 + w * (c - 0.5)); };
+    const float walk = cfg(1), raise = cfg(2), trans = 0.5f, other = cfg(3);
+    const auto x = r.x0.accessor<float, 3>();
+    int bad = 0;
+    for (int t = 0; t < 160; ++t) {
+      for (int f = 0; f < kFeatures; ++f) {
+        float want = walk;
+        if (is_arm_feature(features, f)) {
+          if (t >= 35 && t < 45)
+            want = walk + raise - trans;
+          else if (t >= 45 && t < 95)
+            want = raise;
+          else if (t >= 95 && t < 105)
+            want = walk + raise - trans;
+        }
+        bad += x[0][t][f] != want;
+        bad += x[1][t][f] != (t < 50 ? other : 0.0f);
+      }
+    }
+    EXPECT_EQ(bad, 0) << "guidance " << w;
+    // CFG in one forward per length group; transitions run once (not twice).
+    EXPECT_EQ(r.batching.real_frames,
+              w == 1.0 ? 160 + 70 + 10 + 10 + 50 : 2 * (160 + 70 + 50) + 10 + 10);
+    EXPECT_EQ(den.calls, 100 * r.batching.forwards);
+  }
+}
+
+// A perfect denoiser (returns the crop of a fixed target X whatever x_t) with zero noise after
+// x_T: DDPM ends at X, since x0 = combine(crops of X) = X and coef1[0] = 1, coef2[0] = 0.
+TEST(TimelineSampler, ZeroNoiseDdpmAndDdimWithAPerfectDenoiserReachTheTarget) {
+  const auto features = test::load_bp_features();
+  const std::vector<Plan> plans = {test::circle_arms_plan(), test::single_text_plan(50)};
+  const CropLayout layout(plans, features, kFeatures);
+  torch::Tensor target = torch::randn({2, 160, kFeatures});
+  target[1].narrow(0, 50, 110).zero_();
+  const torch::Tensor target_crops = layout.crop(target);  // [N, Lmax, F]
+  struct Perfect : Denoiser {
+    torch::Tensor crops;
+    torch::Tensor forward(const DenoiserInput& in) override {
+      const torch::Tensor k = in.tx.select(1, 0).select(1, 1).to(torch::kInt64);  // [B]
+      return crops.index_select(0, k).narrow(1, 0, in.x.size(1));
+    }
+    int n_features() const override { return kFeatures; }
+  } den;
+  den.crops = target_crops;
+  for (Solver solver : {Solver::kDdpm, Solver::kDdim}) {
+    SamplerOptions opt;
+    opt.solver = solver;
+    opt.ddim_steps = 10;
+    torch::Tensor last;
+    opt.hooks.on_step = [&](int, const torch::Tensor& x) { last = x.clone(); };
+    test::RecordingNoise noise(true);
+    const auto r = sample_timelines(den, schedule(), plans, indexed_texts({1, 2, 0, 0, 3}, 0),
+                                    features, noise, opt);
+    EXPECT_LT(max_abs_diff(r.x0, target), 1e-5);
+    EXPECT_LT(max_abs_diff(last, target), 1e-5) << "final x_{-1}";
+    EXPECT_EQ(noise.draws(), solver == Solver::kDdpm ? 101 : 1);
+  }
+}
+
+TEST(TimelineSampler, ResultsDoNotDependOnGroupingOrTransitionDedup) {
+  const auto features = test::load_bp_features();
+  for (SamplingMode mode : {SamplingMode::kStmc, SamplingMode::kSinc}) {
+    const std::vector<Plan> plans =
+        mode == SamplingMode::kStmc
+            ? std::vector<Plan>{test::circle_arms_plan(), test::single_text_plan(50)}
+            : std::vector<Plan>{test::circle_arms_sinc_plan(), test::single_text_plan(50)};
+    const int n = mode == SamplingMode::kStmc ? 5 : 3;
+    std::vector<float> vals;
+    for (int k = 0; k < n; ++k) vals.push_back(0.3f * k - 0.4f);
+    // Transition crops carry the empty text in both passes.
+    if (mode == SamplingMode::kStmc) vals[2] = vals[3] = -0.2f;
+    const NoiseSchedule short_schedule = NoiseSchedule::cosine(20);
+    torch::Tensor ref;
+    int variant = 0;
+    struct Variant {
+      GroupingPolicy policy;
+      int max_groups;
+      bool dedup;
+    };
+    const Variant variants[] = {{GroupingPolicy::kSingleBatch, 1, false},
+                                {GroupingPolicy::kSingleBatch, 1, true},
+                                {GroupingPolicy::kByLength, 2, true},
+                                {GroupingPolicy::kByLength, 4, false}};
+    for (const Variant& v : variants) {
+      test::MixingDenoiser den;
+      CropTexts texts = test::constant_texts(vals, -0.2f);
+      if (!v.dedup) texts.cond_is_uncond.assign(n, false);
+      SamplerOptions opt;
+      opt.mode = mode;
+      opt.grouping = {v.policy, v.max_groups, 0};
+      GoldenNoise noise(5);
+      const auto r = sample_timelines(den, short_schedule, plans, texts, features, noise, opt);
+      if (!ref.defined()) {
+        ref = r.x0;
+        EXPECT_EQ(r.batching.forwards, 1);
+      } else {
+        EXPECT_LT(max_abs_diff(r.x0, ref), 1e-5) << "variant " << variant;
+      }
+      if (v.max_groups == 4) {
+        EXPECT_GE(r.batching.forwards, 2);
+      }
+      ++variant;
+    }
+    EXPECT_GT(ref.abs().max().item<float>(), 0.1f);
+  }
+}
+
+TEST(TimelineSampler, NoiseShapesPerMode) {
+  const auto features = test::load_bp_features();
+  test::ConstantDenoiser den;
+  {
+    test::RecordingNoise noise(false);
+    sample_timelines(den, schedule(), {test::circle_arms_plan(), test::single_text_plan(50)},
+                     test::constant_texts({1, 2, 0, 0, 3}, 0), features, noise, {});
+    ASSERT_EQ(noise.draws(), 101);
+    for (const auto& s : noise.shapes) EXPECT_EQ(s, (std::vector<int64_t>{2, 160, kFeatures}));
+  }
+  {
+    test::RecordingNoise noise(false);
+    SamplerOptions opt;
+    opt.mode = SamplingMode::kSinc;
+    sample_timelines(den, schedule(), {test::circle_arms_sinc_plan(), test::single_text_plan(50)},
+                     test::constant_texts({1, 2, 3}, 0), features, noise, opt);
+    ASSERT_EQ(noise.draws(), 101);
+    // One x_t per crop: (bs, max crop length, F).
+    for (const auto& s : noise.shapes) EXPECT_EQ(s, (std::vector<int64_t>{3, 160, kFeatures}));
+  }
+}
+
+TEST(TimelineSampler, SincHardCutsAndLerpRamps) {
+  const auto features = test::load_bp_features();
+  test::ConstantDenoiser den;
+  SamplerOptions opt;
+  opt.guidance = 1.0;
+  opt.mode = SamplingMode::kSinc;
+  GoldenNoise n1(2), n2(2);
+  const std::vector<Plan> plans = {test::circle_arms_sinc_plan()};
+  const auto texts = test::constant_texts({1, 2}, 0);
+  const auto hard = sample_timelines(den, schedule(), plans, texts, features, n1, opt).x0;
+  opt.mode = SamplingMode::kSincLerp;
+  const auto lerp = sample_timelines(den, schedule(), plans, texts, features, n2, opt).x0;
+  const int arm = features[0][0], leg = features[2][0];
+  const auto h = hard.accessor<float, 3>();
+  const auto l = lerp.accessor<float, 3>();
+  for (int t = 0; t < 160; ++t) {
+    EXPECT_EQ(h[0][t][arm], t >= 40 && t < 100 ? 2.0f : 1.0f) << t;
+    EXPECT_EQ(h[0][t][leg], 1.0f);
+    EXPECT_EQ(l[0][t][leg], 1.0f);
+    // Windows [35, 45) from 1 to 2 and [95, 105) from 2 to 1, endpoints kept.
+    float want = h[0][t][arm];
+    if (t >= 35 && t < 45) want = 1.0f + (t - 35) / 9.0f;
+    if (t >= 95 && t < 105) want = 2.0f - (t - 95) / 9.0f;
+    EXPECT_NEAR(l[0][t][arm], want, 1e-6) << t;
+  }
+  // A STMC plan (with transition crops) is refused in SINC modes.
+  GoldenNoise n3(2);
+  EXPECT_THROW(sample_timelines(den, schedule(), {test::circle_arms_plan()},
+                                test::constant_texts({1, 2, 0, 0}, 0), features, n3, opt),
+               Error);
+}
+
+TEST(TimelineSampler, ProgressAndCancellation) {
+  const auto features = test::load_bp_features();
+  test::ConstantDenoiser den;
+  std::vector<std::pair<int, int>> calls;
+  std::atomic<bool> cancel{false};
+  SamplerOptions opt;
+  opt.hooks.progress = [&](int step, int total) {
+    calls.push_back({step, total});
+    if (step == 3) cancel = true;
+  };
+  opt.hooks.cancel = &cancel;
+  GoldenNoise noise(1);
+  try {
+    sample_timelines(den, schedule(), {test::single_text_plan(20)}, test::constant_texts({1}, 0),
+                     features, noise, opt);
+    FAIL() << "not cancelled";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCancelled);
+  }
+  EXPECT_EQ(calls, (std::vector<std::pair<int, int>>{{1, 100}, {2, 100}, {3, 100}}));
+  EXPECT_EQ(den.calls, 3);  // one batched forward (cond + uncond) per step
+  calls.clear();
+  cancel = false;
+  opt.hooks.progress = [&](int step, int total) { calls.push_back({step, total}); };
+  opt.solver = Solver::kDdim;
+  opt.ddim_steps = 7;
+  GoldenNoise noise2(1);
+  sample_timelines(den, schedule(), {test::single_text_plan(20)}, test::constant_texts({1}, 0),
+                   features, noise2, opt);
+  ASSERT_EQ(calls.size(), 7u);
+  EXPECT_EQ(calls.back(), (std::pair<int, int>{7, 7}));
+}
+
+TEST(DiffusionLoop, DdimTimestepSpacing) {
+  EXPECT_EQ(ddim_timesteps(100, 1), (std::vector<int>{99}));
+  EXPECT_EQ(ddim_timesteps(100, 3), (std::vector<int>{32, 66, 99}));
+  EXPECT_EQ(ddim_timesteps(100, 10), (std::vector<int>{9, 19, 29, 39, 49, 59, 69, 79, 89, 99}));
+  const auto all = ddim_timesteps(100, 100);
+  for (int t = 0; t < 100; ++t) EXPECT_EQ(all[t], t);
+  EXPECT_THROW(ddim_timesteps(100, 0), Error);
+  EXPECT_THROW(ddim_timesteps(100, 101), Error);
+}
+
+// DDIM with η = 1 over every step is ancestral DDPM with the textbook σ_t = sqrt(β̃_t); the
+// reference σ_t = β̃_t is a different (less noisy) sampler.
+TEST(DiffusionLoop, DdimEta1IsTextbookDdpm) {
+  const auto features = test::load_bp_features();
+  const std::vector<Plan> plans = {test::circle_arms_plan()};
+  const auto texts = test::constant_texts({0.7f, -0.3f, 0, 0}, 0.1f);
+  const auto run = [&](Solver solver, NoiseScale scale, double eta) {
+    test::MixingDenoiser den;
+    SamplerOptions opt;
+    opt.solver = solver;
+    opt.noise_scale = scale;
+    opt.ddim_eta = eta;
+    GaussianNoise noise(11);
+    return sample_timelines(den, schedule(), plans, texts, features, noise, opt).x0;
+  };
+  const auto ddpm_textbook = run(Solver::kDdpm, NoiseScale::kTextbook, 0);
+  const auto ddim_eta1 = run(Solver::kDdim, NoiseScale::kReference, 1.0);
+  const auto ddpm_ref = run(Solver::kDdpm, NoiseScale::kReference, 0);
+  EXPECT_LT(max_abs_diff(ddpm_textbook, ddim_eta1), 1e-5);
+  EXPECT_GT(max_abs_diff(ddpm_textbook, ddpm_ref), 1e-3);
+}
+
+TEST(TimelineSampler, RejectsInconsistentInputsBeforeWork) {
+  const auto features = test::load_bp_features();
+  test::ConstantDenoiser den;
+  GoldenNoise noise(1);
+  Plan bad = test::circle_arms_plan();
+  bad.bp_info[0][1].index = 9;
+  EXPECT_THROW(sample_timelines(den, schedule(), {bad}, test::constant_texts({1, 2, 0, 0}, 0),
+                                features, noise, {}),
+               Error);
+  bad = test::circle_arms_plan();
+  bad.lengths[1] = 71;
+  EXPECT_THROW(sample_timelines(den, schedule(), {bad}, test::constant_texts({1, 2, 0, 0}, 0),
+                                features, noise, {}),
+               Error);
+  // Text rows must match the crops.
+  EXPECT_THROW(sample_timelines(den, schedule(), {test::circle_arms_plan()},
+                                test::constant_texts({1, 2, 0}, 0), features, noise, {}),
+               Error);
+  auto bad_features = features;
+  bad_features[3].push_back(205);
+  EXPECT_THROW(sample_timelines(den, schedule(), {test::circle_arms_plan()},
+                                test::constant_texts({1, 2, 0, 0}, 0), bad_features, noise, {}),
+               Error);
+  EXPECT_EQ(den.calls, 0);
+  EXPECT_EQ(parse_sampling_mode("sinc_lerp"), SamplingMode::kSincLerp);
+  EXPECT_THROW(parse_sampling_mode("diffcollage"), Error);
+}
