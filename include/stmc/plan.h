@@ -47,10 +47,18 @@ struct TieSite {
   int chosen = 0;               // the text index our tie rule picked
 };
 
+struct PlanAlternative;
+
 template <typename T>
 using PerBodyPart = std::array<T, kNumBodyParts>;
 
 struct Plan {
+  // Which timeline this is (golden "id", "source"): its index in the file, or a name when
+  // `id_label` is set (the golden example plans use the file name), and the file.
+  int id = 0;
+  std::string id_label;
+  std::string source;
+
   int overlap_frames = 0;  // l = int(fps * overlap_s)
   int overlap_left = 0;    // l / 2
   int overlap_right = 0;   // l - l / 2
@@ -58,8 +66,8 @@ struct Plan {
   bool uncond = true;      // STMC: true; SINC: false
   int max_t = 0;           // output length in frames
 
-  std::vector<PlanText> original;        // file order
-  std::vector<FrameSpan> extended;       // per text
+  std::vector<PlanText> original;   // file order
+  std::vector<FrameSpan> extended;  // per text
   PerBodyPart<std::vector<BpSegment>> original_bp_timeline;
   PerBodyPart<std::vector<BpSegment>> bp_timeline;
   PerBodyPart<std::vector<CropInfo>> bp_info;             // added
@@ -73,6 +81,14 @@ struct Plan {
 
   bool tie = false;
   std::vector<TieSite> tie_sites;
+  // Every outcome of the tie sites (cartesian product of their candidates, capped; see
+  // PlanOptions::max_alternatives). Alternative plans have no id/source/tie fields of their own.
+  std::vector<PlanAlternative> alternatives;
+};
+
+struct PlanAlternative {
+  std::vector<int> bases;  // the chosen text index per tie site
+  Plan plan;
 };
 
 }  // namespace stmc
