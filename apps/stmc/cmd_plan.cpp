@@ -5,6 +5,7 @@
 #include <string>
 
 #include "command.h"
+#include "core/py_text.h"
 #include "stmc/error.h"
 #include "stmc/plan_builder.h"
 #include "stmc/timeline.h"
