@@ -111,6 +111,8 @@ TEST(TimelineText, SemanticRejections) {
     many += "t" + std::to_string(i) + " # 0 # 5 # legs\n";
   m = plan_error(many);
   EXPECT_TRUE(contains(m, "at most " + std::to_string(kMaxPromptsPerTimeline))) << m;
+  m = plan_error("a # 0 # 0.01 # legs\n");
+  EXPECT_TRUE(contains(m, "less than one frame")) << m;
   m = plan_error("a # 0 # 2 # legs\nc # 1 # 1.01 # head\n");
   EXPECT_TRUE(contains(m, "t.txt:2:") && contains(m, "shorter than one frame")) << m;
   // All body parts taken by a later text of the same size (reference: AssertionError).

@@ -191,6 +191,10 @@ void validate_timeline(const Timeline& tl) {
     max_t = std::max(max_t, t.end);
     if (t.start < t.end) spans.emplace_back(t.start, t.end);
   }
+  if (max_t <= 0) {
+    throw_invalid(head + "the timeline lasts less than one frame (" + seconds_str(1.0 / tl.fps) +
+                  " s) once converted to frames; make it longer");
+  }
   std::sort(spans.begin(), spans.end());
   int covered = 0;
   for (const auto& [s, e] : spans) {
