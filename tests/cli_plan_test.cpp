@@ -74,7 +74,7 @@ TEST(CliPlan, BadInputExitsWithStatus2) {
           R"({"tracks": [{"intervals": [{"text": "a", "start": 0, "end": 1, "bodyparts": ["legs"]},)"
           R"({"text": "b", "start": 2, "end": 3, "bodyparts": ["legs"]}]}]})"));
   EXPECT_EQ(run_stmc("plan '" + dir + "/gap.json'", dir, &out, &err), 2);
-  EXPECT_NE(err.find("no interval covers frames 20 to 40 (1.0 s to 2.0 s)"), std::string::npos)
+  EXPECT_NE(err.find("no interval covers frames 20 to 40, 1.0 s to 2.0 s"), std::string::npos)
       << err;
   EXPECT_EQ(run_stmc("plan edge/empty_file.txt", dir, &out, &err), 2);
   EXPECT_NE(err.find("no timelines"), std::string::npos) << err;

@@ -13,16 +13,21 @@ std::string golden_dir() {
   return STMC_DEFAULT_GOLDEN_DIR;
 }
 
-std::string golden_path(const std::string& rel) { return golden_dir() + "/" + rel; }
+std::string golden_path(const std::string& rel) {
+  return golden_dir() + "/" + rel;
+}
 
-std::string stmc_binary() { return STMC_BINARY_PATH; }
+std::string stmc_binary() {
+  return STMC_BINARY_PATH;
+}
 
-std::string source_dir() { return STMC_SOURCE_DIR; }
+std::string source_dir() {
+  return STMC_SOURCE_DIR;
+}
 
 std::string temp_dir(const std::string& name) {
   namespace fs = std::filesystem;
-  fs::path p = fs::temp_directory_path() /
-               ("stmc_test_" + std::to_string(::getpid()) + "_" + name);
+  fs::path p = fs::temp_directory_path() / ("stmc_test_" + std::to_string(::getpid()) + "_" + name);
   fs::remove_all(p);
   fs::create_directories(p);
   return p.string();

@@ -101,7 +101,9 @@ TEST(TimelineText, SemanticRejections) {
   std::string m = plan_error(" # 0 # 2 # legs\n");
   EXPECT_TRUE(contains(m, "t.txt:1: the text is empty")) << m;
   m = plan_error("a # 0 # 2 # legs\nb # 3 # 5 # legs\n");
-  EXPECT_TRUE(contains(m, "frames 40 to 60 (2.0 s to 3.0 s)")) << m;
+  EXPECT_TRUE(
+      contains(m, "frames 40 to 60, 2.0 s to 3.0 s (between \"a\", t.txt:1, and \"b\", t.txt:2)"))
+      << m;
   m = plan_error("a # 0 # 700 # legs\n");
   EXPECT_TRUE(contains(m, "at most 600.0 s")) << m;
   m = plan_error("a # 0 # 1e9 # legs\n");

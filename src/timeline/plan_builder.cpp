@@ -310,6 +310,12 @@ int overlap_frames(double overlap_s, double fps) {
 Plan build_plan_from_frames(const std::vector<PlanText>& texts, const PlanOptions& options,
                             TieBreaker& ties, const Timeline* origin) {
   if (texts.empty()) throw_invalid("the timeline has no intervals");
+  for (size_t i = 0; i < texts.size(); ++i) {
+    if (texts[i].start < 0 || texts[i].start > texts[i].end) {
+      throw_invalid("text " + std::to_string(i) + ": frames [" + std::to_string(texts[i].start) +
+                    ", " + std::to_string(texts[i].end) + ") are not 0 <= start <= end");
+    }
+  }
   Builder builder(texts, options, origin);
   Plan plan = builder.build(&ties, nullptr);
   if (plan.tie && options.enumerate_alternatives) {

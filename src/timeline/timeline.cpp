@@ -185,28 +185,44 @@ void validate_timeline(const Timeline& tl) {
   int shift_frames = seconds_to_frame(tl.intervals[0].start, tl.fps);
   for (const auto& it : tl.intervals)
     shift_frames = std::min(shift_frames, seconds_to_frame(it.start, tl.fps));
-  std::vector<std::pair<int, int>> spans;
+  struct Span {
+    int start, end;
+    size_t index;
+  };
+  std::vector<Span> spans;
   int max_t = 0;
-  for (const auto& t : texts) {
-    max_t = std::max(max_t, t.end);
-    if (t.start < t.end) spans.emplace_back(t.start, t.end);
+  for (size_t i = 0; i < texts.size(); ++i) {
+    max_t = std::max(max_t, texts[i].end);
+    if (texts[i].start < texts[i].end) spans.push_back(Span{texts[i].start, texts[i].end, i});
   }
   if (max_t <= 0) {
     throw_invalid(head + "the timeline lasts less than one frame (" + seconds_str(1.0 / tl.fps) +
                   " s) once converted to frames; make it longer");
   }
-  std::sort(spans.begin(), spans.end());
+  std::stable_sort(spans.begin(), spans.end(),
+                   [](const Span& a, const Span& b) { return a.start < b.start; });
   int covered = 0;
-  for (const auto& [s, e] : spans) {
-    if (s > covered) {
+  size_t last = 0;  // the interval that reaches `covered`
+  for (const Span& sp : spans) {
+    if (sp.start > covered) {
       const double s0 = (covered + shift_frames) / tl.fps;
-      const double s1 = (s + shift_frames) / tl.fps;
+      const double s1 = (sp.start + shift_frames) / tl.fps;
+      std::string around;
+      if (covered > 0) {
+        around = " (between " + quoted_text(tl.intervals[last].text) + ", " + where(tl, last) +
+                 ", and " + quoted_text(tl.intervals[sp.index].text) + ", " + where(tl, sp.index) +
+                 ")";
+      }
       throw_invalid(head + "no interval covers frames " + std::to_string(covered) + " to " +
-                    std::to_string(s) + " (" + seconds_str(s0) + " s to " + seconds_str(s1) +
-                    " s): every moment needs at least one text (it becomes the base motion); "
+                    std::to_string(sp.start) + ", " + seconds_str(s0) + " s to " + seconds_str(s1) +
+                    " s" + around +
+                    ": every moment needs at least one text (it becomes the base motion); "
                     "extend a neighbouring interval or add one over the gap");
     }
-    covered = std::max(covered, e);
+    if (sp.end > covered) {
+      covered = sp.end;
+      last = sp.index;
+    }
   }
   if (covered < max_t) {
     // Only zero-frame texts reach beyond `covered`.
