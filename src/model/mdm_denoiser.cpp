@@ -1,0 +1,300 @@
+#include "model/mdm_denoiser.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "stmc/error.h"
+
+namespace stmc::model {
+
+namespace {
+
+constexpr double kLayerNormEps = 1e-5;    // nn.LayerNorm default (reference)
+constexpr double kNormalizerEps = 1e-12;  // reference Normalizer eps (configs/mdm_smpl.yaml)
+
+std::vector<int64_t> sizes_of(const torch::Tensor& t) {
+  return std::vector<int64_t>(t.sizes().begin(), t.sizes().end());
+}
+
+torch::Tensor to_torch(const io::TensorData& td) {
+  std::vector<float> v = td.to_f32();
+  return torch::from_blob(v.data(), td.shape, torch::kFloat32).clone();
+}
+
+io::TensorData to_data(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+  io::TensorData td;
+  td.dtype = io::DType::kF32;
+  td.shape = sizes_of(c);
+  td.bytes.assign(reinterpret_cast<const char*>(c.data_ptr<float>()),
+                  static_cast<size_t>(c.numel()) * sizeof(float));
+  return td;
+}
+
+TensorShapes shapes_of(MdmDenoiserImpl& m) {
+  TensorShapes out;
+  for (const auto& p : m.named_parameters(/*recurse=*/true))
+    out.emplace_back("denoiser." + p.key(), sizes_of(p.value()));
+  const auto& c = m.config();
+  out.push_back({"motion_normalizer.mean", {c.nfeats}});
+  out.push_back({"motion_normalizer.std", {c.nfeats}});
+  out.push_back({"text_normalizer.mean", {c.tx_dim}});
+  out.push_back({"text_normalizer.std", {c.tx_dim}});
+  return out;
+}
+
+void need(bool ok, const std::string& what) {
+  if (!ok) throw_invalid("denoiser input: " + what);
+}
+
+}  // namespace
+
+torch::Tensor sinusoidal_table(int max_len, int d) {
+  // Same float32 ops, in the same order, as the reference PositionalEncoding.__init__.
+  const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
+  const torch::Tensor position = torch::arange(0, max_len, f32).unsqueeze(1);  // [P, 1]
+  const torch::Tensor div = torch::exp(torch::arange(0, d, 2, f32) * (-std::log(10000.0) / d));
+  const torch::Tensor arg = position * div;  // [P, D/2]
+  torch::Tensor pe = torch::zeros({max_len, d}, f32);
+  using torch::indexing::Slice;
+  pe.index_put_({Slice(), Slice(0, torch::indexing::None, 2)}, torch::sin(arg));
+  pe.index_put_({Slice(), Slice(1, torch::indexing::None, 2)}, torch::cos(arg));
+  return pe;
+}
+
+SelfAttentionImpl::SelfAttentionImpl(int d) {
+  in_proj_weight = register_parameter("in_proj_weight", torch::empty({3 * d, d}));
+  in_proj_bias = register_parameter("in_proj_bias", torch::zeros({3 * d}));
+  out_proj = register_module("out_proj", torch::nn::Linear(d, d));
+  torch::NoGradGuard no_grad;
+  torch::nn::init::xavier_uniform_(in_proj_weight);  // as nn.MultiheadAttention
+  out_proj->bias.zero_();
+}
+
+EncoderLayerImpl::EncoderLayerImpl(int d, int ff) {
+  self_attn = register_module("self_attn", SelfAttention(d));
+  linear1 = register_module("linear1", torch::nn::Linear(d, ff));
+  linear2 = register_module("linear2", torch::nn::Linear(ff, d));
+  norm1 = register_module(
+      "norm1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(kLayerNormEps)));
+  norm2 = register_module(
+      "norm2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(kLayerNormEps)));
+}
+
+MdmDenoiserImpl::MdmDenoiserImpl(const MdmConfig& config) : config_(config) {
+  config_.validate("denoiser");
+  const int d = config_.latent_dim;
+  // Registration order = the reference's state_dict() order.
+  registers_ = register_parameter("registers", torch::randn({config_.nb_registers, d}));
+  tx_lin0_ = torch::nn::Linear(config_.tx_dim, config_.tx_hidden());
+  tx_lin2_ = torch::nn::Linear(config_.tx_hidden(), d);
+  tx_norm3_ = torch::nn::LayerNorm(torch::nn::LayerNormOptions({d}).eps(kLayerNormEps));
+  tx_embedding_ = register_module(
+      "tx_embedding", torch::nn::Sequential(tx_lin0_, torch::nn::GELU(), tx_lin2_, tx_norm3_));
+  skel_embedding_ = register_module("skel_embedding", torch::nn::Linear(config_.nfeats, d));
+  auto timestep_encoder =
+      register_module("timestep_encoder", std::make_shared<torch::nn::Module>());
+  time_lin0_ = torch::nn::Linear(d, d);
+  time_lin2_ = torch::nn::Linear(d, d);
+  timestep_encoder->register_module(
+      "time_embed", torch::nn::Sequential(time_lin0_, torch::nn::SiLU(), time_lin2_));
+  auto encoder = register_module("seqTransEncoder", std::make_shared<torch::nn::Module>());
+  auto list = encoder->register_module("layers", torch::nn::ModuleList());
+  for (int i = 0; i < config_.num_layers; ++i) {
+    layers_.emplace_back(d, config_.ff_size);
+    list->push_back(layers_.back());
+  }
+  to_skel_layer_ = register_module("to_skel_layer", torch::nn::Linear(d, config_.nfeats));
+  pe_ = sinusoidal_table(config_.max_len, d);
+  eval();
+  for (auto& p : parameters()) p.set_requires_grad(false);
+}
+
+torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const torch::Tensor& h,
+                                             const std::vector<int64_t>& lengths) const {
+  const int64_t d = config_.latent_dim, n_heads = config_.num_heads, dh = d / n_heads;
+  const int64_t m = h.size(0);
+  const auto& sa = layer->self_attn;
+  // Self-attention block on LN1(h), all tokens at once: [M, 3D] = [q | k | v].
+  const torch::Tensor a =
+      torch::layer_norm(h, {d}, layer->norm1->weight, layer->norm1->bias, kLayerNormEps);
+  const torch::Tensor qkv = torch::addmm(sa->in_proj_bias, a, sa->in_proj_weight.t());
+  torch::Tensor ctx = torch::empty({m, d}, h.options());  // [M, D] heads concatenated
+  const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
+  int64_t off = 0;
+  for (const int64_t n : lengths) {
+    // This element's tokens only: no padding, so no mask is needed.
+    const torch::Tensor blk = qkv.narrow(0, off, n).view({n, 3, n_heads, dh});
+    const torch::Tensor q = blk.select(1, 0).transpose(0, 1);  // [H, n, dh]
+    const torch::Tensor k = blk.select(1, 1).transpose(0, 1);
+    const torch::Tensor v = blk.select(1, 2).transpose(0, 1);
+    torch::Tensor s = torch::empty({n_heads, n, n}, h.options());
+    s = torch::baddbmm(s, q, k.transpose(1, 2), /*beta=*/0.0, /*alpha=*/scale);  // [H, n, n]
+    s = torch::softmax(s, -1);
+    ctx.narrow(0, off, n).view({n, n_heads, dh}).copy_(torch::bmm(s, v).transpose(0, 1));
+    off += n;
+  }
+  torch::Tensor out = torch::addmm(h, ctx, sa->out_proj->weight.t());  // h + SA(LN1 h)
+  out.add_(sa->out_proj->bias);
+  // Feed-forward block: out += linear2(gelu(linear1(LN2 out))).
+  const torch::Tensor b =
+      torch::layer_norm(out, {d}, layer->norm2->weight, layer->norm2->bias, kLayerNormEps);
+  const torch::Tensor f =
+      torch::gelu(torch::addmm(layer->linear1->bias, b, layer->linear1->weight.t()));
+  out.addmm_(f, layer->linear2->weight.t());
+  out.add_(layer->linear2->bias);
+  return out;
+}
+
+torch::Tensor MdmDenoiserImpl::forward(const torch::Tensor& x, const torch::Tensor& mask,
+                                       const torch::Tensor& t, const torch::Tensor& tx,
+                                       const torch::Tensor& tx_mask, MdmActivations* debug) {
+  torch::NoGradGuard no_grad;
+  const MdmConfig& c = config_;
+  need(x.dim() == 3 && x.size(2) == c.nfeats && x.scalar_type() == torch::kFloat32,
+       "x must be float32 [B, L, " + std::to_string(c.nfeats) + "]");
+  const int64_t n_b = x.size(0), n_l = x.size(1);
+  need(mask.dim() == 2 && mask.size(0) == n_b && mask.size(1) == n_l &&
+           mask.scalar_type() == torch::kBool,
+       "mask must be bool [B, L]");
+  need(t.dim() == 1 && t.size(0) == n_b && t.scalar_type() == torch::kInt64, "t must be int64 [B]");
+  need(tx.dim() == 3 && tx.size(0) == n_b && tx.size(2) == c.tx_dim &&
+           tx.scalar_type() == torch::kFloat32,
+       "tx must be float32 [B, K, " + std::to_string(c.tx_dim) + "]");
+  const int64_t n_k = tx.size(1), n_r = c.nb_registers, d = c.latent_dim;
+  need(tx_mask.dim() == 2 && tx_mask.size(0) == n_b && tx_mask.size(1) == n_k &&
+           tx_mask.scalar_type() == torch::kBool,
+       "tx_mask must be bool [B, K]");
+  const int64_t n_info = 1 + n_k + n_r, n_tok = n_info + n_l;
+  need(n_tok <= c.max_len, "sequence of " + std::to_string(n_tok) +
+                               " tokens exceeds the positional table (" +
+                               std::to_string(c.max_len) + ")");
+  if (n_b > 0) {
+    const int64_t t_min = t.min().item<int64_t>(), t_max = t.max().item<int64_t>();
+    need(t_min >= 0 && t_max < c.max_len, "diffusion step t out of range");
+  }
+
+  // Token embeddings in the padded layout ([B, N, D]), as the reference builds xseq.
+  const torch::Tensor time_emb = time_lin2_(torch::silu(time_lin0_(pe_.index_select(0, t))));
+  const torch::Tensor tx_emb = tx_norm3_(tx_lin2_(torch::gelu(tx_lin0_(tx))));  // [B, K, D]
+  const torch::Tensor skel_emb = skel_embedding_(x);                            // [B, L, D]
+  torch::Tensor xseq = torch::cat(
+      {time_emb.unsqueeze(1), tx_emb, registers_.unsqueeze(0).expand({n_b, n_r, d}), skel_emb}, 1);
+  xseq.add_(pe_.narrow(0, 0, n_tok).unsqueeze(0));  // PE on all tokens, positions 0..N-1
+
+  // Pack the valid tokens (aug_mask) of all elements: [M, D], elements in order.
+  const auto bool_opts = torch::TensorOptions().dtype(torch::kBool);
+  const torch::Tensor aug_mask = torch::cat(
+      {torch::ones({n_b, 1}, bool_opts), tx_mask, torch::ones({n_b, n_r}, bool_opts), mask}, 1);
+  const torch::Tensor flat_valid = aug_mask.reshape({-1});         // [B*N]
+  const torch::Tensor idx = flat_valid.nonzero().squeeze(1);       // [M]
+  const torch::Tensor counts = aug_mask.sum(1).to(torch::kInt64);  // [B]
+  std::vector<int64_t> lengths(counts.data_ptr<int64_t>(), counts.data_ptr<int64_t>() + n_b);
+  torch::Tensor h = xseq.reshape({n_b * n_tok, d}).index_select(0, idx);  // [M, D]
+
+  auto unpack = [&](const torch::Tensor& packed) {
+    return torch::zeros({n_b * n_tok, d}, packed.options())
+        .index_copy_(0, idx, packed)
+        .view({n_b, n_tok, d});
+  };
+  if (debug) {
+    debug->time_emb = time_emb;
+    debug->tx_emb = tx_emb;
+    debug->skel_emb = skel_emb;
+    debug->xseq = xseq;
+    debug->layers.clear();
+  }
+  for (const auto& layer : layers_) {
+    h = encoder_layer(layer, h, lengths);
+    if (debug) debug->layers.push_back(unpack(h));
+  }
+
+  // Output projection on the valid frames only; padded frames stay zero.
+  const torch::Tensor frames = mask.reshape({-1}).nonzero().squeeze(1);  // into [B*L]
+  const torch::Tensor padded_pos =
+      frames.div(n_l, "floor") * n_tok + n_info + frames.remainder(n_l);  // into [B*N]
+  const torch::Tensor packed_pos = flat_valid.to(torch::kInt64).cumsum(0) - 1;
+  const torch::Tensor rows = packed_pos.index_select(0, padded_pos);  // into [M]
+  const torch::Tensor y = to_skel_layer_(h.index_select(0, rows));    // [Mf, F]
+  return torch::zeros({n_b * n_l, c.nfeats}, y.options())
+      .index_copy_(0, frames, y)
+      .view({n_b, n_l, c.nfeats});
+}
+
+TensorShapes mdm_state_dict_shapes(const MdmConfig& config) {
+  MdmDenoiser m(config);
+  return shapes_of(*m);
+}
+
+// ----------------------------------------------------------------------------------------------
+
+MdmModel::MdmModel(const MdmConfig& config) : module_(config) {
+  motion_mean_ = torch::zeros({config.nfeats});
+  motion_std_ = torch::ones({config.nfeats});
+  text_mean_ = torch::zeros({config.tx_dim});
+  text_std_ = torch::ones({config.tx_dim});
+}
+
+std::unique_ptr<MdmModel> MdmModel::random(const MdmConfig& config, uint64_t seed) {
+  torch::manual_seed(seed);
+  return std::unique_ptr<MdmModel>(new MdmModel(config));
+}
+
+std::unique_ptr<MdmModel> MdmModel::from_state_dict(const MdmConfig& config,
+                                                    const io::SafeTensors& tensors,
+                                                    const std::string& label,
+                                                    const std::vector<std::string>& ignored) {
+  std::unique_ptr<MdmModel> m(new MdmModel(config));
+  check_state_dict(shapes_of(*m->module_), tensors, label, ignored);
+  torch::NoGradGuard no_grad;
+  for (auto& p : m->module_->named_parameters(true))
+    p.value().copy_(to_torch(tensors.get("denoiser." + p.key())));
+  m->motion_mean_ = to_torch(tensors.get("motion_normalizer.mean"));
+  m->motion_std_ = to_torch(tensors.get("motion_normalizer.std"));
+  m->text_mean_ = to_torch(tensors.get("text_normalizer.mean"));
+  m->text_std_ = to_torch(tensors.get("text_normalizer.std"));
+  return m;
+}
+
+io::SafeTensors MdmModel::state_dict() const {
+  io::SafeTensors st;
+  for (const auto& p : module_->named_parameters(true))
+    st.add("denoiser." + p.key(), to_data(p.value()));
+  st.add("motion_normalizer.mean", to_data(motion_mean_));
+  st.add("motion_normalizer.std", to_data(motion_std_));
+  st.add("text_normalizer.mean", to_data(text_mean_));
+  st.add("text_normalizer.std", to_data(text_std_));
+  return st;
+}
+
+int64_t MdmModel::n_parameters() const {
+  int64_t n = 0;
+  for (const auto& p : module_->parameters()) n += p.numel();
+  return n;
+}
+
+torch::Tensor MdmModel::forward(const sampler::DenoiserInput& in) {
+  return module_->forward(in.x, in.mask, in.t, in.tx, in.tx_mask);
+}
+
+torch::Tensor MdmModel::forward_debug(const sampler::DenoiserInput& in, MdmActivations* debug) {
+  return module_->forward(in.x, in.mask, in.t, in.tx, in.tx_mask, debug);
+}
+
+torch::Tensor MdmModel::normalize_text(const torch::Tensor& raw, const torch::Tensor& mask) const {
+  return normalize_text(raw) * mask.unsqueeze(-1).to(raw.scalar_type());
+}
+
+torch::Tensor MdmModel::normalize_text(const torch::Tensor& raw) const {
+  return (raw - text_mean_) / (text_std_ + kNormalizerEps);
+}
+
+torch::Tensor MdmModel::normalize_motion(const torch::Tensor& x) const {
+  return (x - motion_mean_) / (motion_std_ + kNormalizerEps);
+}
+
+torch::Tensor MdmModel::unnormalize_motion(const torch::Tensor& x) const {
+  return x * (motion_std_ + kNormalizerEps) + motion_mean_;
+}
+
+}  // namespace stmc::model

@@ -1,0 +1,125 @@
+// The MDM-SMPL denoiser in libtorch (spec §5, reference `src/model/mdm_smpl.py`
+// TransformerDenoiser inside GaussianDiffusion). Module and parameter names equal the reference
+// state-dict names without the "denoiser." prefix, so checkpoints load by name.
+//
+// Token sequence per element (padded layout, N = 1 + K + R + L):
+//   [time token, K text tokens, R registers, L motion frames] + sinusoidal PE at positions 0..N-1,
+// then num_layers pre-norm encoder layers (x += SA(LN1 x); x += FF(LN2 x); exact GELU; no final
+// norm) with padded tokens masked as attention keys, then Linear(D -> nfeats) on the frames.
+//
+// Inference packs the valid tokens of all elements into one [M, D] matrix, so the per-token
+// layers (QKV, out-projection, feed-forward: ~94% of the FLOPs) never touch padding; attention
+// runs per element on its own tokens, which equals the reference's key-padding-masked softmax.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <memory>
+#include <vector>
+
+#include "io/safetensors.h"
+#include "model/mdm_config.h"
+#include "sampler/denoiser.h"
+
+namespace stmc::model {
+
+// Intermediate activations in the reference's padded layout (golden `debug.*` tensors); values at
+// padded positions are zero here (they are meaningless in the reference).
+struct MdmActivations {
+  torch::Tensor time_emb;             // [B, D]
+  torch::Tensor tx_emb;               // [B, K, D]
+  torch::Tensor skel_emb;             // [B, L, D]
+  torch::Tensor xseq;                 // [B, N, D] after the PE
+  std::vector<torch::Tensor> layers;  // num_layers x [B, N, D]
+};
+
+// nn.MultiheadAttention's parameters: in_proj_weight [3D, D] = [Wq; Wk; Wv], in_proj_bias [3D],
+// out_proj (Linear D -> D). The computation lives in MdmDenoiserImpl (packed layout).
+struct SelfAttentionImpl : torch::nn::Module {
+  explicit SelfAttentionImpl(int d);
+  torch::Tensor in_proj_weight, in_proj_bias;
+  torch::nn::Linear out_proj{nullptr};
+};
+TORCH_MODULE(SelfAttention);
+
+// nn.TransformerEncoderLayer(norm_first=True) parameters.
+struct EncoderLayerImpl : torch::nn::Module {
+  EncoderLayerImpl(int d, int ff);
+  SelfAttention self_attn{nullptr};
+  torch::nn::Linear linear1{nullptr}, linear2{nullptr};
+  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr};
+};
+TORCH_MODULE(EncoderLayer);
+
+class MdmDenoiserImpl : public torch::nn::Module {
+ public:
+  explicit MdmDenoiserImpl(const MdmConfig& config);
+
+  // x [B, L, nfeats] f32 (normalized), mask [B, L] bool, t [B] int64 in [0, max_len),
+  // tx [B, K, tx_dim] f32 (normalized, K <= max tokens), tx_mask [B, K] bool.
+  // Returns the x0 prediction [B, L, nfeats]; padded frames are zero.
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& mask, const torch::Tensor& t,
+                        const torch::Tensor& tx, const torch::Tensor& tx_mask,
+                        MdmActivations* debug = nullptr);
+
+  const MdmConfig& config() const { return config_; }
+  // The float32 sinusoidal table [max_len, D] (not a parameter: the reference does not save it).
+  const torch::Tensor& pe() const { return pe_; }
+
+ private:
+  torch::Tensor encoder_layer(const EncoderLayer& layer, const torch::Tensor& h,
+                              const std::vector<int64_t>& lengths) const;
+
+  MdmConfig config_;
+  torch::Tensor registers_;  // [R, D]
+  torch::nn::Sequential tx_embedding_{nullptr};
+  torch::nn::Linear tx_lin0_{nullptr}, tx_lin2_{nullptr};
+  torch::nn::LayerNorm tx_norm3_{nullptr};
+  torch::nn::Linear skel_embedding_{nullptr};
+  torch::nn::Linear time_lin0_{nullptr}, time_lin2_{nullptr};
+  std::vector<EncoderLayer> layers_;
+  torch::nn::Linear to_skel_layer_{nullptr};
+  torch::Tensor pe_;
+};
+TORCH_MODULE(MdmDenoiser);
+
+// The sinusoidal positional-encoding table computed in float32 exactly like the reference
+// PositionalEncoding: div = exp(arange(0, D, 2)·(−ln 10000 / D)), arg = pos·div, sin/cos.
+torch::Tensor sinusoidal_table(int max_len, int d);  // [max_len, d] f32
+
+// The model as the sampler sees it, plus its normalizers (reference Normalizer, eps 1e-12).
+class MdmModel : public sampler::Denoiser {
+ public:
+  // Random weights (libtorch default init) from `seed`; normalizers mean 0, std 1.
+  static std::unique_ptr<MdmModel> random(const MdmConfig& config, uint64_t seed);
+  // Strict load of reference state-dict names (denoiser.*, *_normalizer.{mean,std}); any other
+  // tensor whose name starts with one of `ignored_prefixes` is skipped, all else is checked.
+  static std::unique_ptr<MdmModel> from_state_dict(const MdmConfig& config,
+                                                   const io::SafeTensors& tensors,
+                                                   const std::string& label,
+                                                   const std::vector<std::string>& ignored = {});
+
+  torch::Tensor forward(const sampler::DenoiserInput& in) override;
+  int n_features() const override { return module_->config().nfeats; }
+  // The forward pass that also records the intermediate activations.
+  torch::Tensor forward_debug(const sampler::DenoiserInput& in, MdmActivations* debug);
+
+  // (raw − mean) / (std + 1e-12), zeroed where mask is false. raw [B, K, tx_dim], mask [B, K].
+  torch::Tensor normalize_text(const torch::Tensor& raw, const torch::Tensor& mask) const;
+  torch::Tensor normalize_text(const torch::Tensor& raw) const;    // no padding
+  torch::Tensor normalize_motion(const torch::Tensor& x) const;    // [..., nfeats]
+  torch::Tensor unnormalize_motion(const torch::Tensor& x) const;  // x·(std + 1e-12) + mean
+
+  // All tensors under the reference names, in state_dict() order (float32).
+  io::SafeTensors state_dict() const;
+  const MdmConfig& config() const { return module_->config(); }
+  MdmDenoiser& module() { return module_; }
+  int64_t n_parameters() const;
+
+ private:
+  explicit MdmModel(const MdmConfig& config);
+  MdmDenoiser module_;
+  torch::Tensor motion_mean_, motion_std_, text_mean_, text_std_;
+};
+
+}  // namespace stmc::model
