@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <mutex>
 
 #include "stmc/error.h"
 
@@ -222,8 +224,20 @@ torch::Tensor MdmDenoiserImpl::forward(const torch::Tensor& x, const torch::Tens
 }
 
 TensorShapes mdm_state_dict_shapes(const MdmConfig& config) {
+  // Building the module (random init) costs ~1 s at full size: remember the recent answers.
+  static std::mutex mu;
+  static std::map<std::string, TensorShapes> cache;
+  const std::string key = config.to_json().dump();
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (auto it = cache.find(key); it != cache.end()) return it->second;
+  }
   MdmDenoiser m(config);
-  return shapes_of(*m);
+  TensorShapes shapes = shapes_of(*m);
+  std::lock_guard<std::mutex> lock(mu);
+  if (cache.size() > 16) cache.clear();
+  cache.emplace(key, shapes);
+  return shapes;
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -271,6 +285,20 @@ int64_t MdmModel::n_parameters() const {
   int64_t n = 0;
   for (const auto& p : module_->parameters()) n += p.numel();
   return n;
+}
+
+std::unique_ptr<MdmModel> MdmModel::from_model_file(const ModelFile& file,
+                                                    const std::string& label) {
+  return from_state_dict(file.architecture, file.tensors, label, {kTextTablePrefix});
+}
+
+ModelFile MdmModel::to_model_file() const {
+  ModelFile f;
+  f.architecture = config();
+  f.features.nfeats = config().nfeats;
+  f.text_encoder.dim = config().tx_dim;
+  f.tensors = state_dict();
+  return f;
 }
 
 torch::Tensor MdmModel::forward(const sampler::DenoiserInput& in) {

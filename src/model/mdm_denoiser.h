@@ -19,6 +19,7 @@
 
 #include "io/safetensors.h"
 #include "model/mdm_config.h"
+#include "model/model_file.h"
 #include "sampler/denoiser.h"
 
 namespace stmc::model {
@@ -98,6 +99,12 @@ class MdmModel : public sampler::Denoiser {
                                                    const io::SafeTensors& tensors,
                                                    const std::string& label,
                                                    const std::vector<std::string>& ignored = {});
+
+  // From a validated model file (text_table.* tensors are not the model's).
+  static std::unique_ptr<MdmModel> from_model_file(const ModelFile& file, const std::string& label);
+  // A model file with this model's architecture and weights and default metadata (features,
+  // diffusion, text encoder) for the caller to complete.
+  ModelFile to_model_file() const;
 
   torch::Tensor forward(const sampler::DenoiserInput& in) override;
   int n_features() const override { return module_->config().nfeats; }

@@ -1,0 +1,67 @@
+// Our model file (docs/model-format.md): one safetensors file. Tensors keep the reference's
+// state-dict names (`denoiser.*`, `motion_normalizer.{mean,std}`, `text_normalizer.{mean,std}`),
+// plus an optional embedded text-embedding table (`text_table.emb`, `text_table.length`).
+// `__metadata__` holds JSON documents: "architecture", "features", "diffusion",
+// "text_encoder", "text_table" (texts), and the strings "format", "format_version", "source".
+// Torch-free; the strict tensor check uses the module's own names (mdm_state_dict_shapes).
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "io/safetensors.h"
+#include "model/mdm_config.h"
+#include "model/text_table.h"
+
+namespace stmc::model {
+
+inline constexpr const char* kModelFormat = "stmc-model";
+inline constexpr int kModelFormatVersion = 1;
+inline constexpr const char* kTextTablePrefix = "text_table.";
+
+// The motion representation the model was trained on (spec §6).
+struct FeatureInfo {
+  std::string layout = "smplrifke";
+  int nfeats = 205;
+  double fps = 20.0;
+};
+
+// The diffusion process (spec §4).
+struct DiffusionInfo {
+  int timesteps = 100;
+  std::string schedule = "cosine";
+  double cosine_s = 0.008;
+  std::string prediction = "x";  // the network predicts x0
+};
+
+// Which text embeddings the model expects (spec §7).
+struct TextEncoderInfo {
+  // "table": precomputed embeddings looked up by text (embedded in the file or given apart).
+  std::string kind = "table";
+  // What produced the embeddings; a table given apart must have been made the same way.
+  std::string embedding = "clip-vit-b32";  // OpenAI CLIP ViT-B/32 encode_text, not L2-normalized
+  int dim = 512;
+  int n_tokens = 1;
+};
+
+struct ModelFile {
+  MdmConfig architecture;
+  FeatureInfo features;
+  DiffusionInfo diffusion;
+  TextEncoderInfo text_encoder;
+  std::string source;       // provenance (free text)
+  io::SafeTensors tensors;  // reference state-dict names (+ text_table.*)
+  std::optional<TextTable> text_table;
+
+  // Reads and validates everything: metadata fields, consistency between sections, and the
+  // tensors against the architecture (missing/unexpected/mis-shaped ones named).
+  static ModelFile load(const std::string& path);
+  static ModelFile parse(const io::SafeTensors& st, const std::string& label);
+  // Validates, then writes atomically.
+  void save(const std::string& path) const;
+  io::SafeTensors to_safetensors() const;
+  void validate(const std::string& label) const;
+};
+
+}  // namespace stmc::model
