@@ -3,10 +3,10 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "core/file_util.h"
-#include "stmc/error.h"
 #include <algorithm>
 #include <cmath>
+#include "core/file_util.h"
+#include "stmc/error.h"
 
 namespace stmc::io {
 
@@ -16,11 +16,11 @@ struct DTypeInfo {
   const char* name;
   size_t size;
 };
-constexpr DTypeInfo kDTypes[] = {
-    {DType::kF64, "F64", 8}, {DType::kF32, "F32", 4}, {DType::kF16, "F16", 2},
-    {DType::kBF16, "BF16", 2}, {DType::kI64, "I64", 8}, {DType::kI32, "I32", 4},
-    {DType::kI16, "I16", 2}, {DType::kI8, "I8", 1},   {DType::kU8, "U8", 1},
-    {DType::kBool, "BOOL", 1}};
+constexpr DTypeInfo kDTypes[] = {{DType::kF64, "F64", 8}, {DType::kF32, "F32", 4},
+                                 {DType::kF16, "F16", 2}, {DType::kBF16, "BF16", 2},
+                                 {DType::kI64, "I64", 8}, {DType::kI32, "I32", 4},
+                                 {DType::kI16, "I16", 2}, {DType::kI8, "I8", 1},
+                                 {DType::kU8, "U8", 1},   {DType::kBool, "BOOL", 1}};
 
 float half_to_float(uint16_t h) {
   const uint32_t sign = (h >> 15) & 1, exp = (h >> 10) & 0x1f, mant = h & 0x3ff;
@@ -50,9 +50,15 @@ std::vector<Out> convert(const TensorData& t) {
   for (int64_t i = 0; i < n; ++i) {
     double v = 0;
     switch (t.dtype) {
-      case DType::kF64: v = load_le<double>(p + 8 * i); break;
-      case DType::kF32: v = load_le<float>(p + 4 * i); break;
-      case DType::kF16: v = half_to_float(load_le<uint16_t>(p + 2 * i)); break;
+      case DType::kF64:
+        v = load_le<double>(p + 8 * i);
+        break;
+      case DType::kF32:
+        v = load_le<float>(p + 4 * i);
+        break;
+      case DType::kF16:
+        v = half_to_float(load_le<uint16_t>(p + 2 * i));
+        break;
       case DType::kBF16: {
         const uint32_t bits = static_cast<uint32_t>(load_le<uint16_t>(p + 2 * i)) << 16;
         float f;
@@ -68,11 +74,19 @@ std::vector<Out> convert(const TensorData& t) {
         v = static_cast<double>(load_le<int64_t>(p + 8 * i));
         break;
       }
-      case DType::kI32: v = load_le<int32_t>(p + 4 * i); break;
-      case DType::kI16: v = load_le<int16_t>(p + 2 * i); break;
-      case DType::kI8: v = load_le<int8_t>(p + i); break;
+      case DType::kI32:
+        v = load_le<int32_t>(p + 4 * i);
+        break;
+      case DType::kI16:
+        v = load_le<int16_t>(p + 2 * i);
+        break;
+      case DType::kI8:
+        v = load_le<int8_t>(p + i);
+        break;
       case DType::kU8:
-      case DType::kBool: v = static_cast<uint8_t>(p[i]); break;
+      case DType::kBool:
+        v = static_cast<uint8_t>(p[i]);
+        break;
     }
     out[i] = static_cast<Out>(v);
   }
@@ -112,9 +126,15 @@ int64_t TensorData::numel() const {
   for (auto s : shape) n *= s;
   return n;
 }
-std::vector<double> TensorData::to_f64() const { return convert<double>(*this); }
-std::vector<float> TensorData::to_f32() const { return convert<float>(*this); }
-std::vector<int64_t> TensorData::to_i64() const { return convert<int64_t>(*this); }
+std::vector<double> TensorData::to_f64() const {
+  return convert<double>(*this);
+}
+std::vector<float> TensorData::to_f32() const {
+  return convert<float>(*this);
+}
+std::vector<int64_t> TensorData::to_i64() const {
+  return convert<int64_t>(*this);
+}
 TensorData TensorData::from_f64(std::vector<int64_t> s, const std::vector<double>& v) {
   return make(DType::kF64, std::move(s), v);
 }
@@ -173,11 +193,13 @@ SafeTensors SafeTensors::parse(const std::string& bytes, const std::string& labe
       t.shape.push_back(s.get<int64_t>());
     }
     const auto& off = e["data_offsets"];
-    if (!off.is_array() || off.size() != 2) throw_format(where + ": data_offsets must be [begin, end]");
+    if (!off.is_array() || off.size() != 2)
+      throw_format(where + ": data_offsets must be [begin, end]");
     const uint64_t b = off[0].get<uint64_t>(), en = off[1].get<uint64_t>();
     if (b > en || en > data_size) throw_format(where + ": data_offsets out of the file's data");
     if (en - b != static_cast<uint64_t>(t.numel()) * dtype_size(t.dtype))
-      throw_format(where + ": data size " + std::to_string(en - b) + " does not match shape and dtype");
+      throw_format(where + ": data size " + std::to_string(en - b) +
+                   " does not match shape and dtype");
     t.bytes.assign(bytes.data() + data_start + b, en - b);
     by_offset.emplace_back(b, name);
     st.tensors_.emplace(name, std::move(t));
