@@ -18,8 +18,8 @@ TEST(Kinematics, MatchesGoldenFk) {
   for (const auto& c : index["cases"]) {
     const auto st = io::SafeTensors::load(test::golden_path(c["file"].get<std::string>()));
     const int t = static_cast<int>(st.get("poses").shape[0]);
-    const auto joints = motion::forward_kinematics(st.get("poses").to_f64(), st.get("trans").to_f64(),
-                                                   st.get("rest_joints").to_f64(), t);
+    const auto joints = motion::forward_kinematics(
+        st.get("poses").to_f64(), st.get("trans").to_f64(), st.get("rest_joints").to_f64(), t);
     const auto gold = st.get("joints").to_f64();
     ASSERT_EQ(joints.size(), gold.size());
     double err = 0;

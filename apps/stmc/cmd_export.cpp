@@ -36,6 +36,9 @@ Motion read_input(const ExportOptions& o) {
     return motion::make_synthetic_motion(o.demo, o.demo_frames);
   }
   if (o.input.empty()) throw_invalid("no input: give a motion file (.json or .npz) or --demo NAME");
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(o.input, ec))
+    throw_invalid(o.input + ": no such file (the input must be a motion .json or .npz)");
   const std::string ext = core::file_extension(o.input);
   if (ext == "json") return io::load_motion_json(o.input);
   if (ext == "npz") return io::load_amass_npz(o.input);
@@ -66,6 +69,10 @@ int run_export(const ExportOptions& o) {
     if (ext != "bvh" && ext != "npz" && ext != "json")
       throw_invalid(o.outputs[i] + ": unknown output format '." + ext +
                     "' (expected .bvh, .npz or .json)");
+    const auto parent = std::filesystem::path(o.outputs[i]).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec))
+      throw_invalid(o.outputs[i] + ": the folder " + parent.string() + " does not exist");
     for (size_t k = 0; k < i; ++k)
       if (std::filesystem::weakly_canonical(o.outputs[k]) ==
           std::filesystem::weakly_canonical(o.outputs[i]))
