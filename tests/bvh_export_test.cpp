@@ -53,8 +53,9 @@ double max_joint_error(const std::vector<double>& a, const std::vector<double>& 
   return err;
 }
 
-// Writes, re-reads and checks the round trip; returns the max joint error (m).
-double bvh_round_trip_error(const Motion& m) {
+// Writes, re-reads and checks the round trip; returns the max joint error (m). `smooth`: the
+// motion turns every joint by well under 90 degrees per frame, so its Euler angles must too.
+double bvh_round_trip_error(const Motion& m, bool smooth = true) {
   io::BvhWriteReport report;
   const std::string text = io::write_bvh(m, &report);
   const io::Bvh bvh = io::parse_bvh(text);
@@ -62,6 +63,13 @@ double bvh_round_trip_error(const Motion& m) {
   EXPECT_NEAR(bvh.frame_time, 1.0 / m.fps, 1e-9);
   EXPECT_EQ(bvh.n_channels, 6 + 21 * 3);
   EXPECT_EQ(bvh.nodes.size(), 22u + 5u);  // 22 joints + End Sites: 2 hands, 2 toes, head top
+  double jump = 0;
+  for (int t = 1; t < bvh.n_frames; ++t)
+    for (int c = 3; c < bvh.n_channels; ++c)
+      jump = std::max(jump, std::abs(bvh.value(t, c) - bvh.value(t - 1, c)));
+  if (smooth) {
+    EXPECT_LT(jump, 90.0);
+  }
   const double err = max_joint_error(bvh_joints_zup(bvh), m.joints);
   // The writer's own estimate agrees with an independent read (up to the printed digits).
   EXPECT_NEAR(report.max_joint_error_m, err, 1e-5);
@@ -115,7 +123,7 @@ TEST(BvhExport, FitBeatsDecodedRotationsOnInconsistentMotions) {
   for (const auto& c : index["cases"]) {
     const auto st = io::SafeTensors::load(test::golden_path(c["file"].get<std::string>()));
     const Motion m = golden_motion(st, "decp_pi.");
-    const double fitted = bvh_round_trip_error(m);
+    const double fitted = bvh_round_trip_error(m, /*smooth=*/false);  // noisy rotations
     const auto offsets = motion::rest_offsets(motion::median_bone_lengths(m.joints, m.n_frames));
     std::vector<motion::FrameRotations> decoded(static_cast<size_t>(m.n_frames));
     for (int t = 0; t < m.n_frames; ++t) {
@@ -163,7 +171,7 @@ TEST(BvhExport, AxesAreAProperRotationToYUpCentimetres) {
 
 TEST(BvhExport, RestTableMatchesTheGoldenSmplRestPose) {
   // Our hand-written T-pose directions agree with the SMPL rest joints of the golden files
-  // within 15 degrees per bone (they are rounded and made symmetric).
+  // within 6 degrees per bone (they are rounded and made symmetric; measured: 3.9 at most).
   const auto index = nlohmann::json::parse(core::read_file(test::golden_path("repr_cases.json")));
   const auto st =
       io::SafeTensors::load(test::golden_path(index["cases"][0]["file"].get<std::string>()));
@@ -175,6 +183,18 @@ TEST(BvhExport, RestTableMatchesTheGoldenSmplRestPose) {
                  rest[3 * j + 2] - rest[3 * p + 2]};
     const double angle =
         std::acos(std::clamp(motion::dot(d, dirs[j]) / motion::norm(d), -1.0, 1.0));
-    EXPECT_LT(angle, 15 * M_PI / 180) << motion::kSmplJointNames[j];
+    EXPECT_LT(angle, 6 * M_PI / 180) << motion::kSmplJointNames[j];
+  }
+}
+
+// The writer keeps Euler angles continuous by switching to the equivalent solution
+// (a + pi, pi - b, c + pi) when it is nearer the previous frame: that identity must hold for the
+// order it writes (and does for every Tait-Bryan order).
+TEST(BvhExport, EquivalentEulerSolutionIsTheSameRotation) {
+  for (const char* order : {"ZXY", "XYZ", "XZY", "YXZ", "YZX", "ZYX"}) {
+    const Vec3 e{0.4, -1.1, 2.5};
+    const auto a = motion::euler_to_matrix(order, e);
+    const auto b = motion::euler_to_matrix(order, {e[0] + M_PI, M_PI - e[1], e[2] + M_PI});
+    for (int i = 0; i < 9; ++i) EXPECT_NEAR(a.m[i], b.m[i], 1e-12) << order;
   }
 }

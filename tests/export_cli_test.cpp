@@ -1,15 +1,19 @@
-// `stmc export`: formats by extension, exit 2 on bad input, and no partial output.
+// Motion files by extension (io/motion_files.h) and `stmc export`: formats, bad input rejected
+// before anything is written, no partial output. The library is tested in-process; a few runs
+// of the binary check the exit statuses (each start loads the whole program).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 
 #include "core/file_util.h"
 #include "io/amass_npz.h"
 #include "io/bvh_reader.h"
+#include "io/motion_files.h"
 #include "io/motion_json.h"
+#include "motion/synthetic_motion.h"
+#include "stmc/error.h"
 #include "test_support.h"
 
 using namespace stmc;
@@ -25,58 +29,87 @@ int run(const std::string& args) {
 
 int count_files(const std::string& dir) {
   int n = 0;
-  for (const auto& e : fs::directory_iterator(dir)) n += e.is_regular_file();
+  for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.is_regular_file();
   return n;
+}
+
+ErrorCode error_code_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.code();
+  }
+  ADD_FAILURE() << "no error";
+  return ErrorCode::kInternal;
 }
 
 }  // namespace
 
-TEST(ExportCli, DemoToEveryFormatAndBack) {
-  const std::string d = test::temp_dir("export_ok");
-  ASSERT_EQ(run("export --demo walk --frames 40 -o " + d + "/w.bvh -o " + d + "/w.npz -o " + d +
-                "/w.json"),
-            0);
-  const auto bvh = io::load_bvh(d + "/w.bvh");
-  EXPECT_EQ(bvh.n_frames, 40);
-  EXPECT_EQ(bvh.find("left_wrist") >= 0, true);
-  const Motion from_npz = io::load_amass_npz(d + "/w.npz");
-  const Motion from_json = io::load_motion_json(d + "/w.json");
-  EXPECT_EQ(from_npz.n_frames, 40);
-  EXPECT_EQ(from_json.n_frames, 40);
-  for (size_t i = 0; i < from_npz.joints.size(); ++i)
-    EXPECT_NEAR(from_json.joints[i], from_npz.joints[i], 1e-6);
-  // Converting the JSON back to npz keeps the motion.
-  ASSERT_EQ(run("export -q " + d + "/w.json -o " + d + "/w2.npz"), 0);
-  const Motion again = io::load_amass_npz(d + "/w2.npz");
-  EXPECT_EQ(again.joints, from_json.joints);
-  ASSERT_EQ(run("export -q " + d + "/w.npz -o " + d + "/w3.BVH"), 0);
-  EXPECT_EQ(io::load_bvh(d + "/w3.BVH").n_frames, 40);
+TEST(MotionFiles, EveryFormatAndBack) {
+  const std::string d = test::temp_dir("motion_files_ok");
+  const Motion m = motion::make_synthetic_motion("walk", 40);
+  const auto result = io::save_motion_files(m, {d + "/w.bvh", d + "/w.npz", d + "/w.JSON"});
+  EXPECT_TRUE(result.warnings.empty());
+  EXPECT_EQ(io::load_bvh(d + "/w.bvh").n_frames, 40);
+  const Motion from_npz = io::load_motion_file(d + "/w.npz");
+  const Motion from_json = io::load_motion_file(d + "/w.JSON");
+  EXPECT_EQ(from_npz.joints, m.joints);
+  ASSERT_EQ(from_json.joints.size(), m.joints.size());
+  for (size_t i = 0; i < m.joints.size(); ++i) EXPECT_NEAR(from_json.joints[i], m.joints[i], 1e-6);
+  EXPECT_EQ(count_files(d), 3);
 }
 
-TEST(ExportCli, BadInputExits2AndWritesNothing) {
-  const std::string d = test::temp_dir("export_bad");
+TEST(MotionFiles, BadInputIsRejectedBeforeWriting) {
+  const std::string d = test::temp_dir("motion_files_bad");
   core::write_file_atomic(d + "/broken.json", std::string("{\"format\": \"stmc-motion\""));
   core::write_file_atomic(d + "/empty.npz", std::string("PK\x05\x06", 4));
   core::write_file_atomic(d + "/motion.txt", std::string("hello"));
   const int before = count_files(d);
-  const std::string outs = " -o " + d + "/a.bvh -o " + d + "/a.npz -o " + d + "/a.json";
-  EXPECT_EQ(run("export " + d + "/broken.json" + outs), 2);
-  EXPECT_EQ(run("export " + d + "/empty.npz" + outs), 2);
-  EXPECT_EQ(run("export " + d + "/motion.txt" + outs), 2);
-  EXPECT_EQ(run("export " + d + "/missing.json" + outs), 2);
-  EXPECT_EQ(run("export --demo dance" + outs), 2);
-  EXPECT_EQ(run("export --demo walk -o " + d + "/a.bvh -o " + d + "/a.fbx"), 2);
-  EXPECT_EQ(run("export --demo walk -o " + d + "/a.bvh -o " + d + "/no/such/dir/a.npz"), 2);
-  EXPECT_EQ(run("export --demo walk -o " + d + "/a.bvh -o " + d + "/a.bvh"), 2);
-  EXPECT_EQ(run("export --demo walk"), 2);
-  EXPECT_EQ(run("export"), 2);
+  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/broken.json"); }), ErrorCode::kFormat);
+  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/empty.npz"); }), ErrorCode::kFormat);
+  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/motion.txt"); }),
+            ErrorCode::kInvalidInput);
+  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/missing.json"); }),
+            ErrorCode::kInvalidInput);
+  const Motion m = motion::make_synthetic_motion("wave", 5);
+  for (const std::vector<std::string>& outs : std::vector<std::vector<std::string>>{
+           {},
+           {d + "/a.bvh", d + "/a.fbx"},
+           {d + "/a.bvh", d + "/no/such/dir/a.npz"},
+           {d + "/a.bvh", d + "/./a.bvh"},
+       })
+    EXPECT_EQ(error_code_of([&] { io::save_motion_files(m, outs); }), ErrorCode::kInvalidInput);
+  Motion bad = m;
+  bad.joints.pop_back();
+  EXPECT_EQ(error_code_of([&] { io::save_motion_files(bad, {d + "/a.bvh"}); }),
+            ErrorCode::kInvalidInput);
   EXPECT_EQ(count_files(d), before);  // no output, no temporary file left
 }
 
-TEST(ExportCli, AFailedWriteRemovesTheOtherOutputs) {
-  const std::string d = test::temp_dir("export_partial");
+TEST(MotionFiles, AFailedWriteRemovesTheOtherOutputs) {
+  const std::string d = test::temp_dir("motion_files_partial");
   fs::create_directories(d + "/taken.json");  // a folder where the second output should go
-  EXPECT_EQ(run("export --demo wave -o " + d + "/first.bvh -o " + d + "/taken.json"), 1);
+  const Motion m = motion::make_synthetic_motion("wave", 5);
+  EXPECT_EQ(error_code_of([&] {
+              io::save_motion_files(m, {d + "/first.bvh", d + "/taken.json"});
+            }),
+            ErrorCode::kIo);
   EXPECT_FALSE(fs::exists(d + "/first.bvh"));
   EXPECT_EQ(count_files(d), 0);
+}
+
+TEST(ExportCli, ExitStatuses) {
+  const std::string d = test::temp_dir("export_cli");
+  ASSERT_EQ(run("export --demo walk --frames 30 -o " + d + "/w.bvh -o " + d + "/w.json"), 0);
+  ASSERT_EQ(run("export -q " + d + "/w.json -o " + d + "/w.npz"), 0);
+  EXPECT_EQ(io::load_amass_npz(d + "/w.npz").n_frames, 30);
+  const int before = count_files(d);
+  core::write_file_atomic(d + "/broken.json", std::string("[1, 2"));
+  EXPECT_EQ(run("export " + d + "/broken.json -o " + d + "/a.bvh -o " + d + "/a.npz"), 2);
+  EXPECT_EQ(run("export --demo dance -o " + d + "/a.bvh"), 2);
+  EXPECT_EQ(run("export --demo walk"), 2);  // no output
+  EXPECT_EQ(count_files(d), before + 1);    // only broken.json was added
+  fs::create_directories(d + "/taken.json");
+  EXPECT_EQ(run("export --demo walk -o " + d + "/first.bvh -o " + d + "/taken.json"), 1);
+  EXPECT_FALSE(fs::exists(d + "/first.bvh"));
 }

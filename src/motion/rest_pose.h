@@ -3,7 +3,7 @@
 //
 // The table below is ours: unit bone directions of the SMPL body in its rest pose, rounded and
 // made left/right symmetric (mirror x), checked against the SMPL rest joints of the golden repr
-// files (angles within a few degrees). Lengths are not fixed: exporters take each bone's median
+// files (angles within 4 degrees). Lengths are not fixed: exporters take each bone's median
 // length from the motion being exported (median_bone_lengths), so the rest skeleton fits that
 // motion; kDefaultBoneLengths (a ~1.75 m adult) is used for synthetic motions.
 #pragma once

@@ -1,0 +1,88 @@
+#include "io/motion_files.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "core/file_util.h"
+#include "io/amass_npz.h"
+#include "io/bvh_writer.h"
+#include "io/motion_json.h"
+#include "stmc/error.h"
+
+namespace stmc::io {
+
+namespace {
+
+constexpr double kBvhWarnErrorM = 0.02;
+
+std::string serialize(const Motion& m, const std::string& path, MotionWriteResult& result) {
+  const std::string ext = core::file_extension(path);
+  if (ext == "bvh") {
+    BvhWriteReport report;
+    std::string text = write_bvh(m, &report);
+    if (report.max_joint_error_m > kBvhWarnErrorM) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "%s: BVH joints differ from the motion's by up to %.1f cm (its bone lengths "
+                    "vary over time; the BVH skeleton has fixed bones)",
+                    path.c_str(), 100 * report.max_joint_error_m);
+      result.warnings.emplace_back(buf);
+    }
+    return text;
+  }
+  if (ext == "npz") return motion_to_amass_npz(m).serialize(true);
+  if (ext == "json") return write_motion_json(m);
+  throw_internal("save_motion_files: unchecked extension '" + ext + "'");
+}
+
+}  // namespace
+
+Motion load_motion_file(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw_invalid(path + ": no such file (the input must be a motion .json or .npz)");
+  const std::string ext = core::file_extension(path);
+  if (ext == "json") return load_motion_json(path);
+  if (ext == "npz") return load_amass_npz(path);
+  throw_invalid(path + ": unknown input format '." + ext +
+                "' (expected a motion .json or an AMASS-style .npz)");
+}
+
+void check_output_paths(const std::vector<std::string>& paths) {
+  if (paths.empty()) throw_invalid("no output: give at least one file (.bvh, .npz or .json)");
+  namespace fs = std::filesystem;
+  for (size_t i = 0; i < paths.size(); ++i) {
+    const std::string ext = core::file_extension(paths[i]);
+    if (ext != "bvh" && ext != "npz" && ext != "json")
+      throw_invalid(paths[i] + ": unknown output format '." + ext +
+                    "' (expected .bvh, .npz or .json)");
+    const auto parent = fs::path(paths[i]).parent_path();
+    std::error_code ec;
+    if (!parent.empty() && !fs::is_directory(parent, ec))
+      throw_invalid(paths[i] + ": the folder " + parent.string() + " does not exist");
+    for (size_t k = 0; k < i; ++k)
+      if (fs::weakly_canonical(paths[k], ec) == fs::weakly_canonical(paths[i], ec))
+        throw_invalid(paths[i] + ": given twice as an output");
+  }
+}
+
+MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths) {
+  check_output_paths(paths);
+  MotionWriteResult result;
+  std::vector<std::string> data;
+  for (const auto& p : paths) data.push_back(serialize(motion, p, result));
+  std::vector<std::string> written;
+  try {
+    for (size_t i = 0; i < paths.size(); ++i) {
+      core::write_file_atomic(paths[i], data[i]);
+      written.push_back(paths[i]);
+    }
+  } catch (...) {
+    std::error_code ec;
+    for (const auto& w : written) std::filesystem::remove(w, ec);
+    throw;
+  }
+  return result;
+}
+
+}  // namespace stmc::io

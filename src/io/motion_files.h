@@ -1,0 +1,32 @@
+// Motion files by extension: what `stmc export` (and later the server) use to read a motion
+// and write it in several formats at once, all or nothing (docs/formats.md).
+//   read:  .json (motion JSON), .npz (AMASS-style with joints)
+//   write: .bvh, .npz, .json
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "stmc/motion.h"
+
+namespace stmc::io {
+
+// Error(kInvalidInput) for a missing file or an unknown extension; Error(kFormat) for a broken
+// file (naming the file and field).
+Motion load_motion_file(const std::string& path);
+
+// Checks each output path before any work: a known extension, an existing folder, no path
+// twice. Error(kInvalidInput) naming the path.
+void check_output_paths(const std::vector<std::string>& paths);
+
+struct MotionWriteResult {
+  std::vector<std::string> warnings;  // e.g. a BVH whose fixed bones miss the joints by > 2 cm
+};
+
+// Serialises the motion for every path in memory first, then writes each file atomically; if
+// one write fails, the files already written by this call are removed and the error re-thrown
+// (a failed call leaves no output; an output that existed before and was already replaced is
+// removed too).
+MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths);
+
+}  // namespace stmc::io
