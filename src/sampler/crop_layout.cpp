@@ -162,12 +162,27 @@ torch::Tensor CropLayout::crop(const torch::Tensor& x) const {
 
 torch::Tensor CropLayout::combine(const torch::Tensor& crops) const {
   const int64_t f = n_features_;
-  torch::Tensor rows = crops.reshape({static_cast<int64_t>(n_crops()) * max_len_, f})
-                           .index_select(0, comb_src_);  // [R, F]
-  torch::Tensor out = torch::zeros({static_cast<int64_t>(n_seq_) * n_frames_, f},
-                                   crops.options());  // [S*T, F]
-  out.index_add_(0, comb_dst_, rows * comb_w_);
-  return out.view({n_seq_, n_frames_, f});  // [S, T, F]
+  if (crops.dim() != 3 || crops.size(0) != n_crops() || crops.size(1) != max_len_ ||
+      crops.size(2) != f) {
+    throw_internal("CropLayout::combine: unexpected crop batch shape");
+  }
+  // A plain loop: index_add_ over rows is a slow per-row path on CPU in libtorch 1.13, and this
+  // is R x F multiply-adds (R ~ a thousand rows).
+  const torch::Tensor src = crops.to(torch::kFloat32).contiguous();           // [N, Lmax, F]
+  torch::Tensor out = torch::zeros({n_seq_, n_frames_, f}, torch::kFloat32);  // [S, T, F]
+  const float* in = src.data_ptr<float>();
+  float* dst = out.data_ptr<float>();
+  const float* w = comb_w_.data_ptr<float>();
+  const int64_t* rs = comb_src_.data_ptr<int64_t>();
+  const int64_t* rd = comb_dst_.data_ptr<int64_t>();
+  const int64_t n_rows = comb_src_.numel();
+  for (int64_t r = 0; r < n_rows; ++r) {
+    const float* a = in + rs[r] * f;
+    const float* wr = w + r * f;
+    float* o = dst + rd[r] * f;
+    for (int64_t k = 0; k < f; ++k) o[k] += wr[k] * a[k];
+  }
+  return out;
 }
 
 torch::Tensor CropLayout::lerp_transitions(const torch::Tensor& x) const {

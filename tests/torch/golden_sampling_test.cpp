@@ -8,12 +8,17 @@
 #include <memory>
 
 #include "core/file_util.h"
+#include "engine/malloc_tuning.h"
 #include "io/safetensors.h"
 #include "motion/feature_normalizer.h"
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "test_support.h"
 
+#if __has_include("model/mdm_denoiser.h")
+#include "model/mdm_denoiser.h"
+#define STMC_TEST_HAVE_MDM 1
+#endif
 #if __has_include("timeline/plan_json.h")
 #include "timeline/plan_json.h"
 #define STMC_TEST_HAVE_PLAN_JSON 1
@@ -24,9 +29,31 @@ using namespace stmc::sampler;
 
 namespace {
 
-// Wiring point: the MDM-SMPL denoiser of the model module, loaded from a golden
-// denoiser_X.safetensors. Returns nullptr until the model branch is merged (the test then skips).
-[[maybe_unused]] std::unique_ptr<Denoiser> load_golden_denoiser(const std::string& /*path*/) {
+// The MDM-SMPL denoiser of the model module, loaded from the golden denoiser_X.safetensors with
+// its architecture from denoiser_cases.json. nullptr without the model module (the test skips).
+[[maybe_unused]] std::unique_ptr<Denoiser> load_golden_denoiser(const std::string& name) {
+#ifdef STMC_TEST_HAVE_MDM
+  const auto cases =
+      nlohmann::json::parse(core::read_file(test::golden_path("denoiser_cases.json")));
+  for (const auto& c : cases.at("configs")) {
+    if ("denoiser_" + c.at("name").get<std::string>() != name) continue;
+    model::MdmConfig m;
+    m.nfeats = c.at("nfeats");
+    m.tx_dim = c.at("tx_dim");
+    m.latent_dim = c.at("latent_dim");
+    m.num_layers = c.at("num_layers");
+    m.num_heads = c.at("num_heads");
+    m.ff_size = c.at("ff_size");
+    m.nb_registers = c.at("nb_registers");
+    m.n_text_tokens = c.at("n_text_tokens");
+    m.activation = c.at("activation");
+    return model::MdmModel::from_state_dict(
+        m, io::SafeTensors::load(test::golden_path(name + ".safetensors")), name);
+  }
+  ADD_FAILURE() << "denoiser_cases.json has no config for " << name;
+#else
+  (void)name;
+#endif
   return nullptr;
 }
 
@@ -101,19 +128,22 @@ TEST(GoldenSampling, SincLerpOfGoldenSincResult) {
 #endif
 }
 
-TEST(GoldenSampling, EveryCaseWithDenoiserA) {
+namespace {
+
+// One golden case, end to end (registered per case below so ctest runs them in parallel).
+void run_golden_case(const nlohmann::json& c) {
+  engine::tune_malloc_for_inference();
 #ifndef STMC_TEST_HAVE_PLAN_JSON
+  (void)c;
   GTEST_SKIP() << "needs timeline::plan_from_json (branch timeline) to read the case plans";
 #else
-  const auto index = sampling_index();
-  int n_cases = 0;
-  for (const auto& c : index.at("cases")) {
+  {
     const std::string name = c.at("name");
     const std::string den_file = c.at("denoiser").get<std::string>() + ".safetensors";
-    std::unique_ptr<Denoiser> den = load_golden_denoiser(test::golden_path(den_file));
+    std::unique_ptr<Denoiser> den = load_golden_denoiser(c.at("denoiser"));
     if (!den) {
-      GTEST_SKIP() << "needs the MDM-SMPL denoiser of the model module (branch model): wire "
-                      "load_golden_denoiser() in this file";
+      GTEST_SKIP() << "needs the MDM-SMPL denoiser of the model module (branch model, "
+                      "model/mdm_denoiser.h)";
     }
     const auto weights = io::SafeTensors::load(test::golden_path(den_file));
     const auto text_norm = normalizer(weights, "text_normalizer");
@@ -184,9 +214,43 @@ TEST(GoldenSampling, EveryCaseWithDenoiserA) {
     EXPECT_LE(x0_err.value, 1e-3) << name;
     EXPECT_LE(unnorm_err.value, 1e-3) << name;
     EXPECT_LE(joints_err.value, 2e-3) << name;
-    ++n_cases;
   }
-  EXPECT_GT(n_cases, 0);
-  std::printf("[ golden  ] %d sampling cases checked\n", n_cases);
 #endif
+}
+
+class GoldenSamplingCase : public testing::Test {
+ public:
+  explicit GoldenSamplingCase(nlohmann::json c) : case_(std::move(c)) {}
+  void TestBody() override { run_golden_case(case_); }
+
+ private:
+  nlohmann::json case_;
+};
+
+// Cases are discovered from sampling_cases.json when the binary starts: one test per case,
+// GoldenSampling/Case.<name>. The count test fails if the index cannot be read or is empty.
+const int kRegisteredCases = [] {
+  int n = 0;
+  try {
+    const nlohmann::json index = sampling_index();
+    for (const auto& c : index.at("cases")) {
+      const std::string name = "Case." + c.at("name").get<std::string>();
+      testing::RegisterTest("GoldenSampling", name.c_str(), nullptr, nullptr, __FILE__, __LINE__,
+                            [c]() -> testing::Test* { return new GoldenSamplingCase(c); });
+      ++n;
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "golden sampling cases: %s\n", e.what());
+    return -1;
+  }
+  return n;
+}();
+
+}  // namespace
+
+TEST(GoldenSampling, CasesDiscovered) {
+  ASSERT_GT(kRegisteredCases, 0) << "could not read " << test::golden_path("sampling_cases.json");
+  EXPECT_EQ(kRegisteredCases, static_cast<int>(sampling_index().at("cases").size()));
+  std::printf("[ golden  ] %d sampling cases registered (GoldenSampling.Case.*)\n",
+              kRegisteredCases);
 }
