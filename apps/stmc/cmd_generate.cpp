@@ -1,0 +1,122 @@
+// `stmc generate TIMELINE -o OUT [-o OUT2 ...]`: a motion from a timeline file with a model
+// (include/stmc/engine.h). Output formats from the extensions (.bvh .npz .json). Everything is
+// checked before the first denoising step (exit 2, nothing written); outputs are written all
+// or nothing once sampling is done. Progress on stderr, a one-line summary on stdout.
+#ifdef STMC_WITH_TORCH
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "io/motion_files.h"
+#include "stmc/engine.h"
+#include "stmc/error.h"
+#include "stmc/timeline.h"
+
+namespace {
+
+using namespace stmc;
+
+struct GenerateCliOptions {
+  std::string timeline;
+  std::vector<std::string> outputs;
+  std::string model;
+  std::string text_table;
+  std::string mode = "stmc";
+  double overlap = -1;  // < 0: the timeline's own, else 0.5 s
+  double guidance = 2.5;
+  int steps = 0;
+  std::string sampler = "ddpm";
+  uint64_t seed = 0;
+  int threads = 1;
+  int index = -1;
+  bool quiet = false;
+};
+
+// "step 37/100 [=========>      ] 12.3 it/s ETA 5.1 s", redrawn in place.
+class ProgressBar {
+ public:
+  void update(int step, int total) {
+    const double el = std::chrono::duration<double>(Clock::now() - start_).count();
+    const double rate = el > 0 ? step / el : 0;
+    const double eta = rate > 0 ? (total - step) / rate : 0;
+    const int width = 30, fill = total > 0 ? width * step / total : width;
+    std::string bar(static_cast<size_t>(fill), '=');
+    bar.resize(width, ' ');
+    std::fprintf(stderr, "\rstep %d/%d [%s] %.1f it/s ETA %.1f s ", step, total, bar.c_str(), rate,
+                 eta);
+    if (step == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point start_ = Clock::now();
+};
+
+int run_generate(const GenerateCliOptions& o) {
+  io::check_output_paths(o.outputs);
+  if (o.model.empty()) throw_invalid("no model: give one with --model FILE (see stmc convert)");
+  GenerateOptions g;
+  g.mode = parse_generation_mode(o.mode);
+  g.sampler = parse_sampler_kind(o.sampler);
+  if (o.overlap >= 0) g.overlap_s = o.overlap;
+  g.guidance = o.guidance;
+  g.steps = o.steps;
+  g.seed = o.seed;
+  g.threads = o.threads;
+  std::vector<Timeline> timelines = read_timelines_file(o.timeline);
+  if (timelines.empty()) throw_invalid(o.timeline + ": the file has no timeline");
+  if (o.index >= static_cast<int>(timelines.size())) {
+    throw_invalid(o.timeline + ": --index " + std::to_string(o.index) + " but the file has " +
+                  std::to_string(timelines.size()) + " timeline(s)");
+  }
+  if (o.index < 0 && timelines.size() > 1) {
+    throw_invalid(o.timeline + " has " + std::to_string(timelines.size()) +
+                  " timelines; choose one with --index N (0-based)");
+  }
+  const Timeline& tl = timelines[static_cast<size_t>(std::max(o.index, 0))];
+  Engine engine = Engine::load(o.model, o.text_table);
+  ProgressBar bar;
+  if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
+  GenerateStats stats;
+  const Motion m = engine.generate(tl, g, &stats);
+  const auto result = io::save_motion_files(m, o.outputs);
+  for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  std::printf("generated %d frames (%.2f s at %g fps), %s, %d steps, in %.2f s -> %zu file(s)\n",
+              m.n_frames, m.n_frames / m.fps, m.fps, o.mode.c_str(), stats.steps, stats.wall_s,
+              o.outputs.size());
+  return app::kExitOk;
+}
+
+STMC_REGISTER_COMMAND(
+    "generate", "Generate a motion from a timeline with a diffusion model", [](CLI::App* sub) {
+      auto o = std::make_shared<GenerateCliOptions>();
+      sub->add_option("timeline", o->timeline, "Timeline file (text or JSON format)")->required();
+      sub->add_option("-o,--output", o->outputs,
+                      "Output file(s); format from the extension: .bvh .npz .json")
+          ->required();
+      sub->add_option("--model", o->model, "Model file (stmc convert makes one)");
+      sub->add_option("--text-table", o->text_table,
+                      "Text-embedding table to use instead of the model's embedded one");
+      sub->add_option("--mode", o->mode, "stmc, sinc, sinc-lerp, onetext or singletrack");
+      sub->add_option("--overlap", o->overlap,
+                      "Transition overlap in seconds (default: the timeline's, else 0.5)");
+      sub->add_option("--guidance", o->guidance, "Classifier-free guidance weight (2.5)");
+      sub->add_option("--steps", o->steps, "Denoising steps (DDIM; DDPM runs all of them)")
+          ->check(CLI::Range(0, 100000));
+      sub->add_option("--sampler", o->sampler, "ddpm (the reference) or ddim");
+      sub->add_option("--seed", o->seed, "Random seed: the same seed gives the same motion");
+      sub->add_option("--threads", o->threads, "CPU threads for the model (1)")
+          ->check(CLI::Range(0, 256));
+      sub->add_option("--index", o->index, "Which timeline of the file (0-based)");
+      sub->add_flag("-q,--quiet", o->quiet, "No progress bar");
+      return [o] { return run_generate(*o); };
+    });
+
+}  // namespace
+
+#endif  // STMC_WITH_TORCH

@@ -1,0 +1,71 @@
+// The generation engine: a model file in, Motions out, for any timeline and any of the paper's
+// methods (spec §3). No torch types here (pimpl), so programs and the server include it freely.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "stmc/motion.h"
+#include "stmc/timeline.h"
+
+namespace stmc {
+
+enum class GenerationMode { kStmc, kSinc, kSincLerp, kOneText, kSingleTrack };
+enum class SamplerKind { kDdpm, kDdim };
+
+// "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim".
+// Throw Error(kInvalidInput) listing the accepted names.
+GenerationMode parse_generation_mode(const std::string& name);
+SamplerKind parse_sampler_kind(const std::string& name);
+
+struct GenerateOptions {
+  GenerationMode mode = GenerationMode::kStmc;
+  std::optional<double> overlap_s;  // unset: the timeline's own (JSON), else 0.5 s
+  double guidance = 2.5;            // CFG weight w
+  SamplerKind sampler = SamplerKind::kDdpm;
+  int steps = 0;                 // 0: the model's T; DDPM needs exactly T
+  uint64_t seed = 0;             // noise and SINC tie-breaks; same seed, same motion
+  int threads = 0;               // intra-op threads; 0 keeps the current setting
+  bool reference_noise = false;  // the golden Irwin–Hall generator (conformance) instead of N(0,1)
+  std::function<void(int step, int total)> progress;
+  const std::atomic<bool>* cancel = nullptr;  // set it to stop: Error(kCancelled)
+};
+
+struct GenerateStats {
+  int steps = 0;
+  int forwards_per_step = 0;
+  double padding_waste = 0;  // padded frames / frames processed by the denoiser
+  double wall_s = 0;
+};
+
+class Engine {
+ public:
+  // Loads and validates a model file (docs/model-format.md). `text_table`: an embeddings table
+  // to use instead of (or when the model has no) embedded table.
+  static Engine load(const std::string& model_path, const std::string& text_table = "");
+  Engine(Engine&&) noexcept;
+  Engine& operator=(Engine&&) noexcept;
+  ~Engine();
+
+  double fps() const;
+  int timesteps() const;
+
+  // All timelines in one batch (padded to the longest), one Motion each. Everything (timelines,
+  // options, texts) is validated before the first denoiser call.
+  std::vector<Motion> generate(const std::vector<Timeline>& timelines,
+                               const GenerateOptions& options, GenerateStats* stats = nullptr);
+  Motion generate(const Timeline& timeline, const GenerateOptions& options,
+                  GenerateStats* stats = nullptr);
+
+ private:
+  struct Impl;
+  explicit Engine(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace stmc

@@ -1,0 +1,163 @@
+// Engine: timeline -> plan -> text tokens -> sampler -> unnormalize -> decode (spec §3, §6).
+#include "stmc/engine.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+
+#include "engine/malloc_tuning.h"
+#include "engine/torch_runtime.h"
+#include "model/mdm_denoiser.h"
+#include "model/model_file.h"
+#include "model/text_encoder.h"
+#include "motion/smplrifke.h"
+#include "sampler/timeline_sampler.h"
+#include "stmc/error.h"
+#include "stmc/plan_builder.h"
+
+namespace stmc {
+
+GenerationMode parse_generation_mode(const std::string& name) {
+  if (name == "stmc") return GenerationMode::kStmc;
+  if (name == "sinc") return GenerationMode::kSinc;
+  if (name == "sinc-lerp" || name == "sinc_lerp") return GenerationMode::kSincLerp;
+  if (name == "onetext") return GenerationMode::kOneText;
+  if (name == "singletrack") return GenerationMode::kSingleTrack;
+  throw_invalid("unknown mode '" + name +
+                "' (expected stmc, sinc, sinc-lerp, onetext or singletrack)");
+}
+
+SamplerKind parse_sampler_kind(const std::string& name) {
+  if (name == "ddpm") return SamplerKind::kDdpm;
+  if (name == "ddim") return SamplerKind::kDdim;
+  throw_invalid("unknown sampler '" + name + "' (expected ddpm or ddim)");
+}
+
+struct Engine::Impl {
+  model::ModelFile file;
+  std::unique_ptr<model::MdmModel> model;
+  std::unique_ptr<model::TextEncoder> text;
+  sampler::NoiseSchedule schedule = sampler::NoiseSchedule::cosine(1);
+};
+
+Engine::Engine(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Engine::Engine(Engine&&) noexcept = default;
+Engine& Engine::operator=(Engine&&) noexcept = default;
+Engine::~Engine() = default;
+
+Engine Engine::load(const std::string& model_path, const std::string& text_table) {
+  engine::tune_malloc_for_inference();
+  auto impl = std::make_unique<Impl>();
+  impl->file = model::ModelFile::load(model_path);
+  if (impl->file.features.layout != "smplrifke") {
+    throw Error(ErrorCode::kUnsupported, model_path + ": feature layout '" +
+                                             impl->file.features.layout +
+                                             "' is not supported (only smplrifke)");
+  }
+  impl->model = model::MdmModel::from_model_file(impl->file, model_path);
+  if (!text_table.empty()) {
+    impl->text = std::make_unique<model::TableTextEncoder>(model::TextTable::load(text_table));
+  } else if (impl->file.text_table) {
+    impl->text = std::make_unique<model::TableTextEncoder>(*impl->file.text_table);
+  } else {
+    throw_invalid(model_path +
+                  ": the model has no embedded text table; give one with a text-table file");
+  }
+  if (impl->text->dim() != impl->file.architecture.tx_dim) {
+    throw_invalid("text table width " + std::to_string(impl->text->dim()) +
+                  " does not match the model's text dim " +
+                  std::to_string(impl->file.architecture.tx_dim));
+  }
+  impl->schedule =
+      sampler::NoiseSchedule::cosine(impl->file.diffusion.timesteps, impl->file.diffusion.cosine_s);
+  return Engine(std::move(impl));
+}
+
+double Engine::fps() const {
+  return impl_->file.features.fps;
+}
+int Engine::timesteps() const {
+  return impl_->schedule.timesteps();
+}
+
+std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
+                                     const GenerateOptions& options, GenerateStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (timelines.empty()) throw_invalid("no timeline to generate");
+  if (!std::isfinite(options.guidance)) throw_invalid("--guidance must be a finite number");
+  const int T = impl_->schedule.timesteps();
+  if (options.sampler == SamplerKind::kDdpm && options.steps != 0 && options.steps != T) {
+    throw_invalid("the DDPM sampler runs all " + std::to_string(T) +
+                  " steps of the model; use --sampler ddim for " + std::to_string(options.steps));
+  }
+  if (options.steps < 0 || options.steps > T) {
+    throw_invalid("--steps must be in 1.." + std::to_string(T));
+  }
+  if (options.threads > 0) engine::configure_torch_threads(options.threads);
+
+  const bool sinc =
+      options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
+  // Plans (validated here, before any model work). Ties: Python's stream seeded with the seed.
+  PythonTieBreaker ties(static_cast<int64_t>(options.seed));
+  std::vector<Plan> plans;
+  for (const Timeline& tl0 : timelines) {
+    Timeline tl = options.mode == GenerationMode::kOneText       ? make_onetext(tl0)
+                  : options.mode == GenerationMode::kSingleTrack ? make_singletrack(tl0)
+                                                                 : tl0;
+    const double overlap = options.overlap_s.value_or(tl0.overlap.value_or(kDefaultOverlapSeconds));
+    PlanOptions po = sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
+    po.enumerate_alternatives = false;
+    plans.push_back(build_plan(tl, po, ties));
+  }
+  // Text tokens per crop: the crop's text for cond, "" for uncond (and for transitions, both).
+  std::vector<std::string> texts;
+  for (const Plan& p : plans) texts.insert(texts.end(), p.texts.begin(), p.texts.end());
+  const model::TextTokens cond = impl_->text->encode(texts);
+  const model::TextTokens uncond = impl_->text->encode(std::vector<std::string>(texts.size(), ""));
+  sampler::CropTexts crop_texts;
+  crop_texts.tx = impl_->model->normalize_text(cond.tokens, cond.mask);  // [N, K, D]
+  crop_texts.tx_mask = cond.mask;                                        // [N, K]
+  crop_texts.tx_uncond = impl_->model->normalize_text(uncond.tokens, uncond.mask);
+  crop_texts.tx_uncond_mask = uncond.mask;
+  for (const std::string& t : texts) crop_texts.cond_is_uncond.push_back(t.empty());
+
+  sampler::SamplerOptions so;
+  so.mode = options.mode == GenerationMode::kSinc       ? sampler::SamplingMode::kSinc
+            : options.mode == GenerationMode::kSincLerp ? sampler::SamplingMode::kSincLerp
+                                                        : sampler::SamplingMode::kStmc;
+  so.solver =
+      options.sampler == SamplerKind::kDdpm ? sampler::Solver::kDdpm : sampler::Solver::kDdim;
+  so.ddim_steps = options.steps;
+  so.guidance = options.guidance;
+  so.hooks.progress = options.progress;
+  so.hooks.cancel = options.cancel;
+  std::unique_ptr<sampler::NoiseSource> noise = sampler::make_noise_source(
+      options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian,
+      options.seed);
+  const sampler::SampleResult r =
+      sampler::sample_timelines(*impl_->model, impl_->schedule, plans, crop_texts,
+                                sampler::smplrifke_body_part_features(), *noise, so);
+
+  const torch::Tensor x = impl_->model->unnormalize_motion(r.x0).contiguous();  // [S, T, F]
+  std::vector<Motion> out;
+  for (size_t i = 0; i < plans.size(); ++i) {
+    const torch::Tensor seq = x[static_cast<int64_t>(i)].narrow(0, 0, r.max_t[i]).contiguous();
+    out.push_back(motion::smplrifke::decode_motion(
+        seq.data_ptr<float>(), r.max_t[i], motion::smplrifke::kExtractJointsFirstAngle, fps()));
+  }
+  if (stats != nullptr) {
+    stats->steps = options.sampler == SamplerKind::kDdpm || options.steps == 0 ? T : options.steps;
+    stats->forwards_per_step = r.batching.forwards;
+    stats->padding_waste = r.batching.waste();
+    stats->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+  return out;
+}
+
+Motion Engine::generate(const Timeline& timeline, const GenerateOptions& options,
+                        GenerateStats* stats) {
+  return generate(std::vector<Timeline>{timeline}, options, stats).front();
+}
+
+}  // namespace stmc

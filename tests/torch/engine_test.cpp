@@ -1,0 +1,144 @@
+// The engine end to end with a tiny random model the test makes (no weights in the repo):
+// timeline -> plan -> texts -> sampler -> decode, for every mode, and `stmc generate`.
+#include "stmc/engine.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "core/file_util.h"
+#include "io/motion_files.h"
+#include "model/mdm_denoiser.h"
+#include "model/model_file.h"
+#include "stmc/error.h"
+#include "test_support.h"
+
+using namespace stmc;
+
+namespace {
+
+const char* kTimeline =
+    "walk in a circle # 0.0 # 3.0 # legs\n"
+    "wave the right hand # 1.0 # 2.0 # right arm\n";
+
+// A tiny model (latent 32, 10 diffusion steps) with an embedded table of the texts it needs.
+std::string tiny_model_path() {
+  static const std::string path = [] {
+    model::MdmConfig c;
+    c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48, c.n_text_tokens = 1;
+    auto m = model::MdmModel::random(c, 3);
+    model::ModelFile f = m->to_model_file();
+    f.diffusion.timesteps = 10;
+    const std::vector<std::string> texts = {"", "walk in a circle", "wave the right hand",
+                                            "walk in a circle while wave the right hand",
+                                            "walk in a circle and then wave the right hand"};
+    std::vector<float> emb;
+    for (size_t i = 0; i < texts.size(); ++i) {
+      for (int d = 0; d < c.tx_dim; ++d) emb.push_back(std::sin(0.1f * d + i));
+    }
+    f.text_table = model::TextTable(texts, emb, 1, c.tx_dim, {}, "tiny");
+    const std::string p = test::temp_dir("engine_model") + "/tiny.stmc.safetensors";
+    f.save(p);
+    return p;
+  }();
+  return path;
+}
+
+Timeline timeline() {
+  return parse_timelines(kTimeline, "test.txt").at(0);
+}
+
+}  // namespace
+
+TEST(Engine, SameSeedSameMotionEveryMode) {
+  Engine engine = Engine::load(tiny_model_path());
+  EXPECT_EQ(engine.timesteps(), 10);
+  for (const char* mode : {"stmc", "sinc", "sinc-lerp", "onetext", "singletrack"}) {
+    GenerateOptions o;
+    o.mode = parse_generation_mode(mode);
+    o.seed = 4;
+    GenerateStats stats;
+    const Motion a = engine.generate(timeline(), o, &stats);
+    const Motion b = engine.generate(timeline(), o);
+    EXPECT_EQ(a.n_frames, 60) << mode;
+    EXPECT_EQ(a.joints, b.joints) << mode;
+    EXPECT_EQ(stats.steps, 10);
+    o.seed = 5;
+    const Motion c = engine.generate(timeline(), o);
+    EXPECT_NE(a.joints, c.joints) << mode;
+  }
+}
+
+TEST(Engine, DdimBatchProgressAndCancel) {
+  Engine engine = Engine::load(tiny_model_path());
+  GenerateOptions o;
+  o.sampler = SamplerKind::kDdim;
+  o.steps = 4;
+  int calls = 0;
+  o.progress = [&](int, int total) {
+    ++calls;
+    EXPECT_EQ(total, 4);
+  };
+  // Two timelines in one batch give what each gives alone (same noise only per batch, so just
+  // shapes and finiteness here).
+  Timeline shorter = parse_timelines("walk in a circle # 0 # 1.5 # legs\n", "t2").at(0);
+  const auto two = engine.generate({timeline(), shorter}, o);
+  ASSERT_EQ(two.size(), 2u);
+  EXPECT_EQ(two[0].n_frames, 60);
+  EXPECT_EQ(two[1].n_frames, 30);
+  EXPECT_EQ(calls, 4);
+  for (double v : two[1].joints) ASSERT_TRUE(std::isfinite(v));
+  std::atomic<bool> cancel{true};
+  o.cancel = &cancel;
+  try {
+    engine.generate(timeline(), o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kCancelled);
+  }
+}
+
+TEST(Engine, RejectsBadInputBeforeWork) {
+  Engine engine = Engine::load(tiny_model_path());
+  GenerateOptions o;
+  int calls = 0;
+  o.progress = [&](int, int) { ++calls; };
+  const Timeline unknown = parse_timelines("dance the tango # 0 # 2 # legs\n", "t").at(0);
+  EXPECT_THROW(engine.generate(unknown, o), Error);  // text not in the table
+  o.steps = 3;                                       // DDPM needs all 10
+  EXPECT_THROW(engine.generate(timeline(), o), Error);
+  EXPECT_EQ(calls, 0);
+  EXPECT_THROW(parse_generation_mode("diffcollage"), Error);
+  EXPECT_THROW(parse_sampler_kind("euler"), Error);
+  EXPECT_THROW(Engine::load(test::temp_dir("nomodel") + "/missing.safetensors"), Error);
+}
+
+TEST(Engine, GenerateCommand) {
+  const std::string dir = test::temp_dir("generate_cli");
+  core::write_file_atomic(dir + "/t.txt", kTimeline);
+  const std::string base =
+      test::stmc_binary() + " generate " + dir + "/t.txt --model " + tiny_model_path() + " -q";
+  const auto run = [](const std::string& cmd) {
+    const int rc = std::system((cmd + " > /dev/null 2>&1").c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  };
+  EXPECT_EQ(run(base + " -o " + dir + "/a.npz -o " + dir + "/a.bvh --seed 1"), 0);
+  EXPECT_EQ(run(base + " -o " + dir + "/b.npz -o " + dir + "/b.bvh --seed 1"), 0);
+  // Same seed, same motion: BVH bytes equal; npz arrays equal (the zip entries carry the
+  // write time, so the bytes may differ).
+  EXPECT_EQ(core::read_file(dir + "/a.bvh"), core::read_file(dir + "/b.bvh"));
+  EXPECT_EQ(io::load_motion_file(dir + "/a.npz").joints,
+            io::load_motion_file(dir + "/b.npz").joints);
+  EXPECT_EQ(run(base + " -o " + dir + "/d.npz --seed 2"), 0);
+  EXPECT_NE(io::load_motion_file(dir + "/a.npz").joints,
+            io::load_motion_file(dir + "/d.npz").joints);
+  // Bad input: exit 2 and nothing written.
+  EXPECT_EQ(run(base + " -o " + dir + "/c.npz --mode nope"), 2);
+  EXPECT_EQ(run(base + " -o " + dir + "/c.npz --sampler ddpm --steps 3"), 2);
+  EXPECT_EQ(run(base + " -o " + dir + "/c.xyz"), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/c.npz"));
+}
