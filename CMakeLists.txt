@@ -62,6 +62,11 @@ if(STMC_WITH_TORCH)
   target_link_libraries(stmc PRIVATE stmc_torch)
 endif()
 
+option(STMC_BUILD_BENCH "Build the benchmarks (bench/, need libtorch)" ON)
+if(STMC_BUILD_BENCH AND STMC_WITH_TORCH)
+  add_subdirectory(bench)
+endif()
+
 if(STMC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -51,6 +51,34 @@ void need(bool ok, const std::string& what) {
 
 }  // namespace
 
+std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths) {
+  // Elements of equal token count share one batched attention call (e.g. the cond and uncond
+  // copies of a crop, or the transition crops); a run of consecutive ones needs no gather.
+  std::map<int64_t, std::vector<int64_t>> offsets_by_n;  // n -> packed offsets
+  int64_t off = 0;
+  for (const int64_t n : lengths) {
+    if (n > 0) offsets_by_n[n].push_back(off);
+    off += n;
+  }
+  std::vector<AttentionGroup> groups;
+  for (const auto& [n, offs] : offsets_by_n) {
+    AttentionGroup g;
+    g.n = n;
+    g.count = static_cast<int64_t>(offs.size());
+    g.offset = offs[0];
+    bool consecutive = true;
+    for (size_t i = 1; i < offs.size(); ++i) consecutive &= offs[i] == offs[i - 1] + n;
+    if (!consecutive) {
+      std::vector<int64_t> rows;
+      for (const int64_t o : offs)
+        for (int64_t r = 0; r < n; ++r) rows.push_back(o + r);
+      g.rows = torch::tensor(rows, torch::kInt64);
+    }
+    groups.push_back(std::move(g));
+  }
+  return groups;
+}
+
 torch::Tensor sinusoidal_table(int max_len, int d) {
   // Same float32 ops, in the same order, as the reference PositionalEncoding.__init__.
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32);
@@ -113,7 +141,7 @@ MdmDenoiserImpl::MdmDenoiserImpl(const MdmConfig& config) : config_(config) {
 }
 
 torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const torch::Tensor& h,
-                                             const std::vector<int64_t>& lengths) const {
+                                             const std::vector<AttentionGroup>& groups) const {
   const int64_t d = config_.latent_dim, n_heads = config_.num_heads, dh = d / n_heads;
   const int64_t m = h.size(0);
   const auto& sa = layer->self_attn;
@@ -123,18 +151,25 @@ torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const to
   const torch::Tensor qkv = torch::addmm(sa->in_proj_bias, a, sa->in_proj_weight.t());
   torch::Tensor ctx = torch::empty({m, d}, h.options());  // [M, D] heads concatenated
   const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
-  int64_t off = 0;
-  for (const int64_t n : lengths) {
-    // This element's tokens only: no padding, so no mask is needed.
-    const torch::Tensor blk = qkv.narrow(0, off, n).view({n, 3, n_heads, dh});
-    const torch::Tensor q = blk.select(1, 0).transpose(0, 1);  // [H, n, dh]
-    const torch::Tensor k = blk.select(1, 1).transpose(0, 1);
-    const torch::Tensor v = blk.select(1, 2).transpose(0, 1);
-    torch::Tensor s = torch::empty({n_heads, n, n}, h.options());
-    s = torch::baddbmm(s, q, k.transpose(1, 2), /*beta=*/0.0, /*alpha=*/scale);  // [H, n, n]
+  for (const auto& g : groups) {
+    // g.count elements of g.n tokens each, only their own tokens: no padding, so no mask.
+    const int64_t gn = g.count, n = g.n;
+    const torch::Tensor blk =
+        (g.rows.defined() ? qkv.index_select(0, g.rows) : qkv.narrow(0, g.offset, gn * n))
+            .view({gn, n, 3, n_heads, dh});
+    auto heads = [&](int64_t which) {  // [G·H, n, dh]
+      return blk.select(2, which).permute({0, 2, 1, 3}).reshape({gn * n_heads, n, dh});
+    };
+    const torch::Tensor q = heads(0), k = heads(1), v = heads(2);
+    torch::Tensor s = torch::empty({gn * n_heads, n, n}, h.options());
+    s = torch::baddbmm(s, q, k.transpose(1, 2), /*beta=*/0.0, /*alpha=*/scale);  // [G·H, n, n]
     s = torch::softmax(s, -1);
-    ctx.narrow(0, off, n).view({n, n_heads, dh}).copy_(torch::bmm(s, v).transpose(0, 1));
-    off += n;
+    const torch::Tensor o =
+        torch::bmm(s, v).view({gn, n_heads, n, dh}).permute({0, 2, 1, 3}).reshape({gn * n, d});
+    if (g.rows.defined())
+      ctx.index_copy_(0, g.rows, o);
+    else
+      ctx.narrow(0, g.offset, gn * n).copy_(o);
   }
   torch::Tensor out = torch::addmm(h, ctx, sa->out_proj->weight.t());  // h + SA(LN1 h)
   out.add_(sa->out_proj->bias);
@@ -191,7 +226,8 @@ torch::Tensor MdmDenoiserImpl::forward(const torch::Tensor& x, const torch::Tens
   const torch::Tensor flat_valid = aug_mask.reshape({-1});         // [B*N]
   const torch::Tensor idx = flat_valid.nonzero().squeeze(1);       // [M]
   const torch::Tensor counts = aug_mask.sum(1).to(torch::kInt64);  // [B]
-  std::vector<int64_t> lengths(counts.data_ptr<int64_t>(), counts.data_ptr<int64_t>() + n_b);
+  const std::vector<AttentionGroup> groups = attention_groups(
+      std::vector<int64_t>(counts.data_ptr<int64_t>(), counts.data_ptr<int64_t>() + n_b));
   torch::Tensor h = xseq.reshape({n_b * n_tok, d}).index_select(0, idx);  // [M, D]
 
   auto unpack = [&](const torch::Tensor& packed) {
@@ -207,7 +243,7 @@ torch::Tensor MdmDenoiserImpl::forward(const torch::Tensor& x, const torch::Tens
     debug->layers.clear();
   }
   for (const auto& layer : layers_) {
-    h = encoder_layer(layer, h, lengths);
+    h = encoder_layer(layer, h, groups);
     if (debug) debug->layers.push_back(unpack(h));
   }
 

@@ -52,6 +52,15 @@ struct EncoderLayerImpl : torch::nn::Module {
 };
 TORCH_MODULE(EncoderLayer);
 
+// Sequences of equal token count batched together in attention (packed layout).
+struct AttentionGroup {
+  int64_t n = 0;       // tokens per element
+  int64_t count = 0;   // elements in the group
+  int64_t offset = 0;  // packed row of the first element (when consecutive)
+  torch::Tensor rows;  // [count·n] packed rows, undefined when the elements are consecutive
+};
+std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths);
+
 class MdmDenoiserImpl : public torch::nn::Module {
  public:
   explicit MdmDenoiserImpl(const MdmConfig& config);
@@ -69,7 +78,7 @@ class MdmDenoiserImpl : public torch::nn::Module {
 
  private:
   torch::Tensor encoder_layer(const EncoderLayer& layer, const torch::Tensor& h,
-                              const std::vector<int64_t>& lengths) const;
+                              const std::vector<AttentionGroup>& groups) const;
 
   MdmConfig config_;
   torch::Tensor registers_;  // [R, D]

@@ -1,0 +1,177 @@
+// Denoiser forward-pass benchmark (not a test): time per forward for MTT-like crop batches,
+// achieved GFLOP/s against this machine's sgemm rate (torch::mm), per thread count.
+//
+//   unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE   # the sandbox exports them; they skew BLAS
+//   build/bench/denoiser_bench [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "engine/torch_runtime.h"
+#include "model/mdm_denoiser.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// Median wall time of `reps` calls (after one warm-up).
+template <typename F>
+double median_time(int reps, F&& f) {
+  f();
+  std::vector<double> t;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = Clock::now();
+    f();
+    t.push_back(seconds_since(t0));
+  }
+  std::sort(t.begin(), t.end());
+  return t[t.size() / 2];
+}
+
+double sgemm_gflops(int64_t m, int64_t k, int64_t n, int reps) {
+  torch::manual_seed(0);
+  const torch::Tensor a = torch::randn({m, k}), b = torch::randn({k, n});
+  torch::Tensor c = torch::empty({m, n});
+  const double t = median_time(reps, [&] { torch::mm_out(c, a, b); });
+  return 2.0 * m * k * n / t / 1e9;
+}
+
+// FLOPs of one forward (multiply-adds x 2) on the packed valid tokens, as the model runs it;
+// `padded` counts what a padded batch of B x max length would cost instead.
+double forward_flops(const stmc::model::MdmConfig& c, const std::vector<int64_t>& seq_tokens,
+                     const std::vector<int64_t>& frames, bool padded) {
+  const double d = c.latent_dim, ff = c.ff_size;
+  double m = 0, attn = 0, nf = 0;
+  int64_t n_max = 0, f_max = 0;
+  for (auto n : seq_tokens) n_max = std::max(n_max, n);
+  for (auto f : frames) f_max = std::max(f_max, f);
+  for (size_t i = 0; i < seq_tokens.size(); ++i) {
+    const double n = padded ? n_max : seq_tokens[i];
+    m += n;
+    attn += 2.0 * 2.0 * n * n * d;  // QKᵀ and PV
+    nf += padded ? f_max : frames[i];
+  }
+  const double per_token_layer = 2.0 * (4.0 * d * d + 2.0 * d * ff);
+  const double layers = c.num_layers * (m * per_token_layer + attn);
+  const double embed = 2.0 * nf * c.nfeats * d * 2.0;  // skel_embedding + to_skel_layer
+  return layers + embed;
+}
+
+struct Case {
+  const char* name;
+  stmc::model::MdmConfig config;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int reps = 5;
+  std::vector<int> threads = {1, 2};
+  bool small_only = false, no_malloc_tuning = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--reps") && i + 1 < argc)
+      reps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--small-only"))
+      small_only = true;
+    else if (!std::strcmp(argv[i], "--no-malloc-tuning"))
+      no_malloc_tuning = true;
+    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
+      threads.clear();
+      for (char* s = std::strtok(argv[++i], ","); s; s = std::strtok(nullptr, ","))
+        threads.push_back(std::atoi(s));
+    } else {
+      std::fprintf(stderr,
+                   "usage: %s [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning]\n",
+                   argv[0]);
+      return 2;
+    }
+  }
+  if (std::getenv("OPENBLAS_CORETYPE") || std::getenv("OPENBLAS_L2_SIZE"))
+    std::fprintf(stderr,
+                 "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
+                 "representative numbers\n");
+
+  if (!no_malloc_tuning) stmc::engine::configure_allocator();
+  stmc::model::MdmConfig full;  // the released model: 512/8/8/2048
+  stmc::model::MdmConfig small;
+  small.latent_dim = 128, small.num_layers = 3, small.num_heads = 8, small.ff_size = 256;
+  std::vector<Case> cases;
+  if (!small_only) cases.push_back({"full 512/8L/8H/2048", full});
+  cases.push_back({"small 128/3L/8H/256", small});
+
+  // An MTT-like step: 3 text crops (extended) + 3 transition crops, cond and uncond batched.
+  const std::vector<int64_t> crop_frames = {177, 128, 99, 10, 10, 10};
+  std::vector<int64_t> frames;
+  for (int pass = 0; pass < 2; ++pass)
+    frames.insert(frames.end(), crop_frames.begin(), crop_frames.end());
+  const int64_t b = static_cast<int64_t>(frames.size()), l = 177;
+
+  for (int nt : threads) {
+    stmc::engine::configure_torch_threads(nt);
+    torch::NoGradGuard no_grad;
+    const double sq = sgemm_gflops(1024, 1024, 1024, reps);
+    const double shaped = sgemm_gflops(868, 512, 2048, reps);
+    std::printf("threads %d: sgemm 1024^3 %.1f GFLOP/s, [868x512]x[512x2048] %.1f GFLOP/s\n", nt,
+                sq, shaped);
+    for (const auto& c : cases) {
+      auto model = stmc::model::MdmModel::random(c.config, 1234);
+      torch::manual_seed(1);
+      stmc::sampler::DenoiserInput in{torch::zeros({b, l, 205}), torch::zeros({b, l}, torch::kBool),
+                                      torch::full({b}, 50, torch::kInt64),
+                                      torch::randn({b, 1, 512}), torch::ones({b, 1}, torch::kBool)};
+      std::vector<int64_t> tokens;
+      for (int64_t i = 0; i < b; ++i) {
+        in.x[i].narrow(0, 0, frames[i]).normal_();
+        in.mask[i].narrow(0, 0, frames[i]).fill_(true);
+        tokens.push_back(c.config.n_info_tokens() + frames[i]);
+      }
+      const double t = median_time(reps, [&] { model->forward(in); });
+      const double flops = forward_flops(c.config, tokens, frames, false);
+      const double padded = forward_flops(c.config, tokens, frames, true);
+      // Breakdown: the per-token GEMMs alone (QKV, out-proj, FF1, FF2 per layer) on the packed
+      // [M, D] tokens; the rest of the forward is attention, norms, GELU and packing.
+      int64_t m_tok = 0;
+      for (auto n : tokens) m_tok += n;
+      const int64_t d = c.config.latent_dim, ffs = c.config.ff_size;
+      const torch::Tensor h = torch::randn({m_tok, d}), wq = torch::randn({3 * d, d}),
+                          wo = torch::randn({d, d}), w1 = torch::randn({ffs, d}),
+                          w2 = torch::randn({d, ffs}), bq = torch::randn({3 * d}),
+                          bd = torch::randn({d}), bf = torch::randn({ffs});
+      const double t_gemm = median_time(reps, [&] {
+        for (int k = 0; k < c.config.num_layers; ++k) {
+          auto qkv = torch::addmm(bq, h, wq.t());
+          auto o = torch::addmm(bd, qkv.narrow(1, 0, d), wo.t());
+          auto f = torch::addmm(bf, o, w1.t());
+          auto y = torch::addmm(bd, f, w2.t());
+        }
+      });
+      const torch::Tensor big = torch::randn({m_tok, ffs}), ln_w = torch::ones({d}),
+                          ln_b = torch::zeros({d});
+      const double t_gelu = median_time(reps, [&] {
+        for (int k = 0; k < c.config.num_layers; ++k) torch::gelu(big);
+      });
+      const double t_ln = median_time(reps, [&] {
+        for (int k = 0; k < 2 * c.config.num_layers; ++k) torch::layer_norm(h, {d}, ln_w, ln_b);
+      });
+      std::printf("  %-20s parts: gelu %.1f ms, layer norms %.1f ms\n", c.name, t_gelu * 1e3,
+                  t_ln * 1e3);
+      const double gemm_flops = c.config.num_layers * 2.0 * m_tok * (4.0 * d * d + 2.0 * d * ffs);
+      std::printf("  %-20s GEMMs alone: %.1f ms (%.1f GFLOP/s), rest of the forward %.1f ms\n",
+                  c.name, t_gemm * 1e3, gemm_flops / t_gemm / 1e9, (t - t_gemm) * 1e3);
+      std::printf(
+          "  %-20s B=%lld crops %s: %.1f ms/forward, %.2f GFLOP -> %.1f GFLOP/s "
+          "(%.0f%% of sgemm 1024^3); padded batch would be %.2f GFLOP (x%.2f)\n",
+          c.name, static_cast<long long>(b), "[177,128,99,10,10,10]x2", t * 1e3, flops / 1e9,
+          flops / t / 1e9, 100.0 * flops / t / 1e9 / sq, padded / 1e9, padded / flops);
+    }
+  }
+  return 0;
+}
