@@ -1,4 +1,6 @@
 // `stmc convert`: the reference's released run folder (or a bare state dict) -> our model file.
+// The model code (strict check against the module) is in the libtorch part of the build.
+#if defined(STMC_WITH_TORCH)
 #include <cstdio>
 
 #include "command.h"
@@ -41,3 +43,5 @@ STMC_REGISTER_COMMAND(
     });
 
 }  // namespace
+
+#endif  // STMC_WITH_TORCH
