@@ -167,3 +167,43 @@ TEST(TorchCheckpoint, PickleProtocolFourOpcodes) {
   EXPECT_EQ(a->items[6]->s, "z");
   EXPECT_EQ(a->items[7]->items.at(0)->i, 70000);
 }
+
+TEST(TorchCheckpoint, HonoursStorageOffsetAndStrides) {
+  // _rebuild_tensor_v2(storage [0..5], offset 1, size (2, 2), stride (1, 2)): a transposed view.
+  using Kind = stmc::io::PickleValue::Kind;
+  stmc::io::TorchFile f;
+  f.label = "view.pt";
+  f.storages.push_back(TensorData::from_f32({6}, {0, 1, 2, 3, 4, 5}));
+  auto make = [](Kind k) {
+    auto v = std::make_shared<stmc::io::PickleValue>();
+    v->kind = k;
+    return v;
+  };
+  auto ints = [&](std::vector<int64_t> xs) {
+    auto t = make(Kind::kTuple);
+    for (auto x : xs) t->items.push_back(stmc::io::pickle_int(x));
+    return t;
+  };
+  auto tensor = [&](int64_t offset, std::vector<int64_t> size, std::vector<int64_t> stride) {
+    auto obj = make(Kind::kObject);
+    obj->callable = make(Kind::kGlobal);
+    obj->callable->s = "torch._utils._rebuild_tensor_v2";
+    auto st = make(Kind::kOpaque);
+    st->i = 0;
+    obj->items = {st, stmc::io::pickle_int(offset), ints(size), ints(stride)};
+    return obj;
+  };
+  EXPECT_EQ(stmc::io::torch_value_to_tensor(f, *tensor(1, {2, 2}, {1, 2}), "v").to_f32(),
+            (std::vector<float>{1, 3, 2, 4}));
+  EXPECT_EQ(stmc::io::torch_value_to_tensor(f, *tensor(2, {3}, {1}), "v").to_f32(),
+            (std::vector<float>{2, 3, 4}));
+  EXPECT_EQ(stmc::io::torch_value_to_tensor(f, *tensor(0, {2}, {0}), "v").to_f32(),
+            (std::vector<float>{0, 0}));  // expanded (stride 0)
+  try {
+    stmc::io::torch_value_to_tensor(f, *tensor(3, {2, 2}, {2, 1}), "w");
+    FAIL();
+  } catch (const stmc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("exceed its storage"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("\"w\""), std::string::npos) << e.what();
+  }
+}
