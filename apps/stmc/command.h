@@ -11,8 +11,8 @@ namespace stmc::app {
 
 // Exit statuses of the program.
 inline constexpr int kExitOk = 0;
-inline constexpr int kExitFailure = 1;    // the job failed (I/O, internal)
-inline constexpr int kExitBadInput = 2;   // bad input or options: nothing was written
+inline constexpr int kExitFailure = 1;   // the job failed (I/O, internal)
+inline constexpr int kExitBadInput = 2;  // bad input or options: nothing was written
 
 struct Command {
   std::string name;
@@ -32,5 +32,6 @@ struct CommandRegistrar {
 
 #define STMC_CONCAT_INNER(a, b) a##b
 #define STMC_CONCAT(a, b) STMC_CONCAT_INNER(a, b)
-#define STMC_REGISTER_COMMAND(...) \
-  static ::stmc::app::CommandRegistrar STMC_CONCAT(stmc_cmd_, __LINE__)(::stmc::app::Command{__VA_ARGS__})
+#define STMC_REGISTER_COMMAND(...)                            \
+  static ::stmc::app::CommandRegistrar STMC_CONCAT(stmc_cmd_, \
+                                                   __LINE__)(::stmc::app::Command{__VA_ARGS__})

@@ -18,7 +18,9 @@ inline constexpr BodyPartSet kAllBodyParts = 0x1f;
 inline constexpr BodyPartSet body_part_bit(BodyPart p) {
   return static_cast<BodyPartSet>(1u << static_cast<int>(p));
 }
-inline constexpr bool has_body_part(BodyPartSet s, BodyPart p) { return (s & body_part_bit(p)) != 0; }
+inline constexpr bool has_body_part(BodyPartSet s, BodyPart p) {
+  return (s & body_part_bit(p)) != 0;
+}
 inline int count_body_parts(BodyPartSet s) {
   int n = 0;
   for (int i = 0; i < kNumBodyParts; ++i) n += (s >> i) & 1;

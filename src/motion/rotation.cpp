@@ -18,20 +18,30 @@ Vec3 operator*(const Mat3& a, const Vec3& v) {
           a(1, 0) * v[0] + a(1, 1) * v[1] + a(1, 2) * v[2],
           a(2, 0) * v[0] + a(2, 1) * v[1] + a(2, 2) * v[2]};
 }
-Vec3 operator+(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3 operator-(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 operator*(double s, const Vec3& v) { return {s * v[0], s * v[1], s * v[2]}; }
+Vec3 operator+(const Vec3& a, const Vec3& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+Vec3 operator-(const Vec3& a, const Vec3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+Vec3 operator*(double s, const Vec3& v) {
+  return {s * v[0], s * v[1], s * v[2]};
+}
 Mat3 transpose(const Mat3& a) {
   Mat3 t;
   for (int i = 0; i < 3; ++i)
     for (int j = 0; j < 3; ++j) t(i, j) = a(j, i);
   return t;
 }
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double dot(const Vec3& a, const Vec3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
 Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+double norm(const Vec3& a) {
+  return std::sqrt(dot(a, a));
+}
 double det(const Mat3& a) {
   return a(0, 0) * (a(1, 1) * a(2, 2) - a(1, 2) * a(2, 1)) -
          a(0, 1) * (a(1, 0) * a(2, 2) - a(1, 2) * a(2, 0)) +
@@ -127,7 +137,9 @@ Vec3 quat_to_axis_angle(const Quat& qin) {
   return {k * q[1], k * q[2], k * q[3]};
 }
 
-Vec3 matrix_to_axis_angle(const Mat3& r) { return quat_to_axis_angle(matrix_to_quat(r)); }
+Vec3 matrix_to_axis_angle(const Mat3& r) {
+  return quat_to_axis_angle(matrix_to_quat(r));
+}
 
 Quat quat_mul(const Quat& a, const Quat& b) {
   return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
@@ -189,13 +201,21 @@ Vec3 matrix_to_euler_zyx(const Mat3& r) {
 namespace {
 int axis_index(char c) {
   switch (c) {
-    case 'X': case 'x': return 0;
-    case 'Y': case 'y': return 1;
-    case 'Z': case 'z': return 2;
+    case 'X':
+    case 'x':
+      return 0;
+    case 'Y':
+    case 'y':
+      return 1;
+    case 'Z':
+    case 'z':
+      return 2;
   }
   throw_internal(std::string("bad Euler axis '") + c + "'");
 }
-Mat3 rot_axis(int axis, double t) { return axis == 0 ? rot_x(t) : axis == 1 ? rot_y(t) : rot_z(t); }
+Mat3 rot_axis(int axis, double t) {
+  return axis == 0 ? rot_x(t) : axis == 1 ? rot_y(t) : rot_z(t);
+}
 }  // namespace
 
 Mat3 euler_to_matrix(const char* order, const Vec3& angles) {
