@@ -25,10 +25,11 @@ find_package(ZLIB REQUIRED)                 # Debian: zlib1g-dev (deflate, crc32
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(Threads REQUIRED)
+find_package(LibLZMA REQUIRED)             # Debian: liblzma-dev (the .xz GloVe word vectors)
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
 # Sources are collected per module folder so adding a file needs no CMake edit.
-set(STMC_CORE_DIRS core timeline motion io data)
+set(STMC_CORE_DIRS core timeline motion io data text)
 set(STMC_CORE_SOURCES)
 foreach(dir ${STMC_CORE_DIRS})
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
@@ -36,7 +37,7 @@ foreach(dir ${STMC_CORE_DIRS})
 endforeach()
 add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
 target_include_directories(stmc_core PUBLIC include PRIVATE src)
-target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads)
+target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA)
 
 # The libtorch part (model, sampler, engine): its own library so that the core builds and tests
 # fast without it. Only these folders may include <torch/torch.h>.

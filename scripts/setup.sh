@@ -12,6 +12,7 @@ pkgs=(
   libgtest-dev         # unit and conformance tests
   zlib1g-dev           # deflate + crc32
   libzip-dev           # zip archives: .npz (numpy) files, PyTorch .pt/.ckpt checkpoints
+  liblzma-dev          # .xz decompression: the GloVe word vectors (../shared/text/*.txt.xz)
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
