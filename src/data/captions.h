@@ -55,6 +55,10 @@ BodyPartSet label_body_parts(const ClipLabel& label);
 // Throws Error(kInvalidInput) naming the action for a key that is not in the catalogue.
 std::vector<Caption> make_captions(const ClipLabel& label, uint64_t seed, int n);
 
+// The caption of the left/right mirrored motion: the words left <-> right and clockwise <->
+// counterclockwise swapped, and the left/right arm body parts swapped.
+Caption mirror_caption(const Caption& c);
+
 // Every template of every action, every style word and subject rendered once in each voice and
 // each applicable side (for the tests and the text vocabulary).
 std::vector<std::string> render_all_templates();

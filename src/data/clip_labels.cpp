@@ -108,14 +108,16 @@ std::vector<ActionSpec> parse_action_words(const std::string& text) {
       } else {
         push("turn_around");
       }
-    } else if ((x == "forward" || x == "forwards") && !acts.empty() &&
-               acts.back().action == "turn_around" && !loco.empty()) {
-      push(loco);
-    } else if (x == "side" && (next == "step" || next == "steps")) {
-      push(quick ? "walk_sideways" : "walk_sideways", side_at(i + 2));
+    } else if ((x == "forward" || x == "forwards") && !acts.empty() && !loco.empty() &&
+               (acts.back().action == "turn_around" || acts.back().action == "walk_backwards" ||
+                acts.back().action == "run_backwards")) {
+      push(loco);  // "WalkBackToForward", "RunBackTurnRunForward"
+    } else if ((x == "side" && (next == "step" || next == "steps")) || x == "sidestep" ||
+               x == "sideways") {
+      // Only with a direction: "sideways" alone does not say which way the body parts go.
+      const Side s = side_at(i + 1);
+      if (s != Side::kNone) push("walk_sideways", s);
       quick = false;
-    } else if (x == "sidestep" || x == "sideways") {
-      push("walk_sideways", side_at(i + 1));
     } else if (x == "stand" || x == "standing" || x == "idle")
       push("stand");
     else if (x == "sway")
@@ -256,9 +258,22 @@ ClipLabel cmu_label(const std::string& description, const std::vector<std::strin
   ClipLabel l;
   l.source = "cmu";
   l.free_texts = kit_sentences;
-  l.actions = parse_action_words(description);
-  // "Start Walk Stop" style descriptions: the description is a caption too, unless it is just
-  // a list of capitalised keywords.
+  // Actions only from short descriptions ("slow walk", "run/jog", "Start Hop Stop") or from
+  // the short head or tail of "topic - details" ("dance - ...", "playground - climb"): the
+  // keyword parse of longer ones ("basketball - forward dribble, 90-degree left turns") is
+  // not reliable. Longer descriptions are captions as they are, with all body parts.
+  std::vector<std::string> candidates;
+  const size_t dash = description.find(" - ");
+  if (dash != std::string::npos) {
+    candidates.push_back(description.substr(0, dash));
+    candidates.push_back(description.substr(dash + 3));
+  }
+  candidates.push_back(description);
+  for (const auto& c : candidates) {
+    if (words_of(c).size() > 3) continue;
+    l.actions = parse_action_words(c);
+    if (!l.actions.empty()) break;
+  }
   const auto w = words_of(description);
   if (!(w.size() <= 3 && !l.actions.empty())) l.free_texts.push_back(description);
   if (l.actions.empty() && l.free_texts.empty())

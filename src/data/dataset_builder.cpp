@@ -1,0 +1,423 @@
+#include "data/dataset_builder.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <set>
+
+#include "core/file_util.h"
+#include "data/clip_labels.h"
+#include "io/safetensors.h"
+#include "motion/mirroring.h"
+#include "motion/rotation.h"
+#include "motion/skeleton.h"
+#include "motion/smplrifke.h"
+#include "stmc/error.h"
+#include "text/tokenizer.h"
+
+namespace stmc::data {
+namespace {
+
+namespace sr = motion::smplrifke;
+
+uint64_t fnv1a(const std::string& s) {
+  uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+std::string action_key(const ActionSpec& a) {
+  switch (a.side) {
+    case Side::kLeft:
+      return a.action + " (left)";
+    case Side::kRight:
+      return a.action + " (right)";
+    case Side::kBoth:
+      return a.action + " (both)";
+    default:
+      return a.action;
+  }
+}
+
+nlohmann::json parts_json(BodyPartSet parts) {
+  nlohmann::json j = nlohmann::json::array();
+  for (int i = 0; i < kNumBodyParts; ++i)
+    if (parts & (1u << i)) j.push_back(std::string(kBodyPartNames[i]));
+  return j;
+}
+
+// Per-dimension running mean / M2 (Welford), merged per clip for accuracy over ~1e6 frames.
+struct RunningStats {
+  int64_t n = 0;
+  std::vector<double> mean = std::vector<double>(sr::kNumFeats, 0.0);
+  std::vector<double> m2 = std::vector<double>(sr::kNumFeats, 0.0);
+  void add(const std::vector<double>& feats, int t_count) {
+    for (int t = 0; t < t_count; ++t) {
+      ++n;
+      const double* x = &feats[static_cast<size_t>(t) * sr::kNumFeats];
+      for (int d = 0; d < sr::kNumFeats; ++d) {
+        const double delta = x[d] - mean[d];
+        mean[d] += delta / static_cast<double>(n);
+        m2[d] += delta * (x[d] - mean[d]);
+      }
+    }
+  }
+};
+
+// Decoded-motion checks of one clip (dataset_builder.h, SourceQuality).
+struct DecodeCheck {
+  double upright = 0, bone_std_mean = 0, bone_std_max = 0, max_error = 0;
+};
+
+DecodeCheck check_decoded(const Motion& m, const std::vector<double>& feats) {
+  const motion::Vec3 aa0{m.poses[0], m.poses[1], m.poses[2]};
+  const double heading0 = motion::matrix_to_euler_zyx(motion::axis_angle_to_matrix(aa0))[0];
+  const auto dec = sr::decode(feats, heading0);
+  DecodeCheck c;
+  const int n = m.n_frames;
+  int up = 0;
+  for (int t = 0; t < n; ++t) {
+    const double* q = &dec.joints[static_cast<size_t>(t) * kNumJoints * 3];
+    if (q[15 * 3 + 2] > q[2]) ++up;
+  }
+  for (size_t i = 0; i < dec.joints.size(); ++i) {
+    // The decoder starts the trajectory at XY = 0: compare after the same offset.
+    const size_t c3 = i % 3;
+    const double off = c3 < 2 ? m.trans[c3] : 0.0;
+    c.max_error = std::max(c.max_error, std::abs(dec.joints[i] + off - m.joints[i]));
+  }
+  c.upright = static_cast<double>(up) / n;
+  double sum_std = 0;
+  for (int j = 1; j < kNumJoints; ++j) {
+    const int p = motion::kSmplParents[j];
+    double s = 0, s2 = 0;
+    for (int t = 0; t < n; ++t) {
+      const double* q = &dec.joints[static_cast<size_t>(t) * kNumJoints * 3];
+      const double l = std::sqrt((q[3 * j] - q[3 * p]) * (q[3 * j] - q[3 * p]) +
+                                 (q[3 * j + 1] - q[3 * p + 1]) * (q[3 * j + 1] - q[3 * p + 1]) +
+                                 (q[3 * j + 2] - q[3 * p + 2]) * (q[3 * j + 2] - q[3 * p + 2]));
+      s += l;
+      s2 += l * l;
+    }
+    const double mean = s / n;
+    const double sd = std::sqrt(std::max(0.0, s2 / n - mean * mean));
+    sum_std += sd;
+    c.bone_std_max = std::max(c.bone_std_max, sd);
+  }
+  c.bone_std_mean = sum_std / (kNumJoints - 1);
+  return c;
+}
+
+// Frame means of the label sanity measures of ActionCount.
+void motion_sanity(const Motion& m, double* forward_speed, double* wrist_lr) {
+  double fwd = 0, lr = 0;
+  for (int t = 0; t < m.n_frames; ++t) {
+    const double* q = &m.joints[static_cast<size_t>(t) * kNumJoints * 3];
+    lr += q[3 * 20 + 2] - q[3 * 21 + 2];
+    if (t + 1 < m.n_frames) {
+      const double* n = q + kNumJoints * 3;
+      // forward = left x up (the rest pose: left +X, forward -Y).
+      double fx = q[3 * 1 + 1] - q[3 * 2 + 1], fy = -(q[3 * 1] - q[3 * 2]);
+      const double len = std::sqrt(fx * fx + fy * fy);
+      if (len > 0) fwd += ((n[0] - q[0]) * fx + (n[1] - q[1]) * fy) / len * m.fps;
+    }
+  }
+  *forward_speed = m.n_frames > 1 ? fwd / (m.n_frames - 1) : 0;
+  *wrist_lr = lr / m.n_frames;
+}
+
+// A safetensors file with one F32 tensor, streamed (the features are ~0.6 GB).
+void write_features(const std::string& path, const std::vector<float>& feats, int64_t rows) {
+  const uint64_t bytes = static_cast<uint64_t>(feats.size()) * sizeof(float);
+  nlohmann::json h;
+  h["features"] = {
+      {"dtype", "F32"}, {"shape", {rows, sr::kNumFeats}}, {"data_offsets", {0, bytes}}};
+  h["__metadata__"] = {{"format", "stmc-dataset-1"}, {"fps", "20"}};
+  std::string header = h.dump();
+  while (header.size() % 8) header += ' ';
+  core::write_file_atomic(path, [&](std::ostream& os) {
+    const uint64_t n = header.size();
+    char len[8];
+    for (int i = 0; i < 8; ++i) len[i] = static_cast<char>((n >> (8 * i)) & 0xff);
+    os.write(len, 8);
+    os.write(header.data(), static_cast<std::streamsize>(header.size()));
+    os.write(reinterpret_cast<const char*>(feats.data()), static_cast<std::streamsize>(bytes));
+  });
+}
+
+}  // namespace
+
+std::string split_of(const std::string& id, double val_fraction, double test_fraction) {
+  const double u = static_cast<double>(fnv1a(id) % 1000000) / 1e6;
+  if (u < test_fraction) return "test";
+  if (u < test_fraction + val_fraction) return "val";
+  return "train";
+}
+
+DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const DatasetBuildOptions& opts,
+                             const SourceLoader& load, const ProgressFn& progress) {
+  if (opts.rest_joints.size() != kNumJoints * 3)
+    throw_invalid("build_dataset: rest_joints must be [24, 3]");
+  if (opts.captions_per_clip < 1) throw_invalid("--captions must be at least 1");
+  const bool write = !opts.out_dir.empty();
+  if (write) std::filesystem::create_directories(opts.out_dir);
+
+  // Thin actions (few source clips) stay in train.
+  std::map<std::string, int> clips_per_action;
+  for (const auto& c : clips)
+    for (const auto& a : c.label.actions) ++clips_per_action[a.action];
+
+  DatasetSummary sum;
+  RetargetOptions ropts;
+  ropts.rest_joints = opts.rest_joints;
+  ropts.out_fps = 20.0;
+  RunningStats stats;
+  std::vector<float> features;
+  nlohmann::json index_clips = nlohmann::json::array();
+  std::vector<std::string> test_ids, all_captions;
+  int64_t offset = 0;
+  int done = 0;
+  for (const auto& clip : clips) {
+    if (progress) progress(done, static_cast<int>(clips.size()), clip.id);
+    ++done;
+    Motion m;
+    RetargetReport rep;
+    try {
+      const SourceMotion src = load(clip.path);
+      m = retarget(src, retarget_table(clip.table), ropts, &rep);
+    } catch (const Error& e) {
+      sum.notes.push_back(clip.id + ": " + e.what() + " (skipped)");
+      ++sum.skipped;
+      continue;
+    }
+    const double seconds = (m.n_frames - 1) / 20.0;
+    if (seconds < opts.min_seconds || m.n_frames < sr::kMinEncodeFrames + 1) {
+      sum.notes.push_back(clip.id + ": " + std::to_string(seconds) +
+                          " s, shorter than --min-seconds (skipped)");
+      ++sum.skipped;
+      continue;
+    }
+    ClipLabel label = clip.label;
+    resolve_unknown_sides(&label, m);
+    bool thin = false;
+    for (const auto& a : label.actions)
+      thin = thin || clips_per_action[a.action] < opts.thin_action_clips;
+    const std::string split =
+        thin ? "train" : split_of(clip.id, opts.val_fraction, opts.test_fraction);
+    std::vector<Caption> captions;
+    try {
+      captions = make_captions(label, opts.seed ^ fnv1a(clip.id), opts.captions_per_clip);
+    } catch (const Error& e) {
+      sum.notes.push_back(clip.id + ": " + e.what() + " (skipped)");
+      ++sum.skipped;
+      continue;
+    }
+
+    // Quality (per source).
+    const auto feats = sr::encode(m);
+    auto& q = sum.quality[clip.source];
+    const DecodeCheck dc = check_decoded(m, feats);
+    q.frames += m.n_frames;
+    q.upright_fraction += dc.upright * m.n_frames;
+    q.bone_std_mean += dc.bone_std_mean * m.n_frames;
+    q.bone_std_max = std::max(q.bone_std_max, dc.bone_std_max);
+    q.decode_error_max = std::max(q.decode_error_max, dc.max_error);
+    for (int j = 0; j < kNumJoints; ++j)
+      if (std::isfinite(rep.joint_error[j])) {
+        q.joint_error[j] += rep.joint_error[j];
+        ++q.joint_error_clips[j];
+      }
+    ++q.clips;
+
+    ++sum.source_clips;
+    ++sum.split_clips[split];
+    sum.seconds += seconds;
+    double fwd = 0, lr = 0, turn = 0;
+    motion_sanity(m, &fwd, &lr);
+    for (int t = 0; t + 1 < m.n_frames; ++t)
+      turn += feats[static_cast<size_t>(t) * sr::kNumFeats + sr::kVelHeading];
+    turn *= 180.0 / M_PI;
+    for (const auto& a : label.actions) {
+      auto& ac = sum.actions[action_key(a)];
+      ++ac.clips;
+      ac.seconds += seconds;
+      ac.captions += static_cast<int>(captions.size());
+      ac.forward_speed += fwd * seconds;  // seconds-weighted, divided at the end
+      ac.wrist_left_minus_right += lr * seconds;
+      ac.turn_degrees += turn;  // per clip, divided by the clip count at the end
+    }
+    if (split == "test") test_ids.push_back(clip.id);
+
+    for (int mirrored = 0; mirrored <= (opts.mirror ? 1 : 0); ++mirrored) {
+      std::vector<double> f = mirrored ? sr::encode(motion::mirror_motion(m)) : feats;
+      std::vector<Caption> caps = captions;
+      if (mirrored)
+        for (auto& c : caps) c = mirror_caption(c);
+      if (split == "train") stats.add(f, m.n_frames);
+      if (write) features.insert(features.end(), f.begin(), f.end());
+      nlohmann::json jc;
+      jc["id"] = clip.id + (mirrored ? "#M" : "");
+      jc["source_clip"] = clip.id;
+      jc["source"] = clip.source;
+      jc["split"] = split;
+      jc["mirrored"] = mirrored == 1;
+      jc["offset"] = offset;
+      jc["n_frames"] = m.n_frames;
+      jc["multi_action"] = label.actions.size() > 1;
+      nlohmann::json acts = nlohmann::json::array();
+      for (const auto& a : label.actions) acts.push_back(action_key(a));
+      jc["actions"] = acts;
+      jc["style"] = label.style;
+      nlohmann::json jcap = nlohmann::json::array();
+      for (const auto& c : caps) {
+        jcap.push_back({{"text", c.text}, {"parts", parts_json(c.parts)}});
+        all_captions.push_back(c.text);
+      }
+      jc["captions"] = jcap;
+      index_clips.push_back(jc);
+      offset += m.n_frames;
+      sum.captions += static_cast<int>(caps.size());
+      ++sum.clips;
+    }
+  }
+  if (progress) progress(done, static_cast<int>(clips.size()), "");
+  sum.frames = offset;
+  for (auto& [k, a] : sum.actions)
+    if (a.seconds > 0) {
+      a.forward_speed /= a.seconds;
+      a.wrist_left_minus_right /= a.seconds;
+      a.turn_degrees /= a.clips;
+    }
+  for (auto& [name, q] : sum.quality) {
+    if (q.frames > 0) {
+      q.upright_fraction /= q.frames;
+      q.bone_std_mean /= q.frames;
+    }
+    for (int j = 0; j < kNumJoints; ++j)
+      q.joint_error[j] = q.joint_error_clips[j] ? q.joint_error[j] / q.joint_error_clips[j] : NAN;
+  }
+  if (sum.source_clips == 0)
+    throw_invalid("no clip could be converted: " +
+                  (sum.notes.empty() ? std::string("no input") : sum.notes[0]));
+  if (!write) return sum;
+  if (stats.n < 2) throw_invalid("fewer than 2 training frames: cannot compute statistics");
+
+  write_features(opts.out_dir + "/features.safetensors", features, offset);
+  {
+    std::vector<double> sd(sr::kNumFeats);
+    for (int d = 0; d < sr::kNumFeats; ++d)
+      sd[d] = std::sqrt(stats.m2[d] / static_cast<double>(stats.n - 1));
+    io::SafeTensors st;
+    st.add("mean", io::TensorData::from_f64({sr::kNumFeats}, stats.mean));
+    st.add("std", io::TensorData::from_f64({sr::kNumFeats}, sd));
+    core::write_file_atomic(opts.out_dir + "/stats.safetensors", st.serialize());
+  }
+  {
+    std::string t;
+    for (const auto& id : test_ids) t += id + "\n";
+    core::write_file_atomic(opts.out_dir + "/test_clips.txt", t);
+  }
+  if (!opts.glove_path.empty()) {
+    const auto glove = text::WordVectors::load(opts.glove_path);
+    std::vector<std::string> texts = render_all_templates();
+    texts.insert(texts.end(), all_captions.begin(), all_captions.end());
+    texts.insert(texts.end(), opts.vocab_texts.begin(), opts.vocab_texts.end());
+    // The motion words at the end of our GloVe file (after its 40,000 most frequent words).
+    std::vector<std::string> motion_words;
+    for (int i = 40000; i < glove.size(); ++i) motion_words.push_back(glove.words()[i]);
+    const auto vocab = text::build_vocabulary(glove, texts, opts.vocab_top_words, motion_words,
+                                              &sum.vocab_missing);
+    io::SafeTensors st;
+    vocab.add_to(&st, "text");
+    core::write_file_atomic(opts.out_dir + "/vocab.safetensors", st.serialize());
+    sum.vocab_words = vocab.size();
+  }
+  nlohmann::json index;
+  index["format"] = "stmc-dataset-1";
+  index["fps"] = 20;
+  index["n_feats"] = sr::kNumFeats;
+  index["n_frames"] = offset;
+  index["features"] = "features.safetensors";
+  index["stats"] = "stats.safetensors";
+  index["clips"] = index_clips;
+  nlohmann::json js;
+  js["source_clips"] = sum.source_clips;
+  js["clips"] = sum.clips;
+  js["hours"] = sum.seconds / 3600.0;
+  js["captions"] = sum.captions;
+  js["splits"] = sum.split_clips;
+  for (const auto& [k, a] : sum.actions)
+    js["actions"][k] = {{"clips", a.clips},
+                        {"hours", a.seconds / 3600.0},
+                        {"captions", a.captions},
+                        {"forward_speed", a.forward_speed},
+                        {"wrist_left_minus_right", a.wrist_left_minus_right},
+                        {"turn_degrees", a.turn_degrees}};
+  js["notes"] = sum.notes;
+  index["summary"] = js;
+  core::write_file_atomic(opts.out_dir + "/index.json", index.dump(1));
+  return sum;
+}
+
+std::string format_summary(const DatasetSummary& s) {
+  std::string out;
+  char buf[512];
+  std::snprintf(
+      buf, sizeof(buf), "%d source clips (%d with mirrors), %.2f h, %d captions, %lld frames\n",
+      s.source_clips, s.clips, s.seconds / 3600.0, s.captions, static_cast<long long>(s.frames));
+  out += buf;
+  for (const auto& [k, n] : s.split_clips) {
+    std::snprintf(buf, sizeof(buf), "  %-6s %5d source clips\n", k.c_str(), n);
+    out += buf;
+  }
+  out +=
+      "\naction                         clips    hours  captions  fwd m/s  wristL-R m  turn deg\n";
+  for (const auto& [k, a] : s.actions) {
+    std::snprintf(buf, sizeof(buf), "%-28s %7d %8.3f %9d %8.2f %10.3f %9.0f\n", k.c_str(), a.clips,
+                  a.seconds / 3600.0, a.captions, a.forward_speed, a.wrist_left_minus_right,
+                  a.turn_degrees);
+    out += buf;
+  }
+  out += "\nretarget quality per source (decoded training motions)\n";
+  out += "source      clips  upright  bone-std mean/max (mm)  decode err (mm)\n";
+  for (const auto& [k, q] : s.quality) {
+    std::snprintf(buf, sizeof(buf), "%-10s %6d  %6.1f%%  %8.3f / %8.3f  %12.4f\n", k.c_str(),
+                  q.clips, 100 * q.upright_fraction, 1000 * q.bone_std_mean, 1000 * q.bone_std_max,
+                  1000 * q.decode_error_max);
+    out += buf;
+  }
+  out +=
+      "\nper-joint position error after retargeting vs the mapped source joints (mm, source "
+      "scaled to the SMPL leg length)\n";
+  out += "joint          ";
+  for (const auto& [k, q] : s.quality) {
+    std::snprintf(buf, sizeof(buf), "%10s", k.c_str());
+    out += buf;
+  }
+  out += "\n";
+  for (int j = 0; j < kNumJoints; ++j) {
+    std::snprintf(buf, sizeof(buf), "%-15s", std::string(motion::kSmplJointNames[j]).c_str());
+    out += buf;
+    for (const auto& [k, q] : s.quality) {
+      if (std::isfinite(q.joint_error[j]))
+        std::snprintf(buf, sizeof(buf), "%10.1f", 1000 * q.joint_error[j]);
+      else
+        std::snprintf(buf, sizeof(buf), "%10s", "-");
+      out += buf;
+    }
+    out += "\n";
+  }
+  if (s.vocab_words) {
+    std::snprintf(buf, sizeof(buf), "\nvocabulary: %d words; not in GloVe:", s.vocab_words);
+    out += buf;
+    for (const auto& w : s.vocab_missing) out += " " + w;
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace stmc::data

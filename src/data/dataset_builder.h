@@ -1,0 +1,100 @@
+// `stmc data build`: mocap clips -> a training set (docs/data.md, "Dataset format").
+//
+// Per source clip: load (SourceLoader, e.g. the BVH reader + FK), retarget to SMPL at 20 fps,
+// resolve unknown gesture sides from the motion, caption, encode the 205-d features (double,
+// stored as float32), and the same for its mirror (left/right swapped in motion, captions and
+// body parts). The split is by source clip (a hash of its id), so a clip and its mirror share a
+// split and test clips are never trained on; actions with fewer than `thin_action_clips` clips
+// keep all their clips in train. Normalizer statistics are the mean and unbiased std over all
+// training frames (mirrors included), as the reference's save_stats (spec §4).
+//
+// Output folder:
+//   features.safetensors  "features" F32 [N_frames, 205] (unnormalized; clips back to back)
+//   stats.safetensors     "mean", "std" F64 [205] (train frames)
+//   index.json            per clip: id, source, split, mirrored, offset, n_frames, captions with
+//                         body parts, actions, style, multi_action; plus the summary
+//   test_clips.txt        the test clip ids (source clips, one per line), for evaluation
+//   vocab.safetensors     GloVe subset ("text.words", "text.vectors"), when a GloVe file is given
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "data/mocap_sources.h"
+#include "data/retarget.h"
+
+namespace stmc::data {
+
+struct DatasetBuildOptions {
+  std::string out_dir;              // "" = do not write (a dry run, e.g. `stmc data check`)
+  std::vector<double> rest_joints;  // our SMPL rest skeleton [24, 3]
+  int captions_per_clip = 6;
+  bool mirror = true;
+  double val_fraction = 0.05;
+  double test_fraction = 0.05;
+  int thin_action_clips = 10;
+  double min_seconds = 1.0;              // shorter clips are skipped
+  uint64_t seed = 1;                     // captions
+  std::string glove_path;                // optional: write vocab.safetensors
+  int vocab_top_words = 20000;           // most frequent GloVe words kept in the vocabulary
+  std::vector<std::string> vocab_texts;  // more texts whose words the vocabulary must hold
+};
+
+using SourceLoader = std::function<SourceMotion(const std::string& path)>;
+// done, total, current clip id.
+using ProgressFn = std::function<void(int, int, const std::string&)>;
+
+// Quality of the retargeted, encoded and decoded training motions of one source.
+struct SourceQuality {
+  int clips = 0;
+  double frames = 0;
+  std::array<double, kNumJoints> joint_error{};  // mean over clips of the retarget report (m)
+  std::array<int, kNumJoints> joint_error_clips{};
+  double upright_fraction = 0;  // decoded frames with the head above the pelvis
+  double bone_std_mean = 0;     // mean over bones of the std over frames of its length (m)
+  double bone_std_max = 0;
+  double decode_error_max = 0;  // max |decoded joints - retargeted joints| (m), after aligning
+};
+
+struct ActionCount {
+  int clips = 0;
+  double seconds = 0;
+  int captions = 0;
+  // Label sanity (source clips, frame-weighted means): pelvis speed along the body's facing
+  // direction (m/s; < 0 walking backwards) and left minus right wrist height (m; > 0 when the
+  // left hand is raised).
+  double forward_speed = 0;
+  double wrist_left_minus_right = 0;
+  double turn_degrees = 0;  // mean heading change per clip (> 0: to the left, counterclockwise)
+};
+
+struct DatasetSummary {
+  int source_clips = 0;
+  int clips = 0;  // with mirrors
+  int skipped = 0;
+  std::map<std::string, int> split_clips;  // train / val / test source clips
+  double seconds = 0;                      // source clips, at 20 fps
+  int64_t frames = 0;                      // stored frames (mirrors included)
+  int captions = 0;
+  std::map<std::string, ActionCount> actions;  // source clips per action (a clip counts under
+                                               // each of its actions)
+  std::map<std::string, SourceQuality> quality;
+  std::vector<std::string> notes;
+  std::vector<std::string> vocab_missing;
+  int vocab_words = 0;
+};
+
+DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const DatasetBuildOptions& opts,
+                             const SourceLoader& load, const ProgressFn& progress = nullptr);
+
+// The split of a source clip id: "train", "val" or "test" (FNV-1a hash of the id).
+std::string split_of(const std::string& id, double val_fraction, double test_fraction);
+
+// Human-readable tables of a summary (actions, splits, quality per source and joint).
+std::string format_summary(const DatasetSummary& s);
+
+}  // namespace stmc::data
