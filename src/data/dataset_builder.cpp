@@ -231,6 +231,11 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
         q.joint_error[j] += rep.joint_error[j];
         ++q.joint_error_clips[j];
       }
+    for (int j = 0; j < kNumJoints; ++j)
+      if (std::isfinite(rep.bone_angle_deg[j])) {
+        q.bone_angle_deg[j] += rep.bone_angle_deg[j];
+        ++q.bone_angle_clips[j];
+      }
     ++q.clips;
 
     ++sum.source_clips;
@@ -299,6 +304,9 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     }
     for (int j = 0; j < kNumJoints; ++j)
       q.joint_error[j] = q.joint_error_clips[j] ? q.joint_error[j] / q.joint_error_clips[j] : NAN;
+    for (int j = 0; j < kNumJoints; ++j)
+      q.bone_angle_deg[j] =
+          q.bone_angle_clips[j] ? q.bone_angle_deg[j] / q.bone_angle_clips[j] : NAN;
   }
   if (sum.source_clips == 0)
     throw_invalid("no clip could be converted: " +
@@ -391,11 +399,11 @@ std::string format_summary(const DatasetSummary& s) {
     out += buf;
   }
   out +=
-      "\nper-joint position error after retargeting vs the mapped source joints (mm, source "
-      "scaled to the SMPL leg length)\n";
+      "\nper joint, after retargeting vs the mapped source joints (source scaled to the SMPL "
+      "leg length): position error (mm) | angle of the bone from its parent (deg)\n";
   out += "joint          ";
   for (const auto& [k, q] : s.quality) {
-    std::snprintf(buf, sizeof(buf), "%10s", k.c_str());
+    std::snprintf(buf, sizeof(buf), "%18s", k.c_str());
     out += buf;
   }
   out += "\n";
@@ -403,10 +411,12 @@ std::string format_summary(const DatasetSummary& s) {
     std::snprintf(buf, sizeof(buf), "%-15s", std::string(motion::kSmplJointNames[j]).c_str());
     out += buf;
     for (const auto& [k, q] : s.quality) {
+      char e[24] = "-", a[24] = "-";
       if (std::isfinite(q.joint_error[j]))
-        std::snprintf(buf, sizeof(buf), "%10.1f", 1000 * q.joint_error[j]);
-      else
-        std::snprintf(buf, sizeof(buf), "%10s", "-");
+        std::snprintf(e, sizeof(e), "%.1f", 1000 * q.joint_error[j]);
+      if (std::isfinite(q.bone_angle_deg[j]))
+        std::snprintf(a, sizeof(a), "%.1f", q.bone_angle_deg[j]);
+      std::snprintf(buf, sizeof(buf), "%10s |%6s", e, a);
       out += buf;
     }
     out += "\n";

@@ -54,6 +54,8 @@ struct SourceQuality {
   double frames = 0;
   std::array<double, kNumJoints> joint_error{};  // mean over clips of the retarget report (m)
   std::array<int, kNumJoints> joint_error_clips{};
+  std::array<double, kNumJoints> bone_angle_deg{};  // mean over clips of the report's angles
+  std::array<int, kNumJoints> bone_angle_clips{};
   double upright_fraction = 0;  // decoded frames with the head above the pelvis
   double bone_std_mean = 0;     // mean over bones of the std over frames of its length (m)
   double bone_std_max = 0;

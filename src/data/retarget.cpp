@@ -269,6 +269,21 @@ Motion retarget(const SourceMotion& src, const RetargetTable& table, const Retar
     for (int j = 0; j < kNumJoints; ++j)
       report->joint_error[j] =
           targets[j].idx.empty() ? std::numeric_limits<double>::quiet_NaN() : err[j] / n;
+    for (int j = 0; j < kNumJoints; ++j) {
+      const int par = j == 0 ? -1 : motion::kSmplParents[j];
+      report->bone_angle_deg[j] = std::numeric_limits<double>::quiet_NaN();
+      if (par < 0 || targets[j].idx.empty() || targets[par].idx.empty()) continue;
+      double sum_angle = 0;
+      for (int t = 0; t < n; ++t) {
+        const double* jt = &m.joints[static_cast<size_t>(t) * kNumJoints * 3];
+        const Vec3 a{jt[3 * j] - jt[3 * par], jt[3 * j + 1] - jt[3 * par + 1],
+                     jt[3 * j + 2] - jt[3 * par + 2]};
+        const Vec3 b = p[t][j] - p[t][par];
+        const double c = motion::norm(motion::cross(a, b)), d = motion::dot(a, b);
+        sum_angle += std::atan2(c, d) * 180.0 / M_PI;
+      }
+      report->bone_angle_deg[j] = sum_angle / n;
+    }
     report->upright_fraction = static_cast<double>(upright) / n;
   }
   if (std::abs(opts.out_fps - src.fps) < 1e-9) return m;

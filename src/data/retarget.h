@@ -79,6 +79,10 @@ struct RetargetReport {
   // Mean over frames of |SMPL joint - mapped source target| (m) after the source is scaled to
   // the SMPL leg length and both are put on the same ground; [24], NaN where there is no target.
   std::array<double, kNumJoints> joint_error{};
+  // Mean over frames of the angle (degrees) between SMPL bone parent(j) -> j and the mapped
+  // source bone; [24] (entry 0 and bones without both targets: NaN). Near 0 where the bone is
+  // driven by direction matching; the collars and the torso show the approximations.
+  std::array<double, kNumJoints> bone_angle_deg{};
   double scale = 0;  // source units -> metres (SMPL leg length / source leg length)
   // Fraction of frames whose head is above the pelvis.
   double upright_fraction = 0;

@@ -156,7 +156,8 @@ std::vector<RetargetTable> build_tables() {
                     "CC_Base_R_Hand",
                     "CC_Base_L_Index1",
                     "CC_Base_R_Index1"}));
-  // CMU ASF names (yuki-koyama/bvh11 resources, trials 131_*): Y-up, ASF units.
+  // CMU ASF names (yuki-koyama/bvh11 resources, trials 131_*): Y-up, ASF units. Its "lhand" has
+  // a zero offset from the wrist, so the SMPL hand point is LFingers.
   v.push_back(make("cmu-asf", UpAxis::kY,
                    {"Hips",          "LeftHip",
                     "RightHip",      "LeftKnee",
@@ -168,8 +169,8 @@ std::vector<RetargetTable> build_tables() {
                     "RightCollar",   "LeftShoulder",
                     "RightShoulder", "LeftElbow",
                     "RightElbow",    "LeftWrist",
-                    "RightWrist",    "lhand",
-                    "rhand"}));
+                    "RightWrist",    "LFingers",
+                    "RFingers"}));
   // CMU cgspeed conversion (una-dinosauria/cmu-mocap, ../shared/mocap-extra/cmu-trials).
   v.push_back(make("cmu-cgspeed", UpAxis::kY,
                    {"Hips",           "LeftUpLeg",
