@@ -157,7 +157,8 @@ TEST(DatasetBuilder, WritesFeaturesIndexStatsAndSplits) {
   const auto mean = st.get("mean").to_f64(), sd = st.get("std").to_f64();
   const size_t rows = train_rows.size() / 205;
   ASSERT_GT(rows, 2u);
-  for (int d : {0, 1, 3, 10, 100, 150, 204}) {
+  // 64: a foot rotation (identity in every frame, so std 1 by the builder's rule).
+  for (int d : {0, 1, 3, 10, 64, 100, 150, 204}) {
     double m = 0, v = 0;
     for (size_t r = 0; r < rows; ++r) m += train_rows[r * 205 + d];
     m /= rows;
@@ -165,7 +166,8 @@ TEST(DatasetBuilder, WritesFeaturesIndexStatsAndSplits) {
       v += (train_rows[r * 205 + d] - m) * (train_rows[r * 205 + d] - m);
     v /= (rows - 1);
     EXPECT_NEAR(mean[d], m, 1e-5 * (1 + std::abs(m))) << d;
-    EXPECT_NEAR(sd[d], std::sqrt(v), 1e-5 * (1 + std::sqrt(v))) << d;
+    const double expect_sd = std::sqrt(v) < 1e-6 ? 1.0 : std::sqrt(v);
+    EXPECT_NEAR(sd[d], expect_sd, 1e-5 * (1 + expect_sd)) << d;
   }
   // The test list holds exactly the test source clips.
   const std::string tl = core::read_file(out + "/test_clips.txt");

@@ -21,6 +21,8 @@ namespace {
 
 namespace sr = motion::smplrifke;
 
+constexpr double kMinStd = 1e-6;  // below this a feature is treated as constant
+
 uint64_t fnv1a(const std::string& s) {
   uint64_t h = 1469598103934665603ull;
   for (unsigned char c : s) {
@@ -317,8 +319,13 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
   write_features(opts.out_dir + "/features.safetensors", features, offset);
   {
     std::vector<double> sd(sr::kNumFeats);
-    for (int d = 0; d < sr::kNumFeats; ++d)
+    // A feature that never varies in our data (the foot rotations 10/11, which the retargeter
+    // leaves at identity) gets std 1 instead of 0: (x - mean) / (0 + 1e-12) would turn float
+    // noise into huge values. Such features normalise to 0 either way.
+    for (int d = 0; d < sr::kNumFeats; ++d) {
       sd[d] = std::sqrt(stats.m2[d] / static_cast<double>(stats.n - 1));
+      if (sd[d] < kMinStd) sd[d] = 1.0;
+    }
     io::SafeTensors st;
     st.add("mean", io::TensorData::from_f64({sr::kNumFeats}, stats.mean));
     st.add("std", io::TensorData::from_f64({sr::kNumFeats}, sd));

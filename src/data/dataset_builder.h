@@ -10,7 +10,7 @@
 //
 // Output folder:
 //   features.safetensors  "features" F32 [N_frames, 205] (unnormalized; clips back to back)
-//   stats.safetensors     "mean", "std" F64 [205] (train frames)
+//   stats.safetensors     "mean", "std" F64 [205] (train frames; a constant feature gets std 1)
 //   index.json            per clip: id, source, split, mirrored, offset, n_frames, captions with
 //                         body parts, actions, style, multi_action; plus the summary
 //   test_clips.txt        the test clip ids (source clips, one per line), for evaluation
