@@ -294,7 +294,8 @@ Motion resample_motion(const Motion& m, double out_fps, const std::vector<double
   if (m.n_frames < 1 || !(m.fps > 0) || !(out_fps > 0))
     throw_invalid("resample_motion: needs frames and positive frame rates");
   const double duration = (m.n_frames - 1) / m.fps;
-  const int n_out = static_cast<int>(std::floor(duration * out_fps + 1e-9)) + 1;
+  // The tolerance absorbs frame times written with few digits (0.0333333 s).
+  const int n_out = static_cast<int>(std::floor(duration * out_fps + 1e-3)) + 1;
   Motion out;
   out.fps = out_fps;
   out.n_frames = n_out;
