@@ -1,0 +1,148 @@
+// `stmc data build --mocap DIR --out DIR`: the training set from motion capture (docs/data.md).
+// `stmc data check --mocap DIR`: the same conversion without writing; prints the label sanity
+// and retarget quality tables.
+#include <unistd.h>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "command.h"
+#include "core/file_util.h"
+#include "data/bvh_source.h"
+#include "data/dataset_builder.h"
+#include "motion/rest_pose.h"
+#include "stmc/error.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A one-line progress bar on stderr, redrawn at most 10 times a second.
+class ProgressBar {
+ public:
+  void operator()(int done, int total, const std::string& current) {
+    const auto now = Clock::now();
+    if (done < total && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const double secs = std::chrono::duration<double>(now - start_).count();
+    const double frac = total > 0 ? static_cast<double>(done) / total : 1.0;
+    const int width = 30, fill = static_cast<int>(frac * width);
+    std::string bar(static_cast<size_t>(fill), '=');
+    bar += std::string(static_cast<size_t>(width - fill), ' ');
+    const double eta = done > 0 ? secs / done * (total - done) : 0;
+    std::fprintf(stderr, "\r[%s] %5d/%d %3.0f%%  eta %3.0fs  %-48.48s", bar.c_str(), done, total,
+                 100 * frac, eta, current.c_str());
+    if (done >= total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  Clock::time_point start_ = Clock::now();
+  Clock::time_point last_{};
+};
+
+struct DataArgs {
+  std::string mocap, out, glove, vocab_texts;
+  int captions = 6;
+  bool no_mirror = false;
+  double val = 0.05, test = 0.05;
+  uint64_t seed = 1;
+  int limit = 0;
+  int vocab_top = 20000;
+};
+
+// Lines of a text file; "text # body part # ..." keeps the text (the MTT texts.txt format).
+std::vector<std::string> read_texts(const std::string& path) {
+  std::vector<std::string> v;
+  std::istringstream in(stmc::core::read_file(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    line = line.substr(0, line.find('#'));
+    if (line.find_first_not_of(" \t\r") != std::string::npos) v.push_back(line);
+  }
+  return v;
+}
+
+int run(const DataArgs& a, bool write) {
+  if (a.captions < 1) stmc::throw_invalid("--captions must be at least 1");
+  if (a.val < 0 || a.test < 0 || a.val + a.test >= 1)
+    stmc::throw_invalid("--val and --test must be fractions with val + test < 1");
+  auto scan = stmc::data::scan_mocap_dir(a.mocap);
+  if (a.limit > 0) {  // at most `limit` clips per source, spread over its clips
+    std::map<std::string, std::vector<stmc::data::ClipSource>> by_source;
+    for (auto& c : scan.clips) by_source[c.source].push_back(c);
+    scan.clips.clear();
+    for (auto& [s, v] : by_source) {
+      const size_t limit = static_cast<size_t>(a.limit);
+      const size_t step = std::max<size_t>(1, v.size() / limit);
+      for (size_t i = 0, taken = 0; i < v.size() && taken < limit; i += step, ++taken)
+        scan.clips.push_back(v[i]);
+    }
+  }
+  for (const auto& n : scan.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
+  stmc::data::DatasetBuildOptions o;
+  o.out_dir = write ? a.out : "";
+  o.rest_joints = stmc::motion::rest_joints_from_lengths(stmc::motion::default_bone_lengths());
+  o.captions_per_clip = a.captions;
+  o.mirror = !a.no_mirror;
+  o.val_fraction = a.val;
+  o.test_fraction = a.test;
+  o.seed = a.seed;
+  o.glove_path = a.glove;
+  o.vocab_top_words = a.vocab_top;
+  if (!a.vocab_texts.empty()) o.vocab_texts = read_texts(a.vocab_texts);
+  const auto t0 = Clock::now();
+  ProgressBar bar;
+  const auto sum =
+      stmc::data::build_dataset(scan.clips, o, stmc::data::load_source_motion,
+                                [&](int d, int t, const std::string& id) { bar(d, t, id); });
+  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+  std::printf("%s", stmc::data::format_summary(sum).c_str());
+  for (const auto& n : sum.notes) std::printf("note: %s\n", n.c_str());
+  std::printf("%s in %.1f s%s\n", write ? "built" : "checked", secs,
+              write ? (" -> " + a.out).c_str() : "");
+  return stmc::app::kExitOk;
+}
+
+STMC_REGISTER_COMMAND(
+    "data", "Build or check the training set from motion capture", [](CLI::App* sub) {
+      auto args = std::make_shared<DataArgs>();
+      sub->require_subcommand(1);
+      auto add_common = [args](CLI::App* c) {
+        c->add_option("--mocap", args->mocap, "folder with the extracted sources (docs/data.md)")
+            ->required()
+            ->check(CLI::ExistingDirectory);
+        c->add_option("--captions", args->captions, "captions per clip")->capture_default_str();
+        c->add_option("--limit", args->limit, "at most N clips per source (quick runs)");
+        c->add_option("--seed", args->seed, "caption seed")->capture_default_str();
+      };
+      CLI::App* build =
+          sub->add_subcommand("build", "Convert, caption, split and write the dataset");
+      add_common(build);
+      build->add_option("--out", args->out, "output folder")->required();
+      build
+          ->add_option("--glove", args->glove,
+                       "GloVe file (.txt or .txt.xz): write vocab.safetensors")
+          ->check(CLI::ExistingFile);
+      build
+          ->add_option(
+              "--vocab-texts", args->vocab_texts,
+              "more texts (one per line, '#' starts a comment) whose words the vocabulary keeps")
+          ->check(CLI::ExistingFile);
+      build->add_option("--vocab-top", args->vocab_top, "most frequent GloVe words kept")
+          ->capture_default_str();
+      build->add_flag("--no-mirror", args->no_mirror, "no mirrored copies");
+      build->add_option("--val", args->val, "validation fraction of source clips")
+          ->capture_default_str();
+      build->add_option("--test", args->test, "test fraction of source clips")
+          ->capture_default_str();
+      CLI::App* check =
+          sub->add_subcommand("check", "Convert without writing; print quality tables");
+      add_common(check);
+      return [args, build]() -> int { return run(*args, /*write=*/build->parsed()); };
+    });
+
+}  // namespace
