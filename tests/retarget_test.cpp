@@ -105,6 +105,7 @@ TEST(Retarget, ReproducesSmplSource) {
   EXPECT_LT(max_abs_diff(m.joints, expect), 1e-9);
   for (int j = 0; j < kNumJoints; ++j) EXPECT_LT(rep.joint_error[j], 1e-9) << j;
   EXPECT_EQ(rep.upright_fraction, 1.0);
+  EXPECT_NEAR(rep.foot_skate, rep.source_foot_skate, 1e-9);
   // trans is the pelvis (Motion's convention).
   for (int t = 0; t < n; ++t)
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(m.trans[3 * t + c], m.joints[t * 72 + c], 1e-12);

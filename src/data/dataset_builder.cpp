@@ -228,6 +228,8 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     q.bone_std_mean += dc.bone_std_mean * m.n_frames;
     q.bone_std_max = std::max(q.bone_std_max, dc.bone_std_max);
     q.decode_error_max = std::max(q.decode_error_max, dc.max_error);
+    q.foot_skate += rep.foot_skate * m.n_frames;
+    q.source_foot_skate += rep.source_foot_skate * m.n_frames;
     for (int j = 0; j < kNumJoints; ++j)
       if (std::isfinite(rep.joint_error[j])) {
         q.joint_error[j] += rep.joint_error[j];
@@ -302,6 +304,8 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
   for (auto& [name, q] : sum.quality) {
     if (q.frames > 0) {
       q.upright_fraction /= q.frames;
+      q.foot_skate /= q.frames;
+      q.source_foot_skate /= q.frames;
       q.bone_std_mean /= q.frames;
     }
     for (int j = 0; j < kNumJoints; ++j)
@@ -398,11 +402,14 @@ std::string format_summary(const DatasetSummary& s) {
     out += buf;
   }
   out += "\nretarget quality per source (decoded training motions)\n";
-  out += "source      clips  upright  bone-std mean/max (mm)  decode err (mm)\n";
+  out +=
+      "source      clips  upright  bone-std mean/max (mm)  decode err (mm)  foot skate m/s "
+      "(ours / source)\n";
   for (const auto& [k, q] : s.quality) {
-    std::snprintf(buf, sizeof(buf), "%-10s %6d  %6.1f%%  %8.3f / %8.3f  %12.4f\n", k.c_str(),
-                  q.clips, 100 * q.upright_fraction, 1000 * q.bone_std_mean, 1000 * q.bone_std_max,
-                  1000 * q.decode_error_max);
+    std::snprintf(buf, sizeof(buf), "%-10s %6d  %6.1f%%  %8.3f / %8.3f  %12.4f  %8.3f / %.3f\n",
+                  k.c_str(), q.clips, 100 * q.upright_fraction, 1000 * q.bone_std_mean,
+                  1000 * q.bone_std_max, 1000 * q.decode_error_max, q.foot_skate,
+                  q.source_foot_skate);
     out += buf;
   }
   out +=

@@ -60,6 +60,8 @@ struct SourceQuality {
   double bone_std_mean = 0;     // mean over bones of the std over frames of its length (m)
   double bone_std_max = 0;
   double decode_error_max = 0;  // max |decoded joints - retargeted joints| (m), after aligning
+  double foot_skate = 0;        // frame-weighted means of the retarget report's (m/s)
+  double source_foot_skate = 0;
 };
 
 struct ActionCount {

@@ -285,6 +285,28 @@ Motion retarget(const SourceMotion& src, const RetargetTable& table, const Retar
       report->bone_angle_deg[j] = sum_angle / n;
     }
     report->upright_fraction = static_cast<double>(upright) / n;
+    // Foot skating: horizontal foot speed while the foot is near the ground.
+    // Each measured against its own lowest foot height over the clip.
+    auto skate = [&](auto&& foot_at) {
+      double ground = std::numeric_limits<double>::infinity();
+      for (int t = 0; t < n; ++t)
+        for (int j : {10, 11}) ground = std::min(ground, foot_at(t, j)[2]);
+      double sum_speed = 0;
+      int count = 0;
+      for (int t = 0; t + 1 < n; ++t)
+        for (int j : {10, 11}) {
+          const Vec3 a = foot_at(t, j), b = foot_at(t + 1, j);
+          if (a[2] > ground + 0.05 || b[2] > ground + 0.05) continue;
+          sum_speed += std::hypot(b[0] - a[0], b[1] - a[1]) * src.fps;
+          ++count;
+        }
+      return count ? sum_speed / count : 0.0;
+    };
+    report->foot_skate = skate([&](int t, int j) {
+      const double* q = &m.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3];
+      return Vec3{q[0], q[1], q[2]};
+    });
+    report->source_foot_skate = skate([&](int t, int j) { return p[t][j] + shift; });
   }
   if (std::abs(opts.out_fps - src.fps) < 1e-9) return m;
   return resample_motion(m, opts.out_fps, rest);

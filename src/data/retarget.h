@@ -86,6 +86,11 @@ struct RetargetReport {
   double scale = 0;  // source units -> metres (SMPL leg length / source leg length)
   // Fraction of frames whose head is above the pelvis.
   double upright_fraction = 0;
+  // Foot skating (m/s): mean horizontal speed of the feet (SMPL 10/11) over the frames where a
+  // foot is within 5 cm of the ground, for the SMPL result and for the mapped source points
+  // (same scale and ground). Their difference is what retargeting adds.
+  double foot_skate = 0;
+  double source_foot_skate = 0;
 };
 
 // Retargets one clip. Throws Error(kInvalidInput) naming the joint when a table joint is missing
