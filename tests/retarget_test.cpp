@@ -162,10 +162,18 @@ TEST(Retarget, ResamplesToTwentyFps) {
   const Motion m = data::retarget(as_source(joints, n, 60), smpl_table(), opts);
   ASSERT_EQ(m.n_frames, 21);
   EXPECT_DOUBLE_EQ(m.fps, 20);
-  // Output frame k is source frame 3k (no interpolation needed there).
+  double z_min = 1e9;
+  for (size_t i = 2; i < m.joints.size(); i += 3) z_min = std::min(z_min, m.joints[i]);
+  EXPECT_NEAR(z_min, 0.0, 1e-12) << "on the ground at the output rate";
+  // Output frame k is source frame 3k (no interpolation needed there), up to the ground shift.
+  double native_min = 1e9;
+  for (int k = 0; k < m.n_frames; ++k)
+    for (int j = 0; j < 24; ++j)
+      native_min = std::min(native_min, native.joints[3 * k * 72 + 3 * j + 2]);
   for (int k = 0; k < m.n_frames; ++k)
     for (int i = 0; i < 72; ++i)
-      ASSERT_NEAR(m.joints[k * 72 + i], native.joints[3 * k * 72 + i], 1e-9);
+      ASSERT_NEAR(m.joints[k * 72 + i],
+                  native.joints[3 * k * 72 + i] - (i % 3 == 2 ? native_min : 0.0), 1e-9);
   // Halfway between two frames the slerp lies between them.
   const Motion half = data::resample_motion(native, 120, rest);
   ASSERT_EQ(half.n_frames, 121);

@@ -309,7 +309,14 @@ Motion retarget(const SourceMotion& src, const RetargetTable& table, const Retar
     report->source_foot_skate = skate([&](int t, int j) { return p[t][j] + shift; });
   }
   if (std::abs(opts.out_fps - src.fps) < 1e-9) return m;
-  return resample_motion(m, opts.out_fps, rest);
+  Motion out = resample_motion(m, opts.out_fps, rest);
+  // Ground again at the output rate: the lowest joint of the source-rate frames may fall
+  // between two output frames (the encoder's ground is the output's lowest joint, spec §6).
+  double out_min = std::numeric_limits<double>::infinity();
+  for (size_t i = 2; i < out.joints.size(); i += 3) out_min = std::min(out_min, out.joints[i]);
+  for (size_t i = 2; i < out.joints.size(); i += 3) out.joints[i] -= out_min;
+  for (size_t i = 2; i < out.trans.size(); i += 3) out.trans[i] -= out_min;
+  return out;
 }
 
 Motion resample_motion(const Motion& m, double out_fps, const std::vector<double>& rest_joints) {
