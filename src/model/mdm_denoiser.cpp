@@ -289,7 +289,8 @@ int64_t MdmModel::n_parameters() const {
 
 std::unique_ptr<MdmModel> MdmModel::from_model_file(const ModelFile& file,
                                                     const std::string& label) {
-  return from_state_dict(file.architecture, file.tensors, label, {kTextTablePrefix});
+  return from_state_dict(file.architecture, file.tensors, label,
+                         {kTextTablePrefix, kTextVocabPrefix});
 }
 
 ModelFile MdmModel::to_model_file() const {

@@ -63,6 +63,15 @@ class MdmDenoiserImpl : public torch::nn::Module {
                         const torch::Tensor& tx, const torch::Tensor& tx_mask,
                         MdmActivations* debug = nullptr);
 
+  // The same network in the padded layout, differentiable, with the reference's dropout when
+  // the module is in training mode (PE dropout, attention-weight dropout, dropout after SA, in
+  // and after FF: nn.TransformerEncoderLayer). Padded keys are masked; padded frames are zero.
+  // Arguments as forward(). Implemented in mdm_denoiser_train.cpp; forward() stays the
+  // inference path (eval mode it equals this one to float rounding).
+  torch::Tensor forward_train(const torch::Tensor& x, const torch::Tensor& mask,
+                              const torch::Tensor& t, const torch::Tensor& tx,
+                              const torch::Tensor& tx_mask);
+
   const MdmConfig& config() const { return config_; }
   // The float32 sinusoidal table [max_len, D] (not a parameter: the reference does not save it).
   const torch::Tensor& pe() const { return pe_; }

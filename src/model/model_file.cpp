@@ -51,8 +51,19 @@ void ModelFile::validate(const std::string& label) const {
        "diffusion.schedule \"" + diffusion.schedule + "\" is not supported (cosine)");
   need(diffusion.prediction == "x",
        "diffusion.prediction \"" + diffusion.prediction + "\" is not supported (x)");
-  need(text_encoder.kind == "table",
-       "text_encoder.kind \"" + text_encoder.kind + "\" is not supported (table)");
+  need(text_encoder.kind == "table" || text_encoder.kind == kGloveWordsKind,
+       "text_encoder.kind \"" + text_encoder.kind + "\" is not supported (table, " +
+           kGloveWordsKind + ")");
+  if (text_encoder.kind == kGloveWordsKind) {
+    const std::string w = std::string(kTextVocabPrefix) + "words";
+    const std::string v = std::string(kTextVocabPrefix) + "vectors";
+    need(tensors.has(w) && tensors.has(v), "a " + std::string(kGloveWordsKind) +
+                                               " model needs the tensors " + w + " and " + v);
+    const auto& shape = tensors.get(v).shape;
+    need(shape.size() == 2 && shape[1] == architecture.tx_dim,
+         v + " must be [N, " + std::to_string(architecture.tx_dim) + "], not " +
+             shape_string(shape));
+  }
   need(text_encoder.dim == architecture.tx_dim,
        "text_encoder.dim (" + std::to_string(text_encoder.dim) +
            ") differs from architecture.tx_dim (" + std::to_string(architecture.tx_dim) + ")");
@@ -67,7 +78,8 @@ void ModelFile::validate(const std::string& label) const {
     need(text_table->contains(""),
          "the embedded text table lacks the empty text \"\" (the unconditional input)");
   }
-  check_state_dict(mdm_state_dict_shapes(architecture), tensors, label, {kTextTablePrefix});
+  check_state_dict(mdm_state_dict_shapes(architecture), tensors, label,
+                   {kTextTablePrefix, kTextVocabPrefix});
 }
 
 ModelFile ModelFile::parse(const io::SafeTensors& st, const std::string& label) {
@@ -128,7 +140,8 @@ io::SafeTensors ModelFile::to_safetensors() const {
     if (n.rfind(kTextTablePrefix, 0) != 0) {
       const io::TensorData& t = tensors.get(n);
       // Stored as float32, whatever the source precision.
-      st.add(n, t.dtype == io::DType::kF32 ? t : io::TensorData::from_f32(t.shape, t.to_f32()));
+      const bool keep = t.dtype == io::DType::kF32 || n.rfind(kTextVocabPrefix, 0) == 0;
+      st.add(n, keep ? t : io::TensorData::from_f32(t.shape, t.to_f32()));
     }
   st.set_metadata("format", kModelFormat);
   st.set_metadata("format_version", std::to_string(kModelFormatVersion));

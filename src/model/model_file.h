@@ -19,6 +19,11 @@ namespace stmc::model {
 inline constexpr const char* kModelFormat = "stmc-model";
 inline constexpr int kModelFormatVersion = 1;
 inline constexpr const char* kTextTablePrefix = "text_table.";
+// Word-token models (kind "glove-words", trained by `stmc train`): the vocabulary the text
+// encoder needs, "text_vocab.words" (U8, words joined by '\n') and "text_vocab.vectors"
+// (F32 [N, dim]), as text::WordVectors::add_to writes them.
+inline constexpr const char* kTextVocabPrefix = "text_vocab.";
+inline constexpr const char* kGloveWordsKind = "glove-words";
 
 // The motion representation the model was trained on (spec §6).
 struct FeatureInfo {
@@ -38,6 +43,8 @@ struct DiffusionInfo {
 // Which text embeddings the model expects (spec §7).
 struct TextEncoderInfo {
   // "table": precomputed embeddings looked up by text (embedded in the file or given apart).
+  // "glove-words": one token per word (GloVe vectors from the embedded text_vocab.*), "" = no
+  // tokens (all masked).
   std::string kind = "table";
   // What produced the embeddings; a table given apart must have been made the same way.
   std::string embedding = "clip-vit-b32";  // OpenAI CLIP ViT-B/32 encode_text, not L2-normalized

@@ -1,0 +1,66 @@
+// `stmc train --data DIR --config FILE --out DIR [--resume] [--threads N] [--max-steps N]
+// [--max-minutes M]`: trains the MDM-SMPL denoiser on a `stmc data build` folder
+// (docs/training.md). Progress goes to stderr; the output folder holds the checkpoint (replaced
+// atomically), the exported EMA model file and the loss history.
+#ifdef STMC_WITH_TORCH
+#include <iostream>
+
+#include "command.h"
+#include "engine/torch_runtime.h"
+#include "stmc/error.h"
+#include "train/train_loop.h"
+
+namespace {
+
+struct TrainArgs {
+  std::string data, config, out;
+  bool resume = false;
+  int threads = 2;
+  int64_t max_steps = -1;
+  double max_minutes = 0;
+};
+
+STMC_REGISTER_COMMAND(
+    "train", "Train a text-to-motion denoiser on a dataset folder", [](CLI::App* sub) {
+      auto a = std::make_shared<TrainArgs>();
+      sub->add_option("--data", a->data, "dataset folder written by `stmc data build`")->required();
+      sub->add_option("--config", a->config,
+                      "training config (JSON, see configs/); with --resume defaults to the "
+                      "checkpoint's");
+      sub->add_option("--out", a->out, "output folder (checkpoint, model, history)")->required();
+      sub->add_flag("--resume", a->resume, "continue from OUT/checkpoint.safetensors");
+      sub->add_option("--threads", a->threads, "libtorch intra-op threads (default 2)")
+          ->check(CLI::Range(1, 256));
+      sub->add_option("--max-steps", a->max_steps, "total steps (overrides train.max_steps)")
+          ->check(CLI::PositiveNumber);
+      sub->add_option("--max-minutes", a->max_minutes,
+                      "stop and checkpoint after this much wall time")
+          ->check(CLI::NonNegativeNumber);
+      return [a] {
+        using namespace stmc;
+        if (a->config.empty() && !a->resume)
+          throw_invalid("train: --config FILE is required (see configs/)");
+        const train::TrainConfig cfg =
+            a->config.empty() ? train::checkpoint_config(train::checkpoint_path(a->out))
+                              : train::TrainConfig::load(a->config);
+        engine::configure_torch_threads(a->threads);
+        std::cerr << "train: loading " << a->data << " ..." << std::endl;
+        const train::TrainingSet data =
+            train::TrainingSet::load_dir(a->data, cfg.model.n_text_tokens);
+        std::cerr << "train: " << data.fingerprint() << ", " << a->threads << " threads"
+                  << std::endl;
+        train::RunOptions opt;
+        opt.out_dir = a->out;
+        opt.resume = a->resume;
+        opt.max_steps = a->max_steps;
+        opt.max_minutes = a->max_minutes;
+        opt.log = &std::cerr;
+        const train::RunResult r = train::run_training(cfg, data, opt);
+        std::printf("steps %lld  val %.4f  val(ema) %.4f  train time %.0f s\n",
+                    static_cast<long long>(r.steps), r.val.model, r.val.ema, r.seconds);
+        return app::kExitOk;
+      };
+    });
+
+}  // namespace
+#endif

@@ -1,0 +1,101 @@
+#include "train/crop_sampler.h"
+
+#include <algorithm>
+#include <numeric>
+#include <sstream>
+
+#include "stmc/error.h"
+
+namespace stmc::train {
+
+namespace {
+
+int uniform_int(Rng& rng, int lo, int hi) {  // inclusive
+  return std::uniform_int_distribution<int>(lo, hi)(rng);
+}
+
+bool bernoulli(Rng& rng, double p) {
+  // Drawn even when p is 0 or 1, so the stream does not depend on the probabilities.
+  return std::uniform_real_distribution<double>(0.0, 1.0)(rng) < p;
+}
+
+// A crop of [lo, hi] frames (clamped to the clip) at a uniform start.
+void crop(Rng& rng, int n, int lo, int hi, CropSpec& c) {
+  hi = std::min(hi, n);
+  lo = std::min(lo, hi);
+  c.length = uniform_int(rng, lo, hi);
+  c.start = uniform_int(rng, 0, n - c.length);
+}
+
+}  // namespace
+
+CropSpec CropSampler::sample_conditioned(Rng& rng, const std::vector<TrainClip>& clips,
+                                         int clip_index, bool random_caption) const {
+  const TrainClip& clip = clips.at(static_cast<size_t>(clip_index));
+  CropSpec c;
+  c.clip = clip_index;
+  const int max_len = config_.frames(config_.crop_max_s);
+  if (clip.multi_action && config_.whole_multi_action)
+    crop(rng, clip.n_frames, max_len, max_len, c);  // whole, or the longest crop
+  else
+    crop(rng, clip.n_frames, config_.frames(config_.crop_min_s), max_len, c);
+  const int n_caps = static_cast<int>(clip.captions.size());
+  c.caption = random_caption ? uniform_int(rng, 0, n_caps - 1) : 0;
+  return c;
+}
+
+CropSpec CropSampler::sample(Rng& rng, const std::vector<TrainClip>& clips, int clip_index) const {
+  const bool empty = bernoulli(rng, config_.drop_cond);
+  const bool trans = bernoulli(rng, config_.drop_trans);
+  if (empty && trans) {
+    const TrainClip& clip = clips.at(static_cast<size_t>(clip_index));
+    CropSpec c;
+    c.clip = clip_index;
+    c.transition = true;
+    crop(rng, clip.n_frames, config_.frames(config_.trans_min_s),
+         config_.frames(config_.trans_max_s), c);
+    return c;
+  }
+  CropSpec c = sample_conditioned(rng, clips, clip_index, /*random_caption=*/true);
+  if (empty) c.caption = -1;
+  return c;
+}
+
+void ClipOrder::reshuffle() {
+  perm_.resize(static_cast<size_t>(n_));
+  std::iota(perm_.begin(), perm_.end(), 0);
+  Rng rng(seed_ * 0x9E3779B97F4A7C15ull + static_cast<uint64_t>(epoch_));
+  std::shuffle(perm_.begin(), perm_.end(), rng);
+}
+
+int ClipOrder::next() {
+  if (pos_ >= n_) {
+    ++epoch_;
+    pos_ = 0;
+    reshuffle();
+  }
+  return perm_[static_cast<size_t>(pos_++)];
+}
+
+void ClipOrder::restore(int64_t epoch, int64_t pos) {
+  if (epoch < 0 || pos < 0 || pos > n_)
+    throw_format("data-loader position (epoch " + std::to_string(epoch) + ", position " +
+                 std::to_string(pos) + ") does not fit " + std::to_string(n_) + " clips");
+  epoch_ = epoch;
+  pos_ = pos;
+  reshuffle();
+}
+
+std::string rng_state(const Rng& rng) {
+  std::ostringstream os;
+  os << rng;
+  return os.str();
+}
+
+void set_rng_state(Rng& rng, const std::string& state, const std::string& label) {
+  std::istringstream is(state);
+  is >> rng;
+  if (is.fail()) throw_format(label + ": the random-generator state is not readable");
+}
+
+}  // namespace stmc::train

@@ -1,0 +1,70 @@
+// Which frames and which text each training example uses (spec §4 "CFG dropout / data
+// augmentation", docs/training.md). Per example:
+//   - with P = drop_cond the text is empty (the unconditional input); of those, with
+//     P = drop_trans the motion is a random crop of trans_min_s..trans_max_s of the whole clip
+//     (the reference's drop_trans: it trains the transition crops STMC denoises unconditionally);
+//   - otherwise a random crop of crop_min_s..crop_max_s (our replacement for the reference's
+//     drop_motion_perc trimming, whose empty-motion bug we do not replicate); a clip shorter
+//     than the minimum is taken whole, a multi-action clip is taken whole up to the maximum.
+//   - the caption is drawn uniformly among the clip's captions (conditioned examples).
+// Lengths are uniform in frames over [min, min(max, clip)], the start uniform over the clip.
+// Clips are visited in a shuffled order per epoch (ClipOrder), so the loader position is just
+// (epoch, position) and is restored exactly on resume. Torch-free.
+#pragma once
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "train/train_config.h"
+#include "train/training_set.h"
+
+namespace stmc::train {
+
+using Rng = std::mt19937_64;
+
+struct CropSpec {
+  int clip = 0;             // index into the clip list
+  int start = 0;            // first frame within the clip
+  int length = 0;           // frames
+  int caption = -1;         // caption index, -1 = empty text
+  bool transition = false;  // an unconditional transition crop (drop_trans)
+};
+
+class CropSampler {
+ public:
+  CropSampler(const TrainConfig& config) : config_(config) {}
+  // A training example from clip `clip_index` of `clips` (drop_cond / drop_trans applied).
+  CropSpec sample(Rng& rng, const std::vector<TrainClip>& clips, int clip_index) const;
+  // A conditioned crop with caption 0 (validation, as the reference's val uses index 0).
+  CropSpec sample_conditioned(Rng& rng, const std::vector<TrainClip>& clips, int clip_index,
+                              bool random_caption) const;
+
+ private:
+  TrainConfig config_;
+};
+
+// A shuffled pass over n clips per epoch; the permutation of an epoch depends only on
+// (seed, epoch), so (epoch, pos) is the whole loader state.
+class ClipOrder {
+ public:
+  ClipOrder(int n_clips, uint64_t seed) : n_(n_clips), seed_(seed) { reshuffle(); }
+  int next();
+  int64_t epoch() const { return epoch_; }
+  int64_t position() const { return pos_; }
+  void restore(int64_t epoch, int64_t pos);
+
+ private:
+  void reshuffle();
+  int n_;
+  uint64_t seed_;
+  int64_t epoch_ = 0, pos_ = 0;
+  std::vector<int> perm_;
+};
+
+// The mt19937_64 state as text (the standard stream form) and back; errors name `label`.
+std::string rng_state(const Rng& rng);
+void set_rng_state(Rng& rng, const std::string& state, const std::string& label);
+
+}  // namespace stmc::train

@@ -1,0 +1,59 @@
+// The trainer's configuration (`stmc train --config FILE`, docs/training.md): model size,
+// optimisation, EMA, crops and CFG dropout. One JSON object with the sections below; a missing
+// key keeps its default, an unknown key or a wrong value is rejected naming the file and field.
+// Torch-free.
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "model/mdm_config.h"
+
+namespace stmc::train {
+
+struct TrainConfig {
+  // "model": the denoiser (spec §5). Our text tokens are GloVe words: tx_dim 100, one token per
+  // word (n_text_tokens = the most words kept per caption, the rest is cut).
+  model::MdmConfig model = default_model();
+
+  // "optim": AdamW (spec §4: lr 1e-4, PyTorch's default weight decay 0.01, betas 0.9/0.999).
+  double lr = 1e-4;
+  double weight_decay = 0.01;
+  double beta1 = 0.9, beta2 = 0.999, adam_eps = 1e-8;
+  int warmup_steps = 0;  // linear lr warm-up from 0 (0 = none, as the reference)
+  double grad_clip = 0;  // max global gradient norm (0 = none, as the reference)
+
+  // "train"
+  int batch_size = 64;
+  int64_t max_steps = 100000;
+  uint64_t seed = 1234;
+  double ema_decay = 0.999;  // the EMA weights are what gets exported
+  int64_t val_every = 500;   // steps between validation losses (and checkpoints)
+  int64_t checkpoint_every = 500;
+  int log_every = 10;
+
+  // "data": crops in seconds at fps (spec §4 CFG dropout / drop_trans; our crops replace the
+  // reference's drop_motion_perc trimming).
+  double fps = 20.0;
+  double crop_min_s = 2.0, crop_max_s = 10.0;   // conditioned crops
+  double trans_min_s = 0.5, trans_max_s = 3.0;  // unconditional "transition" crops
+  double drop_cond = 0.10;                      // P(empty text)
+  double drop_trans = 0.5;                      // P(transition crop | empty text)
+  bool whole_multi_action = true;  // multi-action clips are taken whole (up to crop_max_s)
+
+  // "val": a fixed set, so the loss is comparable over time.
+  int val_crops = 128;    // validation crops (fixed seed), each at every t of the grid
+  int val_timesteps = 4;  // t grid: evenly spaced over 0..T-1
+  int timesteps = 100;    // diffusion steps T (spec §4)
+
+  static model::MdmConfig default_model();
+  void validate(const std::string& where) const;
+  nlohmann::json to_json() const;
+  static TrainConfig from_json(const nlohmann::json& j, const std::string& where);
+  static TrainConfig load(const std::string& path);
+
+  int frames(double seconds) const;  // round(seconds · fps)
+};
+
+}  // namespace stmc::train

@@ -1,0 +1,143 @@
+#include "train/train_loop.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <ostream>
+
+#include "core/file_util.h"
+#include "stmc/error.h"
+
+namespace stmc::train {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string duration_text(double s) {
+  char buf[32];
+  const long m = static_cast<long>(s / 60.0 + 0.5);
+  if (m >= 60)
+    std::snprintf(buf, sizeof buf, "%ldh%02ldm", m / 60, m % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%ldm%02lds", static_cast<long>(s) / 60,
+                  static_cast<long>(s) % 60);
+  return buf;
+}
+
+void write_outputs(Trainer& tr, const std::string& out) {
+  tr.save_checkpoint(checkpoint_path(out));
+  tr.export_model().save(out + "/model.safetensors");
+  nlohmann::json h = nlohmann::json::array();
+  for (const auto& e : tr.history())
+    h.push_back({{"step", e.step},
+                 {"seconds", e.seconds},
+                 {"loss", e.loss},
+                 {"val", e.val},
+                 {"val_ema", e.val_ema}});
+  core::write_file_atomic(out + "/history.json", h.dump(1) + "\n");
+}
+
+}  // namespace
+
+std::string checkpoint_path(const std::string& out_dir) {
+  return out_dir + "/checkpoint.safetensors";
+}
+
+RunResult run_training(const TrainConfig& config, const TrainingSet& data, const RunOptions& opt) {
+  if (opt.out_dir.empty()) throw_invalid("train: --out is required");
+  const std::string ckpt = checkpoint_path(opt.out_dir);
+  namespace fs = std::filesystem;
+  if (opt.resume && !fs::exists(ckpt))
+    throw_invalid("train --resume: " + ckpt + " does not exist (start without --resume)");
+  if (!opt.resume && fs::exists(ckpt))
+    throw_invalid("train: " + ckpt +
+                  " exists; pass --resume to continue it or choose another --out");
+  std::error_code ec;
+  fs::create_directories(opt.out_dir, ec);
+  if (ec) throw Error(ErrorCode::kIo, opt.out_dir + ": cannot create the folder: " + ec.message());
+
+  Trainer tr(config, data);
+  if (opt.resume) tr.load_checkpoint(ckpt);
+  core::write_file_atomic(opt.out_dir + "/config.json", config.to_json().dump(2) + "\n");
+  const int64_t target = opt.max_steps > 0 ? opt.max_steps : config.max_steps;
+  auto log = [&](const std::string& line) {
+    if (opt.log) *opt.log << line << std::endl;
+  };
+  if (opt.log) {
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "train: %lld parameters, %zu train / %zu val clips, batch %d, from step %lld "
+                  "to %lld",
+                  static_cast<long long>(tr.n_parameters()), data.train.size(), data.val.size(),
+                  config.batch_size, static_cast<long long>(tr.steps_done()),
+                  static_cast<long long>(target));
+    log(buf);
+  }
+
+  const Clock::time_point run_start = Clock::now();
+  Clock::time_point window_start = run_start;
+  double loss_sum = 0, window_loss = 0;
+  int64_t loss_n = 0, window_n = 0;
+  double last_rate = 0;
+  ValLoss val;
+  bool validated_now = false;
+  while (tr.steps_done() < target) {
+    if (opt.max_minutes > 0 && since(run_start) >= opt.max_minutes * 60.0) {
+      log("train: the time budget of " + std::to_string(opt.max_minutes) + " min is spent");
+      break;
+    }
+    const Clock::time_point t0 = Clock::now();
+    const double loss = tr.step();
+    tr.seconds() += since(t0);
+    loss_sum += loss;
+    window_loss += loss;
+    ++loss_n;
+    ++window_n;
+    validated_now = false;
+    const int64_t k = tr.steps_done();
+    if (k % config.log_every == 0 || k == target) {
+      last_rate = static_cast<double>(window_n) / std::max(1e-9, since(window_start));
+      char buf[256];
+      std::snprintf(
+          buf, sizeof buf, "step %lld/%lld  loss %.4f  %.2f it/s  ETA %s",
+          static_cast<long long>(k), static_cast<long long>(target),
+          window_loss / static_cast<double>(window_n), last_rate,
+          duration_text(static_cast<double>(target - k) / std::max(1e-9, last_rate)).c_str());
+      log(buf);
+      window_start = Clock::now();
+      window_loss = 0;
+      window_n = 0;
+    }
+    if (k % config.val_every == 0 || k == target) {
+      const Clock::time_point v0 = Clock::now();
+      val = tr.validate();
+      tr.history().push_back(
+          {k, tr.seconds(), loss_sum / static_cast<double>(loss_n), val.model, val.ema});
+      loss_sum = 0;
+      loss_n = 0;
+      validated_now = true;
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "step %lld  val %.4f  val(ema) %.4f  (%.1f s, train time %s)",
+                    static_cast<long long>(k), val.model, val.ema, since(v0),
+                    duration_text(tr.seconds()).c_str());
+      log(buf);
+    }
+    if (k % config.checkpoint_every == 0) write_outputs(tr, opt.out_dir);
+  }
+  if (!validated_now && loss_n > 0) {
+    val = tr.validate();
+    tr.history().push_back({tr.steps_done(), tr.seconds(), loss_sum / static_cast<double>(loss_n),
+                            val.model, val.ema});
+  }
+  write_outputs(tr, opt.out_dir);
+  log("train: checkpoint " + ckpt + ", model " + opt.out_dir + "/model.safetensors");
+  return {tr.steps_done(), val, tr.seconds()};
+}
+
+}  // namespace stmc::train

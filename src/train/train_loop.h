@@ -1,0 +1,37 @@
+// The `stmc train` loop over a Trainer: progress on a stream, validation, atomic checkpoints,
+// model export, resume, and stopping at a step count or a wall-clock budget. Torch-free.
+//
+// Output folder: checkpoint.safetensors (the whole training state, replaced atomically),
+// model.safetensors (the EMA weights as our model file), history.json (step, seconds, loss,
+// val, val_ema per validation), config.json (the resolved config).
+#pragma once
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+
+#include "train/train_config.h"
+#include "train/trainer.h"
+#include "train/training_set.h"
+
+namespace stmc::train {
+
+struct RunOptions {
+  std::string out_dir;
+  bool resume = false;          // continue from out_dir/checkpoint.safetensors (must exist)
+  int64_t max_steps = -1;       // > 0 overrides config.max_steps (the total, not the increment)
+  double max_minutes = 0;       // > 0: stop (and checkpoint) after this much wall time in this run
+  std::ostream* log = nullptr;  // progress lines (nullptr: quiet)
+};
+
+struct RunResult {
+  int64_t steps = 0;  // total steps done
+  ValLoss val;
+  double seconds = 0;  // total training seconds
+};
+
+RunResult run_training(const TrainConfig& config, const TrainingSet& data, const RunOptions& opt);
+
+std::string checkpoint_path(const std::string& out_dir);
+
+}  // namespace stmc::train

@@ -1,0 +1,331 @@
+#include "train/trainer.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <cstring>
+#include <mutex>
+
+#include "model/mdm_denoiser.h"
+#include "sampler/noise_schedule.h"
+#include "stmc/error.h"
+#include "train/adamw.h"
+#include "train/crop_sampler.h"
+#include "train/training_batch.h"
+
+namespace stmc::train {
+
+namespace {
+
+constexpr const char* kCheckpointKey = "stmc_checkpoint";
+constexpr const char* kCheckpointFormat = "stmc-train-checkpoint";
+constexpr int kCheckpointVersion = 1;
+// Seeds derived from config.seed for the independent streams.
+constexpr uint64_t kTorchStream = 0x5EEDull, kValStream = 0xFA11ull;
+
+io::TensorData to_data(const torch::Tensor& t) {
+  const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
+  std::vector<float> v(static_cast<size_t>(c.numel()));
+  std::memcpy(v.data(), c.data_ptr<float>(), v.size() * sizeof(float));
+  return io::TensorData::from_f32(std::vector<int64_t>(c.sizes().begin(), c.sizes().end()), v);
+}
+
+void copy_into(torch::Tensor& dst, const io::TensorData& td, const std::string& where) {
+  const std::vector<int64_t> shape(dst.sizes().begin(), dst.sizes().end());
+  if (td.shape != shape)
+    throw_format(where + ": shape " + model::shape_string(td.shape) + ", expected " +
+                 model::shape_string(shape));
+  std::vector<float> v = td.to_f32();
+  torch::NoGradGuard no_grad;
+  dst.copy_(torch::from_blob(v.data(), td.shape, torch::kFloat32));
+}
+
+torch::Tensor from_f64(const std::vector<double>& v) {
+  torch::Tensor t = torch::empty({static_cast<int64_t>(v.size())});
+  for (size_t i = 0; i < v.size(); ++i) t[static_cast<int64_t>(i)] = static_cast<float>(v[i]);
+  return t;
+}
+
+nlohmann::json history_json(const std::vector<HistoryEntry>& h) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const auto& e : h) a.push_back({e.step, e.seconds, e.loss, e.val, e.val_ema});
+  return a;
+}
+
+}  // namespace
+
+struct Trainer::State {
+  State(const TrainConfig& c, const TrainingSet& d)
+      : cfg(c),
+        data(d),
+        net(model::MdmModel::random(c.model, c.seed)),
+        ema(model::MdmModel::random(c.model, c.seed)),
+        schedule(sampler::NoiseSchedule::cosine(c.timesteps)),
+        crops(c),
+        order(static_cast<int>(d.train.size()), c.seed),
+        rng(c.seed) {}
+
+  TrainConfig cfg;
+  const TrainingSet& data;
+  std::unique_ptr<model::MdmModel> net, ema;
+  std::vector<std::string> names;
+  std::vector<torch::Tensor> params, ema_params;
+  std::unique_ptr<AdamW> adam;
+  sampler::NoiseSchedule schedule;
+  TextStats text;
+  CropSampler crops;
+  ClipOrder order;
+  Rng rng;
+  int64_t step = 0;
+  double seconds = 0;
+  std::vector<HistoryEntry> history;
+  std::vector<TrainBatch> val_batches;
+  std::vector<int64_t> val_t;
+};
+
+Trainer::Trainer(const TrainConfig& config, const TrainingSet& data) {
+  config.validate("training config");
+  if (data.vocab.dim() != config.model.tx_dim)
+    throw_invalid("training config: field \"model.tx_dim\" is " +
+                  std::to_string(config.model.tx_dim) + " but the word vectors of " + data.label +
+                  " have " + std::to_string(data.vocab.dim()) + " dimensions");
+  if (data.train.empty() || data.val.empty())
+    throw_invalid(data.label + ": the training set needs train and val clips");
+  s_ = std::make_unique<State>(config, data);
+  State& s = *s_;
+  auto& m = s.net->module();
+  m->train();
+  for (const auto& p : m->named_parameters(true)) {
+    s.names.push_back(p.key());
+    p.value().set_requires_grad(true);
+    s.params.push_back(p.value());
+  }
+  for (const auto& p : s.ema->module()->named_parameters(true)) s.ema_params.push_back(p.value());
+  {
+    torch::NoGradGuard no_grad;
+    for (size_t i = 0; i < s.params.size(); ++i) s.ema_params[i].copy_(s.params[i]);
+  }
+  s.adam = std::make_unique<AdamW>(
+      s.params, AdamWOptions{config.weight_decay, config.beta1, config.beta2, config.adam_eps});
+  s.text = text_stats(data);
+  torch::manual_seed(config.seed ^ kTorchStream);
+
+  // The fixed validation set: val_crops conditioned crops (caption 0) over the val clips.
+  Rng vrng(config.seed ^ kValStream);
+  std::vector<CropSpec> specs;
+  for (int i = 0; i < config.val_crops; ++i) {
+    specs.push_back(s.crops.sample_conditioned(
+        vrng, data.val, i % static_cast<int>(data.val.size()), /*random_caption=*/false));
+    if (static_cast<int>(specs.size()) == config.batch_size || i + 1 == config.val_crops) {
+      s.val_batches.push_back(make_batch(data, data.val, specs, s.text));
+      specs.clear();
+    }
+  }
+  for (int j = 0; j < config.val_timesteps; ++j)
+    s.val_t.push_back(
+        static_cast<int64_t>((2 * j + 1) * config.timesteps / (2 * config.val_timesteps)));
+}
+
+Trainer::~Trainer() = default;
+
+int64_t Trainer::steps_done() const {
+  return s_->step;
+}
+const TrainConfig& Trainer::config() const {
+  return s_->cfg;
+}
+int64_t Trainer::n_parameters() const {
+  return s_->net->n_parameters();
+}
+double& Trainer::seconds() {
+  return s_->seconds;
+}
+std::vector<HistoryEntry>& Trainer::history() {
+  return s_->history;
+}
+
+double Trainer::step() {
+  State& s = *s_;
+  std::vector<CropSpec> specs;
+  for (int i = 0; i < s.cfg.batch_size; ++i)
+    specs.push_back(s.crops.sample(s.rng, s.data.train, s.order.next()));
+  const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text);
+  const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
+  const torch::Tensor noise = torch::randn_like(b.x0);
+  auto& m = s.net->module();
+  m->zero_grad();
+  torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule);
+  loss.backward();
+  if (s.cfg.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, s.cfg.grad_clip);
+  double lr = s.cfg.lr;
+  if (s.cfg.warmup_steps > 0)
+    lr *= std::min(1.0, static_cast<double>(s.step + 1) / s.cfg.warmup_steps);
+  s.adam->step(lr);
+  ema_update(s.ema_params, s.params, ema_decay_at(s.cfg.ema_decay, s.step));
+  ++s.step;
+  return loss.item<double>();
+}
+
+ValLoss Trainer::validate() {
+  State& s = *s_;
+  torch::NoGradGuard no_grad;
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(s.cfg.seed ^ kValStream);
+  double se_model = 0, se_ema = 0;
+  int64_t n = 0;
+  for (const int64_t tv : s.val_t)
+    for (const TrainBatch& b : s.val_batches) {
+      const torch::Tensor noise = torch::randn(b.x0.sizes(), gen, torch::kFloat32);
+      const torch::Tensor t = torch::full({b.x0.size(0)}, tv, torch::kInt64);
+      const torch::Tensor xt = q_sample(b, t, noise, s.schedule);
+      se_model += masked_sq_error_sum(s.net->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
+                      .item<double>();
+      se_ema += masked_sq_error_sum(s.ema->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
+                    .item<double>();
+      n += valid_entries(b);
+    }
+  return {se_model / static_cast<double>(n), se_ema / static_cast<double>(n)};
+}
+
+void Trainer::save_checkpoint(const std::string& path) const {
+  const State& s = *s_;
+  io::SafeTensors st;
+  for (size_t i = 0; i < s.params.size(); ++i) {
+    st.add("model." + s.names[i], to_data(s.params[i]));
+    st.add("ema." + s.names[i], to_data(s.ema_params[i]));
+    st.add("adam_m." + s.names[i], to_data(s.adam->exp_avg()[i]));
+    st.add("adam_v." + s.names[i], to_data(s.adam->exp_avg_sq()[i]));
+  }
+  st.add("text_normalizer.mean", to_data(s.text.mean));
+  st.add("text_normalizer.std", to_data(s.text.std));
+  {
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    const torch::Tensor g = gen.get_state().contiguous();
+    const auto* p = g.data_ptr<uint8_t>();
+    st.add("rng.torch",
+           io::TensorData::from_u8({g.numel()}, std::vector<uint8_t>(p, p + g.numel())));
+  }
+  const nlohmann::json meta = {
+      {"format", kCheckpointFormat},
+      {"version", kCheckpointVersion},
+      {"config", s.cfg.to_json()},
+      {"step", s.step},
+      {"adam_steps", s.adam->steps()},
+      {"rng", rng_state(s.rng)},
+      {"loader", {{"epoch", s.order.epoch()}, {"position", s.order.position()}}},
+      {"data", s.data.fingerprint()},
+      {"seconds", s.seconds},
+      {"history", history_json(s.history)}};
+  st.set_metadata(kCheckpointKey, meta.dump());
+  st.save(path);  // temp file + rename: a kill leaves the previous checkpoint intact
+}
+
+namespace {
+nlohmann::json checkpoint_meta(const io::SafeTensors& st, const std::string& path) {
+  auto it = st.metadata().find(kCheckpointKey);
+  if (it == st.metadata().end())
+    throw_format(path + ": not an stmc training checkpoint (metadata \"" +
+                 std::string(kCheckpointKey) + "\" is missing)");
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(it->second);
+  } catch (const nlohmann::json::exception& e) {
+    throw_format(path + ": checkpoint metadata is not valid JSON: " + e.what());
+  }
+  if (j.value("format", "") != kCheckpointFormat || j.value("version", 0) != kCheckpointVersion)
+    throw_format(path + ": unsupported checkpoint format or version");
+  return j;
+}
+}  // namespace
+
+TrainConfig checkpoint_config(const std::string& path) {
+  const io::SafeTensors st = io::SafeTensors::load(path);
+  return TrainConfig::from_json(checkpoint_meta(st, path).at("config"), path + " (config)");
+}
+
+void Trainer::load_checkpoint(const std::string& path) {
+  State& s = *s_;
+  const io::SafeTensors st = io::SafeTensors::load(path);
+  const nlohmann::json j = checkpoint_meta(st, path);
+  try {
+    const TrainConfig saved = TrainConfig::from_json(j.at("config"), path + " (config)");
+    if (!(saved.model == s.cfg.model))
+      throw_invalid(path + ": field \"model\" differs from the config: the checkpoint has " +
+                    saved.model.to_json().dump() + ", the config " + s.cfg.model.to_json().dump());
+    const std::string fp = j.at("data").get<std::string>();
+    if (fp != s.data.fingerprint())
+      throw_invalid(path + ": trained on other data (" + fp + "), not " + s.data.label + " (" +
+                    s.data.fingerprint() + ")");
+    for (size_t i = 0; i < s.params.size(); ++i) {
+      const std::string& n = s.names[i];
+      copy_into(s.params[i], st.get("model." + n), path + " model." + n);
+      copy_into(s.ema_params[i], st.get("ema." + n), path + " ema." + n);
+      copy_into(s.adam->exp_avg()[i], st.get("adam_m." + n), path + " adam_m." + n);
+      copy_into(s.adam->exp_avg_sq()[i], st.get("adam_v." + n), path + " adam_v." + n);
+    }
+    copy_into(s.text.mean, st.get("text_normalizer.mean"), path + " text_normalizer.mean");
+    copy_into(s.text.std, st.get("text_normalizer.std"), path + " text_normalizer.std");
+    s.step = j.at("step").get<int64_t>();
+    s.adam->set_steps(j.at("adam_steps").get<int64_t>());
+    set_rng_state(s.rng, j.at("rng").get<std::string>(), path);
+    s.order.restore(j.at("loader").at("epoch").get<int64_t>(),
+                    j.at("loader").at("position").get<int64_t>());
+    s.seconds = j.at("seconds").get<double>();
+    s.history.clear();
+    for (const auto& e : j.at("history"))
+      s.history.push_back({e.at(0).get<int64_t>(), e.at(1).get<double>(), e.at(2).get<double>(),
+                           e.at(3).get<double>(), e.at(4).get<double>()});
+    const io::TensorData& g = st.get("rng.torch");
+    torch::Tensor gt = torch::empty({static_cast<int64_t>(g.bytes.size())}, torch::kUInt8);
+    std::memcpy(gt.data_ptr<uint8_t>(), g.bytes.data(), g.bytes.size());
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(gen.mutex());
+    gen.set_state(gt);
+  } catch (const nlohmann::json::exception& e) {
+    throw_format(path + ": checkpoint metadata: " + e.what());
+  } catch (const c10::Error& e) {
+    throw_format(path + ": checkpoint random state: " + e.what_without_backtrace());
+  }
+}
+
+io::SafeTensors Trainer::weights(bool ema) const {
+  const State& s = *s_;
+  io::SafeTensors st;
+  for (size_t i = 0; i < s.params.size(); ++i)
+    st.add("denoiser." + s.names[i], to_data(ema ? s.ema_params[i] : s.params[i]));
+  return st;
+}
+
+model::ModelFile Trainer::export_model(bool ema) const {
+  const State& s = *s_;
+  // ModelFile::validate may build a module (random init from the default generator): keep the
+  // training stream untouched, or a run that exports would differ from one that resumes.
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
+  const torch::Tensor saved_rng = gen.get_state();
+  struct Restore {
+    at::Generator& g;
+    const torch::Tensor& st;
+    ~Restore() { g.set_state(st); }
+  } restore{gen, saved_rng};
+  model::ModelFile f;
+  f.architecture = s.cfg.model;
+  f.features.fps = s.cfg.fps;
+  f.diffusion.timesteps = s.cfg.timesteps;
+  f.text_encoder.kind = model::kGloveWordsKind;
+  f.text_encoder.embedding = "glove.6B.100d";
+  f.text_encoder.dim = s.cfg.model.tx_dim;
+  f.text_encoder.n_tokens = s.cfg.model.n_text_tokens;
+  f.source = std::string("stmc train: ") + (ema ? "EMA" : "raw") + " weights at step " +
+             std::to_string(s.step) + " on " + s.data.label + " (" + s.data.fingerprint() + ")";
+  f.tensors = weights(ema);
+  f.tensors.add("motion_normalizer.mean", to_data(from_f64(s.data.mean)));
+  f.tensors.add("motion_normalizer.std", to_data(from_f64(s.data.std)));
+  f.tensors.add("text_normalizer.mean", to_data(s.text.mean));
+  f.tensors.add("text_normalizer.std", to_data(s.text.std));
+  s.data.vocab.add_to(&f.tensors, "text_vocab");
+  f.validate("exported model");
+  return f;
+}
+
+}  // namespace stmc::train

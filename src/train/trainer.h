@@ -1,0 +1,74 @@
+// The MDM-SMPL trainer (docs/training.md): one optimisation step at a time, validation on a
+// fixed set, EMA weights, exact checkpoints and the model-file export. Torch-free interface
+// (the state lives behind a pointer) so the CLI and the loop need no torch headers.
+//
+// Randomness: crops and CFG dropout come from an mt19937_64, t, noise and dropout masks from
+// libtorch's default CPU generator (seeded from config.seed); both states, the data-loader
+// position (epoch, position), the AdamW moments and the EMA are in the checkpoint, so training
+// N steps straight or N/2 + save + load + N/2 gives the same weights bit for bit (same thread
+// count and build).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "io/safetensors.h"
+#include "model/model_file.h"
+#include "train/train_config.h"
+#include "train/training_set.h"
+
+namespace stmc::train {
+
+struct ValLoss {
+  double model = 0;  // the trained weights
+  double ema = 0;    // the EMA weights (what gets exported)
+};
+
+struct HistoryEntry {
+  int64_t step = 0;
+  double seconds = 0;  // training wall time so far (all runs of this out dir)
+  double loss = 0;     // mean training loss since the previous entry
+  double val = 0, val_ema = 0;
+};
+
+class Trainer {
+ public:
+  // A fresh model from config.seed. `data` must outlive the trainer.
+  Trainer(const TrainConfig& config, const TrainingSet& data);
+  ~Trainer();
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+
+  double step();  // one optimisation step; returns the batch loss
+  ValLoss validate();
+  int64_t steps_done() const;
+  const TrainConfig& config() const;
+  int64_t n_parameters() const;
+
+  // Training seconds and history, kept in the checkpoint (the loop fills them).
+  double& seconds();
+  std::vector<HistoryEntry>& history();
+
+  // One safetensors file, written atomically (temp + rename): weights, EMA, AdamW moments,
+  // RNG states, loader position, step, config, history.
+  void save_checkpoint(const std::string& path) const;
+  // Restores everything save_checkpoint wrote. The checkpoint's model architecture and data
+  // fingerprint must equal this trainer's (errors name the field).
+  void load_checkpoint(const std::string& path);
+
+  // The EMA weights as our model file, with the motion/text normalizers and the vocabulary.
+  model::ModelFile export_model(bool ema = true) const;
+  // Weights by reference name ("denoiser.*"), for tests.
+  io::SafeTensors weights(bool ema) const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+// The config stored in a checkpoint (to resume with it).
+TrainConfig checkpoint_config(const std::string& path);
+
+}  // namespace stmc::train

@@ -1,0 +1,112 @@
+#include "train/training_batch.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace stmc::train {
+
+namespace {
+constexpr double kNormalizerEps = 1e-12;  // reference Normalizer eps
+}
+
+TextStats text_stats(const TrainingSet& data) {
+  const int dim = data.vocab.dim();
+  std::vector<double> sum(static_cast<size_t>(dim), 0.0), sq(static_cast<size_t>(dim), 0.0);
+  int64_t n = 0;
+  for (const auto& clip : data.train)
+    for (const auto& cap : clip.captions)
+      for (int id : cap.ids) {
+        ++n;
+        if (id == text::kUnknownToken) continue;  // a zero vector
+        const float* v = data.vocab.vector(id);
+        for (int k = 0; k < dim; ++k) {
+          sum[k] += v[k];
+          sq[k] += static_cast<double>(v[k]) * v[k];
+        }
+      }
+  TextStats s;
+  s.mean = torch::zeros({dim});
+  s.std = torch::ones({dim});
+  if (n < 2) return s;
+  for (int k = 0; k < dim; ++k) {
+    const double m = sum[k] / static_cast<double>(n);
+    const double var = (sq[k] - static_cast<double>(n) * m * m) / static_cast<double>(n - 1);
+    s.mean[k] = m;
+    s.std[k] = var > 0 ? std::sqrt(var) : 1.0;
+  }
+  return s;
+}
+
+TrainBatch make_batch(const TrainingSet& data, const std::vector<TrainClip>& clips,
+                      const std::vector<CropSpec>& crops, const TextStats& text) {
+  const int64_t n_b = static_cast<int64_t>(crops.size());
+  int64_t n_l = 1, n_k = 1;
+  for (const auto& c : crops) {
+    n_l = std::max<int64_t>(n_l, c.length);
+    if (c.caption >= 0)
+      n_k = std::max<int64_t>(n_k,
+                              static_cast<int64_t>(clips[c.clip].captions[c.caption].ids.size()));
+  }
+  const int dim = data.vocab.dim();
+  TrainBatch b;
+  b.x0 = torch::zeros({n_b, n_l, kNumFeatures});
+  b.mask = torch::zeros({n_b, n_l}, torch::kBool);
+  torch::Tensor raw = torch::zeros({n_b, n_k, dim});
+  b.tx_mask = torch::zeros({n_b, n_k}, torch::kBool);
+  float* x = b.x0.data_ptr<float>();
+  bool* m = b.mask.data_ptr<bool>();
+  float* r = raw.data_ptr<float>();
+  bool* tm = b.tx_mask.data_ptr<bool>();
+  for (int64_t i = 0; i < n_b; ++i) {
+    const CropSpec& c = crops[static_cast<size_t>(i)];
+    const TrainClip& clip = clips[static_cast<size_t>(c.clip)];
+    std::memcpy(x + i * n_l * kNumFeatures, data.frame(clip.offset + c.start),
+                sizeof(float) * static_cast<size_t>(c.length) * kNumFeatures);
+    std::fill(m + i * n_l, m + i * n_l + c.length, true);
+    if (c.caption < 0) continue;
+    const auto& ids = clip.captions[static_cast<size_t>(c.caption)].ids;
+    for (size_t k = 0; k < ids.size(); ++k) {
+      tm[i * n_k + static_cast<int64_t>(k)] = true;
+      if (ids[k] != text::kUnknownToken)
+        std::memcpy(r + (i * n_k + static_cast<int64_t>(k)) * dim, data.vocab.vector(ids[k]),
+                    sizeof(float) * static_cast<size_t>(dim));
+    }
+  }
+  b.tx =
+      (raw - text.mean) / (text.std + kNormalizerEps) * b.tx_mask.unsqueeze(-1).to(torch::kFloat32);
+  return b;
+}
+
+torch::Tensor q_sample(const TrainBatch& b, const torch::Tensor& t, const torch::Tensor& noise,
+                       const sampler::NoiseSchedule& schedule) {
+  const auto& sa = schedule.sqrt_alphas_cumprod();
+  const auto& sb = schedule.sqrt_one_minus_alphas_cumprod();
+  const int64_t n_b = t.size(0);
+  torch::Tensor ca = torch::empty({n_b, 1, 1}), cb = torch::empty({n_b, 1, 1});
+  for (int64_t i = 0; i < n_b; ++i) {
+    const auto k = static_cast<size_t>(t[i].item<int64_t>());
+    ca[i] = static_cast<float>(sa[k]);
+    cb[i] = static_cast<float>(sb[k]);
+  }
+  return (ca * b.x0 + cb * noise) * b.mask.unsqueeze(-1).to(torch::kFloat32);
+}
+
+torch::Tensor masked_sq_error_sum(const torch::Tensor& pred, const TrainBatch& b) {
+  const torch::Tensor m = b.mask.unsqueeze(-1).to(torch::kFloat32);
+  return ((pred - b.x0) * m).pow(2).sum();
+}
+
+int64_t valid_entries(const TrainBatch& b) {
+  return b.mask.sum().item<int64_t>() * b.x0.size(2);
+}
+
+torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                             const torch::Tensor& t, const torch::Tensor& noise,
+                             const sampler::NoiseSchedule& schedule) {
+  const torch::Tensor xt = q_sample(b, t, noise, schedule);
+  const torch::Tensor pred = net.forward_train(xt, b.mask, t, b.tx, b.tx_mask);
+  return masked_sq_error_sum(pred, b) / static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+}
+
+}  // namespace stmc::train

@@ -1,0 +1,53 @@
+// Batches and the loss of the trainer (spec §4), in libtorch.
+//
+// Loss: x0-prediction MSE on the valid frames, mean over the valid entries
+//   sum(mask·(x̂0 − x0)²) / (n_valid_frames · 205).
+// The reference's MSELoss(reduction="mean") on masked tensors divides by all B·L·205 entries,
+// padding included, so its per-batch scale depends on how much padding the batch has; ours
+// does not (docs/training.md). x_t = √ᾱ_t·x0 + √(1−ᾱ_t)·ε (q_sample, float32 coefficients as
+// the reference's extract(...).to(tensor)), zero on padding.
+#pragma once
+
+#include <torch/torch.h>
+
+#include <vector>
+
+#include "model/mdm_denoiser.h"
+#include "sampler/noise_schedule.h"
+#include "train/crop_sampler.h"
+#include "train/training_set.h"
+
+namespace stmc::train {
+
+struct TrainBatch {
+  torch::Tensor x0;       // [B, L, 205] normalized features, zero on padding
+  torch::Tensor mask;     // [B, L] bool
+  torch::Tensor tx;       // [B, K, 100] normalized word vectors, zero on padded tokens
+  torch::Tensor tx_mask;  // [B, K] bool; an empty text has no valid token (all masked)
+};
+
+// The text normalizer of word tokens: per-dimension mean and unbiased std over every token of
+// every training caption (a dimension with std 0 gets 1). [dim] each.
+struct TextStats {
+  torch::Tensor mean, std;
+};
+TextStats text_stats(const TrainingSet& data);
+
+// Gathers the crops' frames and caption tokens (an empty text for caption −1).
+TrainBatch make_batch(const TrainingSet& data, const std::vector<TrainClip>& clips,
+                      const std::vector<CropSpec>& crops, const TextStats& text);
+
+// q_sample of x0 with `noise` at steps t ([B] int64), zero on padding.
+torch::Tensor q_sample(const TrainBatch& b, const torch::Tensor& t, const torch::Tensor& noise,
+                       const sampler::NoiseSchedule& schedule);
+
+// Sum over valid entries of (pred − x0)² and the number of valid entries.
+torch::Tensor masked_sq_error_sum(const torch::Tensor& pred, const TrainBatch& b);
+int64_t valid_entries(const TrainBatch& b);
+
+// The training loss (differentiable): forward_train on q_sample(x0), mean over valid entries.
+torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                             const torch::Tensor& t, const torch::Tensor& noise,
+                             const sampler::NoiseSchedule& schedule);
+
+}  // namespace stmc::train

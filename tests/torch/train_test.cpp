@@ -1,0 +1,410 @@
+// The trainer (docs/training.md): the training forward vs the inference forward, masking of
+// padded frames in the loss and its gradients, CFG dropout frequencies and crop lengths, the
+// EMA and AdamW update math, config errors naming the field, exact resume from a checkpoint,
+// checkpoint atomicity and the model-file export, and that the loss falls on a tiny overfit set.
+// Everything runs on a tiny model and a synthetic data set built here.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <random>
+
+#include "core/file_util.h"
+#include "model/mdm_denoiser.h"
+#include "model/model_file.h"
+#include "stmc/error.h"
+#include "test_support.h"
+#include "train/adamw.h"
+#include "train/crop_sampler.h"
+#include "train/train_config.h"
+#include "train/train_loop.h"
+#include "train/trainer.h"
+#include "train/training_batch.h"
+
+namespace fs = std::filesystem;
+using namespace stmc::train;
+
+namespace {
+
+constexpr int kDim = 8;  // word-vector width of the synthetic vocabulary
+
+// Clips whose motion depends on the caption's word: feature k of frame f is
+// sin(ω_word·f + k) (+ small noise), so a conditioned model can learn it.
+TrainingSet synthetic_set(int n_train, int n_val, int min_frames, int max_frames, uint64_t seed) {
+  TrainingSet ts;
+  ts.label = "synthetic";
+  const std::vector<std::string> words = {"walk", "run", "wave", "jump", "person", "forward"};
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> nd(0.f, 1.f);
+  std::vector<float> vec;
+  for (size_t i = 0; i < words.size() * kDim; ++i) vec.push_back(nd(rng));
+  ts.vocab = stmc::text::WordVectors(words, vec, kDim);
+  ts.mean.assign(kNumFeatures, 0.0);
+  ts.std.assign(kNumFeatures, 1.0);
+  std::uniform_int_distribution<int> len(min_frames, max_frames);
+  for (int i = 0; i < n_train + n_val; ++i) {
+    const int action = i % 4;
+    TrainClip c;
+    c.id = "clip" + std::to_string(i);
+    c.offset = ts.n_frames();
+    c.n_frames = len(rng);
+    for (int f = 0; f < c.n_frames; ++f)
+      for (int k = 0; k < kNumFeatures; ++k)
+        ts.features.push_back(std::sin(0.1f * static_cast<float>(action + 1) * f + k) +
+                              0.05f * nd(rng));
+    c.captions.push_back(ts.make_caption("person " + words[action], 8));
+    c.captions.push_back(ts.make_caption(words[action] + " forward", 8));
+    (i < n_train ? ts.train : ts.val).push_back(std::move(c));
+  }
+  return ts;
+}
+
+TrainConfig tiny_config() {
+  TrainConfig c = TrainConfig::from_json(nlohmann::json::parse(R"({
+    "model": {"latent_dim": 32, "ff_size": 64, "num_layers": 2, "num_heads": 2,
+              "n_text_tokens": 8, "max_len": 128, "tx_dim": 8},
+    "optim": {"lr": 1e-3},
+    "train": {"batch_size": 8, "max_steps": 100, "seed": 7, "ema_decay": 0.9,
+              "val_every": 1000, "checkpoint_every": 1000, "log_every": 1000},
+    "data": {"crop_min_s": 0.5, "crop_max_s": 2.0, "trans_min_s": 0.25, "trans_max_s": 1.0},
+    "val": {"crops": 8, "timesteps": 2}})"),
+                                         "tiny");
+  return c;
+}
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const stmc::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool same(const stmc::io::SafeTensors& a, const stmc::io::SafeTensors& b) {
+  if (a.names() != b.names()) return false;
+  for (const auto& n : a.names())
+    if (a.get(n).bytes != b.get(n).bytes) return false;
+  return true;
+}
+
+}  // namespace
+
+TEST(TrainForward, EqualsInferenceForwardInEvalMode) {
+  stmc::model::MdmConfig mc = tiny_config().model;
+  auto m = stmc::model::MdmModel::random(mc, 3);
+  auto& net = m->module();
+  torch::manual_seed(5);
+  const int64_t b = 3, l = 12, k = 4;
+  torch::Tensor x = torch::randn({b, l, 205});
+  torch::Tensor mask = torch::ones({b, l}, torch::kBool);
+  mask.index_put_({1, torch::indexing::Slice(7)}, false);
+  torch::Tensor tx = torch::randn({b, k, kDim});
+  torch::Tensor tx_mask = torch::ones({b, k}, torch::kBool);
+  tx_mask.index_put_({0, torch::indexing::Slice(2)}, false);
+  tx_mask.index_put_({2}, false);  // the empty text: every token masked
+  tx = tx * tx_mask.unsqueeze(-1).to(torch::kFloat32);
+  x = x * mask.unsqueeze(-1).to(torch::kFloat32);
+  const torch::Tensor t = torch::tensor({0, 50, 99}, torch::kInt64);
+  net->eval();
+  const torch::Tensor a = net->forward(x, mask, t, tx, tx_mask);
+  const torch::Tensor c = net->forward_train(x, mask, t, tx, tx_mask);
+  const double err = (a - c).abs().max().item<double>();
+  std::printf("[ train   ] training vs inference forward: max |diff| %.2e\n", err);
+  EXPECT_LT(err, 1e-5);
+  EXPECT_GT(a.abs().max().item<double>(), 1e-2);  // not trivially zero
+  // Dropout is active in training mode and off in eval mode.
+  net->train();
+  const torch::Tensor d = net->forward_train(x, mask, t, tx, tx_mask);
+  EXPECT_GT((d - c).abs().max().item<double>(), 1e-3);
+}
+
+TEST(TrainLoss, PaddedFramesAffectNeitherLossNorGradients) {
+  const TrainingSet ts = synthetic_set(4, 1, 10, 30, 1);
+  const TrainConfig cfg = tiny_config();
+  auto m = stmc::model::MdmModel::random(cfg.model, 3);
+  auto& net = m->module();
+  net->eval();  // no dropout: masks would differ with the tensor shapes
+  for (auto& p : net->parameters()) p.set_requires_grad(true);
+  const auto sched = stmc::sampler::NoiseSchedule::cosine(100);
+  const TextStats text = text_stats(ts);
+  std::vector<CropSpec> crops = {{0, 0, 10, 0, false}, {1, 2, 6, 1, false}, {2, 0, 8, -1, false}};
+  TrainBatch b = make_batch(ts, ts.train, crops, text);
+  const torch::Tensor t = torch::tensor({3, 40, 90}, torch::kInt64);
+  torch::manual_seed(9);
+  const torch::Tensor noise = torch::randn_like(b.x0);
+
+  auto loss_and_grads = [&](const TrainBatch& bb, const torch::Tensor& nn) {
+    net->zero_grad();
+    torch::Tensor loss = diffusion_loss(*net, bb, t, nn, sched);
+    loss.backward();
+    std::vector<torch::Tensor> g;
+    for (auto& p : net->parameters()) g.push_back(p.grad().clone());
+    return std::make_pair(loss.item<double>(), g);
+  };
+  const auto [loss_a, grads_a] = loss_and_grads(b, noise);
+
+  // Longer padding filled with garbage in x0 and in the noise.
+  TrainBatch p = b;
+  const int64_t extra = 5, l = b.x0.size(1);
+  p.x0 = torch::cat({b.x0, torch::zeros({3, extra, 205})}, 1);
+  p.mask = torch::cat({b.mask, torch::zeros({3, extra}, torch::kBool)}, 1);
+  const torch::Tensor pad = p.mask.logical_not().unsqueeze(-1).to(torch::kFloat32);
+  p.x0 = p.x0 + 1e3 * pad;
+  torch::Tensor noise_p = torch::cat({noise, torch::zeros({3, extra, 205})}, 1) + 77.0 * pad;
+  const auto [loss_b, grads_b] = loss_and_grads(p, noise_p);
+  std::printf("[ train   ] loss %.6f with %lld frames, %.6f with %lld (garbage padding)\n", loss_a,
+              static_cast<long long>(l), loss_b, static_cast<long long>(l + extra));
+  EXPECT_NEAR(loss_a, loss_b, 1e-6 * std::abs(loss_a));
+  double max_diff = 0, max_g = 0;
+  for (size_t i = 0; i < grads_a.size(); ++i) {
+    max_diff = std::max(max_diff, (grads_a[i] - grads_b[i]).abs().max().item<double>());
+    max_g = std::max(max_g, grads_a[i].abs().max().item<double>());
+  }
+  EXPECT_GT(max_g, 1e-4);
+  EXPECT_LT(max_diff, 1e-5 * max_g);
+  // The loss is the mean over valid entries: recomputed by hand.
+  torch::NoGradGuard ng;
+  const torch::Tensor xt = q_sample(b, t, noise, sched);
+  const torch::Tensor pred = net->forward_train(xt, b.mask, t, b.tx, b.tx_mask);
+  double se = 0;
+  int64_t n = 0;
+  for (int i = 0; i < 3; ++i) {
+    const int len = crops[i].length;
+    se += (pred[i].narrow(0, 0, len) - b.x0[i].narrow(0, 0, len)).pow(2).sum().item<double>();
+    n += len * 205;
+  }
+  EXPECT_NEAR(loss_a, se / n, 1e-6 * loss_a);
+  // The empty text has no valid token; captions have their word count.
+  EXPECT_EQ(b.tx_mask[2].sum().item<int64_t>(), 0);
+  EXPECT_EQ(b.tx_mask[0].sum().item<int64_t>(), 2);
+}
+
+TEST(TrainCrops, CfgDropoutFrequenciesAndLengths) {
+  TrainConfig cfg = TrainConfig::from_json(nlohmann::json::object(), "defaults");
+  std::vector<TrainClip> clips(3);
+  clips[0].n_frames = 400;  // long: 2-10 s crops
+  clips[1].n_frames = 30;   // shorter than 2 s: whole
+  clips[2].n_frames = 150;
+  clips[2].multi_action = true;  // whole (under 10 s)
+  for (auto& c : clips) c.captions.resize(3);
+  CropSampler s(cfg);
+  Rng rng(42);
+  const int n = 40000;
+  int empty = 0, trans = 0, cond = 0;
+  double cond_len = 0;
+  int cap_hist[3] = {0, 0, 0};
+  for (int i = 0; i < n; ++i) {
+    const CropSpec c = s.sample(rng, clips, 0);
+    ASSERT_GE(c.start, 0);
+    ASSERT_LE(c.start + c.length, 400);
+    if (c.caption < 0) ++empty;
+    if (c.transition) {
+      ++trans;
+      ASSERT_EQ(c.caption, -1);
+      ASSERT_GE(c.length, 10);
+      ASSERT_LE(c.length, 60);
+    } else {
+      ASSERT_GE(c.length, 40);
+      ASSERT_LE(c.length, 200);
+      if (c.caption >= 0) {
+        ++cond;
+        cond_len += c.length;
+        ++cap_hist[c.caption];
+      }
+    }
+  }
+  const double p_empty = static_cast<double>(empty) / n, p_trans = static_cast<double>(trans) / n;
+  std::printf("[ train   ] %d samples: P(empty) %.4f, P(transition) %.4f, mean crop %.1f frames\n",
+              n, p_empty, p_trans, cond_len / cond);
+  EXPECT_NEAR(p_empty, 0.10, 0.006);  // ~4 standard errors
+  EXPECT_NEAR(p_trans, 0.05, 0.0045);
+  EXPECT_NEAR(cond_len / cond, 120.0, 1.5);  // uniform on 40..200
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(cap_hist[k] / static_cast<double>(cond), 1.0 / 3, 0.02);
+  // Length histogram: uniform over 40..200 (four equal bins).
+  int bins[4] = {0, 0, 0, 0};
+  Rng r2(3);
+  for (int i = 0; i < 20000; ++i) {
+    const CropSpec c = s.sample_conditioned(r2, clips, 0, true);
+    ++bins[std::min(3, (c.length - 40) * 4 / 161)];
+  }
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(bins[k] / 20000.0, 0.25, 0.02);
+  for (int i = 0; i < 200; ++i) {
+    const CropSpec a = s.sample_conditioned(rng, clips, 1, true);
+    EXPECT_EQ(a.length, 30);
+    const CropSpec b = s.sample_conditioned(rng, clips, 2, true);
+    EXPECT_EQ(b.length, 150);
+    EXPECT_EQ(b.start, 0);
+  }
+}
+
+TEST(TrainCrops, ClipOrderVisitsEveryClipPerEpochAndRestores) {
+  ClipOrder o(7, 3);
+  std::vector<int> seen;
+  for (int i = 0; i < 14; ++i) seen.push_back(o.next());
+  std::vector<int> e0(seen.begin(), seen.begin() + 7), e1(seen.begin() + 7, seen.end());
+  std::sort(e0.begin(), e0.end());
+  std::sort(e1.begin(), e1.end());
+  EXPECT_EQ(e0, (std::vector<int>{0, 1, 2, 3, 4, 5, 6}));
+  EXPECT_EQ(e1, e0);
+  ClipOrder a(7, 3), b(7, 3);
+  for (int i = 0; i < 10; ++i) a.next();
+  b.restore(a.epoch(), a.position());
+  for (int i = 0; i < 10; ++i) EXPECT_EQ(a.next(), b.next());
+}
+
+TEST(TrainOptim, EmaAndAdamWMath) {
+  EXPECT_DOUBLE_EQ(ema_decay_at(0.999, 0), 0.1);
+  EXPECT_DOUBLE_EQ(ema_decay_at(0.999, 90), 91.0 / 100.0);
+  EXPECT_DOUBLE_EQ(ema_decay_at(0.999, 1000000), 0.999);
+  std::vector<torch::Tensor> ema = {torch::tensor({1.0f, 2.0f})};
+  const std::vector<torch::Tensor> p = {torch::tensor({3.0f, -2.0f})};
+  ema_update(ema, p, 0.75);
+  EXPECT_FLOAT_EQ(ema[0][0].item<float>(), 0.75f * 1 + 0.25f * 3);
+  EXPECT_FLOAT_EQ(ema[0][1].item<float>(), 0.75f * 2 + 0.25f * -2);
+
+  // Ours against libtorch's AdamW over a few steps with changing gradients.
+  torch::manual_seed(1);
+  torch::Tensor w0 = torch::randn({5, 3});
+  torch::Tensor a = w0.clone().set_requires_grad(true), b = w0.clone().set_requires_grad(true);
+  AdamW ours({a}, AdamWOptions{0.01, 0.9, 0.999, 1e-8});
+  torch::optim::AdamW ref({b}, torch::optim::AdamWOptions(1e-2).weight_decay(0.01));
+  for (int k = 0; k < 6; ++k) {
+    const torch::Tensor g = torch::randn({5, 3});
+    a.mutable_grad() = g.clone();
+    b.mutable_grad() = g.clone();
+    ours.step(1e-2);
+    ref.step();
+  }
+  const double err = (a - b).abs().max().item<double>();
+  std::printf("[ train   ] AdamW vs torch::optim::AdamW after 6 steps: max |diff| %.2e\n", err);
+  EXPECT_LT(err, 1e-6);
+  EXPECT_GT((a - w0).abs().max().item<double>(), 1e-3);
+}
+
+TEST(TrainConfigTest, ErrorsNameTheField) {
+  auto err = [](const char* json) {
+    return error_of([&] { TrainConfig::from_json(nlohmann::json::parse(json), "cfg.json"); });
+  };
+  EXPECT_NE(err(R"({"train": {"batch_size": 0}})").find("train.batch_size"), std::string::npos);
+  EXPECT_NE(err(R"({"optim": {"lrr": 1}})").find("\"lrr\""), std::string::npos);
+  EXPECT_NE(err(R"({"optim": {"lr": "fast"}})").find("optim.lr"), std::string::npos);
+  EXPECT_NE(err(R"({"data": {"drop_cond": 1.5}})").find("data.drop_cond"), std::string::npos);
+  EXPECT_NE(err(R"({"data": {"crop_min_s": 5, "crop_max_s": 3}})").find("data.crop_max_s"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"model": {"latent_dim": 30, "num_heads": 4}})").find("num_heads"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"model": {"layers": 4}})").find("\"layers\""), std::string::npos);
+  EXPECT_NE(err(R"({"modle": {}})").find("\"modle\""), std::string::npos);
+  EXPECT_NE(err(R"({"model": {"max_len": 100}})").find("model.max_len"), std::string::npos);
+  EXPECT_EQ(err(R"({})"), "");
+  for (const char* name : {"tiny", "small", "medium"}) {
+    const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
+    EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
+  }
+  // JSON round trip.
+  const TrainConfig c = tiny_config();
+  EXPECT_EQ(TrainConfig::from_json(c.to_json(), "rt").to_json(), c.to_json());
+}
+
+TEST(Trainer, LossFallsOnTinyOverfitSet) {
+  const TrainingSet ts = synthetic_set(8, 4, 20, 40, 2);
+  TrainConfig cfg = tiny_config();
+  cfg.val_crops = 16;
+  Trainer tr(cfg, ts);
+  const ValLoss before = tr.validate();
+  double first = 0, last = 0;
+  for (int i = 0; i < 150; ++i) {
+    const double l = tr.step();
+    if (i < 10) first += l / 10;
+    if (i >= 140) last += l / 10;
+  }
+  const ValLoss after = tr.validate();
+  std::printf("[ train   ] tiny overfit: train loss %.3f -> %.3f, val %.3f -> %.3f (ema %.3f)\n",
+              first, last, before.model, after.model, after.ema);
+  EXPECT_LT(last, 0.6 * first);
+  EXPECT_LT(after.model, 0.7 * before.model);
+  EXPECT_LT(after.ema, 0.8 * before.ema);
+  EXPECT_EQ(tr.steps_done(), 150);
+}
+
+TEST(Trainer, ResumeFromCheckpointIsExact) {
+  const TrainingSet ts = synthetic_set(6, 2, 20, 40, 3);
+  const TrainConfig cfg = tiny_config();
+  const std::string dir = stmc::test::temp_dir("train_resume");
+  const std::string ckpt = dir + "/checkpoint.safetensors";
+  const int n = 8;
+  stmc::io::SafeTensors straight, straight_ema;
+  {
+    Trainer a(cfg, ts);
+    for (int i = 0; i < n; ++i) a.step();
+    straight = a.weights(false);
+    straight_ema = a.weights(true);
+  }
+  {
+    Trainer b(cfg, ts);
+    for (int i = 0; i < n / 2; ++i) b.step();
+    b.validate();  // validation must not disturb the training streams
+    b.save_checkpoint(ckpt);
+    for (int i = 0; i < 3; ++i) b.step();  // work after the checkpoint, lost by the "kill"
+  }
+  for (const auto& e : fs::directory_iterator(dir))  // the write left no temporary file
+    EXPECT_EQ(e.path().filename().string(), "checkpoint.safetensors");
+  Trainer c(cfg, ts);
+  c.load_checkpoint(ckpt);
+  EXPECT_EQ(c.steps_done(), n / 2);
+  for (int i = 0; i < n / 2; ++i) c.step();
+  EXPECT_TRUE(same(c.weights(false), straight));
+  EXPECT_TRUE(same(c.weights(true), straight_ema));
+  EXPECT_FALSE(same(c.weights(false), c.weights(true)));
+  std::printf("[ train   ] %d steps straight == %d + checkpoint/resume + %d, bit for bit\n", n,
+              n / 2, n / 2);
+
+  // A truncated checkpoint is refused, naming the file; another model config too.
+  const std::string bytes = stmc::core::read_file(ckpt);
+  stmc::core::write_file_atomic(dir + "/cut.safetensors", bytes.substr(0, bytes.size() / 2));
+  EXPECT_NE(error_of([&] { c.load_checkpoint(dir + "/cut.safetensors"); }).find("cut.safetensors"),
+            std::string::npos);
+  TrainConfig other = cfg;
+  other.model.num_layers = 1;
+  Trainer d(other, ts);
+  EXPECT_NE(error_of([&] { d.load_checkpoint(ckpt); }).find("\"model\""), std::string::npos);
+}
+
+TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
+  const TrainingSet ts = synthetic_set(6, 2, 20, 40, 4);
+  TrainConfig cfg = tiny_config();
+  cfg.val_every = 3;
+  cfg.checkpoint_every = 3;
+  const std::string dir = stmc::test::temp_dir("train_loop");
+  RunOptions opt;
+  opt.out_dir = dir + "/a";
+  opt.max_steps = 4;
+  const RunResult r1 = run_training(cfg, ts, opt);
+  EXPECT_EQ(r1.steps, 4);
+  // A second run without --resume refuses to overwrite; --resume continues to the new total.
+  EXPECT_NE(error_of([&] { run_training(cfg, ts, opt); }).find("--resume"), std::string::npos);
+  opt.resume = true;
+  opt.max_steps = 6;
+  const RunResult r2 = run_training(cfg, ts, opt);
+  EXPECT_EQ(r2.steps, 6);
+  RunOptions fresh;
+  fresh.out_dir = dir + "/b";
+  fresh.max_steps = 6;
+  const RunResult r3 = run_training(cfg, ts, fresh);
+  EXPECT_DOUBLE_EQ(r2.val.ema, r3.val.ema);  // 4 + resume + 2 == 6 straight
+  // The exported model file is the EMA, readable as a model, with the vocabulary inside.
+  const auto mf = stmc::model::ModelFile::load(dir + "/a/model.safetensors");
+  EXPECT_EQ(mf.text_encoder.kind, stmc::model::kGloveWordsKind);
+  EXPECT_TRUE(mf.tensors.has("text_vocab.words"));
+  const auto vocab = stmc::text::WordVectors::from(mf.tensors, "text_vocab");
+  EXPECT_EQ(vocab.size(), ts.vocab.size());
+  auto m = stmc::model::MdmModel::from_model_file(mf, "exported");
+  const auto hist = nlohmann::json::parse(stmc::core::read_file(dir + "/a/history.json"));
+  EXPECT_EQ(hist.back().at("step").get<int>(), 6);
+  EXPECT_GE(hist.size(), 2u);
+}
