@@ -15,7 +15,8 @@ namespace {
 struct TrainArgs {
   std::string data, config, out;
   bool resume = false;
-  int threads = 2;
+  // 1 measured 2.7x faster than 2 on the shared 2-core VM (docs/training.md, "Threads").
+  int threads = 1;
   int64_t max_steps = -1;
   double max_minutes = 0;
 };
@@ -29,7 +30,7 @@ STMC_REGISTER_COMMAND(
                       "checkpoint's");
       sub->add_option("--out", a->out, "output folder (checkpoint, model, history)")->required();
       sub->add_flag("--resume", a->resume, "continue from OUT/checkpoint.safetensors");
-      sub->add_option("--threads", a->threads, "libtorch intra-op threads (default 2)")
+      sub->add_option("--threads", a->threads, "libtorch intra-op threads (default 1)")
           ->check(CLI::Range(1, 256));
       sub->add_option("--max-steps", a->max_steps, "total steps (overrides train.max_steps)")
           ->check(CLI::PositiveNumber);

@@ -57,8 +57,8 @@ void ModelFile::validate(const std::string& label) const {
   if (text_encoder.kind == kGloveWordsKind) {
     const std::string w = std::string(kTextVocabPrefix) + "words";
     const std::string v = std::string(kTextVocabPrefix) + "vectors";
-    need(tensors.has(w) && tensors.has(v), "a " + std::string(kGloveWordsKind) +
-                                               " model needs the tensors " + w + " and " + v);
+    need(tensors.has(w) && tensors.has(v),
+         "a " + std::string(kGloveWordsKind) + " model needs the tensors " + w + " and " + v);
     const auto& shape = tensors.get(v).shape;
     need(shape.size() == 2 && shape[1] == architecture.tx_dim,
          v + " must be [N, " + std::to_string(architecture.tx_dim) + "], not " +

@@ -118,7 +118,8 @@ Trainer::Trainer(const TrainConfig& config, const TrainingSet& data) {
     specs.push_back(s.crops.sample_conditioned(
         vrng, data.val, i % static_cast<int>(data.val.size()), /*random_caption=*/false));
     if (static_cast<int>(specs.size()) == config.batch_size || i + 1 == config.val_crops) {
-      s.val_batches.push_back(make_batch(data, data.val, specs, s.text));
+      s.val_batches.push_back(
+          make_batch(data, data.val, specs, s.text, config.model.n_text_tokens));
       specs.clear();
     }
   }
@@ -150,7 +151,7 @@ double Trainer::step() {
   std::vector<CropSpec> specs;
   for (int i = 0; i < s.cfg.batch_size; ++i)
     specs.push_back(s.crops.sample(s.rng, s.data.train, s.order.next()));
-  const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text);
+  const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text, s.cfg.model.n_text_tokens);
   const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
   const torch::Tensor noise = torch::randn_like(b.x0);
   auto& m = s.net->module();

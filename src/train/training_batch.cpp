@@ -39,15 +39,11 @@ TextStats text_stats(const TrainingSet& data) {
 }
 
 TrainBatch make_batch(const TrainingSet& data, const std::vector<TrainClip>& clips,
-                      const std::vector<CropSpec>& crops, const TextStats& text) {
+                      const std::vector<CropSpec>& crops, const TextStats& text, int n_tokens) {
   const int64_t n_b = static_cast<int64_t>(crops.size());
-  int64_t n_l = 1, n_k = 1;
-  for (const auto& c : crops) {
-    n_l = std::max<int64_t>(n_l, c.length);
-    if (c.caption >= 0)
-      n_k = std::max<int64_t>(n_k,
-                              static_cast<int64_t>(clips[c.clip].captions[c.caption].ids.size()));
-  }
+  const int64_t n_k = n_tokens;
+  int64_t n_l = 1;
+  for (const auto& c : crops) n_l = std::max<int64_t>(n_l, c.length);
   const int dim = data.vocab.dim();
   TrainBatch b;
   b.x0 = torch::zeros({n_b, n_l, kNumFeatures});
@@ -66,7 +62,7 @@ TrainBatch make_batch(const TrainingSet& data, const std::vector<TrainClip>& cli
     std::fill(m + i * n_l, m + i * n_l + c.length, true);
     if (c.caption < 0) continue;
     const auto& ids = clip.captions[static_cast<size_t>(c.caption)].ids;
-    for (size_t k = 0; k < ids.size(); ++k) {
+    for (size_t k = 0; k < std::min(ids.size(), static_cast<size_t>(n_k)); ++k) {
       tm[i * n_k + static_cast<int64_t>(k)] = true;
       if (ids[k] != text::kUnknownToken)
         std::memcpy(r + (i * n_k + static_cast<int64_t>(k)) * dim, data.vocab.vector(ids[k]),

@@ -33,9 +33,12 @@ struct TextStats {
 };
 TextStats text_stats(const TrainingSet& data);
 
-// Gathers the crops' frames and caption tokens (an empty text for caption −1).
+// Gathers the crops' frames and caption tokens (an empty text for caption −1). The text is
+// always padded to `n_tokens` (= model.n_text_tokens) tokens, so motion frame i sits at PE
+// position 1 + n_tokens + R + i whatever the other captions of the batch: generation must pad
+// the same way (docs/training.md).
 TrainBatch make_batch(const TrainingSet& data, const std::vector<TrainClip>& clips,
-                      const std::vector<CropSpec>& crops, const TextStats& text);
+                      const std::vector<CropSpec>& crops, const TextStats& text, int n_tokens);
 
 // q_sample of x0 with `noise` at steps t ([B] int64), zero on padding.
 torch::Tensor q_sample(const TrainBatch& b, const torch::Tensor& t, const torch::Tensor& noise,

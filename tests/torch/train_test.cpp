@@ -133,7 +133,7 @@ TEST(TrainLoss, PaddedFramesAffectNeitherLossNorGradients) {
   const auto sched = stmc::sampler::NoiseSchedule::cosine(100);
   const TextStats text = text_stats(ts);
   std::vector<CropSpec> crops = {{0, 0, 10, 0, false}, {1, 2, 6, 1, false}, {2, 0, 8, -1, false}};
-  TrainBatch b = make_batch(ts, ts.train, crops, text);
+  TrainBatch b = make_batch(ts, ts.train, crops, text, cfg.model.n_text_tokens);
   const torch::Tensor t = torch::tensor({3, 40, 90}, torch::kInt64);
   torch::manual_seed(9);
   const torch::Tensor noise = torch::randn_like(b.x0);
@@ -182,6 +182,7 @@ TEST(TrainLoss, PaddedFramesAffectNeitherLossNorGradients) {
   // The empty text has no valid token; captions have their word count.
   EXPECT_EQ(b.tx_mask[2].sum().item<int64_t>(), 0);
   EXPECT_EQ(b.tx_mask[0].sum().item<int64_t>(), 2);
+  EXPECT_EQ(b.tx.size(1), cfg.model.n_text_tokens);  // fixed text length: fixed PE offsets
 }
 
 TEST(TrainCrops, CfgDropoutFrequenciesAndLengths) {
@@ -302,7 +303,7 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"modle": {}})").find("\"modle\""), std::string::npos);
   EXPECT_NE(err(R"({"model": {"max_len": 100}})").find("model.max_len"), std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
-  for (const char* name : {"tiny", "small", "medium"}) {
+  for (const char* name : {"tiny", "xsmall", "small", "medium"}) {
     const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
     EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
   }
