@@ -33,6 +33,15 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
 
+# The Khronos glTF validator (npm package gltf-validator, pinned by tools/gltf/package-lock.json)
+# for the GLB export test; without npm that test skips with a message.
+if command -v npm > /dev/null 2>&1; then
+  npm ci --prefix tools/gltf --no-audit --no-fund --loglevel=error || \
+    echo "setup: npm ci failed; the glTF validator test will skip"
+else
+  echo "setup: npm not found (Debian: apt-get install npm); the glTF validator test will skip"
+fi
+
 cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo
 cmake --build build -j"$(nproc)"
 echo "setup: built ./build/stmc"

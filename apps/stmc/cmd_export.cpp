@@ -1,7 +1,7 @@
 // `stmc export INPUT -o OUT [-o OUT2 ...]`: converts a motion between formats (docs/formats.md).
 //   INPUT: a motion JSON (.json) or an AMASS-style .npz with joints; or --demo NAME for a
 //          procedural motion made without a model (motion/synthetic_motion.h).
-//   OUT:   .bvh, .npz or .json, chosen by the extension.
+//   OUT:   .bvh, .glb, .npz or .json, chosen by the extension.
 // All or nothing (io/motion_files.h): bad input exits 2 before any file is written, and a
 // failed write removes the outputs already written.
 #include <cstdio>
@@ -42,12 +42,12 @@ int run_export(const ExportOptions& o) {
 }
 
 STMC_REGISTER_COMMAND(
-    "export", "Convert a motion to BVH, AMASS-style npz or motion JSON", [](CLI::App* sub) {
+    "export", "Convert a motion to BVH, glTF (.glb), AMASS-style npz or motion JSON", [](CLI::App* sub) {
       auto o = std::make_shared<ExportOptions>();
       sub->add_option("input", o->input,
                       "Motion file: motion JSON (.json) or AMASS-style .npz with joints");
       sub->add_option("-o,--output", o->outputs,
-                      "Output file(s); format from the extension: .bvh .npz .json")
+                      "Output file(s); format from the extension: .bvh .glb .npz .json")
           ->required();
       std::string demo_help = "Export a procedural demo motion instead of INPUT:";
       for (const auto& n : motion::synthetic_motion_names()) demo_help += " " + n;

@@ -6,7 +6,6 @@
 
 #include "core/file_util.h"
 #include "motion/pose_fit.h"
-#include "motion/rest_pose.h"
 #include "motion/skeleton.h"
 
 namespace stmc::io {
@@ -113,10 +112,9 @@ Vec3 zup_from_bvh(const Vec3& v) {
 }
 
 std::string write_bvh(const Motion& motion, BvhWriteReport* report) {
-  motion.validate();
-  const auto lengths = motion::median_bone_lengths(motion.joints, motion.n_frames);
-  const auto offsets = motion::rest_offsets(lengths);
-  const auto globals = motion::fit_global_rotations(motion, offsets);
+  const motion::FittedSkeleton fit = motion::fit_skeleton(motion);
+  const auto& offsets = fit.offsets;
+  const auto& globals = fit.globals;
 
   Writer w{offsets, {}, {}, {}};
   for (int j = 1; j < kNumJoints; ++j) w.children[motion::kSmplParents[j]].push_back(j);
@@ -153,16 +151,7 @@ std::string write_bvh(const Motion& motion, BvhWriteReport* report) {
     s += '\n';
   }
 
-  if (report != nullptr) {
-    const auto fk = motion::skeleton_positions(globals, motion.trans, offsets);
-    double err = 0;
-    for (size_t i = 0; i < fk.size(); i += 3) {
-      const double dx = fk[i] - motion.joints[i], dy = fk[i + 1] - motion.joints[i + 1],
-                   dz = fk[i + 2] - motion.joints[i + 2];
-      err = std::max(err, std::sqrt(dx * dx + dy * dy + dz * dz));
-    }
-    report->max_joint_error_m = err;
-  }
+  if (report != nullptr) report->max_joint_error_m = fit.max_joint_error_m;
   return std::move(w.out);
 }
 

@@ -6,6 +6,7 @@
 #include "core/file_util.h"
 #include "io/amass_npz.h"
 #include "io/bvh_writer.h"
+#include "io/gltf_writer.h"
 #include "io/motion_json.h"
 #include "stmc/error.h"
 
@@ -13,7 +14,7 @@ namespace stmc::io {
 
 namespace {
 
-constexpr double kBvhWarnErrorM = 0.02;
+constexpr double kBvhWarnErrorM = 0.02;  // m, fixed-skeleton formats (BVH, glTF)
 
 std::string serialize(const Motion& m, const std::string& path, MotionWriteResult& result) {
   const std::string ext = core::file_extension(path);
@@ -29,6 +30,19 @@ std::string serialize(const Motion& m, const std::string& path, MotionWriteResul
       result.warnings.emplace_back(buf);
     }
     return text;
+  }
+  if (ext == "glb") {
+    GltfWriteReport report;
+    std::string bytes = write_glb(m, &report);
+    if (report.max_joint_error_m > kBvhWarnErrorM) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "%s: glTF joints differ from the motion's by up to %.1f cm (its bone lengths "
+                    "vary over time; the glTF skeleton has fixed bones)",
+                    path.c_str(), 100 * report.max_joint_error_m);
+      result.warnings.emplace_back(buf);
+    }
+    return bytes;
   }
   if (ext == "npz") return motion_to_amass_npz(m).serialize(true);
   if (ext == "json") return write_motion_json(m);
@@ -49,13 +63,13 @@ Motion load_motion_file(const std::string& path) {
 }
 
 void check_output_paths(const std::vector<std::string>& paths) {
-  if (paths.empty()) throw_invalid("no output: give at least one file (.bvh, .npz or .json)");
+  if (paths.empty()) throw_invalid("no output: give at least one file (.bvh, .glb, .npz or .json)");
   namespace fs = std::filesystem;
   for (size_t i = 0; i < paths.size(); ++i) {
     const std::string ext = core::file_extension(paths[i]);
-    if (ext != "bvh" && ext != "npz" && ext != "json")
+    if (ext != "bvh" && ext != "glb" && ext != "npz" && ext != "json")
       throw_invalid(paths[i] + ": unknown output format '." + ext +
-                    "' (expected .bvh, .npz or .json)");
+                    "' (expected .bvh, .glb, .npz or .json)");
     const auto parent = fs::path(paths[i]).parent_path();
     std::error_code ec;
     if (!parent.empty() && !fs::is_directory(parent, ec))

@@ -1,7 +1,7 @@
 // Motion files by extension: what `stmc export` (and later the server) use to read a motion
 // and write it in several formats at once, all or nothing (docs/formats.md).
 //   read:  .json (motion JSON), .npz (AMASS-style with joints)
-//   write: .bvh, .npz, .json
+//   write: .bvh, .glb (glTF binary), .npz, .json
 #pragma once
 
 #include <string>

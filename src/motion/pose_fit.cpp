@@ -1,8 +1,10 @@
 #include "motion/pose_fit.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "motion/kinematics.h"
+#include "motion/rest_pose.h"
 #include "motion/skeleton.h"
 #include "stmc/error.h"
 
@@ -145,6 +147,20 @@ std::vector<double> skeleton_positions(const std::vector<FrameRotations>& global
     }
   }
   return out;
+}
+
+FittedSkeleton fit_skeleton(const Motion& motion) {
+  motion.validate();
+  FittedSkeleton s;
+  s.offsets = rest_offsets(median_bone_lengths(motion.joints, motion.n_frames));
+  s.globals = fit_global_rotations(motion, s.offsets);
+  const auto fk = skeleton_positions(s.globals, motion.trans, s.offsets);
+  for (size_t i = 0; i + 2 < fk.size(); i += 3) {
+    const double dx = fk[i] - motion.joints[i], dy = fk[i + 1] - motion.joints[i + 1],
+                 dz = fk[i + 2] - motion.joints[i + 2];
+    s.max_joint_error_m = std::max(s.max_joint_error_m, std::sqrt(dx * dx + dy * dy + dz * dz));
+  }
+  return s;
 }
 
 }  // namespace stmc::motion

@@ -50,4 +50,16 @@ std::vector<double> skeleton_positions(const std::vector<FrameRotations>& global
                                        const std::vector<double>& pelvis,
                                        const std::array<Vec3, kNumJoints>& offsets);
 
+// What the BVH and glTF exporters drive: the rest skeleton fitted to a motion (bone lengths =
+// median_bone_lengths, offsets = rest_offsets, rest_pose.h) and the fitted global rotations.
+struct FittedSkeleton {
+  std::array<Vec3, kNumJoints> offsets{};  // parent-relative rest offsets (m, Z-up)
+  std::vector<FrameRotations> globals;     // [T][22] fitted global rotations
+  // max over frames and the 24 joints of |FK(globals, trans, offsets) - motion.joints| (m)
+  double max_joint_error_m = 0;
+};
+
+// Validates the motion (Error(kInvalidInput)) and fits the skeleton.
+FittedSkeleton fit_skeleton(const Motion& motion);
+
 }  // namespace stmc::motion

@@ -1,0 +1,73 @@
+# Blender check of our GLB export (run by blender_gltf.sh inside `blender -b`):
+#   blender -b --factory-startup --python-exit-code 1 --python blender_gltf_check.py -- \
+#       A.glb A.npz [B.glb B.npz ...]
+# Imports each GLB with Blender's own glTF importer (which converts glTF's Y-up to Blender's
+# Z-up: (x, y, z) -> (x, -z, y), the inverse of our export mapping, so Blender's world frame is
+# our frame), then checks: one armature with the 22 SMPL bones, an action with a key per frame,
+# a skinned mesh, and per frame that the bone heads are within 1 cm of the npz `joints`.
+import sys
+
+import bpy
+import numpy as np
+
+NAMES = [
+    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2",
+    "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar",
+    "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
+    "left_wrist", "right_wrist",
+]
+TOL_M = 0.01
+
+
+def check(glb_path, npz_path):
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    data = np.load(npz_path)
+    joints = data["joints"]  # (T, 24, 3)
+    fps = float(data["mocap_framerate"])
+    scene = bpy.context.scene
+    # The importer turns key times into frames at the scene's frame rate.
+    scene.render.fps = int(round(fps))
+    scene.render.fps_base = 1.0
+    bpy.ops.import_scene.gltf(filepath=glb_path)
+    arm = [o for o in scene.objects if o.type == "ARMATURE"]
+    assert len(arm) == 1, "expected one armature, got %d" % len(arm)
+    arm = arm[0]
+    bones = [b.name for b in arm.data.bones]
+    assert sorted(bones) == sorted(NAMES), "bones: %s" % bones
+    meshes = [o for o in scene.objects if o.type == "MESH"]
+    assert len(meshes) == 1 and meshes[0].find_armature() == arm, "no mesh skinned to the armature"
+    assert arm.animation_data is not None and arm.animation_data.action is not None, "no animation"
+    action = arm.animation_data.action
+    first, last = action.frame_range
+    n_frames = joints.shape[0]
+    assert round(last - first) == n_frames - 1, "keys on frames %g..%g for %d frames" % (
+        first, last, n_frames)
+
+    worst = (0.0, -1, "")
+    for f in range(n_frames):
+        scene.frame_set(int(round(first)) + f)
+        mw = arm.matrix_world
+        for j, name in enumerate(NAMES):
+            got = np.array(mw @ arm.pose.bones[name].head)
+            err = float(np.linalg.norm(got - joints[f, j]))
+            if err > worst[0]:
+                worst = (err, f, name)
+    print("[ blender ] %s: %d bones, %d frames (keys %g..%g), %d vertices, max joint error %.2e m "
+          "(frame %d, %s)" % (glb_path, len(bones), n_frames, first, last,
+                               len(meshes[0].data.vertices), worst[0], worst[1], worst[2]))
+    assert worst[0] < TOL_M, "joint error %.4f m above %.2f m" % (worst[0], TOL_M)
+
+
+def patch_numpy():
+    # Blender 3.4's glTF importer uses np.bool, which numpy 1.24 removed (Debian bookworm's
+    # blender fails with "module 'numpy' has no attribute 'bool'"); give it the alias back.
+    if not hasattr(np, "bool") or "bool" in getattr(np, "__former_attrs__", {}):
+        np.bool = bool
+
+
+patch_numpy()
+argv = sys.argv[sys.argv.index("--") + 1:]
+assert argv and len(argv) % 2 == 0, "usage: -- A.glb A.npz [B.glb B.npz ...]"
+for i in range(0, len(argv), 2):
+    check(argv[i], argv[i + 1])
+print("[ blender ] OK")
