@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/mdm_denoiser.h"
 
@@ -99,7 +100,7 @@ int main(int argc, char** argv) {
                  "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
                  "representative numbers\n");
 
-  if (!no_malloc_tuning) stmc::engine::configure_allocator();
+  if (!no_malloc_tuning) stmc::core::tune_malloc();
   stmc::model::MdmConfig full;  // the released model: 512/8/8/2048
   stmc::model::MdmConfig small;
   small.latent_dim = 128, small.num_layers = 3, small.num_heads = 8, small.ff_size = 256;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstring>
 
+#include <unistd.h>
+
 #include "io/amass_npz.h"
 #include "io/npy.h"
 #include "io/npz.h"
@@ -196,4 +198,20 @@ TEST(AmassNpz, RejectsIncompleteMotions) {
   j[7] = std::nan("");
   bad.add("joints", io::NpyArray::numeric(io::TensorData::from_f64({5, 24, 3}, j)));
   EXPECT_NE(message(bad).find("non-finite"), std::string::npos);
+}
+
+// The same arrays give byte-identical archives (fixed member times), so a seeded generation is
+// reproducible down to the file, whenever it runs.
+TEST(Npz, SameArraysGiveSameBytes) {
+  auto make = [] {
+    io::Npz npz;
+    npz.add("x", io::NpyArray::numeric(io::TensorData::from_f64({2}, {1.0, 2.0})));
+    npz.add("rate", io::NpyArray::scalar_f64(20.0));
+    return npz;
+  };
+  const std::string a = make().serialize();
+  ::sleep(2);  // zip times have a 2 s resolution: a wall-clock time would differ now
+  const std::string b = make().serialize();
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(make().serialize(false), make().serialize(false));
 }

@@ -1,12 +1,11 @@
 // The `stmc` command: sub-commands registered by cmd_*.cpp.
-#include <malloc.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <memory>
 
 #include "command.h"
+#include "core/malloc_tuning.h"
 #include "stmc/error.h"
 
 namespace stmc::app {
@@ -18,8 +17,7 @@ std::vector<Command>& command_registry() {
 
 int main(int argc, char** argv) {
   // Large tensor buffers are costly to re-fault on small VMs: keep them mapped.
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  stmc::core::tune_malloc();
 
   using namespace stmc::app;
   CLI::App app{"stmc: text-driven 3D human motion generation with multi-track timeline control"};

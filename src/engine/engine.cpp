@@ -6,7 +6,7 @@
 #include <chrono>
 #include <cmath>
 
-#include "engine/malloc_tuning.h"
+#include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -47,7 +47,7 @@ Engine& Engine::operator=(Engine&&) noexcept = default;
 Engine::~Engine() = default;
 
 Engine Engine::load(const std::string& model_path, const std::string& text_table) {
-  engine::tune_malloc_for_inference();
+  core::tune_malloc();
   auto impl = std::make_unique<Impl>();
   impl->file = model::ModelFile::load(model_path);
   if (impl->file.features.layout != "smplrifke") {

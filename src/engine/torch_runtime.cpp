@@ -4,10 +4,6 @@
 
 #include <mutex>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 namespace stmc::engine {
 
 void configure_torch_threads(int n_threads) {
@@ -26,11 +22,5 @@ int torch_threads() {
   return at::get_num_threads();
 }
 
-void configure_allocator() {
-#if defined(__GLIBC__)
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's maximum for this setting
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-#endif
-}
 
 }  // namespace stmc::engine

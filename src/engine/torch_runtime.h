@@ -9,10 +9,4 @@ namespace stmc::engine {
 void configure_torch_threads(int n_threads);
 int torch_threads();
 
-// Keeps freed tensor memory in the process heap (glibc mallopt: mmap threshold 32 MiB, no heap
-// trimming below 1 GiB). By default every tensor over 128 KiB is a fresh mmap whose pages fault
-// in on first touch; on VMs that fault path halved the denoiser's speed (docs/performance.md).
-// Process-wide, so programs call it once at start; a no-op off glibc.
-void configure_allocator();
-
 }  // namespace stmc::engine

@@ -10,6 +10,11 @@
 namespace stmc::io {
 
 namespace {
+// 1980-01-01 00:00 local time would depend on the time zone; 315532800 is 1980-01-01 UTC.
+constexpr time_t kFixedMtime = 315532800;
+}  // namespace
+
+namespace {
 
 constexpr zip_uint64_t kMaxMemberBytes = zip_uint64_t(4) << 30;  // 4 GiB
 
@@ -127,6 +132,9 @@ std::string Npz::serialize(bool deflate) const {
     }
     zip_set_file_compression(za, static_cast<zip_uint64_t>(idx),
                              deflate ? ZIP_CM_DEFLATE : ZIP_CM_STORE, 0);
+    // A fixed member time (1980-01-01, the zip epoch) so the same arrays give the same bytes:
+    // generation with a seed is reproducible down to the file.
+    zip_file_set_mtime(za, static_cast<zip_uint64_t>(idx), kFixedMtime, 0);
   }
   if (zip_close(za) != 0) throw_internal("npz: zip: " + std::string(zip_strerror(za)));
   guard.release();  // closed

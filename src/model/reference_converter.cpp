@@ -79,10 +79,18 @@ MdmConfig infer_architecture(const io::SafeTensors& sd, const std::string& label
   while (sd.has("denoiser.seqTransEncoder.layers." + std::to_string(layers) + ".linear1.weight"))
     ++layers;
   c.num_layers = layers;
+  // The head count is not stored in the weights. Only the released MDM-SMPL width (512, spec
+  // §5: 8 heads) has a known count; for any other width a guess would build a silently wrong
+  // model, so ask for the config instead.
+  if (c.latent_dim != 512)
+    throw_invalid(label + ": the head count cannot be read from the weights (latent_dim " +
+                  std::to_string(c.latent_dim) +
+                  " is not the released 512); pass --config with the run's config.json "
+                  "(diffusion.denoiser.num_heads)");
   notes.push_back(
       "no config: architecture inferred from the tensor shapes; num_heads (not stored "
-      "in weights) assumed " +
-      std::to_string(c.num_heads) + " — pass --config if not");
+      "in weights) set to the released model's " +
+      std::to_string(c.num_heads) + " for latent_dim 512 — pass --config if not");
   return c;
 }
 

@@ -8,7 +8,7 @@
 #include <memory>
 
 #include "core/file_util.h"
-#include "engine/malloc_tuning.h"
+#include "core/malloc_tuning.h"
 #include "io/safetensors.h"
 #include "motion/feature_normalizer.h"
 #include "motion/smplrifke.h"
@@ -132,7 +132,7 @@ namespace {
 
 // One golden case, end to end (registered per case below so ctest runs them in parallel).
 void run_golden_case(const nlohmann::json& c) {
-  engine::tune_malloc_for_inference();
+  core::tune_malloc();
 #ifndef STMC_TEST_HAVE_PLAN_JSON
   (void)c;
   GTEST_SKIP() << "needs timeline::plan_from_json (branch timeline) to read the case plans";

@@ -271,13 +271,34 @@ TEST(Convert, PlainStateDictWithAndWithoutConfig) {
   auto r = stmc::model::convert_reference(o);
   auto m = MdmModel::from_model_file(r.model, "pt");
   EXPECT_LE(golden_output_error(*m, c), 1e-4);
-  o.config.clear();  // inferred: all but the head count
-  r = stmc::model::convert_reference(o);
-  EXPECT_EQ(r.model.architecture.latent_dim, c["latent_dim"].get<int>());
-  EXPECT_EQ(r.model.architecture.num_layers, c["num_layers"].get<int>());
-  EXPECT_EQ(r.model.architecture.ff_size, c["ff_size"].get<int>());
+  // Without a config the head count is unknown for a non-released width: rejected, naming it.
+  o.config.clear();
+  ASSERT_NE(c["latent_dim"].get<int>(), 512);
+  try {
+    stmc::model::convert_reference(o);
+    ADD_FAILURE() << "a bare state dict of width " << c["latent_dim"] << " was accepted";
+  } catch (const stmc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--config"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Convert, BareReleasedWidthStateDictInfersTheArchitecture) {
+  // A full-size (512/8/8/2048) random model saved as a bare state dict converts without a
+  // config: every size but the head count comes from the shapes, and 8 heads is the release's.
+  stmc::model::MdmConfig cfg;  // defaults: the released architecture
+  cfg.num_layers = 1;          // keep the file small; the layer count is inferred anyway
+  auto m = MdmModel::random(cfg, 3);
+  const std::string dir = stmc::test::temp_dir("convert_bare512");
+  auto mf = m->to_model_file();
+  mf.save(dir + "/m.safetensors");
+  stmc::model::ConvertOptions o;
+  o.input = dir + "/m.safetensors";
+  const auto r = stmc::model::convert_reference(o);
+  EXPECT_EQ(r.model.architecture.latent_dim, 512);
+  EXPECT_EQ(r.model.architecture.num_layers, 1);
+  EXPECT_EQ(r.model.architecture.num_heads, 8);
   ASSERT_FALSE(r.notes.empty());
-  EXPECT_NE(r.notes[0].find("num_heads"), std::string::npos);
+  EXPECT_NE(r.notes.back().find("num_heads"), std::string::npos);
 }
 
 TEST(Convert, CommandLine) {
