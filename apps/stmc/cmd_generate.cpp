@@ -1,5 +1,5 @@
 // `stmc generate TIMELINE -o OUT [-o OUT2 ...]`: a motion from a timeline file with a model
-// (include/stmc/engine.h). Output formats from the extensions (.bvh .npz .json). Everything is
+// (include/stmc/engine.h). Output formats from the extensions (.bvh .npz .json .glb). Everything is
 // checked before the first denoising step (exit 2, nothing written); outputs are written all
 // or nothing once sampling is done. Progress on stderr, a one-line summary on stdout.
 #ifdef STMC_WITH_TORCH
@@ -97,7 +97,7 @@ STMC_REGISTER_COMMAND(
       auto o = std::make_shared<GenerateCliOptions>();
       sub->add_option("timeline", o->timeline, "Timeline file (text or JSON format)")->required();
       sub->add_option("-o,--output", o->outputs,
-                      "Output file(s); format from the extension: .bvh .npz .json")
+                      "Output file(s); format from the extension: .bvh .npz .json .glb")
           ->required();
       sub->add_option("--model", o->model, "Model file (stmc convert makes one)");
       sub->add_option("--text-table", o->text_table,
