@@ -1,0 +1,301 @@
+// Sampler benchmark (not a test, issue 3 item 7): the whole DDPM sampler (sample_timelines) on MTT
+// timelines, per mode (STMC, SINC) and crop-grouping policy (kByLength against kSingleBatch, the
+// reference's one padded batch). Reports time per denoising step and per timeline (T = 100 steps),
+// achieved GFLOP/s against torch::mm in the same run, the STMC/SINC time ratio and the padded-frame
+// waste. Weights are random (MdmModel::random), text tokens are 1 random 512-d embedding per text.
+//
+//   unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE   # the sandbox exports them; they skew BLAS
+//   build/bench/sampler_bench [--timelines N] [--steps S] [--threads 1,2] [--small-only]
+//                             [--full-only] [--small-timelines N] [--small-steps S]
+//
+// With --steps S < 100 only the first S steps run (the loop is cancelled after S); the time per
+// step is the median over steps 2..S (step 1 also builds the crop packing) and the time per
+// timeline is extrapolated as setup + first step + 99 × median step.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "engine/torch_runtime.h"
+#include "model/mdm_denoiser.h"
+#include "sampler/timeline_sampler.h"
+#include "stmc/error.h"
+#include "stmc/plan_builder.h"
+#include "stmc/timeline.h"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+double sgemm_gflops(int64_t n, int reps) {
+  torch::manual_seed(0);
+  const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
+  torch::Tensor c = torch::empty({n, n});
+  torch::mm_out(c, a, b);
+  std::vector<double> t;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = Clock::now();
+    torch::mm_out(c, a, b);
+    t.push_back(seconds_since(t0));
+  }
+  std::sort(t.begin(), t.end());
+  return 2.0 * n * n * n / t[t.size() / 2] / 1e9;
+}
+
+// Wraps the model and counts the FLOPs of every forward as bench/denoiser_bench.cpp does:
+// 2 × multiply-adds of the encoder layers on the tokens the model processes (it packs the valid
+// tokens: info tokens + valid frames per row), attention per row, plus the motion in/out
+// projections on valid frames.
+class CountingDenoiser : public stmc::sampler::Denoiser {
+ public:
+  CountingDenoiser(stmc::model::MdmModel& model, const stmc::model::MdmConfig& c)
+      : model_(model), c_(c) {}
+  torch::Tensor forward(const stmc::sampler::DenoiserInput& in) override {
+    const torch::Tensor frames = in.mask.sum(1).to(torch::kInt64).contiguous();  // [B]
+    const double d = c_.latent_dim, ff = c_.ff_size;
+    const double per_token_layer = 2.0 * (4.0 * d * d + 2.0 * d * ff);
+    const int64_t* f = frames.data_ptr<int64_t>();
+    for (int64_t b = 0; b < frames.size(0); ++b) {
+      const double n = static_cast<double>(c_.n_info_tokens() + f[b]);
+      flops_ += c_.num_layers * (n * per_token_layer + 2.0 * 2.0 * n * n * d);
+      flops_ += 2.0 * static_cast<double>(f[b]) * c_.nfeats * d * 2.0;
+    }
+    ++forwards_;
+    return model_.forward(in);
+  }
+  int n_features() const override { return model_.n_features(); }
+  double flops_ = 0;
+  long long forwards_ = 0;
+
+ private:
+  stmc::model::MdmModel& model_;
+  stmc::model::MdmConfig c_;
+};
+
+struct RunResult {
+  double setup_first_s = 0;  // from the call to the end of step 1
+  double step_s = 0;         // median of steps 2..S
+  double timeline_s = 0;     // extrapolated to T steps
+  double flops_per_step = 0;
+  stmc::sampler::GroupingStats batching;
+};
+
+struct Bench {
+  stmc::model::MdmModel* model = nullptr;
+  stmc::model::MdmConfig config;
+  stmc::sampler::NoiseSchedule schedule = stmc::sampler::NoiseSchedule::cosine(100);
+  torch::Tensor table;  // [n_texts, 512] random raw embeddings
+  std::map<std::string, int64_t> text_index;
+  int steps = 5;
+};
+
+// Random text tokens: each distinct text (the empty one included) gets its own row of `table`.
+torch::Tensor text_tokens(Bench& b, const std::vector<std::string>& texts) {
+  std::vector<int64_t> idx;
+  for (const auto& t : texts) {
+    auto it = b.text_index.find(t);
+    if (it == b.text_index.end()) throw stmc::Error(stmc::ErrorCode::kInternal, "text " + t);
+    idx.push_back(it->second);
+  }
+  return b.table.index_select(0, torch::tensor(idx)).unsqueeze(1);  // [N, 1, 512]
+}
+
+RunResult run_one(Bench& b, const stmc::Plan& plan, stmc::sampler::SamplingMode mode,
+                  stmc::sampler::GroupingPolicy policy) {
+  const int64_t n = static_cast<int64_t>(plan.texts.size());
+  const torch::Tensor mask = torch::ones({n, 1}, torch::kBool);
+  stmc::sampler::CropTexts texts;
+  texts.tx = b.model->normalize_text(text_tokens(b, plan.texts), mask);
+  texts.tx_mask = mask;
+  texts.tx_uncond = b.model->normalize_text(text_tokens(b, std::vector<std::string>(n, "")), mask);
+  texts.tx_uncond_mask = mask;
+  for (const auto& t : plan.texts) texts.cond_is_uncond.push_back(t.empty());
+
+  CountingDenoiser counting(*b.model, b.config);
+  auto noise = stmc::sampler::make_noise_source(stmc::sampler::NoiseKind::kGaussian, 1);
+  stmc::sampler::SamplerOptions so;
+  so.mode = mode;
+  so.grouping.policy = policy;
+  std::atomic<bool> cancel{false};
+  std::vector<double> marks;
+  const auto t0 = Clock::now();
+  so.hooks.cancel = &cancel;
+  so.hooks.progress = [&](int step, int) {
+    marks.push_back(seconds_since(t0));
+    if (step >= b.steps) cancel = true;
+  };
+  RunResult r;
+  try {
+    const auto res =
+        stmc::sampler::sample_timelines(counting, b.schedule, {plan}, texts,
+                                        stmc::sampler::smplrifke_body_part_features(), *noise, so);
+    r.batching = res.batching;
+  } catch (const stmc::Error& e) {
+    if (e.code() != stmc::ErrorCode::kCancelled) throw;
+  }
+  const int done = static_cast<int>(marks.size());
+  r.setup_first_s = marks.front();
+  std::vector<double> dt;
+  for (int i = 1; i < done; ++i) dt.push_back(marks[i] - marks[i - 1]);
+  std::sort(dt.begin(), dt.end());
+  r.step_s = dt.empty() ? r.setup_first_s : dt[dt.size() / 2];
+  r.timeline_s = r.setup_first_s + (b.schedule.timesteps() - 1) * r.step_s;
+  r.flops_per_step = counting.flops_ / done;
+  if (r.batching.forwards == 0) {
+    // Cancelled before the result: rebuild the step's grouping as GuidedDenoiser does.
+    std::vector<int> lengths;
+    for (const auto& s : plan.all_intervals) lengths.push_back(s.length());
+    const bool cfg = so.guidance != 1.0;
+    stmc::sampler::GroupingOptions g = so.grouping;
+    r.batching = stmc::sampler::grouping_stats(
+        stmc::sampler::group_rows(stmc::sampler::make_rows(lengths, cfg, texts.cond_is_uncond), g));
+  }
+  return r;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int n_full = 5, n_small = 20, steps_full = 5, steps_small = 10;
+  std::vector<int> threads = {1};
+  bool small_only = false, full_only = false;
+  std::string mtt = "../shared/golden/mtt/MTT.txt";
+  if (const char* g = std::getenv("STMC_GOLDEN_DIR")) mtt = std::string(g) + "/mtt/MTT.txt";
+  for (int i = 1; i < argc; ++i) {
+    static char zero[] = "0";
+    auto next = [&] { return i + 1 < argc ? argv[++i] : zero; };
+    if (!std::strcmp(argv[i], "--timelines"))
+      n_full = std::atoi(next());
+    else if (!std::strcmp(argv[i], "--steps"))
+      steps_full = std::atoi(next());
+    else if (!std::strcmp(argv[i], "--small-timelines"))
+      n_small = std::atoi(next());
+    else if (!std::strcmp(argv[i], "--small-steps"))
+      steps_small = std::atoi(next());
+    else if (!std::strcmp(argv[i], "--mtt"))
+      mtt = next();
+    else if (!std::strcmp(argv[i], "--small-only"))
+      small_only = true;
+    else if (!std::strcmp(argv[i], "--full-only"))
+      full_only = true;
+    else if (!std::strcmp(argv[i], "--threads")) {
+      threads.clear();
+      for (char* s = std::strtok(next(), ","); s; s = std::strtok(nullptr, ","))
+        threads.push_back(std::atoi(s));
+    } else {
+      std::fprintf(stderr,
+                   "usage: %s [--timelines N] [--steps S] [--small-timelines N] "
+                   "[--small-steps S] [--threads 1,2] [--small-only] [--full-only] [--mtt FILE]\n",
+                   argv[0]);
+      return 2;
+    }
+  }
+  if (std::getenv("OPENBLAS_CORETYPE") || std::getenv("OPENBLAS_L2_SIZE"))
+    std::fprintf(stderr,
+                 "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
+                 "representative numbers\n");
+  stmc::engine::configure_allocator();
+
+  const std::vector<stmc::Timeline> all = stmc::read_timelines_file(mtt);
+  struct Case {
+    const char* name;
+    stmc::model::MdmConfig config;
+    int n_timelines, steps;
+  };
+  stmc::model::MdmConfig full, small;  // full: the released 512/8/8/2048
+  small.latent_dim = 128, small.num_layers = 4, small.num_heads = 4, small.ff_size = 256;
+  std::vector<Case> cases;
+  if (!small_only) cases.push_back({"full 512/8L/8H/2048", full, n_full, steps_full});
+  if (!full_only) cases.push_back({"small 128/4L/4H/256", small, n_small, steps_small});
+
+  for (int nt : threads) {
+    stmc::engine::configure_torch_threads(nt);
+    torch::NoGradGuard no_grad;
+    const double sq = sgemm_gflops(1024, 5);
+    std::printf("threads %d: sgemm 1024^3 %.1f GFLOP/s\n", nt, sq);
+    for (const auto& c : cases) {
+      const int n = std::min<int>(c.n_timelines, static_cast<int>(all.size()));
+      const std::vector<stmc::Timeline> tls(all.begin(), all.begin() + n);
+      auto ties_a = stmc::make_tie_breaker(stmc::TieRule::kPython, 1234);
+      auto ties_b = stmc::make_tie_breaker(stmc::TieRule::kPython, 1234);
+      stmc::PlanOptions po_stmc = stmc::PlanOptions::stmc(), po_sinc = stmc::PlanOptions::sinc();
+      po_stmc.enumerate_alternatives = po_sinc.enumerate_alternatives = false;
+      const auto plans_stmc = stmc::build_plans(tls, po_stmc, *ties_a);
+      const auto plans_sinc = stmc::build_plans(tls, po_sinc, *ties_b);
+
+      auto model = stmc::model::MdmModel::random(c.config, 1234);
+      Bench b;
+      b.model = model.get();
+      b.config = c.config;
+      b.steps = std::min(c.steps, b.schedule.timesteps());
+      b.text_index[""] = 0;
+      for (const auto& p : plans_stmc)
+        for (const auto& t : p.texts) b.text_index.emplace(t, b.text_index.size());
+      torch::manual_seed(7);
+      b.table = torch::randn({static_cast<int64_t>(b.text_index.size()), c.config.tx_dim});
+
+      // Warm-up (first allocations, OpenBLAS buffers): one short run, not timed.
+      {
+        Bench w = b;
+        w.steps = 1;
+        run_one(w, plans_stmc[0], stmc::sampler::SamplingMode::kStmc,
+                stmc::sampler::GroupingPolicy::kByLength);
+      }
+      struct Variant {
+        const char* name;
+        stmc::sampler::SamplingMode mode;
+        stmc::sampler::GroupingPolicy policy;
+        const std::vector<stmc::Plan>* plans;
+      };
+      const Variant variants[] = {
+          {"stmc  by-length", stmc::sampler::SamplingMode::kStmc,
+           stmc::sampler::GroupingPolicy::kByLength, &plans_stmc},
+          {"stmc  single   ", stmc::sampler::SamplingMode::kStmc,
+           stmc::sampler::GroupingPolicy::kSingleBatch, &plans_stmc},
+          {"sinc  by-length", stmc::sampler::SamplingMode::kSinc,
+           stmc::sampler::GroupingPolicy::kByLength, &plans_sinc},
+          {"sinc  single   ", stmc::sampler::SamplingMode::kSinc,
+           stmc::sampler::GroupingPolicy::kSingleBatch, &plans_sinc},
+      };
+      std::printf("  %s: %d MTT timelines, %d of %d steps run per timeline\n", c.name, n, b.steps,
+                  b.schedule.timesteps());
+      double total_step[4] = {0, 0, 0, 0};
+      for (int v = 0; v < 4; ++v) {
+        double step = 0, tl = 0, flops = 0, first = 0;
+        long long real = 0, padded = 0, fw = 0;
+        for (int i = 0; i < n; ++i) {
+          const RunResult r =
+              run_one(b, (*variants[v].plans)[i], variants[v].mode, variants[v].policy);
+          step += r.step_s, tl += r.timeline_s, flops += r.flops_per_step;
+          first += r.setup_first_s;
+          real += r.batching.real_frames, padded += r.batching.padded_frames;
+          fw += r.batching.forwards;
+        }
+        total_step[v] = step;
+        const double waste = padded > 0 ? double(padded - real) / padded : 0.0;
+        std::printf(
+            "    %s: %7.1f ms/step (mean over timelines; first step %.1f ms), %6.2f s/timeline "
+            "(100 steps), %.2f GFLOP/step -> %.1f GFLOP/s (%.0f%% of sgemm), %.2f forwards/step, "
+            "padded-frame waste %.1f%% (%lld real, %lld padded frames/step summed)\n",
+            variants[v].name, 1e3 * step / n, 1e3 * first / n, tl / n, flops / n / 1e9,
+            flops / step / 1e9, 100.0 * flops / step / 1e9 / sq, double(fw) / n, 100.0 * waste,
+            real, padded);
+        std::fflush(stdout);
+      }
+      std::printf("    STMC/SINC time (by-length): %.3f; (single batch): %.3f\n",
+                  total_step[0] / total_step[2], total_step[1] / total_step[3]);
+      std::printf("    single batch / by-length time: stmc %.3f, sinc %.3f\n",
+                  total_step[1] / total_step[0], total_step[3] / total_step[2]);
+    }
+  }
+  return 0;
+}
