@@ -70,10 +70,14 @@ class CountingDenoiser : public stmc::sampler::Denoiser {
       flops_ += 2.0 * static_cast<double>(f[b]) * c_.nfeats * d * 2.0;
     }
     ++forwards_;
-    return model_.forward(in);
+    const auto t0 = Clock::now();
+    torch::Tensor y = model_.forward(in);
+    forward_s_ += seconds_since(t0);
+    return y;
   }
   int n_features() const override { return model_.n_features(); }
   double flops_ = 0;
+  double forward_s_ = 0;  // wall time inside the model's forward
   long long forwards_ = 0;
 
  private:
@@ -86,6 +90,7 @@ struct RunResult {
   double step_s = 0;         // median of steps 2..S
   double timeline_s = 0;     // extrapolated to T steps
   double flops_per_step = 0;
+  double forward_share = 0;  // share of the run's wall time spent in the denoiser forwards
   stmc::sampler::GroupingStats batching;
 };
 
@@ -150,6 +155,7 @@ RunResult run_one(Bench& b, const stmc::Plan& plan, stmc::sampler::SamplingMode 
   r.step_s = dt.empty() ? r.setup_first_s : dt[dt.size() / 2];
   r.timeline_s = r.setup_first_s + (b.schedule.timesteps() - 1) * r.step_s;
   r.flops_per_step = counting.flops_ / done;
+  r.forward_share = counting.forward_s_ / marks.back();
   if (r.batching.forwards == 0) {
     // Cancelled before the result: rebuild the step's grouping as GuidedDenoiser does.
     std::vector<int> lengths;
@@ -268,29 +274,33 @@ int main(int argc, char** argv) {
       };
       std::printf("  %s: %d MTT timelines, %d of %d steps run per timeline\n", c.name, n, b.steps,
                   b.schedule.timesteps());
-      double total_step[4] = {0, 0, 0, 0};
-      for (int v = 0; v < 4; ++v) {
-        double step = 0, tl = 0, flops = 0, first = 0;
-        long long real = 0, padded = 0, fw = 0;
-        for (int i = 0; i < n; ++i) {
+      // Timelines outer, variants inner, so that load drifts hit every variant alike.
+      double step[4] = {}, tl[4] = {}, flops[4] = {}, first[4] = {}, fshare[4] = {};
+      long long real[4] = {}, padded[4] = {}, fw[4] = {};
+      for (int i = 0; i < n; ++i) {
+        for (int v = 0; v < 4; ++v) {
           const RunResult r =
               run_one(b, (*variants[v].plans)[i], variants[v].mode, variants[v].policy);
-          step += r.step_s, tl += r.timeline_s, flops += r.flops_per_step;
-          first += r.setup_first_s;
-          real += r.batching.real_frames, padded += r.batching.padded_frames;
-          fw += r.batching.forwards;
+          step[v] += r.step_s, tl[v] += r.timeline_s, flops[v] += r.flops_per_step;
+          first[v] += r.setup_first_s, fshare[v] += r.forward_share;
+          real[v] += r.batching.real_frames, padded[v] += r.batching.padded_frames;
+          fw[v] += r.batching.forwards;
         }
-        total_step[v] = step;
-        const double waste = padded > 0 ? double(padded - real) / padded : 0.0;
+      }
+      double total_step[4];
+      for (int v = 0; v < 4; ++v) {
+        total_step[v] = step[v];
+        const double waste = padded[v] > 0 ? double(padded[v] - real[v]) / padded[v] : 0.0;
         std::printf(
             "    %s: %7.1f ms/step (mean over timelines; first step %.1f ms), %6.2f s/timeline "
-            "(100 steps), %.2f GFLOP/step -> %.1f GFLOP/s (%.0f%% of sgemm), %.2f forwards/step, "
-            "padded-frame waste %.1f%% (%lld real, %lld padded frames/step summed)\n",
-            variants[v].name, 1e3 * step / n, 1e3 * first / n, tl / n, flops / n / 1e9,
-            flops / step / 1e9, 100.0 * flops / step / 1e9 / sq, double(fw) / n, 100.0 * waste,
-            real, padded);
-        std::fflush(stdout);
+            "(100 steps), %.2f GFLOP/step -> %.1f GFLOP/s (%.0f%% of sgemm), %.0f%% of the time "
+            "in forwards, %.2f forwards/step, padded-frame waste %.1f%% (%lld real, %lld padded "
+            "frames/step summed)\n",
+            variants[v].name, 1e3 * step[v] / n, 1e3 * first[v] / n, tl[v] / n, flops[v] / n / 1e9,
+            flops[v] / step[v] / 1e9, 100.0 * flops[v] / step[v] / 1e9 / sq, 100.0 * fshare[v] / n,
+            double(fw[v]) / n, 100.0 * waste, real[v], padded[v]);
       }
+      std::fflush(stdout);
       std::printf("    STMC/SINC time (by-length): %.3f; (single batch): %.3f\n",
                   total_step[0] / total_step[2], total_step[1] / total_step[3]);
       std::printf("    single batch / by-length time: stmc %.3f, sinc %.3f\n",
