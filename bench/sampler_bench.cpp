@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/mdm_denoiser.h"
 #include "sampler/timeline_sampler.h"
@@ -209,7 +210,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr,
                  "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
                  "representative numbers\n");
-  stmc::engine::configure_allocator();
+  stmc::core::tune_malloc();
 
   const std::vector<stmc::Timeline> all = stmc::read_timelines_file(mtt);
   struct Case {
