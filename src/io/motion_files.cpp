@@ -16,32 +16,31 @@ namespace {
 
 constexpr double kBvhWarnErrorM = 0.02;  // m, fixed-skeleton formats (BVH, glTF)
 
+// Fixed-skeleton formats (BVH, glTF) cannot follow bone lengths that vary over time: say so when
+// the written skeleton misses the motion's joints by more than kBvhWarnErrorM.
+void warn_fixed_skeleton_error(const char* format, double max_error_m, const std::string& path,
+                               MotionWriteResult& result) {
+  if (max_error_m <= kBvhWarnErrorM) return;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%s: %s joints differ from the motion's by up to %.1f cm (its bone lengths "
+                "vary over time; the %s skeleton has fixed bones)",
+                path.c_str(), format, 100 * max_error_m, format);
+  result.warnings.emplace_back(buf);
+}
+
 std::string serialize(const Motion& m, const std::string& path, MotionWriteResult& result) {
   const std::string ext = core::file_extension(path);
   if (ext == "bvh") {
     BvhWriteReport report;
     std::string text = write_bvh(m, &report);
-    if (report.max_joint_error_m > kBvhWarnErrorM) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "%s: BVH joints differ from the motion's by up to %.1f cm (its bone lengths "
-                    "vary over time; the BVH skeleton has fixed bones)",
-                    path.c_str(), 100 * report.max_joint_error_m);
-      result.warnings.emplace_back(buf);
-    }
+    warn_fixed_skeleton_error("BVH", report.max_joint_error_m, path, result);
     return text;
   }
   if (ext == "glb") {
     GltfWriteReport report;
     std::string bytes = write_glb(m, &report);
-    if (report.max_joint_error_m > kBvhWarnErrorM) {
-      char buf[256];
-      std::snprintf(buf, sizeof buf,
-                    "%s: glTF joints differ from the motion's by up to %.1f cm (its bone lengths "
-                    "vary over time; the glTF skeleton has fixed bones)",
-                    path.c_str(), 100 * report.max_joint_error_m);
-      result.warnings.emplace_back(buf);
-    }
+    warn_fixed_skeleton_error("glTF", report.max_joint_error_m, path, result);
     return bytes;
   }
   if (ext == "npz") return motion_to_amass_npz(m).serialize(true);
