@@ -5,30 +5,27 @@ include(GoogleTest)
 # (default ../shared/golden beside the checkout).
 get_filename_component(STMC_DEFAULT_GOLDEN "${CMAKE_SOURCE_DIR}/../shared/golden" ABSOLUTE)
 
+# One GoogleTest binary over SOURCES, linked to LIB, each test discovered as its own CTest case.
+function(stmc_add_test_binary name lib timeout)
+  add_executable(${name} ${ARGN} test_support.cpp)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${lib} GTest::gtest GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    STMC_DEFAULT_GOLDEN_DIR="${STMC_DEFAULT_GOLDEN}"
+    STMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    STMC_BINARY_PATH="$<TARGET_FILE:stmc>")
+  add_dependencies(${name} stmc)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT ${timeout})
+endfunction()
+
 file(GLOB STMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(stmc_tests ${STMC_TEST_SOURCES} test_support.cpp)
-target_include_directories(stmc_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(stmc_tests PRIVATE stmc_core GTest::gtest GTest::gtest_main)
-target_compile_definitions(stmc_tests PRIVATE
-  STMC_DEFAULT_GOLDEN_DIR="${STMC_DEFAULT_GOLDEN}"
-  STMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-  STMC_BINARY_PATH="$<TARGET_FILE:stmc>")
-add_dependencies(stmc_tests stmc)
-gtest_discover_tests(stmc_tests DISCOVERY_TIMEOUT 60)
+stmc_add_test_binary(stmc_tests stmc_core 60 ${STMC_TEST_SOURCES})
 
 # Tests of the libtorch part: a separate binary so the core tests build without torch.
 if(STMC_WITH_TORCH)
   file(GLOB STMC_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*_test.cpp)
   if(STMC_TORCH_TEST_SOURCES)
-    add_executable(stmc_torch_tests ${STMC_TORCH_TEST_SOURCES} test_support.cpp)
-    target_include_directories(stmc_torch_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-    target_link_libraries(stmc_torch_tests PRIVATE stmc_torch GTest::gtest GTest::gtest_main)
-    target_compile_definitions(stmc_torch_tests PRIVATE
-      STMC_DEFAULT_GOLDEN_DIR="${STMC_DEFAULT_GOLDEN}"
-      STMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-      STMC_BINARY_PATH="$<TARGET_FILE:stmc>")
-    add_dependencies(stmc_torch_tests stmc)
-    gtest_discover_tests(stmc_torch_tests DISCOVERY_TIMEOUT 120)
+    stmc_add_test_binary(stmc_torch_tests stmc_torch 120 ${STMC_TORCH_TEST_SOURCES})
   endif()
 endif()
 

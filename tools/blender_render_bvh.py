@@ -5,23 +5,21 @@
 # Import settings are those of tests/scripts/blender_bvh_check.py (forward -Z, up Y, scale 0.01),
 # so the picture shows what a user sees after File > Import > BVH with metres.
 import math
+import os
 import sys
 
 import bmesh
 import bpy
 from mathutils import Matrix, Vector
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from blender_compat import patch_bvh_importer  # noqa: E402
+
 argv = sys.argv[sys.argv.index("--") + 1:]
 bvh_path, out_path = argv[0], argv[1]
 n_poses = int(argv[2]) if len(argv) > 2 else 7
 ENGINE = argv[3] if len(argv) > 3 else "BLENDER_WORKBENCH"
 
-
-def patch_importer():
-    # Blender 3.4's importer opens files with mode "rU", removed in Python 3.11.
-    import builtins
-    import io_anim_bvh.import_bvh as importer
-    importer.open = lambda f, mode="r", *a, **k: builtins.open(f, mode.replace("U", ""), *a, **k)
 
 
 def tube(bm, a, b, radius):
@@ -51,7 +49,7 @@ def material(name, rgb):
 
 
 bpy.ops.wm.read_factory_settings(use_empty=True)
-patch_importer()
+patch_bvh_importer()
 bpy.ops.import_anim.bvh(filepath=bvh_path, axis_forward="-Z", axis_up="Y", global_scale=0.01,
                         frame_start=1, use_fps_scale=False, update_scene_fps=True,
                         update_scene_duration=True)

@@ -6,30 +6,17 @@
 # checks per frame that the armature's joints (bone heads; the hands are the wrist bones' tails)
 # are within 1 cm of the npz `joints` (Z-up, m, our frame = Blender's world frame), that the
 # figure is upright (head above pelvis above ankles) and of human height.
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 
 import bpy
 import numpy as np
+from blender_compat import SMPL_BODY_NAMES as NAMES, patch_bvh_importer
 
-NAMES = [
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2",
-    "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar",
-    "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
-    "left_wrist", "right_wrist",
-]
 TOL_M = 0.01
 
-
-def patch_importer():
-    # Blender 3.4's importer opens files with mode "rU", which Python 3.11 removed (Debian
-    # bookworm's blender fails with "invalid mode: 'rU'"); give its module an open() without "U".
-    import io_anim_bvh.import_bvh as importer
-    import builtins
-
-    def open_compat(file, mode="r", *args, **kwargs):
-        return builtins.open(file, mode.replace("U", ""), *args, **kwargs)
-
-    importer.open = open_compat
 
 
 def check(bvh_path, npz_path):
@@ -77,7 +64,7 @@ def check(bvh_path, npz_path):
     assert 1.3 < h < 2.2, "figure height %.2f m is not human (scale?)" % h
 
 
-patch_importer()
+patch_bvh_importer()
 argv = sys.argv[sys.argv.index("--") + 1:]
 assert argv and len(argv) % 2 == 0, "usage: -- A.bvh A.npz [B.bvh B.npz ...]"
 for i in range(0, len(argv), 2):

@@ -5,17 +5,15 @@
 # Z-up: (x, y, z) -> (x, -z, y), the inverse of our export mapping, so Blender's world frame is
 # our frame), then checks: one armature with the 22 SMPL bones, an action with a key per frame,
 # a skinned mesh, and per frame that the bone heads are within 1 cm of the npz `joints`.
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
 
 import bpy
 import numpy as np
+from blender_compat import SMPL_BODY_NAMES as NAMES, patch_numpy_bool
 
-NAMES = [
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2",
-    "left_ankle", "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar",
-    "right_collar", "head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
-    "left_wrist", "right_wrist",
-]
 TOL_M = 0.01
 
 
@@ -58,14 +56,8 @@ def check(glb_path, npz_path):
     assert worst[0] < TOL_M, "joint error %.4f m above %.2f m" % (worst[0], TOL_M)
 
 
-def patch_numpy():
-    # Blender 3.4's glTF importer uses np.bool, which numpy 1.24 removed (Debian bookworm's
-    # blender fails with "module 'numpy' has no attribute 'bool'"); give it the alias back.
-    if not hasattr(np, "bool") or "bool" in getattr(np, "__former_attrs__", {}):
-        np.bool = bool
 
-
-patch_numpy()
+patch_numpy_bool()
 argv = sys.argv[sys.argv.index("--") + 1:]
 assert argv and len(argv) % 2 == 0, "usage: -- A.glb A.npz [B.glb B.npz ...]"
 for i in range(0, len(argv), 2):
