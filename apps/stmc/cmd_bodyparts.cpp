@@ -2,15 +2,14 @@
 //   train   --data DIR --glove FILE -o FILE   fit it on a dataset's captions + the catalogue
 //   predict "text" ... [--model FILE]          print the parts with probabilities
 //   eval    --texts FILE [--model FILE]        agreement with hand labels ("text # part # ...")
-#include <unistd.h>
 #include <chrono>
-#include <climits>
 #include <cstdio>
 #include <memory>
 
 #include "command.h"
 #include "core/file_util.h"
 #include "stmc/error.h"
+#include "stmc/shipped_models.h"
 #include "stmc/timeline.h"
 #include "text/body_part_fill.h"
 #include "text/body_part_phrases.h"
@@ -29,28 +28,8 @@ struct BodyPartArgs {
   stmc::text::BodyPartTrainOptions train;
 };
 
-// The shipped model: models/bodyparts.safetensors in the working folder, else beside the
-// executable's checkout (<build>/../models/...).
-std::string default_model_path() {
-  const std::string rel = "models/bodyparts.safetensors";
-  if (access(rel.c_str(), R_OK) == 0) return rel;
-  char buf[PATH_MAX];
-  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n > 0) {
-    std::string dir(buf, static_cast<size_t>(n));
-    for (int up = 0; up < 3; ++up) {
-      dir = dir.substr(0, dir.find_last_of('/'));
-      const std::string p = dir + "/" + rel;
-      if (access(p.c_str(), R_OK) == 0) return p;
-    }
-  }
-  stmc::throw_invalid(
-      "no body-part model found (models/bodyparts.safetensors); pass --model FILE "
-      "or build one with `stmc bodyparts train`");
-}
-
 BodyPartPredictor load_model(const std::string& path) {
-  return BodyPartPredictor::load(path.empty() ? default_model_path() : path);
+  return BodyPartPredictor::load(path.empty() ? stmc::default_body_part_model() : path);
 }
 
 std::string probs(const stmc::text::BodyPartPrediction& p) {

@@ -12,8 +12,10 @@
 
 #include "command.h"
 #include "io/motion_files.h"
+#include "stmc/body_part_autofill.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
+#include "stmc/shipped_models.h"
 #include "stmc/timeline.h"
 
 namespace {
@@ -25,6 +27,7 @@ struct GenerateCliOptions {
   std::vector<std::string> outputs;
   std::string model;
   std::string text_table;
+  std::string bodyparts_model;
   std::string mode = "stmc";
   double overlap = -1;  // < 0: the timeline's own, else 0.5 s
   double guidance = 2.5;
@@ -59,7 +62,7 @@ class ProgressBar {
 
 int run_generate(const GenerateCliOptions& o) {
   io::check_output_paths(o.outputs);
-  if (o.model.empty()) throw_invalid("no model: give one with --model FILE (see stmc convert)");
+  const std::string model = o.model.empty() ? default_generator_model() : o.model;
   GenerateOptions g;
   g.mode = parse_generation_mode(o.mode);
   g.sampler = parse_sampler_kind(o.sampler);
@@ -78,8 +81,16 @@ int run_generate(const GenerateCliOptions& o) {
     throw_invalid(o.timeline + " has " + std::to_string(timelines.size()) +
                   " timelines; choose one with --index N (0-based)");
   }
-  const Timeline& tl = timelines[static_cast<size_t>(std::max(o.index, 0))];
-  Engine engine = Engine::load(o.model, o.text_table);
+  Timeline tl = timelines[static_cast<size_t>(std::max(o.index, 0))];
+  // Intervals without body parts: predicted from their text, and said so (issue 4 item 8).
+  if (BodyPartAutofill::needed(tl)) {
+    const BodyPartAutofill fill = BodyPartAutofill::load(o.bodyparts_model);
+    for (const auto& note : fill.fill(tl))
+      std::fprintf(stderr, "body parts: %s (write them in the timeline to override)\n",
+                   note.c_str());
+  }
+  Engine engine = Engine::load(model, o.text_table);
+  for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
   ProgressBar bar;
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
@@ -99,9 +110,14 @@ STMC_REGISTER_COMMAND(
       sub->add_option("-o,--output", o->outputs,
                       "Output file(s); format from the extension: .bvh .npz .json .glb")
           ->required();
-      sub->add_option("--model", o->model, "Model file (stmc convert makes one)");
+      sub->add_option(
+          "--model", o->model,
+          "Model file (default: the shipped models/stmc-small.safetensors, or $STMC_MODEL)");
       sub->add_option("--text-table", o->text_table,
                       "Text-embedding table to use instead of the model's embedded one");
+      sub->add_option("--bodyparts-model", o->bodyparts_model,
+                      "Body-part predictor for intervals that name no parts (default: the "
+                      "shipped models/bodyparts.safetensors)");
       sub->add_option("--mode", o->mode, "stmc, sinc, sinc-lerp, onetext or singletrack");
       sub->add_option("--overlap", o->overlap,
                       "Transition overlap in seconds (default: the timeline's, else 0.5)");

@@ -53,6 +53,9 @@ class Engine {
   ~Engine();
 
   double fps() const;
+  // Notes on the texts of `timeline` for the user: words the model's vocabulary lacks and
+  // words beyond its token limit (GloVe-word models); empty for table models and clean texts.
+  std::vector<std::string> text_warnings(const Timeline& timeline) const;
   int timesteps() const;
 
   // All timelines in one batch (padded to the longest), one Motion each. Everything (timelines,

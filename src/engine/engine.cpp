@@ -8,6 +8,7 @@
 
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
+#include "model/glove_text_encoder.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "model/text_encoder.h"
@@ -58,6 +59,13 @@ Engine Engine::load(const std::string& model_path, const std::string& text_table
   impl->model = model::MdmModel::from_model_file(impl->file, model_path);
   if (!text_table.empty()) {
     impl->text = std::make_unique<model::TableTextEncoder>(model::TextTable::load(text_table));
+  } else if (impl->file.text_encoder.kind == model::kGloveWordsKind) {
+    // Our own models (stmc train): the vocabulary travels inside the model file.
+    auto vocab = text::WordVectors::from(
+        impl->file.tensors, std::string(model::kTextVocabPrefix)
+                                .substr(0, std::string(model::kTextVocabPrefix).size() - 1));
+    impl->text = std::make_unique<model::GloveTextEncoder>(std::move(vocab),
+                                                           impl->file.text_encoder.n_tokens);
   } else if (impl->file.text_table) {
     impl->text = std::make_unique<model::TableTextEncoder>(*impl->file.text_table);
   } else {
@@ -77,6 +85,29 @@ Engine Engine::load(const std::string& model_path, const std::string& text_table
 double Engine::fps() const {
   return impl_->file.features.fps;
 }
+std::vector<std::string> Engine::text_warnings(const Timeline& timeline) const {
+  std::vector<std::string> out;
+  const auto* glove = dynamic_cast<const model::GloveTextEncoder*>(impl_->text.get());
+  if (glove == nullptr) return out;  // a table rejects unknown texts in generate()
+  for (const auto& iv : timeline.intervals) {
+    const model::TextReport r = glove->report(iv.text);
+    const std::string where =
+        iv.location.empty() ? "'" + iv.text + "'" : iv.location + ": '" + iv.text + "'";
+    if (!r.unknown.empty()) {
+      std::string words;
+      for (const auto& w : r.unknown) words += (words.empty() ? "" : ", ") + w;
+      out.push_back(where + ": unknown word(s) " + words +
+                    " (the model never saw them; they count as one 'unknown' token each)");
+    }
+    if (r.dropped_words > 0) {
+      out.push_back(where + ": " + std::to_string(r.dropped_words) +
+                    " word(s) beyond the model's " + std::to_string(glove->max_tokens()) +
+                    "-token limit are ignored");
+    }
+  }
+  return out;
+}
+
 int Engine::timesteps() const {
   return impl_->schedule.timesteps();
 }
