@@ -42,7 +42,8 @@ int run_export(const ExportOptions& o) {
 }
 
 STMC_REGISTER_COMMAND(
-    "export", "Convert a motion to BVH, glTF (.glb), AMASS-style npz or motion JSON", [](CLI::App* sub) {
+    "export", "Convert a motion to BVH, glTF (.glb), AMASS-style npz or motion JSON",
+    [](CLI::App* sub) {
       auto o = std::make_shared<ExportOptions>();
       sub->add_option("input", o->input,
                       "Motion file: motion JSON (.json) or AMASS-style .npz with joints");

@@ -1,0 +1,217 @@
+// `stmc probe [--model FILE]`: the motion probes (docs/probes.md): generates every probe's
+// timeline with several seeds in one batch, judges the motions with physical checks and prints a
+// pass/fail table (Markdown). `--reference-data DIR` judges held-out motion capture instead
+// (the test clips of a `stmc data build` folder): the realism values of real motion, for scale.
+// Exit status: 0 when every probe passes (thin-data probes may fail), 1 otherwise.
+#ifdef STMC_WITH_TORCH
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "command.h"
+#include "core/file_util.h"
+#include "io/motion_files.h"
+#include "io/safetensors.h"
+#include "motion/smplrifke.h"
+#include "probe/probe_suite.h"
+#include "progress_bar.h"
+#include "stmc/engine.h"
+#include "stmc/error.h"
+#include "stmc/shipped_models.h"
+#include "stmc/timeline.h"
+
+namespace {
+
+using namespace stmc;
+using probe::ProbeResult;
+
+struct ProbeCliOptions {
+  std::string model;
+  int seeds = 3;
+  uint64_t seed = 1;
+  std::string sampler = "ddpm";
+  int steps = 0;
+  double guidance = 2.5;
+  int threads = 1;
+  std::vector<std::string> only;
+  std::string json_out, save_dir, reference_data;
+  int reference_clips = 200;
+  bool quiet = false;
+};
+
+std::string fmt(double v) {
+  char buf[32];
+  if (std::fabs(v - std::round(v)) < 1e-9 && std::fabs(v) < 1e6)
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+  else
+    std::snprintf(buf, sizeof buf, "%.3f", v);
+  return buf;
+}
+
+void print_table(const std::vector<ProbeResult>& results) {
+  std::printf("| probe | check | median | p90 | threshold | samples passing | verdict |\n");
+  std::printf("|---|---|---|---|---|---|---|\n");
+  for (const ProbeResult& r : results) {
+    for (size_t i = 0; i < r.median_checks.size(); ++i) {
+      const auto& c = r.median_checks[i];
+      const std::string verdict = i == 0 ? (r.pass        ? "PASS"
+                                            : r.thin_data ? "FAIL (thin data)"
+                                                          : "FAIL")
+                                         : "";
+      std::string passing = std::to_string(c.samples_passed) + "/" + std::to_string(r.samples);
+      if (i == 0 && r.median_checks.size() > 1)
+        passing += " (all checks " + std::to_string(r.samples_passed) + ")";
+      std::printf("| %s | %s | %s | %s | %s %s | %s | %s |\n", i == 0 ? r.name.c_str() : "",
+                  c.measure.c_str(), fmt(c.value).c_str(), fmt(c.p90).c_str(), c.op.c_str(),
+                  fmt(c.threshold).c_str(), passing.c_str(), verdict.c_str());
+    }
+  }
+}
+
+nlohmann::json to_json(const std::vector<ProbeResult>& results) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const ProbeResult& r : results) {
+    nlohmann::json checks = nlohmann::json::array();
+    for (const auto& c : r.median_checks)
+      checks.push_back({{"measure", c.measure},
+                        {"median", c.value},
+                        {"p90", c.p90},
+                        {"samples_passed", c.samples_passed},
+                        {"op", c.op},
+                        {"threshold", c.threshold},
+                        {"pass", c.pass}});
+    out.push_back({{"probe", r.name},
+                   {"thin_data", r.thin_data},
+                   {"samples", r.samples},
+                   {"samples_passed", r.samples_passed},
+                   {"pass", r.pass},
+                   {"checks", checks}});
+  }
+  return out;
+}
+
+bool selected(const ProbeCliOptions& o, const std::string& name) {
+  if (o.only.empty()) return true;
+  for (const auto& s : o.only)
+    if (name.find(s) != std::string::npos) return true;
+  return false;
+}
+
+// Realism of held-out motion capture: the test clips (not mirrored) of a dataset folder.
+std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
+  const std::string dir = o.reference_data;
+  const nlohmann::json index = nlohmann::json::parse(core::read_file(dir + "/index.json"));
+  const io::SafeTensors st = io::SafeTensors::load(dir + "/features.safetensors");
+  const io::TensorData& f = st.get("features");
+  if (f.shape.size() != 2 || f.shape[1] != 205)
+    throw_format(dir + "/features.safetensors: tensor \"features\" must be [N, 205]");
+  const std::vector<float> feats = f.to_f32();
+  probe::NamedMotions nm{"motion capture (test clips)", {}};
+  for (const auto& c : index.at("clips")) {
+    if (c.at("split") != "test" || c.at("mirrored").get<bool>()) continue;
+    const int64_t off = c.at("offset").get<int64_t>(), n = c.at("n_frames").get<int64_t>();
+    if (n < 20) continue;
+    if (off < 0 || off + n > f.shape[0]) throw_format(dir + "/index.json: clip out of range");
+    nm.motions.push_back(
+        motion::smplrifke::decode_motion(feats.data() + off * 205, static_cast<int>(n)));
+    if (static_cast<int>(nm.motions.size()) >= o.reference_clips) break;
+  }
+  if (nm.motions.empty()) throw_invalid(dir + ": no test clips in index.json");
+  return {nm};
+}
+
+int run_probe(const ProbeCliOptions& o) {
+  if (o.seeds < 1) throw_invalid("--seeds must be >= 1");
+  std::vector<ProbeResult> results;
+  std::vector<probe::NamedMotions> all;
+  if (!o.reference_data.empty()) {
+    all = reference_motions(o);
+    std::printf("reference: %zu held-out motion-capture clips of %s\n\n", all[0].motions.size(),
+                o.reference_data.c_str());
+  } else {
+    const std::string model = o.model.empty() ? default_generator_model() : o.model;
+    std::vector<const probe::ProbeSpec*> specs;
+    std::vector<Timeline> batch;
+    for (const auto& spec : probe::probe_suite()) {
+      if (!selected(o, spec.name)) continue;
+      const std::vector<Timeline> tl = parse_timelines(spec.timeline, "probe '" + spec.name + "'");
+      specs.push_back(&spec);
+      for (int k = 0; k < o.seeds; ++k) batch.push_back(tl.at(0));
+    }
+    if (specs.empty()) throw_invalid("--only matches no probe");
+    Engine engine = Engine::load(model);
+    GenerateOptions g;
+    g.sampler = parse_sampler_kind(o.sampler);
+    g.steps = o.steps;
+    g.seed = o.seed;
+    g.guidance = o.guidance;
+    g.threads = o.threads;
+    app::ProgressBar bar;
+    if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
+    GenerateStats stats;
+    std::fprintf(stderr, "probe: %zu probes x %d seeds with %s\n", specs.size(), o.seeds,
+                 model.c_str());
+    const std::vector<Motion> motions = engine.generate(batch, g, &stats);
+    std::printf("model %s, %zu probes x %d samples, %d steps, generated in %.1f s\n\n",
+                model.c_str(), specs.size(), o.seeds, stats.steps, stats.wall_s);
+    for (size_t i = 0; i < specs.size(); ++i) {
+      probe::NamedMotions nm{specs[i]->name, {}};
+      for (int k = 0; k < o.seeds; ++k) {
+        nm.motions.push_back(motions[i * static_cast<size_t>(o.seeds) + static_cast<size_t>(k)]);
+        if (!o.save_dir.empty()) {
+          std::string stem = specs[i]->name;
+          for (char& ch : stem)
+            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+          const std::string base = o.save_dir + "/" + stem + "_" + std::to_string(k);
+          io::save_motion_files(nm.motions.back(), {base + ".npz", base + ".bvh"});
+        }
+      }
+      results.push_back(probe::judge_samples(*specs[i], nm.motions));
+      all.push_back(std::move(nm));
+    }
+    for (auto& r : probe::judge_relations(all)) results.push_back(std::move(r));
+  }
+  results.push_back(probe::judge_realism(all));
+  print_table(results);
+  int failed = 0, thin_failed = 0;
+  for (const auto& r : results) {
+    if (r.pass) continue;
+    ++(r.thin_data ? thin_failed : failed);
+  }
+  std::printf("\n%zu probes: %zu pass, %d fail, %d fail with thin data\n", results.size(),
+              results.size() - static_cast<size_t>(failed + thin_failed), failed, thin_failed);
+  if (!o.json_out.empty()) core::write_file_atomic(o.json_out, to_json(results).dump(1) + "\n");
+  return failed == 0 ? app::kExitOk : app::kExitFailure;
+}
+
+STMC_REGISTER_COMMAND(
+    "probe", "Physical checks on generated motions (walk, run, turn, wave, ...): pass/fail table",
+    [](CLI::App* sub) {
+      auto o = std::make_shared<ProbeCliOptions>();
+      sub->add_option("--model", o->model,
+                      "Model file (default: the shipped models/stmc-small.safetensors)");
+      sub->add_option("--seeds", o->seeds, "Samples per probe (3); a probe passes on a majority")
+          ->check(CLI::Range(1, 64));
+      sub->add_option("--seed", o->seed, "Base random seed (1)");
+      sub->add_option("--sampler", o->sampler, "ddpm (default) or ddim");
+      sub->add_option("--steps", o->steps, "Denoising steps (DDIM)");
+      sub->add_option("--guidance", o->guidance, "Classifier-free guidance weight (2.5)");
+      sub->add_option("--threads", o->threads, "CPU threads (1)")->check(CLI::Range(0, 256));
+      sub->add_option("--only", o->only, "Run only the probes whose name contains this (repeat)");
+      sub->add_option("--json", o->json_out, "Also write the results as JSON");
+      sub->add_option("--save", o->save_dir, "Save every generated motion (.npz, .bvh) here");
+      sub->add_option("--reference-data", o->reference_data,
+                      "Judge the realism of held-out motion capture (a stmc data build folder)");
+      sub->add_option("--reference-clips", o->reference_clips, "Test clips to use (200)");
+      sub->add_flag("-q,--quiet", o->quiet, "No progress bar");
+      return [o] { return run_probe(*o); };
+    });
+
+}  // namespace
+
+#endif  // STMC_WITH_TORCH

@@ -1,0 +1,64 @@
+// The motion probes (issue 4 item 7, docs/probes.md): short timelines whose generated motions
+// must pass physical checks with documented thresholds. Torch-free: the suite says what to
+// generate and how to judge a motion; `stmc probe` (apps/stmc/cmd_probe.cpp) does the generating.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "stmc/motion.h"
+
+namespace stmc::probe {
+
+struct ProbeCheck {
+  std::string measure;  // e.g. "forward speed (m/s)"
+  double value = 0;
+  std::string op;  // ">=" or "<="
+  double threshold = 0;
+  bool pass = false;
+  int samples_passed = -1;  // in a ProbeResult: how many samples passed this check
+  double p90 = 0;           // in a ProbeResult: the 90th percentile of the values
+};
+
+ProbeCheck check_at_least(std::string measure, double value, double threshold);
+ProbeCheck check_at_most(std::string measure, double value, double threshold);
+
+struct ProbeSpec {
+  std::string name;      // "walk forward"
+  std::string timeline;  // reference text format: "walk forwards # 0 # 6 # legs\n"
+  // Actions whose data is a few clips (jump, hop, pick up): a failure is reported, not fatal.
+  bool thin_data = false;
+  std::function<std::vector<ProbeCheck>(const Motion&)> judge;
+};
+
+// Every probe, in the order they are printed.
+const std::vector<ProbeSpec>& probe_suite();
+
+// A probe's verdict over several generated samples (seeds): each check's median value is shown,
+// and the probe passes when a majority of the samples pass all of its checks.
+struct ProbeResult {
+  std::string name;
+  bool thin_data = false;
+  int samples = 0, samples_passed = 0;
+  std::vector<ProbeCheck> median_checks;  // value = median over samples, pass = majority
+  bool pass = false;
+};
+ProbeResult judge_samples(const ProbeSpec& spec, const std::vector<Motion>& samples);
+
+// Checks that compare probes (e.g. run faster than walk) and realism checks over every
+// generated motion (foot skating in contact, bone-length drift, feet below the floor).
+struct NamedMotions {
+  std::string probe;
+  std::vector<Motion> motions;
+};
+std::vector<ProbeResult> judge_relations(const std::vector<NamedMotions>& all);
+ProbeResult judge_realism(const std::vector<NamedMotions>& all);
+
+// Realism thresholds (docs/probes.md).
+inline constexpr double kMaxFootSkating = 0.30;        // m/s, mean foot speed while in contact
+inline constexpr double kMaxBoneDrift = 0.05;          // mean over bones of std/mean length
+inline constexpr double kMaxPenetration = 0.05;        // m, deepest foot joint below the floor
+inline constexpr double kMaxPenetratingFrames = 0.05;  // fraction of frames > 3 cm below
+
+}  // namespace stmc::probe
