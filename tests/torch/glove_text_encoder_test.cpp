@@ -1,0 +1,103 @@
+// The GloVe-word text encoder of our own models (docs/training.md, "Using the exported model"),
+// alone and through the engine with a tiny random glove-words model.
+#include "model/glove_text_encoder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "io/safetensors.h"
+#include "model/mdm_denoiser.h"
+#include "model/model_file.h"
+#include "stmc/engine.h"
+#include "stmc/timeline.h"
+#include "test_support.h"
+
+using namespace stmc;
+
+namespace {
+
+constexpr int kDim = 8, kTokens = 6;
+
+text::WordVectors vocab() {
+  const std::vector<std::string> words = {"walk", "forward", "wave", "the", "right", "hand", "run"};
+  std::vector<float> v;
+  for (size_t w = 0; w < words.size(); ++w)
+    for (int d = 0; d < kDim; ++d) v.push_back(static_cast<float>(w + 1) + 0.01f * d);
+  return text::WordVectors(words, v, kDim);
+}
+
+std::string glove_model_path() {
+  static const std::string path = [] {
+    model::MdmConfig c;
+    c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48;
+    c.tx_dim = kDim, c.n_text_tokens = kTokens;
+    auto m = model::MdmModel::random(c, 5);
+    model::ModelFile f = m->to_model_file();
+    f.diffusion.timesteps = 10;
+    f.text_encoder.kind = model::kGloveWordsKind;
+    f.text_encoder.embedding = "test-vectors";
+    f.text_encoder.dim = kDim;
+    f.text_encoder.n_tokens = kTokens;
+    vocab().add_to(&f.tensors, "text_vocab");
+    const std::string p = test::temp_dir("glove_model") + "/glove.safetensors";
+    f.save(p);
+    return p;
+  }();
+  return path;
+}
+
+}  // namespace
+
+TEST(GloveTextEncoder, WordsPaddedMaskedUnknownAndEmpty) {
+  const model::GloveTextEncoder enc(vocab(), kTokens);
+  const model::TextTokens t = enc.encode(
+      {"Walk forward!", "", "wave the zorbly hand", "walk walk walk walk walk walk run"});
+  ASSERT_EQ(t.tokens.sizes(), (std::vector<int64_t>{4, kTokens, kDim}));
+  ASSERT_EQ(t.mask.sizes(), (std::vector<int64_t>{4, kTokens}));
+  // Lower-cased, punctuation dropped: two tokens, "walk" (row 0 -> 1.0) and "forward" (2.0).
+  EXPECT_EQ(t.mask[0].sum().item<int64_t>(), 2);
+  EXPECT_FLOAT_EQ(t.tokens[0][0][0].item<float>(), 1.0f);
+  EXPECT_FLOAT_EQ(t.tokens[0][1][3].item<float>(), 2.03f);
+  EXPECT_EQ(t.tokens[0].slice(0, 2).abs().sum().item<float>(), 0.0f) << "padding is zero";
+  // "" is the unconditional input: no token at all.
+  EXPECT_EQ(t.mask[1].sum().item<int64_t>(), 0);
+  EXPECT_EQ(t.tokens[1].abs().sum().item<float>(), 0.0f);
+  // An unknown word keeps its place as a valid zero token.
+  EXPECT_EQ(t.mask[2].sum().item<int64_t>(), 4);
+  EXPECT_EQ(t.tokens[2][2].abs().sum().item<float>(), 0.0f);
+  EXPECT_FLOAT_EQ(t.tokens[2][3][0].item<float>(), 6.0f);
+  // Seven words: the first six are kept.
+  EXPECT_EQ(t.mask[3].sum().item<int64_t>(), kTokens);
+  EXPECT_FLOAT_EQ(t.tokens[3][5][0].item<float>(), 1.0f);
+  const model::TextReport r = enc.report("wave the zorbly hand");
+  ASSERT_EQ(r.unknown.size(), 1u);
+  EXPECT_EQ(r.unknown[0], "zorbly");
+  EXPECT_EQ(enc.report("walk walk walk walk walk walk run").dropped_words, 1);
+  EXPECT_EQ(enc.report("walk").dropped_words, 0);
+}
+
+TEST(GloveTextEncoder, EngineGeneratesAnyTextAndWarns) {
+  Engine engine = Engine::load(glove_model_path());
+  const Timeline tl = parse_timelines(
+                          "walk forward # 0 # 2 # legs\n"
+                          "wave the zorbly hand # 0.5 # 1.5 # right arm\n",
+                          "t.txt")
+                          .at(0);
+  const std::vector<std::string> w = engine.text_warnings(tl);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("zorbly"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("t.txt:2"), std::string::npos) << w[0];
+  GenerateOptions o;
+  o.seed = 2;
+  const Motion a = engine.generate(tl, o);
+  EXPECT_EQ(a.n_frames, 40);
+  // The text conditions the motion: another text, another motion (same seed).
+  const Timeline other = parse_timelines(
+                             "run # 0 # 2 # legs\n"
+                             "wave the zorbly hand # 0.5 # 1.5 # right arm\n",
+                             "t.txt")
+                             .at(0);
+  EXPECT_NE(engine.generate(other, o).joints, a.joints);
+  EXPECT_EQ(engine.generate(tl, o).joints, a.joints);
+}
