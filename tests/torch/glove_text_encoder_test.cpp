@@ -6,6 +6,9 @@
 
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
+#include "core/file_util.h"
 #include "io/safetensors.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -100,4 +103,33 @@ TEST(GloveTextEncoder, EngineGeneratesAnyTextAndWarns) {
                              .at(0);
   EXPECT_NE(engine.generate(other, o).joints, a.joints);
   EXPECT_EQ(engine.generate(tl, o).joints, a.joints);
+}
+
+TEST(ProbeCli, TableAndJsonForSelectedProbes) {
+  const std::string dir = test::temp_dir("probe_cli");
+  const std::string cmd = test::stmc_binary() + " probe --model " + glove_model_path() +
+                          " --only 'walk forward' --only bow --seeds 2 --sampler ddim --steps 3" +
+                          " -q --json " + dir + "/p.json > " + dir + "/out.txt 2>&1";
+  const int rc = std::system(cmd.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  // A random model fails the probes: exit 1 (0 would mean all passed), never 2 (bad input).
+  EXPECT_EQ(WEXITSTATUS(rc), 1) << core::read_file(dir + "/out.txt");
+  const std::string out = core::read_file(dir + "/out.txt");
+  EXPECT_NE(out.find("| walk forward | forward speed (m/s) |"), std::string::npos) << out;
+  EXPECT_NE(out.find("| bow | head drop (m) |"), std::string::npos) << out;
+  EXPECT_NE(out.find("realism"), std::string::npos) << out;
+  EXPECT_EQ(out.find("| wave"), std::string::npos) << "only the selected probes run";
+  const auto j = nlohmann::json::parse(core::read_file(dir + "/p.json"));
+  ASSERT_EQ(j.size(), 3u);  // two probes + realism
+  EXPECT_EQ(j[0]["probe"], "walk forward");
+  EXPECT_EQ(j[0]["samples"], 2);
+  EXPECT_EQ(j[2]["samples"], 4) << "realism judges every generated motion";
+  for (const auto& p : j)
+    for (const auto& c : p["checks"]) EXPECT_TRUE(c["median"].is_number());
+  // Bad input: exit 2, with a message.
+  const int bad = std::system((test::stmc_binary() + " probe --model " + glove_model_path() +
+                               " --only nosuchprobe -q > " + dir + "/bad.txt 2>&1")
+                                  .c_str());
+  EXPECT_EQ(WEXITSTATUS(bad), 2);
+  EXPECT_NE(core::read_file(dir + "/bad.txt").find("matches no probe"), std::string::npos);
 }
