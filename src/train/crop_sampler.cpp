@@ -57,7 +57,24 @@ CropSpec CropSampler::sample(Rng& rng, const std::vector<TrainClip>& clips, int 
     return c;
   }
   CropSpec c = sample_conditioned(rng, clips, clip_index, /*random_caption=*/true);
-  if (empty) c.caption = -1;
+  if (empty) {
+    c.caption = -1;
+    return c;
+  }
+  // Drawn only when enabled, so runs without it keep their random stream (exact resume).
+  if (config_.mix_parts > 0) {
+    const BodyPartSet parts =
+        clips[static_cast<size_t>(clip_index)].captions[static_cast<size_t>(c.caption)].parts;
+    if (bernoulli(rng, config_.mix_parts) && parts != kAllBodyParts) {
+      const int donor = uniform_int(rng, 0, static_cast<int>(clips.size()) - 1);
+      const int n = clips[static_cast<size_t>(donor)].n_frames;
+      if (donor != clip_index && n >= c.length) {
+        c.donor_clip = donor;
+        c.donor_start = uniform_int(rng, 0, n - c.length);
+        c.keep_parts = parts;
+      }
+    }
+  }
   return c;
 }
 

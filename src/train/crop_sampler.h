@@ -30,6 +30,11 @@ struct CropSpec {
   int length = 0;           // frames
   int caption = -1;         // caption index, -1 = empty text
   bool transition = false;  // an unconditional transition crop (drop_trans)
+  // Body-part composition (data.mix_parts): the body parts outside `keep_parts` come from
+  // frames [donor_start, donor_start + length) of clip `donor_clip` (-1: none).
+  int donor_clip = -1;
+  int donor_start = 0;
+  BodyPartSet keep_parts = kAllBodyParts;
 };
 
 class CropSampler {

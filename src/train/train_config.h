@@ -41,6 +41,11 @@ struct TrainConfig {
   double drop_cond = 0.10;                      // P(empty text)
   double drop_trans = 0.5;                      // P(transition crop | empty text)
   bool whole_multi_action = true;  // multi-action clips are taken whole (up to crop_max_s)
+  // Body-part composition (SINC-style synthetic compositions, docs/training.md): with this
+  // probability a conditioned example whose caption names only some body parts gets the other
+  // parts' features from a random crop of another training clip, so the text is learnt to bind
+  // its own parts whatever the rest of the body does (what STMC asks of a crop). 0 = off.
+  double mix_parts = 0.0;
 
   // "val": a fixed set, so the loss is comparable over time.
   int val_crops = 128;    // validation crops (fixed seed), each at every t of the grid

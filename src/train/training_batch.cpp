@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "motion/body_part_features.h"
+
 namespace stmc::train {
 
 namespace {
@@ -60,6 +62,16 @@ TrainBatch make_batch(const TrainingSet& data, const std::vector<TrainClip>& cli
     std::memcpy(x + i * n_l * kNumFeatures, data.frame(clip.offset + c.start),
                 sizeof(float) * static_cast<size_t>(c.length) * kNumFeatures);
     std::fill(m + i * n_l, m + i * n_l + c.length, true);
+    if (c.donor_clip >= 0) {  // the other body parts from the donor crop
+      const TrainClip& donor = clips[static_cast<size_t>(c.donor_clip)];
+      const BodyPartSet others = static_cast<BodyPartSet>(kAllBodyParts & ~c.keep_parts);
+      const std::vector<int> dims = motion::body_part_set_feature_indices(others);
+      for (int f = 0; f < c.length; ++f) {
+        const float* src = data.frame(donor.offset + c.donor_start + f);
+        float* dst = x + (i * n_l + f) * kNumFeatures;
+        for (int d : dims) dst[d] = src[d];
+      }
+    }
     if (c.caption < 0) continue;
     const auto& ids = clip.captions[static_cast<size_t>(c.caption)].ids;
     for (size_t k = 0; k < std::min(ids.size(), static_cast<size_t>(n_k)); ++k) {

@@ -103,8 +103,21 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
       throw_format(where + " (" + c.id + "): rows [offset, offset + n_frames) outside the " +
                    std::to_string(n_rows) + " rows of " + feat_path);
     if (c.n_frames < min_frames) continue;
-    for (const auto& cap : field<nlohmann::json>(jc, "captions", where))
+    for (const auto& cap : field<nlohmann::json>(jc, "captions", where)) {
       c.captions.push_back(ts.make_caption(field<std::string>(cap, "text", where), max_tokens));
+      if (!cap.contains("parts")) continue;  // all parts
+      BodyPartSet parts = 0;
+      for (const auto& name : cap.at("parts")) {
+        bool known = false;
+        for (int b = 0; b < kNumBodyParts; ++b)
+          if (name.is_string() && name.get<std::string>() == kBodyPartNames[b]) {
+            parts |= static_cast<BodyPartSet>(1u << b);
+            known = true;
+          }
+        if (!known) throw_format(where + " (" + c.id + "): unknown body part " + name.dump());
+      }
+      c.captions.back().parts = parts == 0 ? kAllBodyParts : parts;
+    }
     if (c.captions.empty()) continue;
     (split == "train" ? ts.train : ts.val).push_back(std::move(c));
   }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "stmc/body_parts.h"
 #include "text/word_vectors.h"
 
 namespace stmc::train {
@@ -17,6 +18,7 @@ inline constexpr int kNumFeatures = 205;  // smplrifke (spec §6)
 struct TrainCaption {
   std::string text;
   std::vector<int> ids;  // word ids into TrainingSet::vocab, text::kUnknownToken for OOV words
+  BodyPartSet parts = kAllBodyParts;  // the body parts the caption is about (index.json "parts")
 };
 
 struct TrainClip {

@@ -16,6 +16,7 @@
 #include "core/file_util.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
+#include "motion/body_part_features.h"
 #include "stmc/error.h"
 #include "test_support.h"
 #include "train/adamw.h"
@@ -408,4 +409,49 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   const auto hist = nlohmann::json::parse(stmc::core::read_file(dir + "/a/history.json"));
   EXPECT_EQ(hist.back().at("step").get<int>(), 6);
   EXPECT_GE(hist.size(), 2u);
+}
+
+TEST(TrainCrops, BodyPartMixingTakesTheOtherPartsFromADonor) {
+  TrainingSet ts = synthetic_set(6, 2, 60, 80, 11);
+  // Captions of clip 0 name only the right arm; the others keep all parts.
+  const stmc::BodyPartSet arm = stmc::body_part_bit(stmc::BodyPart::kRightArm);
+  for (auto& cap : ts.train[0].captions) cap.parts = arm;
+  TrainConfig cfg = tiny_config();
+  cfg.drop_cond = 0.0;
+  // Off (the default): never a donor.
+  {
+    CropSampler off(cfg);
+    Rng a(5);
+    for (int i = 0; i < 50; ++i) EXPECT_EQ(off.sample(a, ts.train, 0).donor_clip, -1);
+  }
+  cfg.mix_parts = 1.0;
+  CropSampler s(cfg);
+  Rng rng(9);
+  int donors = 0;
+  for (int i = 0; i < 200; ++i) {
+    const CropSpec c = s.sample(rng, ts.train, 0);
+    if (c.donor_clip < 0) continue;
+    ++donors;
+    ASSERT_NE(c.donor_clip, 0);
+    ASSERT_EQ(c.keep_parts, arm);
+    ASSERT_LE(c.donor_start + c.length, ts.train[static_cast<size_t>(c.donor_clip)].n_frames);
+    // The batch: right-arm features from clip 0, every other feature from the donor.
+    const TrainBatch b = make_batch(ts, ts.train, {c}, text_stats(ts), 8);
+    const std::vector<int> arm_dims =
+        stmc::motion::body_part_feature_indices(stmc::BodyPart::kRightArm);
+    std::vector<bool> is_arm(kNumFeatures, false);
+    for (int d : arm_dims) is_arm[static_cast<size_t>(d)] = true;
+    const auto x = b.x0.accessor<float, 3>();
+    for (int f = 0; f < c.length; f += 7)
+      for (int d = 0; d < kNumFeatures; ++d) {
+        const TrainClip& src = is_arm[static_cast<size_t>(d)]
+                                   ? ts.train[0]
+                                   : ts.train[static_cast<size_t>(c.donor_clip)];
+        const int start = is_arm[static_cast<size_t>(d)] ? c.start : c.donor_start;
+        ASSERT_EQ(x[0][f][d], ts.frame(src.offset + start + f)[d]) << "frame " << f << " dim " << d;
+      }
+  }
+  EXPECT_GT(donors, 150) << "a donor is found unless it is the clip itself or too short";
+  // Captions about every part are never mixed.
+  for (int i = 0; i < 100; ++i) EXPECT_EQ(s.sample(rng, ts.train, 1).donor_clip, -1);
 }
