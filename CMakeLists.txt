@@ -26,18 +26,26 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(Threads REQUIRED)
 find_package(LibLZMA REQUIRED)             # Debian: liblzma-dev (the .xz GloVe word vectors)
+# `stmc render` (src/render): antialiased drawing and PNG, animated GIF, MP4 video.
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)             # Debian: libcairo2-dev
+find_package(GIF 5 REQUIRED)                                         # Debian: libgif-dev
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
+                                          # Debian: libavcodec-dev libavformat-dev libswscale-dev
+set(STMC_RENDER_DIRS render)  # torch-free, part of stmc_core below
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
 # Sources are collected per module folder so adding a file needs no CMake edit.
 set(STMC_CORE_DIRS core timeline motion io data text)
 set(STMC_CORE_SOURCES)
-foreach(dir ${STMC_CORE_DIRS})
+foreach(dir ${STMC_CORE_DIRS} ${STMC_RENDER_DIRS})
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
   list(APPEND STMC_CORE_SOURCES ${_srcs})
 endforeach()
 add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
 target_include_directories(stmc_core PUBLIC include PRIVATE src)
 target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA)
+# Only src/render includes these headers; programs that link stmc_core get the libraries.
+target_link_libraries(stmc_core PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FFMPEG)
 
 # The libtorch part (model, sampler, engine): its own library so that the core builds and tests
 # fast without it. Only these folders may include <torch/torch.h>.

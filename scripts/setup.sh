@@ -16,6 +16,10 @@ pkgs=(
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
+  libcairo2-dev        # `stmc render`: antialiased 2-D drawing and PNG output
+  fonts-dejavu-core    # `stmc render`: the font of the timeline's texts (cairo via fontconfig)
+  libgif-dev           # `stmc render`: animated GIF output (giflib)
+  libavcodec-dev libavformat-dev libswscale-dev  # `stmc render`: MP4 (H.264 via libx264, else MPEG-4)
 )
 if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then
   pkgs+=(blender)      # the real BVH client in the tests (headless `blender -b`)

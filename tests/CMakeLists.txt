@@ -20,6 +20,8 @@ endfunction()
 
 file(GLOB STMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
 stmc_add_test_binary(stmc_tests stmc_core 60 ${STMC_TEST_SOURCES})
+# The render tests read their files back with the real decoders (cairo, giflib, libavformat).
+target_link_libraries(stmc_tests PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FFMPEG)
 
 # Tests of the libtorch part: a separate binary so the core tests build without torch.
 if(STMC_WITH_TORCH)

@@ -12,6 +12,7 @@
 
 #include "command.h"
 #include "io/motion_files.h"
+#include "progress_bar.h"
 #include "stmc/body_part_autofill.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
@@ -37,27 +38,6 @@ struct GenerateCliOptions {
   int threads = 1;
   int index = -1;
   bool quiet = false;
-};
-
-// "step 37/100 [=========>      ] 12.3 it/s ETA 5.1 s", redrawn in place.
-class ProgressBar {
- public:
-  void update(int step, int total) {
-    const double el = std::chrono::duration<double>(Clock::now() - start_).count();
-    const double rate = el > 0 ? step / el : 0;
-    const double eta = rate > 0 ? (total - step) / rate : 0;
-    const int width = 30, fill = total > 0 ? width * step / total : width;
-    std::string bar(static_cast<size_t>(fill), '=');
-    bar.resize(width, ' ');
-    std::fprintf(stderr, "\rstep %d/%d [%s] %.1f it/s ETA %.1f s ", step, total, bar.c_str(), rate,
-                 eta);
-    if (step == total) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  using Clock = std::chrono::steady_clock;
-  Clock::time_point start_ = Clock::now();
 };
 
 int run_generate(const GenerateCliOptions& o) {
@@ -91,7 +71,7 @@ int run_generate(const GenerateCliOptions& o) {
   }
   Engine engine = Engine::load(model, o.text_table);
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  ProgressBar bar;
+  app::ProgressBar bar;
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
   const Motion m = engine.generate(tl, g, &stats);

@@ -5,6 +5,8 @@
 
 #include "core/file_util.h"
 #include "io/amass_npz.h"
+#include "io/bvh_motion.h"
+#include "io/bvh_reader.h"
 #include "io/bvh_writer.h"
 #include "io/gltf_writer.h"
 #include "io/motion_json.h"
@@ -53,12 +55,13 @@ std::string serialize(const Motion& m, const std::string& path, MotionWriteResul
 Motion load_motion_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))
-    throw_invalid(path + ": no such file (the input must be a motion .json or .npz)");
+    throw_invalid(path + ": no such file (the input must be a motion .json, .npz or .bvh)");
   const std::string ext = core::file_extension(path);
   if (ext == "json") return load_motion_json(path);
   if (ext == "npz") return load_amass_npz(path);
+  if (ext == "bvh") return motion_from_smpl_bvh(load_bvh(path), path);
   throw_invalid(path + ": unknown input format '." + ext +
-                "' (expected a motion .json or an AMASS-style .npz)");
+                "' (expected a motion .json, an AMASS-style .npz or a .bvh written by stmc)");
 }
 
 void check_output_paths(const std::vector<std::string>& paths) {

@@ -1,6 +1,6 @@
 // Motion files by extension: what `stmc export` (and later the server) use to read a motion
 // and write it in several formats at once, all or nothing (docs/formats.md).
-//   read:  .json (motion JSON), .npz (AMASS-style with joints)
+//   read:  .json (motion JSON), .npz (AMASS-style with joints), .bvh (SMPL names, io/bvh_motion.h)
 //   write: .bvh, .glb (glTF binary), .npz, .json
 #pragma once
 
