@@ -210,6 +210,29 @@ TEST(RenderTimeline, PlayheadMovesWithTheFrameAndActivePromptsAreHighlighted) {
   EXPECT_GT(best_match_near(at1, x60, row_y, 1, kPlayhead), 100);
 }
 
+TEST(RenderPainter, SideBySidePanelsShareOneScaleAndEachFramesItsOwnMotion) {
+  // A walk (metres of path) and a wave (on the spot), in both orders.
+  for (const bool walk_first : {true, false}) {
+    RenderScene scene;
+    scene.panels.push_back({"", motion::make_synthetic_motion(walk_first ? "walk" : "wave", 120)});
+    scene.panels.push_back({"", motion::make_synthetic_motion(walk_first ? "wave" : "walk", 120)});
+    FramePainter painter(scene, 480, 240);
+    EXPECT_DOUBLE_EQ(painter.camera(0).focal_px(), painter.camera(1).focal_px());
+    for (int p = 0; p < 2; ++p) {
+      const Rect r = painter.panel_rects()[static_cast<size_t>(p)];
+      const Motion& m = scene.panels[static_cast<size_t>(p)].motion;
+      int outside = 0;
+      for (size_t i = 0; i + 2 < m.joints.size(); i += 3) {
+        double x, y;
+        ASSERT_TRUE(
+            painter.camera(p).project({m.joints[i], m.joints[i + 1], m.joints[i + 2]}, &x, &y));
+        outside += !(x >= r.x && x <= r.x + r.w && y >= r.y && y <= r.y + r.h);
+      }
+      EXPECT_EQ(outside, 0) << "panel " << p << (walk_first ? " (walk first)" : " (wave first)");
+    }
+  }
+}
+
 TEST(RenderPainter, RejectsBadScenesAndSizes) {
   RenderScene none;
   EXPECT_THROW(FramePainter(none, 320, 240), Error);

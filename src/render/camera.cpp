@@ -23,23 +23,27 @@ motion::Vec3 normalized(const motion::Vec3& v) {
 
 }  // namespace
 
+double Camera::auto_distance(const motion::Vec3& lo, const motion::Vec3& hi) {
+  // Far enough for a mild perspective whatever the size of the motion.
+  return 1.2 * std::max(motion::norm(hi - lo), 0.5) + 2.5;
+}
+
 Camera Camera::aimed(const motion::Vec3& lo, const motion::Vec3& hi, const CameraOptions& o) {
   const motion::Vec3 centre = 0.5 * (lo + hi);
-  const double diag = std::max(motion::norm(hi - lo), 0.5);
   const double az = o.azimuth_deg * M_PI / 180, el = o.elevation_deg * M_PI / 180;
   // Unit vector from the target to the eye: front is -Y, azimuth turns it towards +X.
   const motion::Vec3 back = {std::cos(el) * std::sin(az), -std::cos(el) * std::cos(az),
                              std::sin(el)};
   Camera c;
-  // Far enough for a mild perspective whatever the size of the motion.
-  c.eye_ = centre + (1.2 * diag + 2.5) * back;
+  c.eye_ = centre + (o.distance_m > 0 ? o.distance_m : auto_distance(lo, hi)) * back;
   c.forward_ = normalized(centre - c.eye_);
   c.right_ = normalized(motion::cross(c.forward_, {0, 0, 1}));
   c.up_ = motion::cross(c.right_, c.forward_);
   return c;
 }
 
-void Camera::fit(const std::vector<motion::Vec3>& points, const Rect& viewport, double margin) {
+void Camera::fit(const std::vector<motion::Vec3>& points, const Rect& viewport, double margin,
+                 double focal_px) {
   if (!(viewport.w > 0 && viewport.h > 0)) throw_internal("Camera: empty viewport");
   // Zoom and centre from the projections with a unit focal length.
   double x0 = std::numeric_limits<double>::max(), x1 = -x0, y0 = x0, y1 = -x0;
@@ -53,7 +57,9 @@ void Camera::fit(const std::vector<motion::Vec3>& points, const Rect& viewport, 
   }
   if (x1 < x0) x0 = x1 = y0 = y1 = 0;
   const double free_w = viewport.w * (1 - 2 * margin), free_h = viewport.h * (1 - 2 * margin);
-  focal_px_ = std::min(free_w / std::max(x1 - x0, 1e-3), free_h / std::max(y1 - y0, 1e-3));
+  focal_px_ = focal_px > 0
+                  ? focal_px
+                  : std::min(free_w / std::max(x1 - x0, 1e-3), free_h / std::max(y1 - y0, 1e-3));
   cx_ = viewport.x + 0.5 * viewport.w - focal_px_ * 0.5 * (x0 + x1);
   cy_ = viewport.y + 0.5 * viewport.h + focal_px_ * 0.5 * (y0 + y1);
 }
@@ -64,14 +70,14 @@ Camera Camera::frame_box(const motion::Vec3& lo, const motion::Vec3& hi, const R
   std::vector<motion::Vec3> corners;
   for (int k = 0; k < 8; ++k)
     corners.push_back({(k & 1) ? hi[0] : lo[0], (k & 2) ? hi[1] : lo[1], (k & 4) ? hi[2] : lo[2]});
-  c.fit(corners, viewport, o.margin);
+  c.fit(corners, viewport, o.margin, 0);
   return c;
 }
 
 Camera Camera::frame_points(const std::vector<motion::Vec3>& points, const motion::Vec3& lo,
                             const motion::Vec3& hi, const Rect& viewport, const CameraOptions& o) {
   Camera c = aimed(lo, hi, o);
-  c.fit(points, viewport, o.margin);
+  c.fit(points, viewport, o.margin, o.focal_px);
   return c;
 }
 

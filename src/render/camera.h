@@ -19,6 +19,8 @@ struct CameraOptions {
   double azimuth_deg = 35;    // about +Z from the front (-Y) towards the figure's left (+X)
   double elevation_deg = 18;  // above the horizon
   double margin = 0.06;       // fraction of the panel left free on each side
+  double distance_m = 0;      // eye to the box centre; 0: from the box size (mild perspective)
+  double focal_px = 0;        // frame_points: this zoom instead of the fitted one (0: fit)
 };
 
 class Camera {
@@ -29,7 +31,8 @@ class Camera {
                           const CameraOptions& options = {});
   // The same view direction and distance as frame_box(lo, hi), but zoomed and centred so that
   // `points` (e.g. every joint of every frame and their floor shadows) fill the viewport: the
-  // box's empty top corners waste no pixels.
+  // box's empty top corners waste no pixels. With options.focal_px the zoom is given and only
+  // the centre is fitted (side-by-side panels at one scale).
   static Camera frame_points(const std::vector<motion::Vec3>& points, const motion::Vec3& lo,
                              const motion::Vec3& hi, const Rect& viewport,
                              const CameraOptions& options = {});
@@ -40,11 +43,15 @@ class Camera {
   bool project(const motion::Vec3& p, double* px, double* py) const;
   // Pixels per metre of a length at camera depth `depth_m`.
   double pixels_per_metre(double depth_m) const { return focal_px_ / depth_m; }
+  double focal_px() const { return focal_px_; }
+  // The eye distance frame_box/frame_points use for the box [lo, hi] (m).
+  static double auto_distance(const motion::Vec3& lo, const motion::Vec3& hi);
   const motion::Vec3& eye() const { return eye_; }
 
  private:
   static Camera aimed(const motion::Vec3& lo, const motion::Vec3& hi, const CameraOptions& o);
-  void fit(const std::vector<motion::Vec3>& points, const Rect& viewport, double margin);
+  void fit(const std::vector<motion::Vec3>& points, const Rect& viewport, double margin,
+           double focal_px);
 
   motion::Vec3 eye_{}, right_{}, up_{}, forward_{};
   double focal_px_ = 1, cx_ = 0, cy_ = 0;

@@ -130,25 +130,35 @@ FramePainter::FramePainter(RenderScene scene, int width, int height)
   }
   const double panel_y = title_h_, panel_h = height_ - title_h_ - bottom_h;
   const double panel_w = static_cast<double>(width_) / scene_.panels.size();
-  bool grow = false;
-  for (const auto& p : scene_.panels) {
-    motion_extent(p.motion.joints, p.motion.n_frames, 0.0, &box_lo_, &box_hi_, grow);
-    grow = true;
-  }
-  // What the camera frames: every joint of every frame and its shadow, plus a head's margin
-  // above the highest joint for the head disc.
-  std::vector<motion::Vec3> framed;
-  for (const auto& p : scene_.panels)
-    for (size_t i = 0; i + 2 < p.motion.joints.size(); i += 3) {
-      const double* j = &p.motion.joints[i];
-      framed.push_back({j[0], j[1], j[2]});
-      framed.push_back({j[0], j[1], 0.0});
-      if ((i / 3) % kNumJoints == 15) framed.push_back({j[0], j[1], j[2] + kHeadRadiusM});
+  // Each panel frames its own motion (every joint of every frame, its shadow, a head's margin
+  // above the head), all panels at one zoom and eye distance so that sizes and speeds compare.
+  std::vector<std::vector<motion::Vec3>> framed(scene_.panels.size());
+  std::vector<motion::Vec3> lo(scene_.panels.size()), hi(scene_.panels.size());
+  for (size_t i = 0; i < scene_.panels.size(); ++i) {
+    const Motion& m = scene_.panels[i].motion;
+    motion_extent(m.joints, m.n_frames, 0.0, &lo[i], &hi[i]);
+    motion_extent(m.joints, m.n_frames, 0.0, &box_lo_, &box_hi_, i > 0);
+    for (size_t k = 0; k + 2 < m.joints.size(); k += 3) {
+      const double* j = &m.joints[k];
+      framed[i].push_back({j[0], j[1], j[2]});
+      framed[i].push_back({j[0], j[1], 0.0});
+      if ((k / 3) % kNumJoints == 15) framed[i].push_back({j[0], j[1], j[2] + kHeadRadiusM});
     }
+  }
+  panel_lo_ = lo;
+  panel_hi_ = hi;
+  CameraOptions view;
+  view.distance_m = Camera::auto_distance(box_lo_, box_hi_);
   for (size_t i = 0; i < scene_.panels.size(); ++i) {
     panel_rects_.push_back({i * panel_w, panel_y, panel_w, panel_h});
-    cameras_.push_back(Camera::frame_points(framed, box_lo_, box_hi_, panel_rects_.back()));
+    CameraOptions fitted = view;
+    fitted.focal_px = 0;
+    const double f =
+        Camera::frame_points(framed[i], lo[i], hi[i], panel_rects_[i], fitted).focal_px();
+    view.focal_px = i == 0 ? f : std::min(view.focal_px, f);
   }
+  for (size_t i = 0; i < scene_.panels.size(); ++i)
+    cameras_.push_back(Camera::frame_points(framed[i], lo[i], hi[i], panel_rects_[i], view));
   const Rect bottom = {0, height_ - bottom_h, static_cast<double>(width_), bottom_h};
   if (scene_.timeline) {
     layout_.emplace(*scene_.timeline, bottom, duration_s());
@@ -213,6 +223,8 @@ void FramePainter::paint_panel(int panel, double t_s) {
   cairo_t* cr = cairo_->cr;
   const Rect& r = panel_rects_[static_cast<size_t>(panel)];
   const Camera& cam = cameras_[static_cast<size_t>(panel)];
+  const motion::Vec3& lo = panel_lo_[static_cast<size_t>(panel)];
+  const motion::Vec3& hi = panel_hi_[static_cast<size_t>(panel)];
   cairo_save(cr);
   cairo_rectangle(cr, r.x, 0, r.w, r.y + r.h);
   cairo_clip(cr);
@@ -226,10 +238,10 @@ void FramePainter::paint_panel(int panel, double t_s) {
   // Floor grid on z = 0 around the motion, at multiples of kGridStepM (clipped to the panel).
   cairo_set_line_width(cr, 1.0);
   cairo_set_source_rgb(cr, 0.83, 0.83, 0.81);
-  const double gx0 = std::floor((box_lo_[0] - kFloorPadM) / kGridStepM) * kGridStepM;
-  const double gx1 = std::ceil((box_hi_[0] + kFloorPadM) / kGridStepM) * kGridStepM;
-  const double gy0 = std::floor((box_lo_[1] - kFloorPadM) / kGridStepM) * kGridStepM;
-  const double gy1 = std::ceil((box_hi_[1] + kFloorPadM) / kGridStepM) * kGridStepM;
+  const double gx0 = std::floor((lo[0] - kFloorPadM) / kGridStepM) * kGridStepM;
+  const double gx1 = std::ceil((hi[0] + kFloorPadM) / kGridStepM) * kGridStepM;
+  const double gy0 = std::floor((lo[1] - kFloorPadM) / kGridStepM) * kGridStepM;
+  const double gy1 = std::ceil((hi[1] + kFloorPadM) / kGridStepM) * kGridStepM;
   for (double x = gx0; x <= gx1 + 1e-9; x += kGridStepM) line({x, gy0, 0}, {x, gy1, 0});
   for (double y = gy0; y <= gy1 + 1e-9; y += kGridStepM) line({gx0, y, 0}, {gx1, y, 0});
   cairo_stroke(cr);

@@ -88,6 +88,7 @@ class FramePainter {
   double fps_ = 20;
   std::vector<Camera> cameras_;       // one per panel: the same view, the panel's own pixels
   motion::Vec3 box_lo_{}, box_hi_{};  // every joint of every motion, and the floor (m)
+  std::vector<motion::Vec3> panel_lo_, panel_hi_;  // the same per panel
   std::vector<Rect> panel_rects_;
   double title_h_ = 0;
   std::optional<TimelineLayout> layout_;
