@@ -31,13 +31,12 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)             # Debian: li
 find_package(GIF 5 REQUIRED)                                         # Debian: libgif-dev
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
                                           # Debian: libavcodec-dev libavformat-dev libswscale-dev
-set(STMC_RENDER_DIRS render)  # torch-free, part of stmc_core below
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
 # Sources are collected per module folder so adding a file needs no CMake edit.
-set(STMC_CORE_DIRS core timeline motion io data text probe)
+set(STMC_CORE_DIRS core timeline motion io data text probe render)
 set(STMC_CORE_SOURCES)
-foreach(dir ${STMC_CORE_DIRS} ${STMC_RENDER_DIRS})
+foreach(dir ${STMC_CORE_DIRS})
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
   list(APPEND STMC_CORE_SOURCES ${_srcs})
 endforeach()

@@ -1,6 +1,6 @@
 // `stmc export INPUT -o OUT [-o OUT2 ...]`: converts a motion between formats (docs/formats.md).
-//   INPUT: a motion JSON (.json) or an AMASS-style .npz with joints; or --demo NAME for a
-//          procedural motion made without a model (motion/synthetic_motion.h).
+//   INPUT: a motion JSON (.json), an AMASS-style .npz with joints or a BVH written by stmc; or
+//          --demo NAME for a procedural motion made without a model (motion/synthetic_motion.h).
 //   OUT:   .bvh, .glb, .npz or .json, chosen by the extension.
 // All or nothing (io/motion_files.h): bad input exits 2 before any file is written, and a
 // failed write removes the outputs already written.
@@ -30,7 +30,7 @@ int run_export(const ExportOptions& o) {
   io::check_output_paths(o.outputs);
   if (!o.demo.empty() && !o.input.empty()) throw_invalid("give either INPUT or --demo, not both");
   if (o.demo.empty() && o.input.empty())
-    throw_invalid("no input: give a motion file (.json or .npz) or --demo NAME");
+    throw_invalid("no input: give a motion file (.json, .npz or .bvh) or --demo NAME");
   const Motion m = o.demo.empty() ? io::load_motion_file(o.input)
                                   : motion::make_synthetic_motion(o.demo, o.demo_frames);
   const auto result = io::save_motion_files(m, o.outputs);
@@ -46,7 +46,8 @@ STMC_REGISTER_COMMAND(
     [](CLI::App* sub) {
       auto o = std::make_shared<ExportOptions>();
       sub->add_option("input", o->input,
-                      "Motion file: motion JSON (.json) or AMASS-style .npz with joints");
+                      "Motion file: motion JSON (.json), AMASS-style .npz with joints, or a .bvh "
+                      "with the SMPL joint names (as stmc writes it)");
       sub->add_option("-o,--output", o->outputs,
                       "Output file(s); format from the extension: .bvh .glb .npz .json")
           ->required();

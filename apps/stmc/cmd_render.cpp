@@ -79,7 +79,8 @@ bool is_motion_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw_invalid(path + ": no such file");
   const auto j = nlohmann::json::parse(core::read_file(path), nullptr, /*allow_exceptions=*/false);
-  return j.is_object() && j.value("format", "") == "stmc-motion";
+  return j.is_object() && j.contains("format") && j["format"].is_string() &&
+         j["format"].get<std::string>() == "stmc-motion";
 }
 
 Timeline pick_timeline(const std::string& path, int index) {

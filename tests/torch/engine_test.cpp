@@ -16,6 +16,7 @@
 #include "model/model_file.h"
 #include "stmc/error.h"
 #include "test_support.h"
+#include "tiny_model.h"
 
 using namespace stmc;
 
@@ -25,26 +26,12 @@ const char* kTimeline =
     "walk in a circle # 0.0 # 3.0 # legs\n"
     "wave the right hand # 1.0 # 2.0 # right arm\n";
 
-// A tiny model (latent 32, 10 diffusion steps) with an embedded table of the texts it needs.
+// The tiny model with an embedded table of the texts these tests need.
 std::string tiny_model_path() {
-  static const std::string path = [] {
-    model::MdmConfig c;
-    c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48, c.n_text_tokens = 1;
-    auto m = model::MdmModel::random(c, 3);
-    model::ModelFile f = m->to_model_file();
-    f.diffusion.timesteps = 10;
-    const std::vector<std::string> texts = {"", "walk in a circle", "wave the right hand",
-                                            "walk in a circle while wave the right hand",
-                                            "walk in a circle and then wave the right hand"};
-    std::vector<float> emb;
-    for (size_t i = 0; i < texts.size(); ++i) {
-      for (int d = 0; d < c.tx_dim; ++d) emb.push_back(std::sin(0.1f * d + i));
-    }
-    f.text_table = model::TextTable(texts, emb, 1, c.tx_dim, {}, "tiny");
-    const std::string p = test::temp_dir("engine_model") + "/tiny.stmc.safetensors";
-    f.save(p);
-    return p;
-  }();
+  static const std::string path = test::make_tiny_model(
+      {"", "walk in a circle", "wave the right hand", "walk in a circle while wave the right hand",
+       "walk in a circle and then wave the right hand"},
+      "engine_model");
   return path;
 }
 
