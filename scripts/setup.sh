@@ -16,6 +16,7 @@ pkgs=(
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
+  chromium             # the browser of the web app's end-to-end test (headless, driven by playwright-core)
 )
 if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then
   pkgs+=(blender)      # the real BVH client in the tests (headless `blender -b`)
@@ -35,9 +36,13 @@ fi
 
 # The Khronos glTF validator (npm package gltf-validator, pinned by tools/gltf/package-lock.json)
 # for the GLB export test; without npm that test skips with a message.
+# The web app's JavaScript packages (web/package-lock.json): three.js, served by `stmc serve` at
+# /vendor/three/, and playwright-core for the browser test.
 if command -v npm > /dev/null 2>&1; then
   npm ci --prefix tools/gltf --no-audit --no-fund --loglevel=error || \
     echo "setup: npm ci failed; the glTF validator test will skip"
+  npm ci --prefix web --no-audit --no-fund --loglevel=error || \
+    echo "setup: npm ci --prefix web failed; the web app has no three.js and its browser test will skip"
 else
   echo "setup: npm not found (Debian: apt-get install npm); the glTF validator test will skip"
 fi

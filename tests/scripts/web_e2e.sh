@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# End-to-end browser test of the web app: starts `stmc serve` on a free loopback port, then
+# tests/scripts/web_e2e.mjs drives Debian's chromium headless with playwright-core: builds a
+# 3-prompt timeline through the UI, checks the server's validation message on a strip and a
+# body-part conflict flag, generates (DDIM, few steps), checks the viewer canvas draws the
+# skeleton, that the playhead moves during playback, scrubbing, the BVH and timeline-text
+# downloads, and importing the text back.
+# Args: path to the stmc binary, a scratch folder. Exit 77 (skip) without node, chromium, the
+# npm packages (npm ci --prefix web, done by scripts/setup.sh) or a model.
+# Model: $STMC_MODEL, else the shipped models/stmc-small.safetensors.
+# STMC_WEB_SCREENSHOTS=DIR also writes the docs' screenshots (docs/images) there.
+set -euo pipefail
+stmc=$1
+dir=$2
+here=$(cd "$(dirname "$0")" && pwd)
+root=$(cd "$here/../.." && pwd)
+chromium=${STMC_CHROMIUM:-/usr/bin/chromium}
+
+skip() { echo "SKIP: $*"; exit 77; }
+command -v node > /dev/null 2>&1 || skip "node is not installed (Debian: apt-get install nodejs npm)"
+[ -x "$chromium" ] || skip "no chromium at $chromium (Debian: apt-get install chromium)"
+[ -f "$root/web/node_modules/playwright-core/package.json" ] &&
+  [ -f "$root/web/node_modules/three/build/three.module.js" ] ||
+  skip "the web app's npm packages are missing (run: npm ci --prefix web)"
+model=${STMC_MODEL:-$root/models/stmc-small.safetensors}
+[ -f "$model" ] || skip "no model: set STMC_MODEL or add models/stmc-small.safetensors"
+
+rm -rf "$dir" && mkdir -p "$dir"
+port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+"$stmc" serve --host 127.0.0.1 --port "$port" --model "$model" --web "$root/web" \
+  > "$dir/server.log" 2>&1 &
+server=$!
+cleanup() { kill "$server" 2> /dev/null || true; wait "$server" 2> /dev/null || true; }
+trap cleanup EXIT
+
+shots=()
+[ -n "${STMC_WEB_SCREENSHOTS:-}" ] && shots=(--shots "$STMC_WEB_SCREENSHOTS")
+if ! node "$here/web_e2e.mjs" --url "http://127.0.0.1:$port" --out "$dir" \
+     --chromium "$chromium" "${shots[@]}"; then
+  echo "--- server log ($dir/server.log) ---"
+  tail -n 40 "$dir/server.log"
+  echo "screenshot of the failure: $dir/failure.png"
+  exit 1
+fi

@@ -1,0 +1,116 @@
+// Unit tests of the web editor's timeline model (web/js/timeline_model.js): the NLA editing
+// rules, snapping, conflicts and the timeline JSON conversion. Run by web_model.sh (node --test).
+import test from 'node:test';
+import assert from 'node:assert/strict';
+import {
+  activeStrips, addStripAt, createStrip, createTimeline, findConflicts, findTrackOverlaps,
+  freeGap, fromTimelineJson, moveStrip, resizeStrip, roundTime, snapTime, toTimelineJson,
+} from '../../web/js/timeline_model.js';
+
+function twoTracks() {
+  const tl = createTimeline(2);
+  const walk = createStrip('walking forward', 0, 7, ['legs']);
+  const wave = createStrip('wave the right hand', 3, 5, ['right arm']);
+  tl.tracks[0].strips.push(walk);
+  tl.tracks[1].strips.push(wave);
+  return {tl, walk, wave};
+}
+
+test('snap: grid, and edges win within the threshold', () => {
+  assert.equal(snapTime(1.23, [], 0.1).t, 1.2);
+  assert.equal(snapTime(1.26, [], 0.1).t, 1.3);
+  assert.deepEqual(snapTime(1.24, [1.3, 1.22], 0.07), {t: 1.22, edge: 1.22});
+  assert.equal(snapTime(1.26, [2.0], 0.05).edge, null);
+  assert.equal(roundTime(0.1 + 0.2), 0.3);  // no 0.30000000000000004 in the text export
+});
+
+test('a strip moves only into a free gap of the target track', () => {
+  const {tl, walk, wave} = twoTracks();
+  assert.equal(moveStrip(tl, wave.id, tl.tracks[1], 4.5), true);
+  assert.deepEqual([wave.start, wave.end], [4.5, 6.5]);
+  // Onto track 0 it would sit inside "walking forward": refused, nothing changes.
+  assert.equal(moveStrip(tl, wave.id, tl.tracks[0], 2), false);
+  assert.equal(tl.tracks[1].strips.length, 1);
+  // After the walk on track 0 it fits; it is clamped to start at the walk's end.
+  assert.equal(moveStrip(tl, wave.id, tl.tracks[0], 6.9), true);
+  assert.deepEqual([wave.start, wave.end], [7, 9]);
+  assert.equal(tl.tracks[0].strips.length, 2);
+  assert.equal(tl.tracks[1].strips.length, 0);
+  assert.equal(walk.start, 0);
+  // Negative times are clamped to 0.
+  moveStrip(tl, walk.id, tl.tracks[1], -3);
+  assert.equal(walk.start, 0);
+});
+
+test('resizing stops at the neighbours and keeps a minimum length', () => {
+  const tl = createTimeline(1);
+  const a = createStrip('a', 0, 2);
+  const b = createStrip('b', 4, 6);
+  tl.tracks[0].strips.push(a, b);
+  resizeStrip(tl, a.id, 'end', 5);
+  assert.equal(a.end, 4);
+  resizeStrip(tl, b.id, 'start', 1);
+  assert.equal(b.start, 4);
+  resizeStrip(tl, b.id, 'start', 10);
+  assert.equal(b.start, 5.9);
+  resizeStrip(tl, a.id, 'start', -1);
+  assert.equal(a.start, 0);
+});
+
+test('new strips fill the free gap they are put in', () => {
+  const tl = createTimeline(1);
+  const t = tl.tracks[0];
+  t.strips.push(createStrip('a', 0, 2), createStrip('b', 3, 5));
+  assert.equal(addStripAt(tl, t, 1), null);  // inside "a"
+  const s = addStripAt(tl, t, 2.2);
+  assert.deepEqual([s.start, s.end], [2.2, 3]);
+  const u = addStripAt(tl, t, 5);
+  assert.deepEqual([u.start, u.end], [5, 7]);
+  assert.deepEqual(freeGap(t, null, 8), {lo: 7, hi: Infinity});
+});
+
+test('conflicts: overlapping strips sharing a body part, predicted parts included', () => {
+  const {tl, walk, wave} = twoTracks();
+  assert.equal(findConflicts(tl).size, 0);
+  wave.bodyparts = ['legs', 'right arm'];
+  const c = findConflicts(tl);
+  assert.equal(c.size, 2);
+  assert.deepEqual(c.get(walk.id)[0].parts, ['legs']);
+  assert.deepEqual([c.get(walk.id)[0].from, c.get(walk.id)[0].to], [3, 5]);
+  // Touching strips do not conflict.
+  wave.start = 7;
+  wave.end = 9;
+  assert.equal(findConflicts(tl).size, 0);
+  // A strip with no parts conflicts through the server's prediction.
+  wave.start = 3;
+  wave.end = 5;
+  wave.bodyparts = [];
+  assert.equal(findConflicts(tl).size, 0);
+  const c2 = findConflicts(tl, new Map([[wave.id, ['legs']]]));
+  assert.equal(c2.get(wave.id)[0].predicted, true);
+});
+
+test('timeline JSON: empty tracks dropped, refs map server indices to strips', () => {
+  const {tl, walk, wave} = twoTracks();
+  tl.tracks.splice(1, 0, {id: 'tx', name: 'empty', strips: []});
+  const later = createStrip('running', 7, 9, ['legs']);
+  tl.tracks[0].strips.unshift(later);  // out of time order on purpose
+  const {json, refs} = toTimelineJson(tl);
+  assert.equal(json.tracks.length, 2);
+  assert.deepEqual(json.tracks[0].intervals.map((i) => i.text), ['walking forward', 'running']);
+  assert.deepEqual(refs, [[walk.id, later.id], [wave.id]]);
+  assert.deepEqual(Object.keys(json.tracks[0].intervals[0]), ['text', 'start', 'end', 'bodyparts']);
+  const back = fromTimelineJson({timelines: [json, json]});
+  assert.equal(back.dropped, 1);
+  assert.deepEqual(toTimelineJson(back.tl).json.tracks, json.tracks);
+  assert.throws(() => fromTimelineJson({intervals: []}), /tracks/);
+});
+
+test('same-track overlaps of imported JSON are found; active strips at a time', () => {
+  const tl = fromTimelineJson({tracks: [{intervals: [
+    {text: 'a', start: 0, end: 3}, {text: 'b', start: 2, end: 4}]}]}).tl;
+  assert.equal(findTrackOverlaps(tl).size, 2);
+  assert.deepEqual(activeStrips(tl, 2.5).map((s) => s.text), ['a', 'b']);
+  assert.deepEqual(activeStrips(tl, 3).map((s) => s.text), ['b']);
+  assert.deepEqual(activeStrips(tl, 4).map((s) => s.text), []);
+});

@@ -1,0 +1,285 @@
+// The editor's timeline model: tracks of strips (prompts on intervals of seconds), with the
+// editing rules of an NLA editor (strips of one track never overlap), snapping, body-part
+// conflicts and the conversion to and from the timeline JSON of docs/timeline-format.md.
+// Pure functions over plain objects, no DOM, so node can test them (web/test/).
+
+export const BODY_PARTS = ['left arm', 'right arm', 'legs', 'head', 'spine'];
+export const BODY_PART_SHORT = {
+  'left arm': 'L.arm',
+  'right arm': 'R.arm',
+  legs: 'legs',
+  head: 'head',
+  spine: 'spine',
+};
+export const SNAP_GRID_S = 0.1;     // the time grid strips snap to
+export const MIN_DURATION_S = 0.1;  // shortest strip the editor makes (two frames at 20 fps)
+export const DEFAULT_DURATION_S = 2.0;
+const kEps = 1e-9;
+
+let nextId = 1;
+export function newId(prefix = 's') {
+  return `${prefix}${nextId++}`;
+}
+
+// Times are kept at millisecond resolution so that the text export prints "2.3", not
+// "2.3000000000000003" (the reference writer prints Python's str(float)).
+export function roundTime(t) {
+  return Math.round(t * 1000) / 1000;
+}
+
+export function createTimeline(nTracks = 2) {
+  const tracks = [];
+  for (let i = 0; i < nTracks; i++) tracks.push(createTrack(i));
+  return {name: '', overlap: null, tracks};
+}
+
+export function createTrack(i) {
+  return {id: newId('t'), name: `Track ${i + 1}`, strips: []};
+}
+
+export function createStrip(text, start, end, bodyparts = []) {
+  return {id: newId('s'), text, start: roundTime(start), end: roundTime(end),
+          bodyparts: sortParts(bodyparts)};
+}
+
+export function sortParts(parts) {
+  return BODY_PARTS.filter((p) => parts.includes(p));
+}
+
+export function allStrips(tl) {
+  const out = [];
+  tl.tracks.forEach((track, ti) => track.strips.forEach((s) => out.push({strip: s, track, ti})));
+  return out;
+}
+
+export function findStrip(tl, id) {
+  for (const track of tl.tracks) {
+    const s = track.strips.find((x) => x.id === id);
+    if (s) return {strip: s, track};
+  }
+  return null;
+}
+
+export function span(tl) {
+  const strips = allStrips(tl).map((x) => x.strip);
+  if (strips.length === 0) return {start: 0, end: 0};
+  return {start: Math.min(...strips.map((s) => s.start)),
+          end: Math.max(...strips.map((s) => s.end))};
+}
+
+// The free time range [lo, hi] of `track` around time t, ignoring strip `excludeId`; null when t
+// lies inside another strip. lo is never below 0 (the editor's time axis starts at 0 s).
+export function freeGap(track, excludeId, t) {
+  let lo = 0;
+  let hi = Infinity;
+  for (const s of track.strips) {
+    if (s.id === excludeId) continue;
+    if (s.end <= t + kEps) lo = Math.max(lo, s.end);
+    else if (s.start >= t - kEps) hi = Math.min(hi, s.start);
+    else return null;
+  }
+  return {lo, hi};
+}
+
+// Snap time t: to the nearest of `edges` within thresholdS, else to the 0.1 s grid.
+// Returns {t, edge} (edge: the edge snapped to, or null for the grid).
+export function snapTime(t, edges, thresholdS, grid = SNAP_GRID_S) {
+  let best = null;
+  for (const e of edges) {
+    const d = Math.abs(e - t);
+    if (d <= thresholdS && (best === null || d < Math.abs(best - t))) best = e;
+  }
+  if (best !== null) return {t: roundTime(best), edge: best};
+  return {t: roundTime(Math.round(t / grid) * grid), edge: null};
+}
+
+// Every strip edge except those of strip excludeId, plus 0: what a dragged edge snaps to.
+export function snapEdges(tl, excludeId, extra = []) {
+  const edges = [0, ...extra];
+  for (const {strip} of allStrips(tl)) {
+    if (strip.id === excludeId) continue;
+    edges.push(strip.start, strip.end);
+  }
+  return edges;
+}
+
+// Where a strip of duration dur lands when dropped with its start at `start` on `track`:
+// clamped into the free gap around its middle, or null if it does not fit there.
+export function placeStrip(track, stripId, start, dur) {
+  const gap = freeGap(track, stripId, start + dur / 2);
+  if (!gap || gap.hi - gap.lo < dur - kEps) return null;
+  const s = Math.min(Math.max(start, gap.lo), gap.hi - dur);
+  return roundTime(s);
+}
+
+// Moves a strip (start snapped by the caller) to `toTrack`; returns false when it does not fit.
+export function moveStrip(tl, stripId, toTrack, start) {
+  const found = findStrip(tl, stripId);
+  if (!found) return false;
+  const {strip, track} = found;
+  const dur = strip.end - strip.start;
+  const s = placeStrip(toTrack, stripId, start, dur);
+  if (s === null) return false;
+  strip.start = s;
+  strip.end = roundTime(s + dur);
+  if (toTrack !== track) {
+    track.strips.splice(track.strips.indexOf(strip), 1);
+    toTrack.strips.push(strip);
+  }
+  sortTrack(toTrack);
+  return true;
+}
+
+// Moves one edge of a strip, clamped to its neighbours on the track and to MIN_DURATION_S.
+export function resizeStrip(tl, stripId, edge, t) {
+  const found = findStrip(tl, stripId);
+  if (!found) return;
+  const {strip, track} = found;
+  const gap = freeGap(track, stripId, (strip.start + strip.end) / 2) || {lo: 0, hi: Infinity};
+  if (edge === 'start') {
+    strip.start = roundTime(Math.min(Math.max(t, gap.lo), strip.end - MIN_DURATION_S));
+  } else {
+    strip.end = roundTime(Math.max(Math.min(t, gap.hi), strip.start + MIN_DURATION_S));
+  }
+}
+
+// A new strip on `track` near time t (default length, shortened to fit the free gap); null when
+// t is inside a strip or the gap is shorter than MIN_DURATION_S.
+export function addStripAt(tl, track, t, text = '') {
+  const gap = freeGap(track, null, t);
+  if (!gap) return null;
+  let start = Math.max(gap.lo, t);
+  let end = Math.min(gap.hi, start + DEFAULT_DURATION_S);
+  if (end - start < DEFAULT_DURATION_S && gap.hi - gap.lo >= DEFAULT_DURATION_S) {
+    start = Math.max(gap.lo, end - DEFAULT_DURATION_S);
+  }
+  if (end - start < MIN_DURATION_S - kEps) return null;
+  const s = createStrip(text, start, end, []);
+  track.strips.push(s);
+  sortTrack(track);
+  return s;
+}
+
+export function removeStrip(tl, stripId) {
+  for (const track of tl.tracks) {
+    const i = track.strips.findIndex((s) => s.id === stripId);
+    if (i >= 0) {
+      track.strips.splice(i, 1);
+      return true;
+    }
+  }
+  return false;
+}
+
+export function sortTrack(track) {
+  track.strips.sort((a, b) => a.start - b.start);
+}
+
+// Pairs of strips that overlap in time and drive a common body part. STMC resolves them (the
+// later prompt, or the one with fewer parts, wins; docs/timeline-format.md §4), but the user
+// usually did not mean it, so the editor flags them. `predicted` maps strip id -> parts the
+// server predicted for strips that name none. Returns Map stripId -> [{other, parts, from, to,
+// predicted}].
+export function findConflicts(tl, predicted = new Map()) {
+  const items = allStrips(tl).map(({strip, ti}) => {
+    const own = strip.bodyparts.length > 0;
+    return {strip, ti, parts: own ? strip.bodyparts : predicted.get(strip.id) || [],
+            predicted: !own};
+  });
+  const out = new Map();
+  const add = (a, b, parts, from, to) => {
+    if (!out.has(a.strip.id)) out.set(a.strip.id, []);
+    out.get(a.strip.id).push({other: b.strip, otherTrack: b.ti, parts, from, to,
+                              predicted: a.predicted || b.predicted});
+  };
+  for (let i = 0; i < items.length; i++) {
+    for (let j = i + 1; j < items.length; j++) {
+      const a = items[i];
+      const b = items[j];
+      const from = Math.max(a.strip.start, b.strip.start);
+      const to = Math.min(a.strip.end, b.strip.end);
+      if (to - from <= kEps) continue;
+      const parts = a.parts.filter((p) => b.parts.includes(p));
+      if (parts.length === 0) continue;
+      add(a, b, parts, from, to);
+      add(b, a, parts, from, to);
+    }
+  }
+  return out;
+}
+
+// The timeline JSON the server reads (docs/timeline-format.md §2). Empty tracks are left out
+// (a track needs intervals); `refs[i][j]` is the strip id of tracks[i].intervals[j], to put the
+// server's messages on the right strip.
+export function toTimelineJson(tl) {
+  const tracks = [];
+  const refs = [];
+  for (const track of tl.tracks) {
+    if (track.strips.length === 0) continue;
+    const strips = [...track.strips].sort((a, b) => a.start - b.start);
+    tracks.push({
+      name: track.name,
+      intervals: strips.map((s) => ({text: s.text.trim(), start: s.start, end: s.end,
+                                     bodyparts: s.bodyparts})),
+    });
+    refs.push(strips.map((s) => s.id));
+  }
+  const json = {tracks};
+  if (tl.name) json.name = tl.name;
+  if (tl.overlap !== null && tl.overlap !== undefined) json.overlap = tl.overlap;
+  return {json, refs};
+}
+
+// The editor model of a timeline JSON (as /api/timeline/parse returns it, or a .json file).
+// Accepts {"timelines": [...]} and arrays by taking the first; returns {tl, dropped} where
+// dropped is the number of further timelines left out.
+export function fromTimelineJson(json) {
+  let dropped = 0;
+  if (Array.isArray(json)) {
+    dropped = json.length - 1;
+    json = json[0];
+  } else if (json && Array.isArray(json.timelines)) {
+    dropped = json.timelines.length - 1;
+    json = json.timelines[0];
+  }
+  if (!json || !Array.isArray(json.tracks)) throw new Error('not a timeline: "tracks" is missing');
+  const tl = {name: json.name || '', overlap: json.overlap ?? null, tracks: []};
+  json.tracks.forEach((t, i) => {
+    const track = createTrack(i);
+    if (t.name) track.name = t.name;
+    for (const iv of t.intervals || []) {
+      track.strips.push(createStrip(String(iv.text ?? ''), Number(iv.start), Number(iv.end),
+                                    iv.bodyparts || []));
+    }
+    sortTrack(track);
+    tl.tracks.push(track);
+  });
+  if (tl.tracks.length === 0) tl.tracks.push(createTrack(0));
+  return {tl, dropped: Math.max(0, dropped)};
+}
+
+// Strips of one track that overlap each other (imported JSON may have them; the editor's own
+// edits never make them).
+export function findTrackOverlaps(tl) {
+  const out = new Map();
+  for (const track of tl.tracks) {
+    const s = [...track.strips].sort((a, b) => a.start - b.start);
+    for (let i = 1; i < s.length; i++) {
+      if (s[i].start < s[i - 1].end - kEps) {
+        out.set(s[i].id, s[i - 1]);
+        out.set(s[i - 1].id, s[i]);
+      }
+    }
+  }
+  return out;
+}
+
+// Strips active at time t (seconds on the timeline axis): start <= t < end.
+export function activeStrips(tl, t) {
+  return allStrips(tl).filter(({strip}) => strip.start <= t + kEps && t < strip.end - kEps)
+      .map((x) => x.strip);
+}
+
+export function cloneTimeline(tl) {
+  return JSON.parse(JSON.stringify(tl));
+}

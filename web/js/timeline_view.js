@@ -1,0 +1,351 @@
+// The timeline editor's DOM: a time ruler, one row per track (header + lane of strips), a
+// playhead. Strips are dragged to move (also to another track), their edges dragged to resize,
+// snapping to the 0.1 s grid and to other strips' edges; Ctrl+wheel zooms the time axis.
+// The view owns no timeline state: it edits the model through timeline_model.js and tells the
+// app (onEdit) when an edit is committed.
+import {
+  BODY_PART_SHORT, addStripAt, findStrip, moveStrip, resizeStrip, snapEdges, snapTime, span,
+} from './timeline_model.js';
+
+export const HEAD_W = 170;  // px, track header column
+const kPad = 14;            // px between a lane's left border and t = 0
+const kSnapPx = 8;          // snapping distance to another edge, in pixels
+const kDragPx = 3;          // movement before a press becomes a drag
+
+export class TimelineView {
+  // root: the scrolling element; hooks: {timeline(), onEdit(what), onSelect(id), onScrub(t),
+  // onRemoveTrack(track), onRenameTrack(track, name)}
+  constructor(root, hooks) {
+    this.root = root;
+    this.hooks = hooks;
+    this.pps = 70;  // pixels per second
+    this.selectedId = null;
+    this.playheadT = 0;
+    this.annotations = new Map();  // strip id -> {errors, conflicts, predicted, sameTrack}
+    this.activeIds = new Set();
+    this.snap = true;
+    this.drag = null;
+    this.snapLineT = null;
+    window.addEventListener('pointermove', (e) => this.onPointerMove(e));
+    window.addEventListener('pointerup', (e) => this.onPointerUp(e));
+    root.addEventListener('wheel', (e) => this.onWheel(e), {passive: false});
+  }
+
+  x(t) {
+    return kPad + t * this.pps;
+  }
+
+  tAt(clientX, lane) {
+    const r = lane.getBoundingClientRect();
+    return (clientX - r.left - kPad) / this.pps;
+  }
+
+  setZoom(pps, anchorClientX = null) {
+    const old = this.pps;
+    pps = Math.min(400, Math.max(8, pps));
+    if (pps === old) return;
+    const rootRect = this.root.getBoundingClientRect();
+    const ax = anchorClientX === null ? rootRect.left + HEAD_W : anchorClientX;
+    const tAnchor = (this.root.scrollLeft + ax - rootRect.left - HEAD_W - kPad) / old;
+    this.pps = pps;
+    this.render();
+    this.root.scrollLeft = Math.max(0, tAnchor * pps + kPad + HEAD_W - (ax - rootRect.left));
+  }
+
+  zoomBy(f) {
+    this.setZoom(this.pps * f);
+  }
+
+  zoomToFit() {
+    const {end} = span(this.hooks.timeline());
+    const w = this.root.clientWidth - HEAD_W - 2 * kPad - 20;
+    this.setZoom(end > 0 ? w / (end * 1.05) : 70);
+    this.root.scrollLeft = 0;
+  }
+
+  onWheel(e) {
+    if (!(e.ctrlKey || e.metaKey)) return;
+    e.preventDefault();
+    this.setZoom(this.pps * Math.exp(-e.deltaY * 0.002), e.clientX);
+  }
+
+  // Seconds between two labelled ruler ticks at the current zoom.
+  tickStep() {
+    for (const s of [0.1, 0.2, 0.5, 1, 2, 5, 10, 20, 30, 60]) if (s * this.pps >= 60) return s;
+    return 120;
+  }
+
+  render() {
+    const tl = this.hooks.timeline();
+    const sp = span(tl);
+    const visible = (this.root.clientWidth - HEAD_W - kPad) / this.pps;
+    const len = Math.max(sp.end + 10, visible, 12);
+    const laneW = Math.ceil(this.x(len));
+    const inner = document.createElement('div');
+    inner.className = 'tl-inner';
+    inner.style.width = `${HEAD_W + laneW}px`;
+
+    // Ruler.
+    const rulerRow = el('div', 'tl-row tl-ruler-row');
+    const corner = el('div', 'tl-head tl-corner');
+    corner.textContent = 'seconds';
+    corner.title = 'Click or drag on the ruler to move the playhead';
+    const ruler = el('div', 'tl-ruler');
+    ruler.style.width = `${laneW}px`;
+    ruler.title = 'Click or drag to move the playhead';
+    const step = this.tickStep();
+    const minor = step / 5;
+    for (let i = 0; i * minor <= len; i++) {
+      const t = i * minor;
+      const major = i % 5 === 0;
+      const tick = el('div', major ? 'tl-tick major' : 'tl-tick');
+      tick.style.left = `${this.x(t)}px`;
+      if (major) tick.textContent = formatTick(t, step);
+      ruler.appendChild(tick);
+    }
+    ruler.addEventListener('pointerdown', (e) => {
+      this.drag = {mode: 'scrub', lane: ruler};
+      this.hooks.onScrub(Math.max(0, this.tAt(e.clientX, ruler)));
+      e.preventDefault();
+    });
+    rulerRow.append(corner, ruler);
+    inner.appendChild(rulerRow);
+
+    // Tracks.
+    this.laneByTrack = new Map();
+    tl.tracks.forEach((track, ti) => {
+      const row = el('div', 'tl-row tl-track');
+      row.dataset.track = track.id;
+      const head = el('div', 'tl-head');
+      const name = document.createElement('input');
+      name.className = 'tl-track-name';
+      name.value = track.name;
+      name.title = 'Track name (kept in the JSON export)';
+      name.setAttribute('aria-label', `name of track ${ti + 1}`);
+      name.addEventListener('change', () => this.hooks.onRenameTrack(track, name.value));
+      const add = el('button', 'tl-btn tl-add-strip');
+      add.textContent = '+';
+      add.title = 'Add a prompt to this track (after its last strip)';
+      add.addEventListener('click', () => {
+        const last = track.strips.reduce((m, s) => Math.max(m, s.end), 0);
+        const s = addStripAt(tl, track, last);
+        if (s) this.commitNew(s);
+      });
+      const del = el('button', 'tl-btn tl-del-track');
+      del.textContent = '×';
+      del.title = 'Remove this track and its strips';
+      del.addEventListener('click', () => this.hooks.onRemoveTrack(track));
+      head.append(name, add, del);
+      const lane = el('div', 'tl-lane');
+      lane.style.width = `${laneW}px`;
+      lane.title = 'Double-click to add a prompt here';
+      lane.addEventListener('dblclick', (e) => {
+        if (e.target !== lane) return;
+        const t = snapTime(Math.max(0, this.tAt(e.clientX, lane)), [], 0).t;
+        const s = addStripAt(tl, track, t);
+        if (s) this.commitNew(s);
+      });
+      lane.addEventListener('pointerdown', (e) => {
+        if (e.target === lane) this.hooks.onSelect(null);
+      });
+      for (const s of track.strips) lane.appendChild(this.stripElement(s, track, lane));
+      this.laneByTrack.set(track.id, lane);
+      row.append(head, lane);
+      inner.appendChild(row);
+    });
+
+    if (sp.end === 0) {
+      const hint = el('div', 'tl-empty');
+      hint.innerHTML = 'The timeline is empty. <b>Double-click a track</b> to add a prompt, ' +
+          'press <b>+</b> on a track, pick an <b>Example</b> above, or <b>Import</b> a ' +
+          'timeline text file.';
+      inner.appendChild(hint);
+    }
+
+    this.playhead = el('div', 'tl-playhead');
+    this.playhead.title = 'Playhead';
+    inner.appendChild(this.playhead);
+    this.snapLine = el('div', 'tl-snapline');
+    inner.appendChild(this.snapLine);
+    const scroll = this.root.scrollLeft;
+    this.root.replaceChildren(inner);
+    this.root.scrollLeft = scroll;
+    this.placePlayhead();
+    this.placeSnapLine();
+  }
+
+  stripElement(s, track, lane) {
+    const a = this.annotations.get(s.id) || {};
+    const div = el('div', 'strip');
+    div.dataset.id = s.id;
+    div.style.left = `${this.x(s.start)}px`;
+    div.style.width = `${Math.max(4, (s.end - s.start) * this.pps)}px`;
+    if (s.id === this.selectedId) div.classList.add('selected');
+    if (this.activeIds.has(s.id)) div.classList.add('active');
+    if (a.errors && a.errors.length) div.classList.add('has-error');
+    if ((a.conflicts && a.conflicts.length) || a.sameTrack) div.classList.add('has-conflict');
+    if (!s.text.trim()) div.classList.add('no-text');
+
+    const body = el('div', 'strip-body');
+    const text = el('div', 'strip-text');
+    text.textContent = s.text.trim() || '(type a prompt)';
+    const parts = el('div', 'strip-parts');
+    if (s.bodyparts.length) {
+      parts.textContent = s.bodyparts.map((p) => BODY_PART_SHORT[p]).join(' · ');
+    } else if (a.predicted && a.predicted.length) {
+      parts.textContent = `auto: ${a.predicted.map((p) => BODY_PART_SHORT[p]).join(' · ')}`;
+      parts.classList.add('predicted');
+    } else {
+      parts.textContent = 'auto body parts';
+      parts.classList.add('predicted');
+    }
+    body.append(text, parts);
+    const hl = el('div', 'strip-handle left');
+    hl.title = 'Drag to change the start';
+    const hr = el('div', 'strip-handle right');
+    hr.title = 'Drag to change the end';
+    div.append(hl, body, hr);
+
+    const msgs = [];
+    for (const e of a.errors || []) msgs.push(e);
+    for (const c of a.conflicts || []) {
+      msgs.push(`${c.parts.join(', ')} also driven by "${c.other.text || '(no text)'}" ` +
+                `(track ${c.otherTrack + 1}) from ${c.from} to ${c.to} s` +
+                `${c.predicted ? ' (predicted parts)' : ''}`);
+    }
+    if (a.sameTrack) msgs.push(`overlaps "${a.sameTrack.text}" on the same track`);
+    if (msgs.length) {
+      const badge = el('div', a.errors && a.errors.length ? 'strip-msg error' : 'strip-msg');
+      badge.textContent = msgs[0] + (msgs.length > 1 ? ` (+${msgs.length - 1})` : '');
+      div.appendChild(badge);
+    }
+    div.title = [`${s.text || '(no text)'}`, `${s.start} – ${s.end} s`,
+                 `body parts: ${s.bodyparts.join(', ') || 'predicted from the text'}`,
+                 ...msgs, 'Drag to move, drag the edges to resize, Delete to remove']
+        .join('\n');
+
+    div.addEventListener('pointerdown', (e) => {
+      if (e.button !== 0) return;
+      e.preventDefault();
+      e.stopPropagation();
+      const mode = e.target === hl ? 'start' : e.target === hr ? 'end' : 'move';
+      this.drag = {mode, id: s.id, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
+                   moved: false, lane};
+      this.hooks.onSelect(s.id);
+    });
+    return div;
+  }
+
+  commitNew(strip) {
+    this.hooks.onSelect(strip.id);
+    this.hooks.onEdit('add strip', {focusText: true});
+  }
+
+  trackUnder(clientY) {
+    const tl = this.hooks.timeline();
+    for (const track of tl.tracks) {
+      const lane = this.laneByTrack.get(track.id);
+      if (!lane) continue;
+      const r = lane.getBoundingClientRect();
+      if (clientY >= r.top && clientY < r.bottom) return track;
+    }
+    return null;
+  }
+
+  onPointerMove(e) {
+    const d = this.drag;
+    if (!d) return;
+    if (d.mode === 'scrub') {
+      this.hooks.onScrub(Math.max(0, this.tAt(e.clientX, d.lane)));
+      return;
+    }
+    if (!d.moved && Math.hypot(e.clientX - d.x0, e.clientY - d.y0) < kDragPx) return;
+    d.moved = true;
+    const tl = this.hooks.timeline();
+    const found = findStrip(tl, d.id);
+    if (!found) return;
+    const dt = (e.clientX - d.x0) / this.pps;
+    const useSnap = this.snap && !e.altKey;
+    const thr = useSnap ? kSnapPx / this.pps : 0;
+    const edges = useSnap ? snapEdges(tl, d.id, [this.playheadT]) : [];
+    const grid = useSnap ? undefined : 0.001;
+    this.snapLineT = null;
+    if (d.mode === 'move') {
+      const dur = d.end0 - d.start0;
+      const a = snapTime(Math.max(0, d.start0 + dt), edges, thr, grid);
+      const b = snapTime(d.start0 + dt + dur, edges, thr, grid);
+      let start = a.t;
+      // The end snaps to an edge only when it is closer to one than the start is.
+      if (b.edge !== null && (a.edge === null ||
+          Math.abs(b.edge - (d.start0 + dt + dur)) < Math.abs(a.edge - (d.start0 + dt)))) {
+        start = b.t - dur;
+        this.snapLineT = b.t;
+      } else if (a.edge !== null) {
+        this.snapLineT = a.t;
+      }
+      const to = this.trackUnder(e.clientY) || found.track;
+      if (!moveStrip(tl, d.id, to, Math.max(0, start)) && to !== found.track) {
+        moveStrip(tl, d.id, found.track, Math.max(0, start));
+      }
+    } else {
+      const t0 = d.mode === 'start' ? d.start0 : d.end0;
+      const r = snapTime(Math.max(0, t0 + dt), edges, thr, grid);
+      if (r.edge !== null) this.snapLineT = r.t;
+      resizeStrip(tl, d.id, d.mode, r.t);
+    }
+    this.render();
+    this.hooks.onDragging?.();
+  }
+
+  onPointerUp() {
+    const d = this.drag;
+    this.drag = null;
+    if (!d) return;
+    if (d.mode !== 'scrub' && d.moved) {
+      this.snapLineT = null;
+      this.hooks.onEdit(d.mode === 'move' ? 'move strip' : 'resize strip');
+    }
+  }
+
+  setPlayhead(t) {
+    this.playheadT = t;
+    this.placePlayhead();
+  }
+
+  placePlayhead() {
+    if (this.playhead) this.playhead.style.left = `${HEAD_W + this.x(this.playheadT)}px`;
+  }
+
+  placeSnapLine() {
+    if (!this.snapLine) return;
+    this.snapLine.style.display = this.snapLineT === null ? 'none' : 'block';
+    if (this.snapLineT !== null) this.snapLine.style.left = `${HEAD_W + this.x(this.snapLineT)}px`;
+  }
+
+  // Marks the strips playing at the playhead without re-rendering.
+  setActive(ids) {
+    this.activeIds = new Set(ids);
+    for (const div of this.root.querySelectorAll('.strip')) {
+      div.classList.toggle('active', this.activeIds.has(div.dataset.id));
+    }
+  }
+
+  // Keeps the playhead in view while playing.
+  scrollToPlayhead() {
+    const x = HEAD_W + this.x(this.playheadT);
+    const left = this.root.scrollLeft + HEAD_W;
+    const right = this.root.scrollLeft + this.root.clientWidth;
+    if (x < left || x > right - 20) this.root.scrollLeft = Math.max(0, x - HEAD_W - 40);
+  }
+}
+
+function el(tag, cls) {
+  const e = document.createElement(tag);
+  e.className = cls;
+  return e;
+}
+
+function formatTick(t, step) {
+  const digits = step < 1 ? 1 : 0;
+  return `${t.toFixed(digits)}`;
+}
