@@ -198,6 +198,20 @@ async function run(page) {
   }
   check(await page.getAttribute('#problems', 'data-state') === 'ok', 'the server accepts it');
 
+  // Zoom scales the strips; Delete removes the selected strip and Ctrl+Z brings it back.
+  const w0 = (await strip('walking forward').boundingBox()).width;
+  await page.click('#btn-zoom-in');
+  const w1 = (await strip('walking forward').boundingBox()).width;
+  check(Math.abs(w1 / w0 - 1.5) < 0.02, `zoom in widens the strips 1.5x (${w0} -> ${w1} px)`);
+  await page.click('#btn-zoom-out');
+  await strip('running forward').click();
+  await page.keyboard.press('Delete');
+  check(await page.locator('.strip').count() === 2, 'Delete removes the selected strip');
+  await page.keyboard.press('Control+z');
+  check(await page.locator('.strip', {hasText: 'running forward'}).count() === 1,
+        'Ctrl+Z restores it');
+  await settle();
+
   // Generate (DDIM, few steps: fast).
   await page.click('#options summary');
   await page.selectOption('#opt-sampler', 'ddim');

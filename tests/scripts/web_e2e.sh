@@ -26,16 +26,24 @@ model=${STMC_MODEL:-$root/models/stmc-small.safetensors}
 [ -f "$model" ] || skip "no model: set STMC_MODEL or add models/stmc-small.safetensors"
 
 rm -rf "$dir" && mkdir -p "$dir"
-port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-"$stmc" serve --host 127.0.0.1 --port "$port" --model "$model" --web "$root/web" \
+# --port 0: the server picks a free port and prints its URL.
+"$stmc" serve --host 127.0.0.1 --port 0 --model "$model" --web "$root/web" \
   > "$dir/server.log" 2>&1 &
 server=$!
 cleanup() { kill "$server" 2> /dev/null || true; wait "$server" 2> /dev/null || true; }
 trap cleanup EXIT
+url=
+for _ in $(seq 1 600); do
+  url=$(grep -o 'http://127\.0\.0\.1:[0-9]*' "$dir/server.log" | head -n 1 || true)
+  [ -n "$url" ] && break
+  kill -0 "$server" 2> /dev/null || { echo "FAIL: stmc serve exited:"; cat "$dir/server.log"; exit 1; }
+  sleep 0.1
+done
+[ -n "$url" ] || { echo "FAIL: stmc serve printed no URL in 60 s:"; cat "$dir/server.log"; exit 1; }
 
 shots=()
 [ -n "${STMC_WEB_SCREENSHOTS:-}" ] && shots=(--shots "$STMC_WEB_SCREENSHOTS")
-if ! node "$here/web_e2e.mjs" --url "http://127.0.0.1:$port" --out "$dir" \
+if ! node "$here/web_e2e.mjs" --url "$url" --out "$dir" \
      --chromium "$chromium" "${shots[@]}"; then
   echo "--- server log ($dir/server.log) ---"
   tail -n 40 "$dir/server.log"

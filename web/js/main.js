@@ -124,6 +124,10 @@ function renderAll() {
 
 function select(id) {
   if (id === app.selectedId) return;
+  // Pressing a strip does not move the focus (its pointerdown is cancelled to allow dragging):
+  // blur the inspector's field so its pending edit is committed to the strip it belongs to.
+  const focused = document.activeElement;
+  if (focused && $('inspector').contains(focused)) focused.blur();
   app.selectedId = id;
   view.selectedId = id;
   for (const div of document.querySelectorAll('.strip')) {
