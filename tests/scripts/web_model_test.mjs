@@ -104,6 +104,8 @@ test('timeline JSON: empty tracks dropped, refs map server indices to strips', (
   assert.equal(back.dropped, 1);
   assert.deepEqual(toTimelineJson(back.tl).json.tracks, json.tracks);
   assert.throws(() => fromTimelineJson({intervals: []}), /tracks/);
+  assert.throws(() => fromTimelineJson({tracks: [{intervals: [{text: 'a', start: 0, end: 'x'}]}]}),
+                /tracks\[0\]\.intervals\[0\]/);
 });
 
 test('same-track overlaps of imported JSON are found; active strips at a time', () => {

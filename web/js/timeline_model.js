@@ -247,10 +247,14 @@ export function fromTimelineJson(json) {
   json.tracks.forEach((t, i) => {
     const track = createTrack(i);
     if (t.name) track.name = t.name;
-    for (const iv of t.intervals || []) {
-      track.strips.push(createStrip(String(iv.text ?? ''), Number(iv.start), Number(iv.end),
-                                    iv.bodyparts || []));
-    }
+    (t.intervals || []).forEach((iv, j) => {
+      const start = Number(iv.start);
+      const end = Number(iv.end);
+      if (!Number.isFinite(start) || !Number.isFinite(end)) {
+        throw new Error(`tracks[${i}].intervals[${j}]: start and end must be numbers of seconds`);
+      }
+      track.strips.push(createStrip(String(iv.text ?? ''), start, end, iv.bodyparts || []));
+    });
     sortTrack(track);
     tl.tracks.push(track);
   });
