@@ -17,6 +17,27 @@ export function zUpToYUp([x, y, z]) {
   return [x, z, -y];
 }
 
+// A square floor grid, `size` metres across with `cell` metre cells, at y = 0. Built from one
+// segment per cell edge rather than one line per row (as THREE.GridHelper does): long lines that
+// pass behind the camera are dropped by some software rasterisers (SwiftShader, which headless
+// chromium uses), which left the floor near the camera empty.
+function floorGrid(size, cell, color) {
+  const n = Math.round(size / cell);
+  const h = size / 2;
+  const pos = [];
+  for (let i = 0; i <= n; i++) {
+    const a = -h + i * cell;
+    for (let j = 0; j < n; j++) {
+      const b0 = -h + j * cell;
+      const b1 = b0 + cell;
+      pos.push(a, 0, b0, a, 0, b1, b0, 0, a, b1, 0, a);
+    }
+  }
+  const geo = new THREE.BufferGeometry();
+  geo.setAttribute('position', new THREE.Float32BufferAttribute(pos, 3));
+  return new THREE.LineSegments(geo, new THREE.LineBasicMaterial({color}));
+}
+
 export class Viewer {
   constructor(container) {
     this.container = container;
@@ -29,8 +50,10 @@ export class Viewer {
 
     this.scene = new THREE.Scene();
     this.scene.background = new THREE.Color(0x262a30);
-    const grid = new THREE.GridHelper(20, 40, 0x8a8f99, 0x3d424b);  // 0.5 m cells
-    this.scene.add(grid);
+    // 0.5 m cells, 30 m across; it moves with the body in whole cells (setTime), so the floor
+    // never ends under a motion that travels far and the cells stay fixed in the world.
+    this.grid = floorGrid(30, 0.5, 0x4a505a);
+    this.scene.add(this.grid);
     this.scene.add(new THREE.HemisphereLight(0xffffff, 0x404040, 2.0));
     const sun = new THREE.DirectionalLight(0xffffff, 1.5);
     sun.position.set(3, 6, 4);
@@ -170,6 +193,7 @@ export class Viewer {
 
     // Follow the pelvis on the floor plane: the camera keeps its offset, the user keeps orbiting.
     const pelvis = new THREE.Vector3(pts[0][0], 0, pts[0][2]);
+    this.grid.position.set(Math.round(pelvis.x / 0.5) * 0.5, 0, Math.round(pelvis.z / 0.5) * 0.5);
     if (this.follow && this.lastPelvis) {
       const d = pelvis.clone().sub(this.lastPelvis);
       this.controls.target.add(d);
