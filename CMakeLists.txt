@@ -44,14 +44,17 @@ target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB P
 option(STMC_WITH_TORCH "Build the libtorch model, sampler and engine" ON)
 if(STMC_WITH_TORCH)
   find_package(Torch REQUIRED)              # Debian: libtorch-dev (1.13, CPU)
+  # Debian: libcpp-httplib-dev (`stmc serve`). Debian builds it as a shared library with
+  # OpenSSL/zlib/brotli; its pkg-config file carries the matching defines.
+  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
   set(STMC_TORCH_SOURCES)
-  foreach(dir model sampler engine train)
+  foreach(dir model sampler engine train server)
     file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
     list(APPEND STMC_TORCH_SOURCES ${_srcs})
   endforeach()
   add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
-  target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})
+  target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES} PkgConfig::HTTPLIB)
   target_compile_definitions(stmc_torch PUBLIC STMC_WITH_TORCH=1)
 endif()
 

@@ -14,6 +14,7 @@ pkgs=(
   libzip-dev           # zip archives: .npz (numpy) files, PyTorch .pt/.ckpt checkpoints
   liblzma-dev          # .xz decompression: the GloVe word vectors (../shared/text/*.txt.xz)
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
+  libcpp-httplib-dev   # the HTTP server of `stmc serve` (cpp-httplib) and the API tests' client
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
 )

@@ -50,6 +50,16 @@ std::string serialize(const Motion& m, const std::string& path, MotionWriteResul
 
 }  // namespace
 
+std::string serialize_motion(const Motion& motion, const std::string& format,
+                             const std::string& label, MotionWriteResult* result) {
+  if (format != "bvh" && format != "glb" && format != "npz" && format != "json")
+    throw_invalid("unknown motion format '" + format + "' (expected bvh, glb, npz or json)");
+  MotionWriteResult local;
+  MotionWriteResult& r = result != nullptr ? *result : local;
+  // serialize() picks the writer from the extension and names `label` in its warnings.
+  return serialize(motion, label.empty() ? "motion." + format : label + "." + format, r);
+}
+
 Motion load_motion_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))

@@ -29,4 +29,9 @@ struct MotionWriteResult {
 // removed too).
 MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths);
 
+// The bytes of one format in memory ("bvh", "glb", "npz" or "json", as the extensions), for the
+// server; `label` names the output in warnings. Error(kInvalidInput) for an unknown format.
+std::string serialize_motion(const Motion& motion, const std::string& format,
+                             const std::string& label, MotionWriteResult* result);
+
 }  // namespace stmc::io

@@ -1,0 +1,181 @@
+// `stmc serve`: the HTTP API (docs/api.md) and the web app on one port. One worker thread owns
+// the Engine and runs the jobs one at a time behind a bounded queue; the HTTP threads only
+// validate, queue and read. SIGINT/SIGTERM stop it: the listener closes, queued jobs are
+// cancelled, the running one stops after its current denoising step.
+#ifdef STMC_WITH_TORCH
+
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "command.h"
+#include "server/api.h"
+#include "server/http_server.h"
+#include "server/job_queue.h"
+#include "stmc/body_part_autofill.h"
+#include "stmc/engine.h"
+#include "stmc/error.h"
+#include "stmc/shipped_models.h"
+
+namespace {
+
+using namespace stmc;
+
+struct ServeOptions {
+  std::string host = "127.0.0.1";
+  int port = 8080;
+  std::string model;
+  std::string text_table;
+  std::string bodyparts_model;
+  std::string web;
+  int queue = 8;
+  int keep = 32;
+  int threads = 0;
+};
+
+// The web app: --web, else web/ of the checkout (found like the shipped models: the working
+// folder, then the folders above the executable). Empty when there is none.
+std::string find_web_root(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  try {
+    const std::string index = find_shipped_model("web/index.html", "STMC_WEB_INDEX", "");
+    return index.substr(0, index.size() - std::string("/index.html").size());
+  } catch (const Error&) {
+    return "";
+  }
+}
+
+bool is_loopback(const std::string& host) {
+  return host == "127.0.0.1" || host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0;
+}
+
+// SIGINT/SIGTERM: the handler only writes a byte to a pipe (async-signal-safe); a watcher thread
+// reads it and stops the server. A handler, not a blocked mask, because libtorch may have started
+// threads of its own before we could block signals in them.
+int g_signal_pipe[2] = {-1, -1};
+std::atomic<int> g_signal{0};
+
+extern "C" void on_stop_signal(int sig) {
+  g_signal = sig;
+  const char byte = 1;
+  [[maybe_unused]] const ssize_t n = write(g_signal_pipe[1], &byte, 1);
+}
+
+int run_serve(const ServeOptions& o) {
+  if (pipe(g_signal_pipe) != 0) throw_io("stmc serve: cannot create a pipe");
+  struct sigaction sa = {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  const std::string model_path = o.model.empty() ? default_generator_model() : o.model;
+  Engine engine = Engine::load(model_path, o.text_table);
+
+  server::ApiConfig config;
+  config.model_path = model_path;
+  config.fps = engine.fps();
+  config.timesteps = engine.timesteps();
+  // text_warnings only reads the model's vocabulary: safe beside the worker's generate().
+  config.text_warnings = [&engine](const Timeline& tl) { return engine.text_warnings(tl); };
+  std::optional<BodyPartAutofill> autofill;
+  try {
+    autofill = BodyPartAutofill::load(o.bodyparts_model);
+    config.autofill = &*autofill;
+  } catch (const Error& e) {
+    if (!o.bodyparts_model.empty()) throw;  // asked for by name: a real error
+    config.autofill_problem = e.what();
+    std::fprintf(stderr, "warning: no body-part predictor (%s); intervals must name their parts\n",
+                 e.what());
+  }
+
+  // The worker: the only user of engine.generate().
+  const int threads = o.threads;
+  server::JobQueue queue(
+      [&engine, threads](const server::JobRequest& job, const GenerateOptions& options,
+                         std::vector<std::string>&) {
+        GenerateOptions g = options;
+        g.threads = threads;
+        return engine.generate(job.timeline, g);
+      },
+      server::JobQueueLimits{o.queue, o.keep});
+  server::Api api(config, queue);
+
+  server::HttpServerOptions ho;
+  ho.host = o.host;
+  ho.port = o.port;
+  ho.web_root = find_web_root(o.web);
+  server::HttpServer http(api, ho);
+  http.bind();
+
+  std::atomic<bool> done{false};
+  std::thread watcher([&] {
+    char byte = 0;
+    while (read(g_signal_pipe[0], &byte, 1) < 0 && errno == EINTR) {
+    }
+    if (done) return;  // woken by the main thread below
+    std::fprintf(stderr, "stmc serve: %s, stopping\n", g_signal == SIGINT ? "SIGINT" : "SIGTERM");
+    queue.shutdown();
+    // stop() is a no-op until the listener runs: repeat until run() has returned.
+    while (!done) {
+      http.stop();
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+  });
+
+  if (!is_loopback(o.host)) {
+    std::fprintf(stderr,
+                 "warning: listening on %s: anyone who can reach this machine can use the API "
+                 "(there is no authentication)\n",
+                 o.host.c_str());
+  }
+  std::printf("stmc serve: listening on %s (model %s, %d diffusion steps; queue %d; web %s)\n",
+              http.url().c_str(), model_path.c_str(), engine.timesteps(), o.queue,
+              ho.web_root.empty() ? "not installed" : ho.web_root.c_str());
+  std::fflush(stdout);
+  http.run();
+  done = true;
+  on_stop_signal(0);  // wakes the watcher if no signal came
+  watcher.join();
+  queue.shutdown();
+  std::printf("stmc serve: stopped\n");
+  return app::kExitOk;
+}
+
+STMC_REGISTER_COMMAND(
+    "serve", "Serve the HTTP API and the web timeline editor (docs/api.md)", [](CLI::App* sub) {
+      auto o = std::make_shared<ServeOptions>();
+      sub->add_option("--host", o->host,
+                      "Address to listen on (127.0.0.1: this machine only; 0.0.0.0: everyone)");
+      sub->add_option("--port", o->port, "TCP port (8080; 0: any free port)")
+          ->check(CLI::Range(0, 65535));
+      sub->add_option(
+          "--model", o->model,
+          "Model file (default: the shipped models/stmc-small.safetensors, or $STMC_MODEL)");
+      sub->add_option("--text-table", o->text_table,
+                      "Text-embedding table to use instead of the model's embedded one");
+      sub->add_option("--bodyparts-model", o->bodyparts_model,
+                      "Body-part predictor for intervals that name no parts (default: the "
+                      "shipped models/bodyparts.safetensors)");
+      sub->add_option("--web", o->web,
+                      "Folder of the web app (default: web/ of the checkout beside the program)");
+      sub->add_option("--queue", o->queue, "Jobs that may wait; more get 503 (8)")
+          ->check(CLI::Range(1, 10000));
+      sub->add_option("--keep", o->keep, "Finished jobs kept in memory, oldest evicted (32)")
+          ->check(CLI::Range(1, 10000));
+      sub->add_option("--threads", o->threads, "CPU threads for the model (0: libtorch's default)")
+          ->check(CLI::Range(0, 256));
+      return [o] { return run_serve(*o); };
+    });
+
+}  // namespace
+
+#endif  // STMC_WITH_TORCH

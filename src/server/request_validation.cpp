@@ -1,0 +1,303 @@
+#include "server/request_validation.h"
+
+#include <cmath>
+#include <limits>
+#include <regex>
+
+#include "stmc/plan_builder.h"
+
+namespace stmc::server {
+
+namespace {
+
+using Json = nlohmann::json;
+
+// The message with its quoted texts removed, so that a prompt's own words ("... end ...") are
+// not mistaken for the field.
+std::string without_quotes(const std::string& s) {
+  std::string out;
+  bool in_quote = false;
+  for (char c : s) {
+    if (c == '"') {
+      in_quote = !in_quote;
+      continue;
+    }
+    if (!in_quote) out += c;
+  }
+  return out;
+}
+
+// The field a message is about, from its wording: the timeline module says "body part",
+// "the text", "start ..." or "end ...". Earliest mention wins; body parts first because plan
+// errors ("no body part changes text ... starts at frame") are fixed by changing the parts.
+std::string infer_field(const std::string& rest) {
+  const std::string s = without_quotes(rest);
+  if (s.find("body part") != std::string::npos) return "bodyparts";
+  size_t best = std::string::npos;
+  std::string field;
+  const std::pair<const char*, const char*> words[] = {
+      {"text", "text"}, {"start", "start"}, {"end", "end"}};
+  for (const auto& [word, name] : words) {
+    const std::regex re(std::string("\\b") + word);
+    std::smatch m;
+    if (std::regex_search(s, m, re) && static_cast<size_t>(m.position(0)) < best) {
+      best = static_cast<size_t>(m.position(0));
+      field = name;
+    }
+  }
+  return field;
+}
+
+const char* json_type(const Json& j) {
+  if (j.is_null()) return "null";
+  if (j.is_object()) return "an object";
+  if (j.is_array()) return "an array";
+  if (j.is_string()) return "a string";
+  if (j.is_boolean()) return "a boolean";
+  if (j.is_number()) return "a number";
+  return "a value";
+}
+
+[[noreturn]] void option_error(const std::string& key, const std::string& message) {
+  FieldError e;
+  e.field = "options." + key;
+  e.message = "options." + key + ": " + message;
+  throw ApiError(422, e.message, {e});
+}
+
+double option_number(const Json& j, const std::string& key, double lo, double hi) {
+  if (!j.is_number()) option_error(key, std::string("must be a number, not ") + json_type(j));
+  const double v = j.get<double>();
+  if (!std::isfinite(v) || v < lo || v > hi) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%g is not in [%g, %g]", v, lo, hi);
+    option_error(key, buf);
+  }
+  return v;
+}
+
+std::string option_string(const Json& j, const std::string& key) {
+  if (!j.is_string()) option_error(key, std::string("must be a string, not ") + json_type(j));
+  return j.get<std::string>();
+}
+
+}  // namespace
+
+FieldError locate_error(const std::string& message) {
+  FieldError e;
+  e.message = message;
+  static const std::regex kPath(R"(tracks\[(\d+)\]\.intervals\[(\d+)\](\.([A-Za-z_]+))?)");
+  static const std::regex kLine(R"(^[^\s:]+:(\d+)(:\d+)?: )");
+  std::smatch m;
+  if (std::regex_search(message, m, kPath)) {
+    e.track = std::stoi(m[1].str());
+    e.interval = std::stoi(m[2].str());
+    if (m[4].matched) {
+      e.field = m[4].str();
+      if (e.field != "text" && e.field != "start" && e.field != "end" && e.field != "bodyparts" &&
+          e.field != "index")
+        e.field.clear();
+    }
+    if (e.field.empty()) e.field = infer_field(message.substr(m.position(0) + m.length(0)));
+  } else if (std::regex_search(message, m, kLine)) {
+    e.line = std::stoi(m[1].str());
+    e.field = infer_field(message.substr(m.position(0) + m.length(0)));
+  }
+  return e;
+}
+
+ApiError validation_error(const std::string& message) {
+  return ApiError(422, message, {locate_error(message)});
+}
+
+Json field_error_json(const FieldError& e) {
+  Json j = {{"message", e.message}};
+  if (e.track >= 0) j["track"] = e.track;
+  if (e.interval >= 0) j["interval"] = e.interval;
+  if (!e.field.empty()) j["field"] = e.field;
+  if (e.line > 0) j["line"] = e.line;
+  return j;
+}
+
+Json error_json(const ApiError& error) {
+  Json j = {{"error", error.what()}};
+  if (!error.errors().empty()) {
+    j["errors"] = Json::array();
+    for (const auto& e : error.errors()) j["errors"].push_back(field_error_json(e));
+  }
+  return j;
+}
+
+Json parse_json_body(const std::string& body) {
+  Json doc;
+  try {
+    doc = Json::parse(body);
+  } catch (const Json::parse_error& e) {
+    std::string what = e.what();
+    const size_t colon = what.rfind(": ");
+    if (colon != std::string::npos) what = what.substr(colon + 2);
+    throw ApiError(
+        400, "the request body is not JSON (at byte " + std::to_string(e.byte) + "): " + what);
+  }
+  if (!doc.is_object()) {
+    throw ApiError(400,
+                   std::string("the request body must be a JSON object, not ") + json_type(doc));
+  }
+  return doc;
+}
+
+void check_keys(const Json& object, const std::string& where,
+                std::initializer_list<const char*> allowed) {
+  for (auto it = object.begin(); it != object.end(); ++it) {
+    bool ok = false;
+    for (const char* k : allowed) ok = ok || it.key() == k;
+    if (ok) continue;
+    std::string list;
+    for (const char* k : allowed) list += std::string(list.empty() ? "" : ", ") + "\"" + k + "\"";
+    FieldError e;
+    e.message = where + ": unknown key \"" + it.key() + "\"; allowed keys: " + list;
+    e.field = it.key();
+    throw ApiError(422, e.message, {e});
+  }
+}
+
+Timeline parse_one_timeline(const Json& value, const std::string& label) {
+  std::vector<Timeline> tls;
+  try {
+    if (value.is_object()) {
+      tls = parse_timelines(value.dump(), label, TimelineFormat::kJson);
+    } else if (value.is_string()) {
+      tls = parse_timelines(value.get<std::string>(), label, TimelineFormat::kText);
+    } else {
+      throw ApiError(422, std::string("\"timeline\" must be a timeline object (or a string in the "
+                                      "reference text format), not ") +
+                              json_type(value));
+    }
+  } catch (const Error& e) {
+    throw validation_error(e.what());
+  }
+  if (tls.size() != 1) {
+    throw ApiError(422,
+                   label + ": expected one timeline, got " + std::to_string(tls.size()) +
+                       (tls.empty() ? "; add at least one interval" : "; send them one at a time"));
+  }
+  return std::move(tls[0]);
+}
+
+IntervalRef interval_ref(const Timeline& timeline, size_t index) {
+  static const std::regex kPath(R"(tracks\[(\d+)\]\.intervals\[(\d+)\])");
+  const TimelineInterval& iv = timeline.intervals.at(index);
+  std::smatch m;
+  if (std::regex_search(iv.location, m, kPath)) {
+    return {std::stoi(m[1].str()), std::stoi(m[2].str())};
+  }
+  // Text-format timelines: the JSON writer lists a track's intervals in file order.
+  IntervalRef r{iv.track, 0};
+  for (size_t k = 0; k < index; ++k)
+    if (timeline.intervals[k].track == iv.track) ++r.interval;
+  return r;
+}
+
+std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
+                                                 const BodyPartAutofill* autofill) {
+  std::vector<AutofilledParts> out;
+  if (autofill == nullptr || !BodyPartAutofill::needed(timeline)) return out;
+  std::vector<size_t> empty;
+  for (size_t i = 0; i < timeline.intervals.size(); ++i)
+    if (timeline.intervals[i].bodyparts == 0) empty.push_back(i);
+  std::vector<std::string> notes;
+  try {
+    notes = autofill->fill(timeline);
+  } catch (const Error& e) {
+    throw validation_error(e.what());
+  }
+  // One note per filled interval, in file order (text/body_part_fill.h).
+  for (size_t k = 0; k < empty.size(); ++k) {
+    AutofilledParts a;
+    a.where = interval_ref(timeline, empty[k]);
+    a.bodyparts = timeline.intervals[empty[k]].bodyparts;
+    a.note = k < notes.size() ? notes[k] : std::string();
+    out.push_back(std::move(a));
+  }
+  return out;
+}
+
+GenerateOptions parse_generate_options(const Json& options, int timesteps, int* total_steps) {
+  GenerateOptions g;
+  if (options.is_null()) {
+    if (total_steps) *total_steps = timesteps;
+    return g;
+  }
+  if (!options.is_object()) {
+    FieldError e{std::string("\"options\" must be an object, not ") + json_type(options), -1, -1,
+                 "options", 0};
+    throw ApiError(422, e.message, {e});
+  }
+  check_keys(options, "options", {"mode", "overlap", "guidance", "sampler", "steps", "seed"});
+  try {
+    if (options.contains("mode"))
+      g.mode = parse_generation_mode(option_string(options["mode"], "mode"));
+  } catch (const Error& e) {
+    option_error("mode", e.what());
+  }
+  try {
+    if (options.contains("sampler"))
+      g.sampler = parse_sampler_kind(option_string(options["sampler"], "sampler"));
+  } catch (const Error& e) {
+    option_error("sampler", e.what());
+  }
+  if (options.contains("overlap") && !options["overlap"].is_null())
+    g.overlap_s = option_number(options["overlap"], "overlap", 0.0, kMaxOverlapSeconds);
+  if (options.contains("guidance"))
+    g.guidance = option_number(options["guidance"], "guidance", 0, 50);
+  if (options.contains("seed")) {
+    const Json& s = options["seed"];
+    if (!s.is_number_integer() ||
+        (s.is_number_integer() && !s.is_number_unsigned() && s.get<int64_t>() < 0))
+      option_error("seed", "must be a non-negative integer");
+    g.seed = s.get<uint64_t>();
+  }
+  if (options.contains("steps")) {
+    const Json& s = options["steps"];
+    if (!s.is_number_integer()) option_error("steps", "must be an integer");
+    const int64_t n = s.get<int64_t>();
+    if (n < 0 || n > timesteps) {
+      option_error("steps", std::to_string(n) + " is not in 0.." + std::to_string(timesteps) +
+                                " (the model's diffusion steps; 0 means all)");
+    }
+    if (g.sampler == SamplerKind::kDdpm && n != 0 && n != timesteps) {
+      option_error("steps", "the DDPM sampler runs all " + std::to_string(timesteps) +
+                                " steps of the model; use \"sampler\": \"ddim\" for " +
+                                std::to_string(n));
+    }
+    g.steps = static_cast<int>(n);
+  }
+  if (total_steps) *total_steps = g.steps == 0 ? timesteps : g.steps;
+  return g;
+}
+
+Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
+                      bool enumerate_alternatives) {
+  // As Engine::generate: the baselines' derived timelines, SINC's plan options, and Python's
+  // tie stream seeded with the job's seed.
+  try {
+    const Timeline tl = options.mode == GenerationMode::kOneText       ? make_onetext(timeline)
+                        : options.mode == GenerationMode::kSingleTrack ? make_singletrack(timeline)
+                                                                       : timeline;
+    const double overlap =
+        options.overlap_s.value_or(timeline.overlap.value_or(kDefaultOverlapSeconds));
+    const bool sinc =
+        options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
+    PlanOptions po = sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
+    po.enumerate_alternatives = enumerate_alternatives;
+    PythonTieBreaker ties(static_cast<int64_t>(options.seed));
+    // Validate the user's timeline first, so that messages name its intervals, not the
+    // derived baseline's.
+    validate_timeline(timeline);
+    return build_plan(tl, po, ties);
+  } catch (const Error& e) {
+    throw validation_error(e.what());
+  }
+}
+
+}  // namespace stmc::server
