@@ -29,7 +29,7 @@ find_package(LibLZMA REQUIRED)             # Debian: liblzma-dev (the .xz GloVe 
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
 # Sources are collected per module folder so adding a file needs no CMake edit.
-set(STMC_CORE_DIRS core timeline motion io data text)
+set(STMC_CORE_DIRS core timeline motion io data text eval)
 set(STMC_CORE_SOURCES)
 foreach(dir ${STMC_CORE_DIRS})
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
