@@ -1,0 +1,174 @@
+// The libtorch sub-commands of `stmc eval`: train, retrieval, run (docs/results.md).
+#ifdef STMC_WITH_TORCH
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "command.h"
+#include "engine/torch_runtime.h"
+#include "eval/benchmark.h"
+#include "eval_torch_commands.h"
+#include "evalmodel/benchmark_runner.h"
+#include "evalmodel/evaluator_retrieval.h"
+#include "evalmodel/evaluator_training.h"
+#include "stmc/error.h"
+#include "stmc/shipped_models.h"
+
+namespace stmc::app {
+namespace {
+
+struct TrainArgs {
+  evalmodel::EvaluatorTrainOptions opt;
+  int threads = 1;
+  std::string benchmark;  // report retrieval on its atomic texts after training
+};
+
+struct RetrievalArgs {
+  std::string data, evaluator, benchmark;
+};
+
+struct RunArgs {
+  evalmodel::BenchmarkRunOptions opt;
+  std::string methods = "stmc,sinc,sinc-lerp,onetext,singletrack";
+  std::string sampler = "ddpm";
+  double overlap = -1;
+};
+
+void print_retrieval(const std::string& data, const std::string& evaluator_path,
+                     const std::string& benchmark) {
+  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(evaluator_path);
+  const eval::Benchmark b = eval::Benchmark::load(benchmark);
+  const eval::ClipIndex index = eval::ClipIndex::load(data);
+  const eval::FeatureStore store = eval::FeatureStore::load(data);
+  const evalmodel::RetrievalReport r = evalmodel::evaluator_retrieval(ev, b, index, store);
+  std::printf("evaluator %s on the test clips of %s:\n\n%s", evaluator_path.c_str(), b.name.c_str(),
+              r.markdown().c_str());
+}
+
+int run_train(TrainArgs& a) {
+  engine::configure_torch_threads(a.threads);
+  a.opt.log = &std::cerr;
+  if (!a.benchmark.empty()) eval::Benchmark::load(a.benchmark);  // validate before training
+  const evalmodel::EvaluatorTrainResult r = evalmodel::train_evaluator({}, a.opt);
+  std::printf("steps %lld  loss %.4f  %.0f s -> %s\n", static_cast<long long>(r.steps), r.loss,
+              r.seconds, a.opt.out.c_str());
+  if (!a.benchmark.empty()) print_retrieval(a.opt.data_dir, a.opt.out, a.benchmark);
+  return kExitOk;
+}
+
+std::vector<std::string> split_list(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string x;
+  while (std::getline(ss, x, ','))
+    if (!x.empty()) out.push_back(x);
+  return out;
+}
+
+int run_run(RunArgs& a) {
+  auto& o = a.opt;
+  o.methods = split_list(a.methods);
+  for (const auto& m : o.methods) parse_generation_mode(m);  // names checked before any work
+  o.sampler = parse_sampler_kind(a.sampler);
+  if (a.overlap >= 0) o.overlap_s = a.overlap;
+  if (o.model.empty()) o.model = default_generator_model();
+  if (o.evaluator.empty()) o.evaluator = evalmodel::default_evaluator_model();
+  if (o.out_dir.empty())
+    o.out_dir = "eval_out/" + std::filesystem::path(o.benchmark).stem().string();
+  engine::configure_torch_threads(o.threads);
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  o.progress = [t0](int done, int total, const std::string& what) {
+    const double el = std::chrono::duration<double>(Clock::now() - t0).count();
+    const int width = 30;
+    const int fill = total > 0 ? width * done / total : width;
+    std::string bar(fill, '#');
+    bar.resize(width, '.');
+    std::string eta = "";
+    if (done > 0 && done < total) {
+      const int s = static_cast<int>(el / done * (total - done));
+      eta = "  ETA " + std::to_string(s / 60) + "m" + std::to_string(s % 60) + "s";
+    }
+    std::fprintf(stderr, "\r[%s] %d/%d  %-24s%s   ", bar.c_str(), done, total, what.c_str(),
+                 eta.c_str());
+    if (done == total) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  };
+  const evalmodel::BenchmarkRunResult r = evalmodel::run_benchmark(o);
+  std::printf("%s\nresults: %s/results.json, %s/results.md\n", r.markdown.c_str(),
+              o.out_dir.c_str(), o.out_dir.c_str());
+  return kExitOk;
+}
+
+}  // namespace
+
+std::function<int()> add_torch_eval_commands(CLI::App* eval) {
+  auto ta = std::make_shared<TrainArgs>();
+  CLI::App* train = eval->add_subcommand("train", "Train the text-motion evaluator (InfoNCE)");
+  train->add_option("--data", ta->opt.data_dir, "dataset folder written by `stmc data build`")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  train->add_option("--out", ta->opt.out, "model file to write (replaced atomically)")->required();
+  train->add_option("--minutes", ta->opt.minutes, "wall-time budget")->capture_default_str();
+  train->add_option("--max-steps", ta->opt.max_steps, "stop after N steps (0: the budget)");
+  train->add_option("--batch", ta->opt.batch, "clips per step")->capture_default_str();
+  train->add_option("--lr", ta->opt.lr, "AdamW learning rate")->capture_default_str();
+  train->add_option("--seed", ta->opt.seed, "seed")->capture_default_str();
+  train
+      ->add_option("--vocab-texts", ta->opt.vocab_texts,
+                   "more texts whose words the model's vocabulary keeps (e.g. MTT texts.txt)")
+      ->check(CLI::ExistingFile);
+  train
+      ->add_option("--benchmark", ta->benchmark,
+                   "afterwards, report retrieval on this benchmark's test clips")
+      ->check(CLI::ExistingFile);
+  train->add_option("--threads", ta->threads, "libtorch threads")->capture_default_str();
+
+  auto ra = std::make_shared<RetrievalArgs>();
+  CLI::App* retr = eval->add_subcommand(
+      "retrieval", "The evaluator's retrieval on a benchmark's ground-truth test clips");
+  retr->add_option("--data", ra->data, "dataset folder")->required()->check(CLI::ExistingDirectory);
+  retr->add_option("--benchmark", ra->benchmark, "benchmark manifest")
+      ->required()
+      ->check(CLI::ExistingFile);
+  retr->add_option("--evaluator", ra->evaluator, "evaluator model (default: the shipped one)");
+
+  auto rn = std::make_shared<RunArgs>();
+  CLI::App* run = eval->add_subcommand(
+      "run", "Generate a benchmark with each method and print the paper-style table");
+  run->add_option("--benchmark", rn->opt.benchmark, "benchmark manifest (bench/mtt/*.json)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run->add_option("--data", rn->opt.data_dir, "dataset folder of the ground-truth clips")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  run->add_option("--methods", rn->methods, "comma-separated")->capture_default_str();
+  run->add_option("--model", rn->opt.model, "generator model (default: the shipped one)");
+  run->add_option("--evaluator", rn->opt.evaluator, "evaluator model (default: the shipped one)");
+  run->add_option("--steps", rn->opt.steps, "sampler steps (DDIM; 0: the model's)");
+  run->add_option("--sampler", rn->sampler, "ddpm or ddim")->capture_default_str();
+  run->add_option("--overlap", rn->overlap, "transition overlap in seconds (default 0.5)");
+  run->add_option("--guidance", rn->opt.guidance, "CFG weight")->capture_default_str();
+  run->add_option("--limit", rn->opt.limit, "only the first N timelines (a quick look)");
+  run->add_option("--out", rn->opt.out_dir,
+                  "cache and results folder (default eval_out/<benchmark>); rerun to resume");
+  run->add_option("--threads", rn->opt.threads, "libtorch threads")->capture_default_str();
+
+  return [ta, train, ra, retr, rn, run]() -> int {
+    if (train->parsed()) return run_train(*ta);
+    if (retr->parsed()) {
+      print_retrieval(ra->data,
+                      ra->evaluator.empty() ? evalmodel::default_evaluator_model() : ra->evaluator,
+                      ra->benchmark);
+      return kExitOk;
+    }
+    if (run->parsed()) return run_run(*rn);
+    throw_internal("eval: no sub-command");
+  };
+}
+
+}  // namespace stmc::app
+#endif
