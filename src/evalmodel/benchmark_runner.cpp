@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -93,7 +94,9 @@ void save_cached(const std::string& path, const Motion& m, const std::string& si
                  double seconds) {
   io::SafeTensors st;
   st.set_metadata("stmc.eval.signature", signature);
-  st.set_metadata("stmc.eval.seconds", std::to_string(seconds));
+  char secs[32];
+  std::snprintf(secs, sizeof secs, "%.17g", seconds);  // round-trips exactly
+  st.set_metadata("stmc.eval.seconds", secs);
   st.set_metadata("fps", std::to_string(m.fps));
   st.add("poses", io::TensorData::from_f64({m.n_frames, 22, 3}, m.poses));
   st.add("trans", io::TensorData::from_f64({m.n_frames, 3}, m.trans));

@@ -1,0 +1,259 @@
+// `stmc eval` with libtorch: the evaluator file round trip, its retrieval report, and the
+// benchmark runner end to end on a tiny benchmark with a tiny random generator and evaluator
+// (table and JSON structure, the resume from the per-timeline cache, a settings change).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "core/file_util.h"
+#include "eval/benchmark.h"
+#include "evalmodel/benchmark_runner.h"
+#include "evalmodel/evaluator.h"
+#include "evalmodel/evaluator_file.h"
+#include "evalmodel/evaluator_retrieval.h"
+#include "io/safetensors.h"
+#include "model/mdm_denoiser.h"
+#include "model/model_file.h"
+#include "motion/smplrifke.h"
+#include "motion/synthetic_motion.h"
+#include "stmc/error.h"
+#include "test_support.h"
+
+using namespace stmc;
+using nlohmann::json;
+
+namespace {
+
+const char* kTimelines =
+    "walk in a circle # 0.0 # 3.0 # legs\n"
+    "wave the right hand # 3.0 # 5.0 # right arm\n"
+    "raise the left arm # 1.0 # 2.5 # left arm\n"
+    "\n"
+    "wave the right hand # 0.0 # 2.0 # right arm\n"
+    "walk in a circle # 2.0 # 4.0 # legs\n"
+    "jump # 0.5 # 1.5 # head\n";  // "jump" is not a covered text
+
+struct Fixture {
+  std::string dir, model, evaluator, manifest, data;
+};
+
+// A tiny dataset folder: three test clips (synthetic walk / wave motions), stats, index.
+void write_dataset(const std::string& dir) {
+  std::filesystem::create_directories(dir);
+  std::vector<float> feats;
+  json clips = json::array();
+  const std::vector<std::pair<std::string, std::string>> src = {
+      {"walk", "walk_turn (left)"}, {"wave", "wave (right)"}, {"walk", "raise (left)"}};
+  int64_t offset = 0;
+  for (size_t i = 0; i < src.size(); ++i) {
+    const int n = 60 + 10 * static_cast<int>(i);
+    const std::vector<double> f =
+        motion::smplrifke::encode(motion::make_synthetic_motion(src[i].first, n));
+    feats.insert(feats.end(), f.begin(), f.end());
+    clips.push_back({{"id", "c" + std::to_string(i)},
+                     {"split", "test"},
+                     {"mirrored", false},
+                     {"offset", offset},
+                     {"n_frames", n},
+                     {"actions", json::array({src[i].second})},
+                     {"captions", json::array({{{"text", "x"}, {"parts", {"legs"}}}})}});
+    offset += n;
+  }
+  io::SafeTensors fs;
+  fs.add("features", io::TensorData::from_f32({offset, 205}, feats));
+  fs.save(dir + "/features.safetensors");
+  io::SafeTensors st;
+  st.add("mean", io::TensorData::from_f64({205}, std::vector<double>(205, 0.0)));
+  st.add("std", io::TensorData::from_f64({205}, std::vector<double>(205, 1.0)));
+  st.save(dir + "/stats.safetensors");
+  core::write_file_atomic(dir + "/index.json",
+                          json({{"clips", clips}, {"n_frames", offset}}).dump());
+}
+
+const Fixture& fixture() {
+  static const Fixture f = [] {
+    Fixture x;
+    x.dir = test::temp_dir("eval_run");
+    x.data = x.dir + "/data";
+    write_dataset(x.data);
+    // Generator: latent 32, 10 steps, an embedded table of every text the methods use.
+    model::MdmConfig c;
+    c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48, c.n_text_tokens = 1;
+    auto m = model::MdmModel::random(c, 3);
+    model::ModelFile mf = m->to_model_file();
+    mf.diffusion.timesteps = 10;
+    std::vector<std::string> texts = {""};
+    for (const Timeline& tl : parse_timelines(kTimelines, "t.txt")) {
+      for (const auto& iv : tl.intervals) texts.push_back(iv.text);
+      for (const auto& iv : make_onetext(tl).intervals) texts.push_back(iv.text);
+      for (const auto& iv : make_singletrack(tl).intervals) texts.push_back(iv.text);
+    }
+    std::sort(texts.begin(), texts.end());
+    texts.erase(std::unique(texts.begin(), texts.end()), texts.end());
+    std::vector<float> emb;
+    for (size_t i = 0; i < texts.size(); ++i)
+      for (int d = 0; d < c.tx_dim; ++d) emb.push_back(std::sin(0.1f * d + i));
+    mf.text_table = model::TextTable(texts, emb, 1, c.tx_dim, {}, "tiny");
+    x.model = x.dir + "/gen.safetensors";
+    mf.save(x.model);
+    // Evaluator: random weights, a 6-word vocabulary.
+    evalmodel::EvaluatorFile ef;
+    ef.config.latent = 16, ef.config.heads = 2, ef.config.ff = 16, ef.config.embed = 8;
+    ef.config.word_dim = 4;
+    torch::manual_seed(5);
+    ef.net = evalmodel::EvaluatorNet(ef.config);
+    ef.mean.assign(205, 0.0);
+    ef.std.assign(205, 1.0);
+    std::vector<std::string> words = {"walk", "in", "circle", "wave", "the", "right"};
+    std::vector<float> vec;
+    for (size_t i = 0; i < words.size() * 4; ++i) vec.push_back(std::cos(0.7f * i));
+    ef.vocab = text::WordVectors(words, vec, 4);
+    x.evaluator = x.dir + "/ev.safetensors";
+    evalmodel::save_evaluator(x.evaluator, ef);
+    // Benchmark: three covered texts, one clip each.
+    core::write_file_atomic(x.dir + "/tiny.txt", kTimelines);
+    eval::Benchmark b;
+    b.name = "tiny";
+    b.timelines = "tiny.txt";
+    const std::vector<std::pair<std::string, BodyPartSet>> covered = {
+        {"walk in a circle", body_part_bit(BodyPart::kLegs)},
+        {"wave the right hand", body_part_bit(BodyPart::kRightArm)},
+        {"raise the left arm", body_part_bit(BodyPart::kLeftArm)}};
+    for (size_t i = 0; i < covered.size(); ++i) {
+      eval::TextCoverage t;
+      t.text = {covered[i].first, covered[i].second};
+      t.ground_truth = {{"c" + std::to_string(i), 0, 50}};
+      b.texts.push_back(t);
+    }
+    x.manifest = x.dir + "/tiny.json";
+    b.save(x.manifest);
+    return x;
+  }();
+  return f;
+}
+
+evalmodel::BenchmarkRunOptions options(const std::string& out) {
+  const Fixture& f = fixture();
+  evalmodel::BenchmarkRunOptions o;
+  o.benchmark = f.manifest;
+  o.data_dir = f.data;
+  o.model = f.model;
+  o.evaluator = f.evaluator;
+  o.out_dir = out;
+  o.methods = {"stmc", "sinc", "onetext", "singletrack"};
+  return o;
+}
+
+TEST(Evaluator, FileRoundTripAndEmbeddings) {
+  const Fixture& f = fixture();
+  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(f.evaluator);
+  EXPECT_EQ(ev.dim(), 8);
+  const eval::Embeddings t = ev.embed_texts({"walk in a circle", "wave the right hand", "!!"});
+  ASSERT_EQ(t.size(), 3);
+  for (int i = 0; i < 3; ++i) {
+    double n = 0;
+    for (int d = 0; d < 8; ++d) n += t.row(i)[d] * t.row(i)[d];
+    EXPECT_NEAR(n, 1.0, 1e-5);  // unit length, also for a text without words
+  }
+  // A window embeds the same alone and in a padded batch (the mask works, pooling included).
+  std::vector<float> a(37 * 205), b(90 * 205);
+  for (size_t i = 0; i < a.size(); ++i) a[i] = std::sin(0.01f * i);
+  for (size_t i = 0; i < b.size(); ++i) b[i] = std::cos(0.02f * i);
+  const eval::Embeddings one = ev.embed_motions({a});
+  const eval::Embeddings two = ev.embed_motions({b, a});
+  for (int d = 0; d < 8; ++d) EXPECT_NEAR(one.row(0)[d], two.row(1)[d], 1e-5);
+  EXPECT_EQ(ev.unknown_words("walk to the moon"), (std::vector<std::string>{"to", "moon"}));
+  EXPECT_THROW(ev.embed_motions({std::vector<float>(100)}), Error);
+  // The generator's file is not an evaluator.
+  EXPECT_THROW(evalmodel::Evaluator::load(f.model), Error);
+}
+
+TEST(Evaluator, RetrievalReportCountsAndChance) {
+  const Fixture& f = fixture();
+  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(f.evaluator);
+  const eval::Benchmark b = eval::Benchmark::load(f.manifest);
+  const eval::ClipIndex ix = eval::ClipIndex::load(f.data);
+  const eval::FeatureStore fs = eval::FeatureStore::load(f.data);
+  const evalmodel::RetrievalReport r = evalmodel::evaluator_retrieval(ev, b, ix, fs);
+  EXPECT_EQ(r.texts, 3);
+  EXPECT_EQ(r.clips, 3);
+  EXPECT_NEAR(r.m2t_chance_r1, 100.0 / 3, 1e-9);  // one correct text of three
+  EXPECT_NEAR(r.m2t_chance_r3, 100.0, 1e-9);
+  EXPECT_NEAR(r.m2t_r3, 100.0, 1e-9);  // every text is in the top 3 of 3
+  EXPECT_GE(r.m2t_r1, 0.0);
+  EXPECT_LE(r.m2t_r1, 100.0);
+  EXPECT_NE(r.markdown().find("motion → text"), std::string::npos);
+}
+
+TEST(BenchmarkRunner, TableJsonAndResume) {
+  const std::string out = test::temp_dir("eval_run_out");
+  int last_done = -1, last_total = -1;
+  evalmodel::BenchmarkRunOptions o = options(out);
+  o.progress = [&](int d, int t, const std::string&) { last_done = d, last_total = t; };
+  const evalmodel::BenchmarkRunResult r = evalmodel::run_benchmark(o);
+  EXPECT_EQ(last_total, 8);  // 2 timelines x 4 methods
+  EXPECT_EQ(last_done, 8);
+  ASSERT_EQ(r.rows.size(), 5u);
+  EXPECT_EQ(r.rows[0].method, "ground truth");
+  EXPECT_DOUBLE_EQ(r.rows[0].fid, 0.0);
+  EXPECT_EQ(r.rows[0].semantic.count, 3);
+  for (size_t i = 1; i < r.rows.size(); ++i) {
+    const auto& row = r.rows[i];
+    EXPECT_EQ(row.method, o.methods[i - 1]);
+    EXPECT_EQ(row.timelines, 2);
+    EXPECT_EQ(row.generated, 2);
+    EXPECT_EQ(row.semantic.count, 5) << row.method;  // 6 crops, "jump" not covered
+    EXPECT_EQ(row.uncovered_crops, 1) << row.method;
+    EXPECT_TRUE(std::isfinite(row.fid)) << row.method;
+    EXPECT_GE(row.fid, -1e-9) << row.method;
+    EXPECT_TRUE(std::isfinite(row.trans_cm)) << row.method;
+    EXPECT_GE(row.semantic.r3, row.semantic.r1);
+    EXPECT_GT(row.semantic.m2t, 0.0);
+    EXPECT_LT(row.semantic.m2t, 1.0);
+  }
+  // Markdown: the header and one line per row, ground truth first.
+  EXPECT_NE(r.markdown.find("| method | R@1 | R@3 | M2T | M2M | FID+ | Trans (cm)"),
+            std::string::npos);
+  EXPECT_LT(r.markdown.find("| ground truth |"), r.markdown.find("| stmc |"));
+  // JSON on disk equals the returned one and has every row with its metrics.
+  const json j = json::parse(core::read_file(out + "/results.json"));
+  EXPECT_EQ(j.dump(1) + "\n", r.json);
+  ASSERT_EQ(j.at("rows").size(), 5u);
+  for (const char* k : {"r1", "r3", "m2t", "m2m", "fid", "trans_cm", "skate_cm_s", "seam_jerk"})
+    EXPECT_TRUE(j.at("rows")[1].contains(k)) << k;
+  EXPECT_TRUE(std::filesystem::exists(out + "/stmc/0001.safetensors"));
+
+  // Resume: everything from the cache, the same numbers.
+  evalmodel::BenchmarkRunOptions o2 = options(out);
+  const evalmodel::BenchmarkRunResult r2 = evalmodel::run_benchmark(o2);
+  for (size_t i = 1; i < r2.rows.size(); ++i) EXPECT_EQ(r2.rows[i].generated, 0);
+  EXPECT_EQ(r2.markdown, r.markdown);
+  // An interrupted run: a missing file is generated again, the rest reused.
+  std::filesystem::remove(out + "/sinc/0000.safetensors");
+  const evalmodel::BenchmarkRunResult r3 = evalmodel::run_benchmark(o2);
+  EXPECT_EQ(r3.rows[2].generated, 1);
+  EXPECT_EQ(r3.rows[1].generated, 0);
+  // Other settings do not reuse the cache.
+  o2.guidance = 1.5;
+  o2.methods = {"stmc"};
+  o2.limit = 1;
+  const evalmodel::BenchmarkRunResult r4 = evalmodel::run_benchmark(o2);
+  ASSERT_EQ(r4.rows.size(), 2u);
+  EXPECT_EQ(r4.rows[1].generated, 1);
+  EXPECT_EQ(r4.rows[1].timelines, 1);
+}
+
+TEST(BenchmarkRunner, RejectsBadInputBeforeWork) {
+  const std::string out = test::temp_dir("eval_run_bad");
+  evalmodel::BenchmarkRunOptions o = options(out);
+  o.methods = {"stmc", "diffusion"};
+  EXPECT_THROW(evalmodel::run_benchmark(o), Error);
+  EXPECT_FALSE(std::filesystem::exists(out + "/stmc"));
+  o = options(out);
+  o.evaluator = fixture().model;
+  EXPECT_THROW(evalmodel::run_benchmark(o), Error);
+}
+
+}  // namespace
