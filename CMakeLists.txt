@@ -34,7 +34,7 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavut
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
 # Sources are collected per module folder so adding a file needs no CMake edit.
-set(STMC_CORE_DIRS core timeline motion io data text probe render)
+set(STMC_CORE_DIRS core timeline motion io data text probe render eval)
 set(STMC_CORE_SOURCES)
 foreach(dir ${STMC_CORE_DIRS})
   file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
@@ -55,7 +55,7 @@ if(STMC_WITH_TORCH)
   # OpenSSL/zlib/brotli; its pkg-config file carries the matching defines.
   pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
   set(STMC_TORCH_SOURCES)
-  foreach(dir model sampler engine train server)
+  foreach(dir model sampler engine train server evalmodel)
     file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
     list(APPEND STMC_TORCH_SOURCES ${_srcs})
   endforeach()
