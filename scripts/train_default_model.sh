@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # Reproduces the shipped model models/stmc-small.safetensors from the motion capture in
 # ../shared (docs/training.md, models/MODEL_CARD.md): extracts the BVH tarballs, builds the
-# dataset, trains configs/small.json and copies the EMA model into models/.
-#   scripts/train_default_model.sh [MINUTES]      # training wall-time budget, default 140
-# Re-running continues the same run (stmc train --resume) until its budget is spent again.
+# dataset, trains configs/small.json to step 7,500, then configs/small-compose.json (body-part
+# composition) to step 9,552 as the shipped model was, and copies the EMA model into models/.
+#   scripts/train_default_model.sh [MINUTES]   # wall-time budget per call, default 600
+# ~2 h 15 min on one free core of a 2-vCPU VM. Interrupted (or out of budget)? Run it again:
+# it continues from the checkpoint (stmc train --resume), exactly.
 # Work folders: $STMC_WORK (default /tmp/stmc_work): mocap/, dataset/, run/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-minutes=${1:-140}
+minutes=${1:-600}
+phase1=${STMC_PHASE1_STEPS:-7500}
+total=${STMC_TOTAL_STEPS:-9552}
 shared=${STMC_SHARED:-../shared}
 work=${STMC_WORK:-/tmp/stmc_work}
 stmc=build/stmc
@@ -25,12 +29,23 @@ if [ ! -f "$work/dataset/index.json" ]; then
 fi
 # One intra-op thread and one BLAS thread: fastest on a small shared CPU (docs/training.md).
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
-if [ -f "$work/run/checkpoint.safetensors" ]; then
-  "$stmc" train --data "$work/dataset" --out "$work/run" --resume --threads 1 --max-minutes "$minutes"
-else
-  "$stmc" train --data "$work/dataset" --config configs/small.json --out "$work/run" --threads 1 \
-    --max-minutes "$minutes"
+run=$work/run
+step() {  # the step the checkpoint is at (0 without one)
+  [ -f "$run/history.json" ] || { echo 0; return; }
+  grep -o '"step": *[0-9]*' "$run/history.json" | tail -1 | grep -o '[0-9]*$'
+}
+if [ ! -f "$run/checkpoint.safetensors" ]; then
+  "$stmc" train --data "$work/dataset" --config configs/small.json --out "$run" --threads 1 \
+    --max-steps "$phase1" --max-minutes "$minutes"
+elif [ "$(step)" -lt "$phase1" ]; then
+  "$stmc" train --data "$work/dataset" --out "$run" --resume --threads 1 \
+    --max-steps "$phase1" --max-minutes "$minutes"
 fi
+if [ "$(step)" -ge "$phase1" ]; then
+  "$stmc" train --data "$work/dataset" --out "$run" --resume --config configs/small-compose.json \
+    --threads 1 --max-steps "$total" --max-minutes "$minutes"
+fi
+[ "$(step)" -ge "$total" ] || { echo "not finished (step $(step) of $total): run me again"; exit 1; }
 cp "$work/run/model.safetensors" models/stmc-small.safetensors.tmp
 mv models/stmc-small.safetensors.tmp models/stmc-small.safetensors
 echo "trained: models/stmc-small.safetensors (history: $work/run/history.json)"
