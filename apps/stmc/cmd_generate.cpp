@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "cli_timeline.h"
 #include "command.h"
 #include "io/motion_files.h"
 #include "progress_bar.h"
-#include "stmc/body_part_autofill.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
@@ -51,24 +51,8 @@ int run_generate(const GenerateCliOptions& o) {
   g.steps = o.steps;
   g.seed = o.seed;
   g.threads = o.threads;
-  std::vector<Timeline> timelines = read_timelines_file(o.timeline);
-  if (timelines.empty()) throw_invalid(o.timeline + ": the file has no timeline");
-  if (o.index >= static_cast<int>(timelines.size())) {
-    throw_invalid(o.timeline + ": --index " + std::to_string(o.index) + " but the file has " +
-                  std::to_string(timelines.size()) + " timeline(s)");
-  }
-  if (o.index < 0 && timelines.size() > 1) {
-    throw_invalid(o.timeline + " has " + std::to_string(timelines.size()) +
-                  " timelines; choose one with --index N (0-based)");
-  }
-  Timeline tl = timelines[static_cast<size_t>(std::max(o.index, 0))];
-  // Intervals without body parts: predicted from their text, and said so (issue 4 item 8).
-  if (BodyPartAutofill::needed(tl)) {
-    const BodyPartAutofill fill = BodyPartAutofill::load(o.bodyparts_model);
-    for (const auto& note : fill.fill(tl))
-      std::fprintf(stderr, "body parts: %s (write them in the timeline to override)\n",
-                   note.c_str());
-  }
+  Timeline tl = app::pick_timeline(o.timeline, o.index);
+  app::fill_body_parts(tl, o.bodyparts_model);
   Engine engine = Engine::load(model, o.text_table);
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressBar bar;

@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_timeline.h"
 #include "command.h"
 #include "core/file_util.h"
 #include "io/motion_files.h"
@@ -23,7 +24,6 @@
 #include "stmc/error.h"
 #include "stmc/timeline.h"
 #ifdef STMC_WITH_TORCH
-#include "stmc/body_part_autofill.h"
 #include "stmc/engine.h"
 #include "stmc/shipped_models.h"
 #endif
@@ -84,15 +84,7 @@ bool is_motion_file(const std::string& path) {
 }
 
 Timeline pick_timeline(const std::string& path, int index) {
-  std::vector<Timeline> timelines = read_timelines_file(path);
-  if (timelines.empty()) throw_invalid(path + ": the file has no timeline");
-  if (index >= static_cast<int>(timelines.size()))
-    throw_invalid(path + ": --index " + std::to_string(index) + " but the file has " +
-                  std::to_string(timelines.size()) + " timeline(s)");
-  if (index < 0 && timelines.size() > 1)
-    throw_invalid(path + " has " + std::to_string(timelines.size()) +
-                  " timelines; choose one with --index N (0-based)");
-  Timeline tl = timelines[static_cast<size_t>(std::max(index, 0))];
+  Timeline tl = app::pick_timeline(path, index);
   validate_timeline(tl);
   return tl;
 }
@@ -176,12 +168,7 @@ int run_render(const RenderCliOptions& o) {
         compare_motion = io::load_motion_file(o.compare);
       }
     }
-    if (BodyPartAutofill::needed(tl)) {
-      const BodyPartAutofill fill = BodyPartAutofill::load(o.bodyparts_model);
-      for (const auto& note : fill.fill(tl))
-        std::fprintf(stderr, "body parts: %s (write them in the timeline to override)\n",
-                     note.c_str());
-    }
+    app::fill_body_parts(tl, o.bodyparts_model);
     Engine engine =
         Engine::load(o.model.empty() ? default_generator_model() : o.model, o.text_table);
     for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
