@@ -81,7 +81,11 @@ void TrainConfig::validate(const std::string& where) const {
   need(adam_eps > 0, "optim.eps", "must be > 0");
   need(warmup_steps >= 0, "optim.warmup_steps", "must be >= 0");
   need(grad_clip >= 0, "optim.grad_clip", "must be >= 0 (0 = off)");
+  need(min_snr_gamma >= 0 && std::isfinite(min_snr_gamma), "optim.min_snr_gamma",
+       "must be >= 0 (0 = uniform weighting)");
   need(batch_size >= 1, "train.batch_size", "must be >= 1");
+  need(micro_batches >= 1 && micro_batches <= batch_size, "train.micro_batches",
+       "must be in 1..train.batch_size");
   need(max_steps >= 1, "train.max_steps", "must be >= 1");
   need(ema_decay >= 0 && ema_decay < 1, "train.ema_decay", "must be in [0, 1)");
   need(val_every >= 1, "train.val_every", "must be >= 1");
@@ -114,9 +118,11 @@ nlohmann::json TrainConfig::to_json() const {
             {"beta2", beta2},
             {"eps", adam_eps},
             {"warmup_steps", warmup_steps},
-            {"grad_clip", grad_clip}}},
+            {"grad_clip", grad_clip},
+            {"min_snr_gamma", min_snr_gamma}}},
           {"train",
            {{"batch_size", batch_size},
+            {"micro_batches", micro_batches},
             {"max_steps", max_steps},
             {"seed", seed},
             {"ema_decay", ema_decay},
@@ -166,10 +172,12 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                 {"beta2", number(&c.beta2)},
                 {"eps", number(&c.adam_eps)},
                 {"warmup_steps", number(&c.warmup_steps)},
-                {"grad_clip", number(&c.grad_clip)}},
+                {"grad_clip", number(&c.grad_clip)},
+                {"min_snr_gamma", number(&c.min_snr_gamma)}},
                where);
   read_section(j, "train",
                {{"batch_size", number(&c.batch_size)},
+                {"micro_batches", number(&c.micro_batches)},
                 {"max_steps", number(&c.max_steps)},
                 {"seed", number(&c.seed)},
                 {"ema_decay", number(&c.ema_decay)},

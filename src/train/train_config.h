@@ -23,9 +23,17 @@ struct TrainConfig {
   double beta1 = 0.9, beta2 = 0.999, adam_eps = 1e-8;
   int warmup_steps = 0;  // linear lr warm-up from 0 (0 = none, as the reference)
   double grad_clip = 0;  // max global gradient norm (0 = none, as the reference)
+  // Loss weighting over t: 0 = uniform x0 MSE (the reference); γ > 0 = Min-SNR-γ (Hang et al.
+  // 2023) for x0 prediction, each example's MSE weighted by min(SNR_t, γ)/γ, so the low-noise
+  // steps keep weight 1 and the steps with SNR below γ count less.
+  double min_snr_gamma = 0;
 
   // "train"
   int batch_size = 64;
+  // The batch's examples sorted by length and run as this many consecutive chunks with the
+  // gradients accumulated: the same loss and gradient as one padded batch (padding affects
+  // neither), less padding to compute. 1 = one padded batch.
+  int micro_batches = 1;
   int64_t max_steps = 100000;
   uint64_t seed = 1234;
   double ema_decay = 0.999;  // the EMA weights are what gets exported

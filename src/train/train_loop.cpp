@@ -39,7 +39,8 @@ void write_outputs(Trainer& tr, const std::string& out) {
                  {"seconds", e.seconds},
                  {"loss", e.loss},
                  {"val", e.val},
-                 {"val_ema", e.val_ema}});
+                 {"val_ema", e.val_ema},
+                 {"val_ema_by_t", e.val_ema_by_t}});
   core::write_file_atomic(out + "/history.json", h.dump(1) + "\n");
 }
 
@@ -117,8 +118,8 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
     if (k % config.val_every == 0 || k == target) {
       const Clock::time_point v0 = Clock::now();
       val = tr.validate();
-      tr.history().push_back(
-          {k, tr.seconds(), loss_sum / static_cast<double>(loss_n), val.model, val.ema});
+      tr.history().push_back({k, tr.seconds(), loss_sum / static_cast<double>(loss_n), val.model,
+                              val.ema, val.ema_by_t});
       loss_sum = 0;
       loss_n = 0;
       validated_now = true;
@@ -126,14 +127,21 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
       std::snprintf(buf, sizeof buf, "step %lld  val %.4f  val(ema) %.4f  (%.1f s, train time %s)",
                     static_cast<long long>(k), val.model, val.ema, since(v0),
                     duration_text(tr.seconds()).c_str());
-      log(buf);
+      std::string by_t = buf;
+      by_t += "  ema by t:";
+      for (size_t q = 0; q < val.t.size(); ++q) {
+        std::snprintf(buf, sizeof buf, " %lld:%.4f", static_cast<long long>(val.t[q]),
+                      val.ema_by_t[q]);
+        by_t += buf;
+      }
+      log(by_t);
     }
     if (k % config.checkpoint_every == 0) write_outputs(tr, opt.out_dir);
   }
   if (!validated_now && loss_n > 0) {
     val = tr.validate();
     tr.history().push_back({tr.steps_done(), tr.seconds(), loss_sum / static_cast<double>(loss_n),
-                            val.model, val.ema});
+                            val.model, val.ema, val.ema_by_t});
   }
   write_outputs(tr, opt.out_dir);
   log("train: checkpoint " + ckpt + ", model " + opt.out_dir + "/model.safetensors");

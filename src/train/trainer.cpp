@@ -4,7 +4,9 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
+#include <numeric>
 #include <mutex>
 
 #include "model/mdm_denoiser.h"
@@ -49,7 +51,7 @@ torch::Tensor from_f64(const std::vector<double>& v) {
 
 nlohmann::json history_json(const std::vector<HistoryEntry>& h) {
   nlohmann::json a = nlohmann::json::array();
-  for (const auto& e : h) a.push_back({e.step, e.seconds, e.loss, e.val, e.val_ema});
+  for (const auto& e : h) a.push_back({e.step, e.seconds, e.loss, e.val, e.val_ema, e.val_ema_by_t});
   return a;
 }
 
@@ -151,13 +153,48 @@ double Trainer::step() {
   std::vector<CropSpec> specs;
   for (int i = 0; i < s.cfg.batch_size; ++i)
     specs.push_back(s.crops.sample(s.rng, s.data.train, s.order.next()));
+  auto& m = s.net->module();
+  m->zero_grad();
+  // t and noise are drawn for the whole batch in sampling order whatever micro_batches is, so
+  // the random streams (and, without dropout, the step) do not depend on it.
   const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text, s.cfg.model.n_text_tokens);
   const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
   const torch::Tensor noise = torch::randn_like(b.x0);
-  auto& m = s.net->module();
-  m->zero_grad();
-  torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule);
-  loss.backward();
+  double loss_value = 0;
+  if (s.cfg.micro_batches <= 1) {
+    torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.cfg.min_snr_gamma);
+    loss.backward();
+    loss_value = loss.item<double>();
+  } else {
+    // Examples sorted by length (stable), cut into micro_batches chunks of nearly equal size,
+    // each padded only to its own longest crop; each chunk's loss sum is divided by the whole
+    // batch's valid entries, so the accumulated gradient is the one-batch gradient.
+    const int n_b = static_cast<int>(specs.size());
+    std::vector<int> order(static_cast<size_t>(n_b));
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int c) { return specs[static_cast<size_t>(a)].length <
+                                                specs[static_cast<size_t>(c)].length; });
+    const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+    const int k = s.cfg.micro_batches;
+    for (int q = 0; q < k; ++q) {
+      const int lo = q * n_b / k, hi = (q + 1) * n_b / k;
+      if (hi <= lo) continue;
+      std::vector<int64_t> rows(order.begin() + lo, order.begin() + hi);
+      const int64_t len = specs[static_cast<size_t>(order[static_cast<size_t>(hi - 1)])].length;
+      const torch::Tensor idx = torch::tensor(rows, torch::kInt64);
+      TrainBatch c;
+      c.x0 = b.x0.index_select(0, idx).narrow(1, 0, len).contiguous();
+      c.mask = b.mask.index_select(0, idx).narrow(1, 0, len).contiguous();
+      c.tx = b.tx.index_select(0, idx);
+      c.tx_mask = b.tx_mask.index_select(0, idx);
+      const torch::Tensor nc = noise.index_select(0, idx).narrow(1, 0, len).contiguous();
+      torch::Tensor loss =
+          diffusion_loss_sum(*m, c, t.index_select(0, idx), nc, s.schedule, s.cfg.min_snr_gamma) / n;
+      loss.backward();
+      loss_value += loss.item<double>();
+    }
+  }
   if (s.cfg.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, s.cfg.grad_clip);
   double lr = s.cfg.lr;
   if (s.cfg.warmup_steps > 0)
@@ -165,7 +202,7 @@ double Trainer::step() {
   s.adam->step(lr);
   ema_update(s.ema_params, s.params, ema_decay_at(s.cfg.ema_decay, s.step));
   ++s.step;
-  return loss.item<double>();
+  return loss_value;
 }
 
 ValLoss Trainer::validate() {
@@ -174,18 +211,30 @@ ValLoss Trainer::validate() {
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(s.cfg.seed ^ kValStream);
   double se_model = 0, se_ema = 0;
   int64_t n = 0;
-  for (const int64_t tv : s.val_t)
+  ValLoss out;
+  for (const int64_t tv : s.val_t) {
+    double se_t = 0;
+    int64_t n_t = 0;
     for (const TrainBatch& b : s.val_batches) {
       const torch::Tensor noise = torch::randn(b.x0.sizes(), gen, torch::kFloat32);
       const torch::Tensor t = torch::full({b.x0.size(0)}, tv, torch::kInt64);
       const torch::Tensor xt = q_sample(b, t, noise, s.schedule);
       se_model += masked_sq_error_sum(s.net->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
                       .item<double>();
-      se_ema += masked_sq_error_sum(s.ema->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
-                    .item<double>();
+      const double se =
+          masked_sq_error_sum(s.ema->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
+              .item<double>();
+      se_ema += se;
+      se_t += se;
       n += valid_entries(b);
+      n_t += valid_entries(b);
     }
-  return {se_model / static_cast<double>(n), se_ema / static_cast<double>(n)};
+    out.ema_by_t.push_back(se_t / static_cast<double>(n_t));
+    out.t.push_back(tv);
+  }
+  out.model = se_model / static_cast<double>(n);
+  out.ema = se_ema / static_cast<double>(n);
+  return out;
 }
 
 void Trainer::save_checkpoint(const std::string& path) const {
@@ -274,9 +323,12 @@ void Trainer::load_checkpoint(const std::string& path) {
                     j.at("loader").at("position").get<int64_t>());
     s.seconds = j.at("seconds").get<double>();
     s.history.clear();
-    for (const auto& e : j.at("history"))
-      s.history.push_back({e.at(0).get<int64_t>(), e.at(1).get<double>(), e.at(2).get<double>(),
-                           e.at(3).get<double>(), e.at(4).get<double>()});
+    for (const auto& e : j.at("history")) {
+      HistoryEntry h{e.at(0).get<int64_t>(), e.at(1).get<double>(), e.at(2).get<double>(),
+                     e.at(3).get<double>(), e.at(4).get<double>(), {}};
+      if (e.size() > 5) h.val_ema_by_t = e.at(5).get<std::vector<double>>();
+      s.history.push_back(std::move(h));
+    }
     const io::TensorData& g = st.get("rng.torch");
     torch::Tensor gt = torch::empty({static_cast<int64_t>(g.bytes.size())}, torch::kUInt8);
     std::memcpy(gt.data_ptr<uint8_t>(), g.bytes.data(), g.bytes.size());
@@ -295,6 +347,16 @@ io::SafeTensors Trainer::weights(bool ema) const {
   io::SafeTensors st;
   for (size_t i = 0; i < s.params.size(); ++i)
     st.add("denoiser." + s.names[i], to_data(ema ? s.ema_params[i] : s.params[i]));
+  return st;
+}
+
+io::SafeTensors Trainer::gradients() const {
+  const State& s = *s_;
+  io::SafeTensors st;
+  for (size_t i = 0; i < s.params.size(); ++i) {
+    const torch::Tensor g = s.params[i].grad();
+    st.add("denoiser." + s.names[i], to_data(g.defined() ? g : torch::zeros_like(s.params[i])));
+  }
   return st;
 }
 

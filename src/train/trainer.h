@@ -24,6 +24,11 @@ namespace stmc::train {
 struct ValLoss {
   double model = 0;  // the trained weights
   double ema = 0;    // the EMA weights (what gets exported)
+  // The EMA loss at each t of the validation grid (config.val_timesteps values, ascending):
+  // the low-t entries say how well the model reconstructs nearly clean motion, which is what
+  // the last sampling steps rely on.
+  std::vector<double> ema_by_t;
+  std::vector<int64_t> t;
 };
 
 struct HistoryEntry {
@@ -31,6 +36,7 @@ struct HistoryEntry {
   double seconds = 0;  // training wall time so far (all runs of this out dir)
   double loss = 0;     // mean training loss since the previous entry
   double val = 0, val_ema = 0;
+  std::vector<double> val_ema_by_t;  // per t of the grid (empty in older checkpoints)
 };
 
 class Trainer {
@@ -62,6 +68,8 @@ class Trainer {
   model::ModelFile export_model(bool ema = true) const;
   // Weights by reference name ("denoiser.*"), for tests.
   io::SafeTensors weights(bool ema) const;
+  // The gradients of the last step (before the optimizer used them), by the same names.
+  io::SafeTensors gradients() const;
 
  private:
   struct State;

@@ -109,12 +109,38 @@ int64_t valid_entries(const TrainBatch& b) {
   return b.mask.sum().item<int64_t>() * b.x0.size(2);
 }
 
-torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
-                             const torch::Tensor& t, const torch::Tensor& noise,
-                             const sampler::NoiseSchedule& schedule) {
+torch::Tensor loss_weights(const torch::Tensor& t, const sampler::NoiseSchedule& schedule,
+                           double min_snr_gamma) {
+  const int64_t n_b = t.size(0);
+  torch::Tensor w = torch::ones({n_b});
+  if (min_snr_gamma <= 0) return w;
+  const auto& sa = schedule.sqrt_alphas_cumprod();
+  const auto& sb = schedule.sqrt_one_minus_alphas_cumprod();
+  float* pw = w.data_ptr<float>();
+  for (int64_t i = 0; i < n_b; ++i) {
+    const auto k = static_cast<size_t>(t[i].item<int64_t>());
+    const double snr = (sa[k] * sa[k]) / std::max(1e-20, sb[k] * sb[k]);
+    pw[i] = static_cast<float>(std::min(snr, min_snr_gamma) / min_snr_gamma);
+  }
+  return w;
+}
+
+torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                                 const torch::Tensor& t, const torch::Tensor& noise,
+                                 const sampler::NoiseSchedule& schedule, double min_snr_gamma) {
   const torch::Tensor xt = q_sample(b, t, noise, schedule);
   const torch::Tensor pred = net.forward_train(xt, b.mask, t, b.tx, b.tx_mask);
-  return masked_sq_error_sum(pred, b) / static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+  if (min_snr_gamma <= 0) return masked_sq_error_sum(pred, b);
+  const torch::Tensor m = b.mask.unsqueeze(-1).to(torch::kFloat32);
+  const torch::Tensor per_example = ((pred - b.x0) * m).pow(2).sum(std::vector<int64_t>{1, 2});
+  return (per_example * loss_weights(t, schedule, min_snr_gamma)).sum();
+}
+
+torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                             const torch::Tensor& t, const torch::Tensor& noise,
+                             const sampler::NoiseSchedule& schedule, double min_snr_gamma) {
+  const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+  return diffusion_loss_sum(net, b, t, noise, schedule, min_snr_gamma) / n;
 }
 
 }  // namespace stmc::train

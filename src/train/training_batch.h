@@ -48,9 +48,20 @@ torch::Tensor q_sample(const TrainBatch& b, const torch::Tensor& t, const torch:
 torch::Tensor masked_sq_error_sum(const torch::Tensor& pred, const TrainBatch& b);
 int64_t valid_entries(const TrainBatch& b);
 
-// The training loss (differentiable): forward_train on q_sample(x0), mean over valid entries.
+// Per-example loss weights for steps t ([B] int64): all 1 when min_snr_gamma is 0, else
+// min(SNR_t, γ)/γ with SNR_t = ᾱ_t / (1 − ᾱ_t) (Min-SNR-γ for x0 prediction). [B] float32.
+torch::Tensor loss_weights(const torch::Tensor& t, const sampler::NoiseSchedule& schedule,
+                           double min_snr_gamma);
+
+// The training loss (differentiable): forward_train on q_sample(x0), the squared error of each
+// valid entry weighted by its example's loss_weights, summed and divided by the number of
+// valid entries (with γ = 0 the plain mean over valid entries).
 torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
                              const torch::Tensor& t, const torch::Tensor& noise,
-                             const sampler::NoiseSchedule& schedule);
+                             const sampler::NoiseSchedule& schedule, double min_snr_gamma = 0);
+// The same loss before the division: the (weighted) sum of squared errors over valid entries.
+torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                                 const torch::Tensor& t, const torch::Tensor& noise,
+                                 const sampler::NoiseSchedule& schedule, double min_snr_gamma = 0);
 
 }  // namespace stmc::train

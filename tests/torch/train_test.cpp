@@ -180,6 +180,27 @@ TEST(TrainLoss, PaddedFramesAffectNeitherLossNorGradients) {
     n += len * 205;
   }
   EXPECT_NEAR(loss_a, se / n, 1e-6 * loss_a);
+  // Min-SNR-γ weighting: each example's squared error times min(SNR_t, γ)/γ, recomputed by hand
+  // from the cosine schedule's ᾱ.
+  const double gamma = 5.0;
+  const torch::Tensor w = loss_weights(t, sched, gamma);
+  double se_w = 0;
+  for (int i = 0; i < 3; ++i) {
+    const int len = crops[i].length;
+    const auto k = static_cast<size_t>(t[i].item<int64_t>());
+    const double ab = sched.sqrt_alphas_cumprod()[k] * sched.sqrt_alphas_cumprod()[k];
+    const double expect_w = std::min(ab / (1.0 - ab), gamma) / gamma;
+    EXPECT_NEAR(w[i].item<double>(), expect_w, 1e-6) << "t=" << k;
+    se_w += expect_w *
+            (pred[i].narrow(0, 0, len) - b.x0[i].narrow(0, 0, len)).pow(2).sum().item<double>();
+  }
+  EXPECT_DOUBLE_EQ(w[0].item<double>(), 1.0);  // t = 3: SNR far above γ
+  EXPECT_LT(w[1].item<double>(), 1.0);         // t = 40: SNR ≈ 2.3 < γ
+  EXPECT_LT(w[2].item<double>(), 0.01);        // t = 90: nearly pure noise
+  const double loss_w = diffusion_loss(*net, b, t, noise, sched, gamma).item<double>();
+  EXPECT_NEAR(loss_w, se_w / n, 1e-6 * loss_w);
+  EXPECT_LT(loss_w, loss_a);
+  EXPECT_TRUE(loss_weights(t, sched, 0).equal(torch::ones({3})));  // γ = 0: uniform
   // The empty text has no valid token; captions have their word count.
   EXPECT_EQ(b.tx_mask[2].sum().item<int64_t>(), 0);
   EXPECT_EQ(b.tx_mask[0].sum().item<int64_t>(), 2);
@@ -303,6 +324,8 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"model": {"layers": 4}})").find("\"layers\""), std::string::npos);
   EXPECT_NE(err(R"({"modle": {}})").find("\"modle\""), std::string::npos);
   EXPECT_NE(err(R"({"model": {"max_len": 100}})").find("model.max_len"), std::string::npos);
+  EXPECT_NE(err(R"({"optim": {"min_snr_gamma": -1}})").find("optim.min_snr_gamma"),
+            std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
   for (const char* name : {"tiny", "xsmall", "small", "medium"}) {
     const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
@@ -332,6 +355,80 @@ TEST(Trainer, LossFallsOnTinyOverfitSet) {
   EXPECT_LT(after.model, 0.7 * before.model);
   EXPECT_LT(after.ema, 0.8 * before.ema);
   EXPECT_EQ(tr.steps_done(), 150);
+  // The per-t EMA losses cover the grid in order and average to the EMA loss (equal-sized sets).
+  ASSERT_EQ(after.ema_by_t.size(), static_cast<size_t>(cfg.val_timesteps));
+  ASSERT_EQ(after.t.size(), after.ema_by_t.size());
+  double mean_t = 0;
+  for (size_t q = 0; q < after.t.size(); ++q) {
+    if (q > 0) {
+      EXPECT_GT(after.t[q], after.t[q - 1]);
+    }
+    mean_t += after.ema_by_t[q] / static_cast<double>(after.t.size());
+  }
+  EXPECT_NEAR(mean_t, after.ema, 1e-9 * after.ema);
+}
+
+double max_weight_diff(const stmc::io::SafeTensors& a, const stmc::io::SafeTensors& b,
+                       double* max_abs) {
+  double d = 0;
+  *max_abs = 0;
+  for (const auto& n : a.names()) {
+    const auto& x = a.get(n);
+    const auto& y = b.get(n);
+    const auto* px = reinterpret_cast<const float*>(x.bytes.data());
+    const auto* py = reinterpret_cast<const float*>(y.bytes.data());
+    for (size_t i = 0; i < x.bytes.size() / sizeof(float); ++i) {
+      d = std::max(d, static_cast<double>(std::abs(px[i] - py[i])));
+      *max_abs = std::max(*max_abs, static_cast<double>(std::abs(px[i])));
+    }
+  }
+  return d;
+}
+
+TEST(Trainer, MicroBatchesGiveTheOneBatchStep) {
+  // Without dropout the length-sorted chunks with accumulated gradients are the same step as
+  // one padded batch (same t and noise streams): the first step's loss and gradients agree to
+  // float rounding; later steps (after Adam, which amplifies rounding in near-zero gradients)
+  // keep the same loss.
+  const TrainingSet ts = synthetic_set(12, 2, 10, 40, 5);
+  TrainConfig cfg = tiny_config();
+  cfg.model.dropout = 0;
+  cfg.min_snr_gamma = 5;
+  TrainConfig split = cfg;
+  split.micro_batches = 3;
+  // One trainer after the other: both draw from libtorch's default generator, which each
+  // constructor seeds.
+  std::vector<double> la, lb;
+  stmc::io::SafeTensors ga, gb;
+  {
+    Trainer a(cfg, ts);
+    for (int i = 0; i < 3; ++i) {
+      la.push_back(a.step());
+      if (i == 0) ga = a.gradients();
+    }
+  }
+  {
+    Trainer b(split, ts);
+    for (int i = 0; i < 3; ++i) {
+      lb.push_back(b.step());
+      if (i == 0) gb = b.gradients();
+    }
+  }
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(la[i], lb[i], (i == 0 ? 1e-5 : 1e-3) * la[i]) << "step " << i;
+  double scale = 0;
+  const double diff = max_weight_diff(ga, gb, &scale);
+  std::printf("[ train   ] micro-batches 3 vs 1: loss %.6f vs %.6f, max gradient difference %.2e "
+              "of %.2e\n",
+              la[0], lb[0], diff, scale);
+  EXPECT_GT(scale, 1e-4);
+  EXPECT_LT(diff, 1e-4 * scale);
+  // Config errors name the field.
+  EXPECT_NE(error_of([&] {
+              TrainConfig::from_json(nlohmann::json::parse(R"({"train": {"micro_batches": 0}})"),
+                                     "cfg.json");
+            }).find("train.micro_batches"),
+            std::string::npos);
 }
 
 TEST(Trainer, ResumeFromCheckpointIsExact) {
@@ -409,6 +506,7 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   const auto hist = nlohmann::json::parse(stmc::core::read_file(dir + "/a/history.json"));
   EXPECT_EQ(hist.back().at("step").get<int>(), 6);
   EXPECT_GE(hist.size(), 2u);
+  EXPECT_EQ(hist.back().at("val_ema_by_t").size(), static_cast<size_t>(cfg.val_timesteps));
 }
 
 TEST(TrainCrops, BodyPartMixingTakesTheOtherPartsFromADonor) {
