@@ -319,6 +319,13 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
                       std::to_string(K) + " atomic texts";
   if (!bench.uncovered.empty())
     title += "; " + std::to_string(bench.uncovered.size()) + " texts not covered";
+  for (const MethodRow& r : rows)  // the generated methods share the crops: say how many count
+    if (r.uncovered_crops > 0) {
+      title += "; " + std::to_string(r.semantic.count) + " of " +
+               std::to_string(r.semantic.count + r.uncovered_crops) +
+               " crops per method have a covered text and are scored";
+      break;
+    }
   title += ")";
   res.markdown = format_markdown(rows, title);
   json jr = json::array();

@@ -217,6 +217,8 @@ TEST(BenchmarkRunner, TableJsonAndResume) {
   EXPECT_NE(r.markdown.find("| method | R@1 | R@3 | M2T | M2M | FID+ | Trans (cm)"),
             std::string::npos);
   EXPECT_LT(r.markdown.find("| ground truth |"), r.markdown.find("| stmc |"));
+  EXPECT_NE(r.markdown.find("5 of 6 crops per method have a covered text"), std::string::npos)
+      << r.markdown;
   // JSON on disk equals the returned one and has every row with its metrics.
   const json j = json::parse(core::read_file(out + "/results.json"));
   EXPECT_EQ(j.dump(1) + "\n", r.json);
