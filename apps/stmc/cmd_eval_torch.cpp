@@ -98,8 +98,8 @@ int run_run(RunArgs& a) {
     std::fflush(stderr);
   };
   const evalmodel::BenchmarkRunResult r = evalmodel::run_benchmark(o);
-  std::printf("%s\nresults: %s/results.json, %s/results.md\n", r.markdown.c_str(),
-              o.out_dir.c_str(), o.out_dir.c_str());
+  const std::string stem = o.out_dir + "/" + evalmodel::results_stem(o);
+  std::printf("%s\nresults: %s.json, %s.md\n", r.markdown.c_str(), stem.c_str(), stem.c_str());
   return kExitOk;
 }
 

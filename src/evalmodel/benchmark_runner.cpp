@@ -152,6 +152,10 @@ std::string format_markdown(const std::vector<MethodRow>& rows, const std::strin
   return s;
 }
 
+std::string results_stem(const BenchmarkRunOptions& o) {
+  return o.limit > 0 ? "results-limit" + std::to_string(o.limit) : "results";
+}
+
 BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
   // Everything is validated before the first generation.
   const eval::Benchmark bench = eval::Benchmark::load(o.benchmark);
@@ -357,8 +361,8 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
               {"atomic_texts", atomic},
               {"rows", jr}};
   res.json = doc.dump(1) + "\n";
-  core::write_file_atomic(o.out_dir + "/results.json", res.json);
-  core::write_file_atomic(o.out_dir + "/results.md", res.markdown);
+  core::write_file_atomic(o.out_dir + "/" + results_stem(o) + ".json", res.json);
+  core::write_file_atomic(o.out_dir + "/" + results_stem(o) + ".md", res.markdown);
   return res;
 }
 

@@ -64,7 +64,10 @@ struct BenchmarkRunResult {
   std::string json;
 };
 
+// Writes OUT/<stem>.{md,json}: "results" for the whole benchmark, "results-limitN" with
+// --limit N, so a quick look never overwrites the full run's tables.
 BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options);
+std::string results_stem(const BenchmarkRunOptions& options);
 
 // The table and the JSON of rows (used by run_benchmark; exposed for tests).
 std::string format_markdown(const std::vector<MethodRow>& rows, const std::string& title);

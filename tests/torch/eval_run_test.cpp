@@ -245,6 +245,10 @@ TEST(BenchmarkRunner, TableJsonAndResume) {
   ASSERT_EQ(r4.rows.size(), 2u);
   EXPECT_EQ(r4.rows[1].generated, 1);
   EXPECT_EQ(r4.rows[1].timelines, 1);
+  // A --limit run writes its own tables and leaves the whole run's in place.
+  EXPECT_EQ(json::parse(core::read_file(out + "/results-limit1.json")).at("limit").get<int>(), 1);
+  EXPECT_EQ(json::parse(core::read_file(out + "/results.json")).at("limit").get<int>(), 0);
+  EXPECT_TRUE(std::filesystem::exists(out + "/results-limit1.md"));
 }
 
 TEST(BenchmarkRunner, RejectsBadInputBeforeWork) {
