@@ -327,7 +327,8 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"optim": {"min_snr_gamma": -1}})").find("optim.min_snr_gamma"),
             std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
-  for (const char* name : {"tiny", "xsmall", "small", "medium"}) {
+  for (const char* name :
+       {"tiny", "xsmall", "small", "small-compose", "small-compose-continue", "medium"}) {
     const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
     EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
   }
