@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_generation.h"
 #include "cli_timeline.h"
 #include "command.h"
 #include "io/motion_files.h"
@@ -26,14 +27,8 @@ using namespace stmc;
 struct GenerateCliOptions {
   std::string timeline;
   std::vector<std::string> outputs;
-  std::string model;
-  std::string text_table;
-  std::string bodyparts_model;
-  std::string mode = "stmc";
-  double overlap = -1;  // < 0: the timeline's own, else 0.5 s
-  double guidance = 2.5;
-  int steps = 0;
-  std::string sampler = "ddpm";
+  app::ModelCliOptions files;
+  app::SamplingCliOptions sampling{"stmc"};  // named in the summary line
   uint64_t seed = 0;
   int threads = 1;
   int index = -1;
@@ -42,18 +37,14 @@ struct GenerateCliOptions {
 
 int run_generate(const GenerateCliOptions& o) {
   io::check_output_paths(o.outputs);
-  const std::string model = o.model.empty() ? default_generator_model() : o.model;
+  const std::string model = o.files.model.empty() ? default_generator_model() : o.files.model;
   GenerateOptions g;
-  g.mode = parse_generation_mode(o.mode);
-  g.sampler = parse_sampler_kind(o.sampler);
-  if (o.overlap >= 0) g.overlap_s = o.overlap;
-  g.guidance = o.guidance;
-  g.steps = o.steps;
+  app::apply_sampling(o.sampling, g);
   g.seed = o.seed;
   g.threads = o.threads;
   Timeline tl = app::pick_timeline(o.timeline, o.index);
-  app::fill_body_parts(tl, o.bodyparts_model);
-  Engine engine = Engine::load(model, o.text_table);
+  app::fill_body_parts(tl, o.files.bodyparts_model);
+  Engine engine = Engine::load(model, o.files.text_table);
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressBar bar;
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
@@ -62,7 +53,7 @@ int run_generate(const GenerateCliOptions& o) {
   const auto result = io::save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf("generated %d frames (%.2f s at %g fps), %s, %d steps, in %.2f s -> %zu file(s)\n",
-              m.n_frames, m.n_frames / m.fps, m.fps, o.mode.c_str(), stats.steps, stats.wall_s,
+              m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(), stats.steps, stats.wall_s,
               o.outputs.size());
   return app::kExitOk;
 }
@@ -74,21 +65,8 @@ STMC_REGISTER_COMMAND(
       sub->add_option("-o,--output", o->outputs,
                       "Output file(s); format from the extension: .bvh .npz .json .glb")
           ->required();
-      sub->add_option(
-          "--model", o->model,
-          "Model file (default: the shipped models/stmc-small.safetensors, or $STMC_MODEL)");
-      sub->add_option("--text-table", o->text_table,
-                      "Text-embedding table to use instead of the model's embedded one");
-      sub->add_option("--bodyparts-model", o->bodyparts_model,
-                      "Body-part predictor for intervals that name no parts (default: the "
-                      "shipped models/bodyparts.safetensors)");
-      sub->add_option("--mode", o->mode, "stmc, sinc, sinc-lerp, onetext or singletrack");
-      sub->add_option("--overlap", o->overlap,
-                      "Transition overlap in seconds (default: the timeline's, else 0.5)");
-      sub->add_option("--guidance", o->guidance, "Classifier-free guidance weight (2.5)");
-      sub->add_option("--steps", o->steps, "Denoising steps (DDIM; DDPM runs all of them)")
-          ->check(CLI::Range(0, 100000));
-      sub->add_option("--sampler", o->sampler, "ddpm (the reference) or ddim");
+      app::add_model_options(sub, o->files);
+      app::add_sampling_options(sub, o->sampling);
       sub->add_option("--seed", o->seed, "Random seed: the same seed gives the same motion");
       sub->add_option("--threads", o->threads, "CPU threads for the model (1)")
           ->check(CLI::Range(0, 256));

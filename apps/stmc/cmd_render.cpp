@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_generation.h"
 #include "cli_timeline.h"
 #include "command.h"
 #include "core/file_util.h"
@@ -38,14 +39,8 @@ struct RenderCliOptions {
   std::string timeline;  // for a motion input
   std::string compare;   // a mode or a second motion file
   std::vector<std::string> names;
-  std::string model;
-  std::string text_table;
-  std::string bodyparts_model;
-  std::string mode;  // empty: stmc
-  std::string sampler = "ddpm";
-  int steps = 0;
-  double guidance = 2.5;
-  double overlap = -1;
+  app::ModelCliOptions files;
+  app::SamplingCliOptions sampling;  // mode empty: stmc (and none given, for a motion input)
   uint64_t seed = 0;
   int threads = 1;
   int index = -1;
@@ -132,7 +127,7 @@ int run_render(const RenderCliOptions& o) {
   render::RenderScene scene;
   const bool motion_input = is_motion_file(o.input);
   if (motion_input) {
-    if (!o.mode.empty())
+    if (!o.sampling.mode.empty())
       throw_invalid("--mode applies to a timeline input; " + o.input + " is already a motion");
     if (!o.compare.empty() && !is_motion_file(o.compare))
       throw_invalid("--compare " + o.compare +
@@ -147,11 +142,7 @@ int run_render(const RenderCliOptions& o) {
     if (!o.timeline.empty())
       throw_invalid("--timeline is for a motion input; " + o.input + " is the timeline itself");
     GenerateOptions g;
-    g.mode = parse_generation_mode(o.mode.empty() ? "stmc" : o.mode);
-    g.sampler = parse_sampler_kind(o.sampler);
-    if (o.overlap >= 0) g.overlap_s = o.overlap;
-    g.guidance = o.guidance;
-    g.steps = o.steps;
+    app::apply_sampling(o.sampling, g);
     g.seed = o.seed;
     g.threads = o.threads;
     Timeline tl = pick_timeline(o.input, o.index);
@@ -168,9 +159,10 @@ int run_render(const RenderCliOptions& o) {
         compare_motion = io::load_motion_file(o.compare);
       }
     }
-    app::fill_body_parts(tl, o.bodyparts_model);
+    app::fill_body_parts(tl, o.files.bodyparts_model);
     Engine engine =
-        Engine::load(o.model.empty() ? default_generator_model() : o.model, o.text_table);
+        Engine::load(o.files.model.empty() ? default_generator_model() : o.files.model,
+                     o.files.text_table);
     for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
     auto generate = [&](GenerationMode mode) {
       GenerateOptions gm = g;
@@ -218,20 +210,8 @@ STMC_REGISTER_COMMAND(
                       "Draw a second method beside the first: a mode (sinc, onetext, ...) for a "
                       "timeline input, or a second motion file");
       sub->add_option("--name", o->names, "Names shown over the two sides (repeat for each)");
-      sub->add_option(
-          "--model", o->model,
-          "Model file (default: the shipped models/stmc-small.safetensors, or $STMC_MODEL)");
-      sub->add_option("--text-table", o->text_table,
-                      "Text-embedding table to use instead of the model's embedded one");
-      sub->add_option("--bodyparts-model", o->bodyparts_model,
-                      "Body-part predictor for intervals that name no parts");
-      sub->add_option("--mode", o->mode, "stmc (default), sinc, sinc-lerp, onetext or singletrack");
-      sub->add_option("--sampler", o->sampler, "ddpm (the reference) or ddim");
-      sub->add_option("--steps", o->steps, "Denoising steps (DDIM; DDPM runs all of them)")
-          ->check(CLI::Range(0, 100000));
-      sub->add_option("--guidance", o->guidance, "Classifier-free guidance weight (2.5)");
-      sub->add_option("--overlap", o->overlap,
-                      "Transition overlap in seconds (default: the timeline's, else 0.5)");
+      app::add_model_options(sub, o->files);
+      app::add_sampling_options(sub, o->sampling);
       sub->add_option("--seed", o->seed, "Random seed (both sides use the same one)");
       sub->add_option("--threads", o->threads, "CPU threads for the model and the MP4 encoder (1)")
           ->check(CLI::Range(0, 256));

@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "cli_generation.h"
 #include "command.h"
 #include "server/api.h"
 #include "server/http_server.h"
@@ -32,9 +33,7 @@ using namespace stmc;
 struct ServeOptions {
   std::string host = "127.0.0.1";
   int port = 8080;
-  std::string model;
-  std::string text_table;
-  std::string bodyparts_model;
+  app::ModelCliOptions files;
   std::string web;
   int queue = 8;
   int keep = 32;
@@ -77,8 +76,8 @@ int run_serve(const ServeOptions& o) {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
 
-  const std::string model_path = o.model.empty() ? default_generator_model() : o.model;
-  Engine engine = Engine::load(model_path, o.text_table);
+  const std::string model_path = o.files.model.empty() ? default_generator_model() : o.files.model;
+  Engine engine = Engine::load(model_path, o.files.text_table);
 
   server::ApiConfig config;
   config.model_path = model_path;
@@ -88,10 +87,10 @@ int run_serve(const ServeOptions& o) {
   config.text_warnings = [&engine](const Timeline& tl) { return engine.text_warnings(tl); };
   std::optional<BodyPartAutofill> autofill;
   try {
-    autofill = BodyPartAutofill::load(o.bodyparts_model);
+    autofill = BodyPartAutofill::load(o.files.bodyparts_model);
     config.autofill = &*autofill;
   } catch (const Error& e) {
-    if (!o.bodyparts_model.empty()) throw;  // asked for by name: a real error
+    if (!o.files.bodyparts_model.empty()) throw;  // asked for by name: a real error
     config.autofill_problem = e.what();
     std::fprintf(stderr, "warning: no body-part predictor (%s); intervals must name their parts\n",
                  e.what());
@@ -157,14 +156,7 @@ STMC_REGISTER_COMMAND(
                       "Address to listen on (127.0.0.1: this machine only; 0.0.0.0: everyone)");
       sub->add_option("--port", o->port, "TCP port (8080; 0: any free port)")
           ->check(CLI::Range(0, 65535));
-      sub->add_option(
-          "--model", o->model,
-          "Model file (default: the shipped models/stmc-small.safetensors, or $STMC_MODEL)");
-      sub->add_option("--text-table", o->text_table,
-                      "Text-embedding table to use instead of the model's embedded one");
-      sub->add_option("--bodyparts-model", o->bodyparts_model,
-                      "Body-part predictor for intervals that name no parts (default: the "
-                      "shipped models/bodyparts.safetensors)");
+      app::add_model_options(sub, o->files);
       sub->add_option("--web", o->web,
                       "Folder of the web app (default: web/ of the checkout beside the program)");
       sub->add_option("--queue", o->queue, "Jobs that may wait; more get 503 (8)")

@@ -1,0 +1,60 @@
+// Shared by the commands that load the generator (generate, render, serve): the model-file
+// options, and the sampling options of generate and render, registered once with one help text.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#ifdef STMC_WITH_TORCH
+#include "stmc/engine.h"
+#endif
+
+namespace stmc::app {
+
+struct ModelCliOptions {
+  std::string model;  // empty: the shipped generator (or $STMC_MODEL)
+  std::string text_table;
+  std::string bodyparts_model;  // empty: the shipped body-part predictor
+};
+
+inline void add_model_options(CLI::App* sub, ModelCliOptions& o) {
+  sub->add_option(
+      "--model", o.model,
+      "Model file (default: the shipped models/stmc-small.safetensors, or $STMC_MODEL)");
+  sub->add_option("--text-table", o.text_table,
+                  "Text-embedding table to use instead of the model's embedded one");
+  sub->add_option("--bodyparts-model", o.bodyparts_model,
+                  "Body-part predictor for intervals that name no parts (default: the "
+                  "shipped models/bodyparts.safetensors)");
+}
+
+struct SamplingCliOptions {
+  std::string mode;  // empty: stmc
+  std::string sampler = "ddpm";
+  int steps = 0;
+  double guidance = 2.5;
+  double overlap = -1;  // < 0: the timeline's own, else 0.5 s
+};
+
+inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
+  sub->add_option("--mode", o.mode, "stmc (default), sinc, sinc-lerp, onetext or singletrack");
+  sub->add_option("--overlap", o.overlap,
+                  "Transition overlap in seconds (default: the timeline's, else 0.5)");
+  sub->add_option("--guidance", o.guidance, "Classifier-free guidance weight (2.5)");
+  sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
+      ->check(CLI::Range(0, 100000));
+  sub->add_option("--sampler", o.sampler, "ddpm (the reference) or ddim");
+}
+
+#ifdef STMC_WITH_TORCH
+// Mode, sampler, overlap, guidance and steps into `g` (names checked by the engine's parsers).
+inline void apply_sampling(const SamplingCliOptions& o, GenerateOptions& g) {
+  g.mode = parse_generation_mode(o.mode.empty() ? "stmc" : o.mode);
+  g.sampler = parse_sampler_kind(o.sampler);
+  if (o.overlap >= 0) g.overlap_s = o.overlap;
+  g.guidance = o.guidance;
+  g.steps = o.steps;
+}
+#endif
+
+}  // namespace stmc::app
