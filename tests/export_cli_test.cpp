@@ -21,26 +21,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int run(const std::string& args) {
-  const std::string cmd = test::stmc_binary() + " " + args + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
 int count_files(const std::string& dir) {
   int n = 0;
   for (const auto& e : fs::recursive_directory_iterator(dir)) n += e.is_regular_file();
   return n;
-}
-
-ErrorCode error_code_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  ADD_FAILURE() << "no error";
-  return ErrorCode::kInternal;
 }
 
 }  // namespace
@@ -65,11 +49,11 @@ TEST(MotionFiles, BadInputIsRejectedBeforeWriting) {
   core::write_file_atomic(d + "/empty.npz", std::string("PK\x05\x06", 4));
   core::write_file_atomic(d + "/motion.txt", std::string("hello"));
   const int before = count_files(d);
-  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/broken.json"); }), ErrorCode::kFormat);
-  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/empty.npz"); }), ErrorCode::kFormat);
-  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/motion.txt"); }),
+  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/broken.json"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/empty.npz"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/motion.txt"); }),
             ErrorCode::kInvalidInput);
-  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/missing.json"); }),
+  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/missing.json"); }),
             ErrorCode::kInvalidInput);
   const Motion m = motion::make_synthetic_motion("wave", 5);
   for (const std::vector<std::string>& outs : std::vector<std::vector<std::string>>{
@@ -78,10 +62,10 @@ TEST(MotionFiles, BadInputIsRejectedBeforeWriting) {
            {d + "/a.bvh", d + "/no/such/dir/a.npz"},
            {d + "/a.bvh", d + "/./a.bvh"},
        })
-    EXPECT_EQ(error_code_of([&] { io::save_motion_files(m, outs); }), ErrorCode::kInvalidInput);
+    EXPECT_EQ(test::error_code_of([&] { io::save_motion_files(m, outs); }), ErrorCode::kInvalidInput);
   Motion bad = m;
   bad.joints.pop_back();
-  EXPECT_EQ(error_code_of([&] { io::save_motion_files(bad, {d + "/a.bvh"}); }),
+  EXPECT_EQ(test::error_code_of([&] { io::save_motion_files(bad, {d + "/a.bvh"}); }),
             ErrorCode::kInvalidInput);
   EXPECT_EQ(count_files(d), before);  // no output, no temporary file left
 }
@@ -90,7 +74,7 @@ TEST(MotionFiles, AFailedWriteRemovesTheOtherOutputs) {
   const std::string d = test::temp_dir("motion_files_partial");
   fs::create_directories(d + "/taken.json");  // a folder where the second output should go
   const Motion m = motion::make_synthetic_motion("wave", 5);
-  EXPECT_EQ(error_code_of([&] {
+  EXPECT_EQ(test::error_code_of([&] {
               io::save_motion_files(m, {d + "/first.bvh", d + "/taken.json"});
             }),
             ErrorCode::kIo);
@@ -100,16 +84,16 @@ TEST(MotionFiles, AFailedWriteRemovesTheOtherOutputs) {
 
 TEST(ExportCli, ExitStatuses) {
   const std::string d = test::temp_dir("export_cli");
-  ASSERT_EQ(run("export --demo walk --frames 30 -o " + d + "/w.bvh -o " + d + "/w.json"), 0);
-  ASSERT_EQ(run("export -q " + d + "/w.json -o " + d + "/w.npz"), 0);
+  ASSERT_EQ(test::run_stmc("export --demo walk --frames 30 -o " + d + "/w.bvh -o " + d + "/w.json"), 0);
+  ASSERT_EQ(test::run_stmc("export -q " + d + "/w.json -o " + d + "/w.npz"), 0);
   EXPECT_EQ(io::load_amass_npz(d + "/w.npz").n_frames, 30);
   const int before = count_files(d);
   core::write_file_atomic(d + "/broken.json", std::string("[1, 2"));
-  EXPECT_EQ(run("export " + d + "/broken.json -o " + d + "/a.bvh -o " + d + "/a.npz"), 2);
-  EXPECT_EQ(run("export --demo dance -o " + d + "/a.bvh"), 2);
-  EXPECT_EQ(run("export --demo walk"), 2);  // no output
+  EXPECT_EQ(test::run_stmc("export " + d + "/broken.json -o " + d + "/a.bvh -o " + d + "/a.npz"), 2);
+  EXPECT_EQ(test::run_stmc("export --demo dance -o " + d + "/a.bvh"), 2);
+  EXPECT_EQ(test::run_stmc("export --demo walk"), 2);  // no output
   EXPECT_EQ(count_files(d), before + 1);    // only broken.json was added
   fs::create_directories(d + "/taken.json");
-  EXPECT_EQ(run("export --demo walk -o " + d + "/first.bvh -o " + d + "/taken.json"), 1);
+  EXPECT_EQ(test::run_stmc("export --demo walk -o " + d + "/first.bvh -o " + d + "/taken.json"), 1);
   EXPECT_FALSE(fs::exists(d + "/first.bvh"));
 }

@@ -38,22 +38,6 @@ RenderScene walk_scene(int n_frames) {
   return s;
 }
 
-ErrorCode error_code_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.code();
-  }
-  ADD_FAILURE() << "no error";
-  return ErrorCode::kInternal;
-}
-
-int run(const std::string& args) {
-  const std::string cmd = test::stmc_binary() + " " + args + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
 }  // namespace
 
 TEST(RenderOutput, PngIsTheChosenFramePixelForPixel) {
@@ -88,7 +72,7 @@ TEST(RenderOutput, PngIsTheChosenFramePixelForPixel) {
   painter.paint(0.0);
   EXPECT_NE(painter.picture().rgb, want.rgb);
   o.frame = 30;
-  EXPECT_EQ(error_code_of([&] { render_to_file(scene, d + "/late.png", o); }),
+  EXPECT_EQ(test::error_code_of([&] { render_to_file(scene, d + "/late.png", o); }),
             ErrorCode::kInvalidInput);
   EXPECT_FALSE(fs::exists(d + "/late.png"));
 }
@@ -201,7 +185,7 @@ TEST(RenderOutput, BadOptionsAreRejectedBeforeAnythingIsWritten) {
   const std::string d = test::temp_dir("render_bad");
   const RenderScene scene = walk_scene(5);
   auto code = [&](const std::string& name, RenderOptions o) {
-    return error_code_of([&] { render_to_file(scene, d + "/" + name, o); });
+    return test::error_code_of([&] { render_to_file(scene, d + "/" + name, o); });
   };
   RenderOptions ok;
   ok.width = 160;
@@ -255,7 +239,7 @@ TEST(RenderOutput, OurBvhReadsBackAsTheSameMotion) {
     std::fputs(other.c_str(), f);
     std::fclose(f);
   }
-  EXPECT_EQ(error_code_of([&] { io::load_motion_file(d + "/other.bvh"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/other.bvh"); }), ErrorCode::kFormat);
 }
 
 TEST(RenderCli, RendersAMotionFileAndRejectsBadOptionsWithStatusTwo) {
@@ -269,13 +253,13 @@ TEST(RenderCli, RendersAMotionFileAndRejectsBadOptionsWithStatusTwo) {
   }
   // Each run loads the whole program (seconds): one good run, three refusals; the library tests
   // above cover every option.
-  EXPECT_EQ(run("render " + d + "/w.bvh -o " + d + "/w.png --size 160x120 --frame 3 --timeline " +
+  EXPECT_EQ(test::run_stmc("render " + d + "/w.bvh -o " + d + "/w.png --size 160x120 --frame 3 --timeline " +
                 tl + " --compare " + d + "/w.json --name A --name B"),
             0);
   EXPECT_TRUE(fs::exists(d + "/w.png"));
   const int before = static_cast<int>(std::distance(fs::directory_iterator(d), {}));
-  EXPECT_EQ(run("render " + d + "/w.json -o " + d + "/w.avi"), 2);
-  EXPECT_EQ(run("render " + d + "/w.json -o " + d + "/x.gif --size big"), 2);
-  EXPECT_EQ(run("render " + d + "/w.json -o " + d + "/x.gif --mode sinc"), 2);
+  EXPECT_EQ(test::run_stmc("render " + d + "/w.json -o " + d + "/w.avi"), 2);
+  EXPECT_EQ(test::run_stmc("render " + d + "/w.json -o " + d + "/x.gif --size big"), 2);
+  EXPECT_EQ(test::run_stmc("render " + d + "/w.json -o " + d + "/x.gif --mode sinc"), 2);
   EXPECT_EQ(static_cast<int>(std::distance(fs::directory_iterator(d), {})), before);
 }

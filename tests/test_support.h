@@ -1,7 +1,10 @@
 // Shared helpers for the tests: where the golden files and the stmc binary are.
 #pragma once
 
+#include <functional>
 #include <string>
+
+#include "stmc/error.h"
 
 namespace stmc::test {
 
@@ -15,5 +18,9 @@ std::string stmc_binary();
 std::string source_dir();
 // A fresh empty temporary folder for this test (removed at process exit is not guaranteed).
 std::string temp_dir(const std::string& name);
+// Runs `stmc ARGS` (output discarded); its exit status, -1 if it did not exit normally.
+int run_stmc(const std::string& args);
+// The code of the stmc::Error that f throws (a test failure if it throws none).
+ErrorCode error_code_of(const std::function<void()>& f);
 
 }  // namespace stmc::test

@@ -14,15 +14,6 @@
 using namespace stmc;
 namespace fs = std::filesystem;
 
-namespace {
-
-int run(const std::string& args) {
-  const std::string cmd = test::stmc_binary() + " " + args + " > /dev/null 2>&1";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-}  // namespace
 
 TEST(RenderCommand, GeneratesAndDrawsATimeline) {
   const std::string dir = test::temp_dir("render_timeline");
@@ -36,14 +27,14 @@ TEST(RenderCommand, GeneratesAndDrawsATimeline) {
       "render_model");
   const std::string base =
       "render " + dir + "/t.txt --model " + model + " --size 160x120 --seed 1 -q -o " + dir;
-  EXPECT_EQ(run(base + "/last.png --frame 59"), 0);
+  EXPECT_EQ(test::run_stmc(base + "/last.png --frame 59"), 0);
   EXPECT_TRUE(fs::exists(dir + "/last.png"));
-  EXPECT_EQ(run(base + "/side.gif --compare sinc"), 0);
+  EXPECT_EQ(test::run_stmc(base + "/side.gif --compare sinc"), 0);
   EXPECT_GT(fs::file_size(dir + "/side.gif"), 1000u);
   // The generated motion ends at frame 59; an unknown mode to compare with is refused before
   // generation.
-  EXPECT_EQ(run(base + "/late.png --frame 60"), 2);
-  EXPECT_EQ(run(base + "/bad.gif --compare tango"), 2);
+  EXPECT_EQ(test::run_stmc(base + "/late.png --frame 60"), 2);
+  EXPECT_EQ(test::run_stmc(base + "/bad.gif --compare tango"), 2);
   EXPECT_FALSE(fs::exists(dir + "/late.png"));
   EXPECT_FALSE(fs::exists(dir + "/bad.gif"));
 }
