@@ -68,6 +68,18 @@ int TrainConfig::frames(double seconds) const {
   return static_cast<int>(std::lround(seconds * fps));
 }
 
+double TrainConfig::lr_at(int64_t step) const {
+  double r = lr;
+  if (warmup_steps > 0) r *= std::min(1.0, static_cast<double>(step + 1) / warmup_steps);
+  if (lr_decay_steps > 0 && step > lr_decay_start) {
+    const double u =
+        std::min(1.0, static_cast<double>(step - lr_decay_start) / lr_decay_steps);
+    const double k = 0.5 * (1.0 + std::cos(M_PI * u));  // 1 → 0
+    r = lr_final + (r - lr_final) * k;
+  }
+  return r;
+}
+
 void TrainConfig::validate(const std::string& where) const {
   model.validate(where + ": \"model\"");
   auto need = [&](bool ok, const std::string& field, const std::string& what) {
@@ -80,6 +92,9 @@ void TrainConfig::validate(const std::string& where) const {
   need(beta2 >= 0 && beta2 < 1, "optim.beta2", "must be in [0, 1)");
   need(adam_eps > 0, "optim.eps", "must be > 0");
   need(warmup_steps >= 0, "optim.warmup_steps", "must be >= 0");
+  need(lr_decay_start >= 0, "optim.lr_decay_start", "must be >= 0");
+  need(lr_decay_steps >= 0, "optim.lr_decay_steps", "must be >= 0 (0 = constant lr)");
+  need(lr_final >= 0 && lr_final <= lr, "optim.lr_final", "must be in [0, optim.lr]");
   need(grad_clip >= 0, "optim.grad_clip", "must be >= 0 (0 = off)");
   need(min_snr_gamma >= 0 && std::isfinite(min_snr_gamma), "optim.min_snr_gamma",
        "must be >= 0 (0 = uniform weighting)");
@@ -119,7 +134,10 @@ nlohmann::json TrainConfig::to_json() const {
             {"eps", adam_eps},
             {"warmup_steps", warmup_steps},
             {"grad_clip", grad_clip},
-            {"min_snr_gamma", min_snr_gamma}}},
+            {"min_snr_gamma", min_snr_gamma},
+            {"lr_decay_start", lr_decay_start},
+            {"lr_decay_steps", lr_decay_steps},
+            {"lr_final", lr_final}}},
           {"train",
            {{"batch_size", batch_size},
             {"micro_batches", micro_batches},
@@ -173,7 +191,10 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                 {"eps", number(&c.adam_eps)},
                 {"warmup_steps", number(&c.warmup_steps)},
                 {"grad_clip", number(&c.grad_clip)},
-                {"min_snr_gamma", number(&c.min_snr_gamma)}},
+                {"min_snr_gamma", number(&c.min_snr_gamma)},
+                {"lr_decay_start", number(&c.lr_decay_start)},
+                {"lr_decay_steps", number(&c.lr_decay_steps)},
+                {"lr_final", number(&c.lr_final)}},
                where);
   read_section(j, "train",
                {{"batch_size", number(&c.batch_size)},

@@ -27,6 +27,12 @@ struct TrainConfig {
   // 2023) for x0 prediction, each example's MSE weighted by min(SNR_t, γ)/γ, so the low-noise
   // steps keep weight 1 and the steps with SNR below γ count less.
   double min_snr_gamma = 0;
+  // Cosine lr decay: from `lr` at step lr_decay_start down to lr_final at lr_decay_start +
+  // lr_decay_steps, then held (0 steps = constant lr, as the reference). Steps are global, so a
+  // resumed run can start its decay where the constant-lr run stopped.
+  int64_t lr_decay_start = 0;
+  int64_t lr_decay_steps = 0;
+  double lr_final = 0;
 
   // "train"
   int batch_size = 64;
@@ -67,6 +73,8 @@ struct TrainConfig {
   static TrainConfig load(const std::string& path);
 
   int frames(double seconds) const;  // round(seconds · fps)
+  // The learning rate of optimisation step `step` (0-based): warm-up, then the cosine decay.
+  double lr_at(int64_t step) const;
 };
 
 }  // namespace stmc::train

@@ -106,9 +106,9 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
       last_rate = static_cast<double>(window_n) / std::max(1e-9, since(window_start));
       char buf[256];
       std::snprintf(
-          buf, sizeof buf, "step %lld/%lld  loss %.4f  %.2f it/s  ETA %s",
+          buf, sizeof buf, "step %lld/%lld  loss %.4f  lr %.3g  %.2f it/s  ETA %s",
           static_cast<long long>(k), static_cast<long long>(target),
-          window_loss / static_cast<double>(window_n), last_rate,
+          window_loss / static_cast<double>(window_n), config.lr_at(k - 1), last_rate,
           duration_text(static_cast<double>(target - k) / std::max(1e-9, last_rate)).c_str());
       log(buf);
       window_start = Clock::now();

@@ -196,10 +196,7 @@ double Trainer::step() {
     }
   }
   if (s.cfg.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, s.cfg.grad_clip);
-  double lr = s.cfg.lr;
-  if (s.cfg.warmup_steps > 0)
-    lr *= std::min(1.0, static_cast<double>(s.step + 1) / s.cfg.warmup_steps);
-  s.adam->step(lr);
+  s.adam->step(s.cfg.lr_at(s.step));
   ema_update(s.ema_params, s.params, ema_decay_at(s.cfg.ema_decay, s.step));
   ++s.step;
   return loss_value;

@@ -326,15 +326,42 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"model": {"max_len": 100}})").find("model.max_len"), std::string::npos);
   EXPECT_NE(err(R"({"optim": {"min_snr_gamma": -1}})").find("optim.min_snr_gamma"),
             std::string::npos);
+  EXPECT_NE(err(R"({"optim": {"lr": 1e-4, "lr_final": 2e-4}})").find("optim.lr_final"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"optim": {"lr_decay_steps": 10.5}})").find("optim.lr_decay_steps"),
+            std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
-  for (const char* name :
-       {"tiny", "xsmall", "small", "small-compose", "small-compose-continue", "medium"}) {
+  for (const char* name : {"tiny", "xsmall", "small", "small-compose", "small-compose-continue",
+                           "small-compose-decay", "medium"}) {
     const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
     EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
   }
   // JSON round trip.
   const TrainConfig c = tiny_config();
   EXPECT_EQ(TrainConfig::from_json(c.to_json(), "rt").to_json(), c.to_json());
+}
+
+TEST(TrainConfigTest, LearningRateWarmsUpThenDecaysByCosine) {
+  TrainConfig c;
+  c.lr = 2e-4;
+  EXPECT_DOUBLE_EQ(c.lr_at(0), 2e-4);  // neither: the reference's constant lr
+  EXPECT_DOUBLE_EQ(c.lr_at(123456), 2e-4);
+  c.warmup_steps = 10;
+  EXPECT_DOUBLE_EQ(c.lr_at(0), 2e-5);
+  EXPECT_DOUBLE_EQ(c.lr_at(4), 1e-4);
+  EXPECT_DOUBLE_EQ(c.lr_at(9), 2e-4);
+  c.lr_decay_start = 100;
+  c.lr_decay_steps = 50;
+  c.lr_final = 2e-5;
+  EXPECT_DOUBLE_EQ(c.lr_at(100), 2e-4);
+  EXPECT_NEAR(c.lr_at(125), 0.5 * (2e-4 + 2e-5), 1e-12);  // half-way down the cosine
+  // 12 of 50 steps down: lr_final + (lr − lr_final) · (1 + cos(π·12/50)) / 2.
+  EXPECT_NEAR(c.lr_at(112), 2e-5 + 1.8e-4 * 0.5 * (1 + std::cos(M_PI * 12 / 50.0)), 1e-12);
+  EXPECT_DOUBLE_EQ(c.lr_at(150), 2e-5);
+  EXPECT_DOUBLE_EQ(c.lr_at(10000), 2e-5);  // held after the decay
+  for (int64_t k = 100; k < 150; ++k) EXPECT_GT(c.lr_at(k), c.lr_at(k + 1)) << k;
+  const TrainConfig rt = TrainConfig::from_json(c.to_json(), "rt");
+  EXPECT_DOUBLE_EQ(rt.lr_at(125), c.lr_at(125));
 }
 
 TEST(Trainer, LossFallsOnTinyOverfitSet) {
