@@ -2,11 +2,14 @@
 // timelines, per mode (STMC, SINC) and crop-grouping policy (kByLength against kSingleBatch, the
 // reference's one padded batch). Reports time per denoising step and per timeline (T = 100 steps),
 // achieved GFLOP/s against torch::mm in the same run, the STMC/SINC time ratio and the padded-frame
-// waste. Weights are random (MdmModel::random), text tokens are 1 random 512-d embedding per text.
+// waste. Weights are random (MdmModel::random), text tokens are 1 random 512-d embedding per text;
+// or, with --model FILE, a real model file with its own text encoder (the shipped default model:
+// GloVe word tokens, "" = no tokens), which is what `stmc generate` runs.
 //
 //   unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE   # the sandbox exports them; they skew BLAS
 //   build/bench/sampler_bench [--timelines N] [--steps S] [--threads 1,2] [--small-only]
 //                             [--full-only] [--small-timelines N] [--small-steps S]
+//                             [--model FILE]   (instead of the random models; N, S of --small-*)
 //
 // With --steps S < 100 only the first S steps run (the loop is cancelled after S); the time per
 // step is the median over steps 2..S (step 1 also builds the crop packing) and the time per
@@ -18,12 +21,16 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
+#include "model/glove_text_encoder.h"
 #include "model/mdm_denoiser.h"
+#include "model/model_file.h"
 #include "sampler/timeline_sampler.h"
 #include "stmc/error.h"
 #include "stmc/plan_builder.h"
@@ -54,19 +61,22 @@ double sgemm_gflops(int64_t n, int reps) {
 
 // Wraps the model and counts the FLOPs of every forward as bench/denoiser_bench.cpp does:
 // 2 × multiply-adds of the encoder layers on the tokens the model processes (it packs the valid
-// tokens: info tokens + valid frames per row), attention per row, plus the motion in/out
-// projections on valid frames.
+// tokens: time token + valid text tokens + registers + valid frames per row), attention per row,
+// plus the motion in/out projections on valid frames.
 class CountingDenoiser : public stmc::sampler::Denoiser {
  public:
   CountingDenoiser(stmc::model::MdmModel& model, const stmc::model::MdmConfig& c)
       : model_(model), c_(c) {}
   torch::Tensor forward(const stmc::sampler::DenoiserInput& in) override {
-    const torch::Tensor frames = in.mask.sum(1).to(torch::kInt64).contiguous();  // [B]
+    const torch::Tensor frames = in.mask.sum(1).to(torch::kInt64).contiguous();   // [B]
+    const torch::Tensor words = in.tx_mask.sum(1).to(torch::kInt64).contiguous();  // [B]
     const double d = c_.latent_dim, ff = c_.ff_size;
     const double per_token_layer = 2.0 * (4.0 * d * d + 2.0 * d * ff);
     const int64_t* f = frames.data_ptr<int64_t>();
+    const int64_t* w = words.data_ptr<int64_t>();
+    const int64_t other_info = c_.n_info_tokens() - in.tx_mask.size(1);  // time + registers
     for (int64_t b = 0; b < frames.size(0); ++b) {
-      const double n = static_cast<double>(c_.n_info_tokens() + f[b]);
+      const double n = static_cast<double>(other_info + w[b] + f[b]);
       flops_ += c_.num_layers * (n * per_token_layer + 2.0 * 2.0 * n * n * d);
       flops_ += 2.0 * static_cast<double>(f[b]) * c_.nfeats * d * 2.0;
     }
@@ -100,6 +110,7 @@ struct Bench {
   stmc::model::MdmConfig config;
   stmc::sampler::NoiseSchedule schedule = stmc::sampler::NoiseSchedule::cosine(100);
   torch::Tensor table;  // [n_texts, 512] random raw embeddings
+  const stmc::model::TextEncoder* encoder = nullptr;  // a model file's own (then no table)
   std::map<std::string, int64_t> text_index;
   int steps = 5;
 };
@@ -118,12 +129,22 @@ torch::Tensor text_tokens(Bench& b, const std::vector<std::string>& texts) {
 RunResult run_one(Bench& b, const stmc::Plan& plan, stmc::sampler::SamplingMode mode,
                   stmc::sampler::GroupingPolicy policy) {
   const int64_t n = static_cast<int64_t>(plan.texts.size());
-  const torch::Tensor mask = torch::ones({n, 1}, torch::kBool);
   stmc::sampler::CropTexts texts;
-  texts.tx = b.model->normalize_text(text_tokens(b, plan.texts), mask);
-  texts.tx_mask = mask;
-  texts.tx_uncond = b.model->normalize_text(text_tokens(b, std::vector<std::string>(n, "")), mask);
-  texts.tx_uncond_mask = mask;
+  if (b.encoder != nullptr) {  // as the engine does
+    const auto cond = b.encoder->encode(plan.texts);
+    const auto uncond = b.encoder->encode(std::vector<std::string>(n, ""));
+    texts.tx = b.model->normalize_text(cond.tokens, cond.mask);
+    texts.tx_mask = cond.mask;
+    texts.tx_uncond = b.model->normalize_text(uncond.tokens, uncond.mask);
+    texts.tx_uncond_mask = uncond.mask;
+  } else {
+    const torch::Tensor mask = torch::ones({n, 1}, torch::kBool);
+    texts.tx = b.model->normalize_text(text_tokens(b, plan.texts), mask);
+    texts.tx_mask = mask;
+    texts.tx_uncond =
+        b.model->normalize_text(text_tokens(b, std::vector<std::string>(n, "")), mask);
+    texts.tx_uncond_mask = mask;
+  }
   for (const auto& t : plan.texts) texts.cond_is_uncond.push_back(t.empty());
 
   CountingDenoiser counting(*b.model, b.config);
@@ -176,6 +197,7 @@ int main(int argc, char** argv) {
   std::vector<int> threads = {1};
   bool small_only = false, full_only = false;
   std::string mtt = "../shared/golden/mtt/MTT.txt";
+  std::string model_path;
   if (const char* g = std::getenv("STMC_GOLDEN_DIR")) mtt = std::string(g) + "/mtt/MTT.txt";
   for (int i = 1; i < argc; ++i) {
     static char zero[] = "0";
@@ -190,6 +212,8 @@ int main(int argc, char** argv) {
       steps_small = std::atoi(next());
     else if (!std::strcmp(argv[i], "--mtt"))
       mtt = next();
+    else if (!std::strcmp(argv[i], "--model"))
+      model_path = next();
     else if (!std::strcmp(argv[i], "--small-only"))
       small_only = true;
     else if (!std::strcmp(argv[i], "--full-only"))
@@ -201,7 +225,8 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "usage: %s [--timelines N] [--steps S] [--small-timelines N] "
-                   "[--small-steps S] [--threads 1,2] [--small-only] [--full-only] [--mtt FILE]\n",
+                   "[--small-steps S] [--threads 1,2] [--small-only] [--full-only] [--mtt FILE] "
+                   "[--model FILE]\n",
                    argv[0]);
       return 2;
     }
@@ -214,15 +239,34 @@ int main(int argc, char** argv) {
 
   const std::vector<stmc::Timeline> all = stmc::read_timelines_file(mtt);
   struct Case {
-    const char* name;
+    std::string name;
     stmc::model::MdmConfig config;
     int n_timelines, steps;
   };
+  std::optional<stmc::model::ModelFile> file;
+  std::unique_ptr<stmc::model::TextEncoder> encoder;
+  if (!model_path.empty()) {
+    try {
+      file = stmc::model::ModelFile::load(model_path);
+      encoder = stmc::model::embedded_text_encoder(*file, model_path);
+    } catch (const stmc::Error& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+  }
   stmc::model::MdmConfig full, small;  // full: the released 512/8/8/2048
   small.latent_dim = 128, small.num_layers = 4, small.num_heads = 4, small.ff_size = 256;
   std::vector<Case> cases;
-  if (!small_only) cases.push_back({"full 512/8L/8H/2048", full, n_full, steps_full});
-  if (!full_only) cases.push_back({"small 128/4L/4H/256", small, n_small, steps_small});
+  if (file) {
+    const auto& a = file->architecture;
+    cases.push_back({model_path + " (" + std::to_string(a.latent_dim) + "/" +
+                         std::to_string(a.num_layers) + "L/" + std::to_string(a.num_heads) + "H/" +
+                         std::to_string(a.ff_size) + ", its own text encoder)",
+                     a, n_small, steps_small});
+  } else {
+    if (!small_only) cases.push_back({"full 512/8L/8H/2048", full, n_full, steps_full});
+    if (!full_only) cases.push_back({"small 128/4L/4H/256", small, n_small, steps_small});
+  }
 
   for (int nt : threads) {
     stmc::engine::configure_torch_threads(nt);
@@ -239,16 +283,21 @@ int main(int argc, char** argv) {
       const auto plans_stmc = stmc::build_plans(tls, po_stmc, *ties_a);
       const auto plans_sinc = stmc::build_plans(tls, po_sinc, *ties_b);
 
-      auto model = stmc::model::MdmModel::random(c.config, 1234);
+      auto model = file ? stmc::model::MdmModel::from_model_file(*file, model_path)
+                        : stmc::model::MdmModel::random(c.config, 1234);
       Bench b;
       b.model = model.get();
       b.config = c.config;
       b.steps = std::min(c.steps, b.schedule.timesteps());
-      b.text_index[""] = 0;
-      for (const auto& p : plans_stmc)
-        for (const auto& t : p.texts) b.text_index.emplace(t, b.text_index.size());
-      torch::manual_seed(7);
-      b.table = torch::randn({static_cast<int64_t>(b.text_index.size()), c.config.tx_dim});
+      if (encoder) {
+        b.encoder = encoder.get();
+      } else {
+        b.text_index[""] = 0;
+        for (const auto& p : plans_stmc)
+          for (const auto& t : p.texts) b.text_index.emplace(t, b.text_index.size());
+        torch::manual_seed(7);
+        b.table = torch::randn({static_cast<int64_t>(b.text_index.size()), c.config.tx_dim});
+      }
 
       // Warm-up (first allocations, OpenBLAS buffers): one short run, not timed.
       {
@@ -273,7 +322,8 @@ int main(int argc, char** argv) {
           {"sinc  single   ", stmc::sampler::SamplingMode::kSinc,
            stmc::sampler::GroupingPolicy::kSingleBatch, &plans_sinc},
       };
-      std::printf("  %s: %d MTT timelines, %d of %d steps run per timeline\n", c.name, n, b.steps,
+      std::printf("  %s: %d MTT timelines, %d of %d steps run per timeline\n", c.name.c_str(), n,
+                  b.steps,
                   b.schedule.timesteps());
       // Timelines outer, variants inner, so that load drifts hit every variant alike.
       double step[4] = {}, tl[4] = {}, flops[4] = {}, first[4] = {}, fshare[4] = {};

@@ -59,18 +59,8 @@ Engine Engine::load(const std::string& model_path, const std::string& text_table
   impl->model = model::MdmModel::from_model_file(impl->file, model_path);
   if (!text_table.empty()) {
     impl->text = std::make_unique<model::TableTextEncoder>(model::TextTable::load(text_table));
-  } else if (impl->file.text_encoder.kind == model::kGloveWordsKind) {
-    // Our own models (stmc train): the vocabulary travels inside the model file.
-    auto vocab = text::WordVectors::from(
-        impl->file.tensors, std::string(model::kTextVocabPrefix)
-                                .substr(0, std::string(model::kTextVocabPrefix).size() - 1));
-    impl->text = std::make_unique<model::GloveTextEncoder>(std::move(vocab),
-                                                           impl->file.text_encoder.n_tokens);
-  } else if (impl->file.text_table) {
-    impl->text = std::make_unique<model::TableTextEncoder>(*impl->file.text_table);
   } else {
-    throw_invalid(model_path +
-                  ": the model has no embedded text table; give one with a text-table file");
+    impl->text = model::embedded_text_encoder(impl->file, model_path);
   }
   if (impl->text->dim() != impl->file.architecture.tx_dim) {
     throw_invalid("text table width " + std::to_string(impl->text->dim()) +

@@ -40,4 +40,15 @@ TextReport GloveTextEncoder::report(const std::string& text) const {
   return r;
 }
 
+std::unique_ptr<TextEncoder> embedded_text_encoder(const ModelFile& file, const std::string& label) {
+  if (file.text_encoder.kind == kGloveWordsKind) {
+    // Our own models (stmc train): the vocabulary travels inside the model file.
+    const std::string prefix(kTextVocabPrefix);
+    auto vocab = text::WordVectors::from(file.tensors, prefix.substr(0, prefix.size() - 1));
+    return std::make_unique<GloveTextEncoder>(std::move(vocab), file.text_encoder.n_tokens);
+  }
+  if (file.text_table) return std::make_unique<TableTextEncoder>(*file.text_table);
+  throw_invalid(label + ": the model has no embedded text table; give one with a text-table file");
+}
+
 }  // namespace stmc::model

@@ -5,9 +5,11 @@
 // positions they had in training; "" (the unconditional input) is zero tokens, all masked.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "model/model_file.h"
 #include "model/text_encoder.h"
 #include "text/word_vectors.h"
 
@@ -35,5 +37,9 @@ class GloveTextEncoder : public TextEncoder {
   text::WordVectors vocab_;
   int n_tokens_;
 };
+
+// The text encoder a model file carries: its GloVe vocabulary (kind "glove-words") or its embedded
+// table of precomputed embeddings; `label` names the file in the error when it has neither.
+std::unique_ptr<TextEncoder> embedded_text_encoder(const ModelFile& file, const std::string& label);
 
 }  // namespace stmc::model
