@@ -3,6 +3,7 @@
 //
 //   unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE   # the sandbox exports them; they skew BLAS
 //   build/bench/denoiser_bench [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning]
+//                              [--profile PREFIX]   (operator trace per case: PREFIX.K.json)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -10,6 +11,8 @@
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
@@ -77,6 +80,7 @@ int main(int argc, char** argv) {
   int reps = 5;
   std::vector<int> threads = {1, 2};
   bool small_only = false, no_malloc_tuning = false;
+  std::string profile;  // chrome://tracing file of 3 forwards per case (operator times)
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--reps") && i + 1 < argc)
       reps = std::atoi(argv[++i]);
@@ -84,13 +88,16 @@ int main(int argc, char** argv) {
       small_only = true;
     else if (!std::strcmp(argv[i], "--no-malloc-tuning"))
       no_malloc_tuning = true;
+    else if (!std::strcmp(argv[i], "--profile") && i + 1 < argc)
+      profile = argv[++i];
     else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
       threads.clear();
       for (char* s = std::strtok(argv[++i], ","); s; s = std::strtok(nullptr, ","))
         threads.push_back(std::atoi(s));
     } else {
       std::fprintf(stderr,
-                   "usage: %s [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning]\n",
+                   "usage: %s [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning] "
+                   "[--profile TRACE.json]\n",
                    argv[0]);
       return 2;
     }
@@ -134,7 +141,21 @@ int main(int argc, char** argv) {
         in.mask[i].narrow(0, 0, frames[i]).fill_(true);
         tokens.push_back(c.config.n_info_tokens() + frames[i]);
       }
+      stmc::model::set_blas_attention(false);
+      const double t_torch_attn = median_time(reps, [&] { model->forward(in); });
+      stmc::model::set_blas_attention(true);
       const double t = median_time(reps, [&] { model->forward(in); });
+      std::printf("  %-20s attention in place on BLAS (%s): %.1f ms/forward; torch bmm: %.1f ms\n",
+                  c.name, stmc::model::blas_attention_available() ? "on" : "unavailable",
+                  t * 1e3, t_torch_attn * 1e3);
+      if (!profile.empty()) {
+        const std::string path = profile + "." + std::to_string(&c - cases.data()) + ".json";
+        {
+          torch::autograd::profiler::RecordProfile rp(path);
+          for (int k = 0; k < 3; ++k) model->forward(in);
+        }
+        std::printf("  %-20s profile of 3 forwards: %s\n", c.name, path.c_str());
+      }
       const double flops = forward_flops(c.config, tokens, frames, false);
       const double padded = forward_flops(c.config, tokens, frames, true);
       // Breakdown: the per-token GEMMs alone (QKV, out-proj, FF1, FF2 per layer) on the packed

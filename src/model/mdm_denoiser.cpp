@@ -1,5 +1,8 @@
 #include "model/mdm_denoiser.h"
 
+#include <dlfcn.h>
+
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -49,7 +52,64 @@ void need(bool ok, const std::string& what) {
   if (!ok) throw_invalid("denoiser input: " + what);
 }
 
+// The Fortran BLAS sgemm (column-major) that libtorch itself calls, looked up in the process
+// (libtorch loads libblas.so.3: OpenBLAS here) rather than linked; null where there is none (a
+// libtorch with MKL linked in statically), and attention then uses torch's bmm.
+using SgemmFn = void (*)(const char* transa, const char* transb, const int* m, const int* n,
+                         const int* k, const float* alpha, const float* a, const int* lda,
+                         const float* b, const int* ldb, const float* beta, float* c,
+                         const int* ldc);
+
+SgemmFn blas_sgemm() {
+  static const SgemmFn fn = reinterpret_cast<SgemmFn>(dlsym(RTLD_DEFAULT, "sgemm_"));
+  return fn;
+}
+
+std::atomic<bool> g_blas_attention{true};
+
+// Attention of one group straight on the packed projections, without copies: for each element e
+// (tokens offsets[e] .. +n) and head h, S = scale · Q Kᵀ, P = softmax(S), O = P V written into
+// ctx at the head's columns. qkv [M, 3D] and ctx [M, D] are contiguous float rows, so Q, K, V and
+// O of one head are strided matrices (leading dimension 3D, resp. D) that BLAS reads in place.
+void blas_attention(SgemmFn gemm, const AttentionGroup& g, const torch::Tensor& qkv,
+                    torch::Tensor& ctx, int64_t n_heads, double scale) {
+  const int64_t d = ctx.size(1), dh = d / n_heads, n = g.n, gn = g.count;
+  const float* base = qkv.data_ptr<float>();
+  float* out = ctx.data_ptr<float>();
+  const int in = static_cast<int>(n), idh = static_cast<int>(dh), ld3 = static_cast<int>(3 * d),
+            ld1 = static_cast<int>(d);
+  const float alpha = static_cast<float>(scale), one = 1.0f, zero = 0.0f;
+  torch::Tensor s = torch::empty({gn * n_heads, n, n}, qkv.options());
+  float* sp = s.data_ptr<float>();
+  for (int64_t e = 0; e < gn; ++e) {
+    for (int64_t h = 0; h < n_heads; ++h) {
+      const float* q = base + g.offsets[e] * 3 * d + h * dh;
+      // Row-major S (n×n) is column-major Sᵀ = K Qᵀ = Kcᵀ · Qc, with Kc = Kᵀ (dh×n, ld 3D).
+      gemm("T", "N", &in, &in, &idh, &alpha, q + d, &ld3, q, &ld3, &zero,
+           sp + (e * n_heads + h) * n * n, &in);
+    }
+  }
+  const torch::Tensor p = torch::softmax(s, -1);
+  const float* pp = p.data_ptr<float>();
+  for (int64_t e = 0; e < gn; ++e) {
+    for (int64_t h = 0; h < n_heads; ++h) {
+      const float* v = base + g.offsets[e] * 3 * d + 2 * d + h * dh;
+      // Oᵀ (dh×n, ld D) = Vc · Pᵀ with Vc = Vᵀ (dh×n, ld 3D), Pᵀ = row-major P read column-major.
+      gemm("N", "N", &idh, &in, &in, &one, v, &ld3, pp + (e * n_heads + h) * n * n, &in, &zero,
+           out + g.offsets[e] * d + h * dh, &ld1);
+    }
+  }
+}
+
 }  // namespace
+
+bool blas_attention_available() {
+  return blas_sgemm() != nullptr;
+}
+
+void set_blas_attention(bool on) {
+  g_blas_attention = on;
+}
 
 std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths) {
   // Elements of equal token count share one batched attention call (e.g. the cond and uncond
@@ -66,6 +126,7 @@ std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths
     g.n = n;
     g.count = static_cast<int64_t>(offs.size());
     g.offset = offs[0];
+    g.offsets = offs;
     bool consecutive = true;
     for (size_t i = 1; i < offs.size(); ++i) consecutive &= offs[i] == offs[i - 1] + n;
     if (!consecutive) {
@@ -151,7 +212,14 @@ torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const to
   const torch::Tensor qkv = torch::addmm(sa->in_proj_bias, a, sa->in_proj_weight.t());
   torch::Tensor ctx = torch::empty({m, d}, h.options());  // [M, D] heads concatenated
   const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
+  const SgemmFn gemm = blas_sgemm();
+  const bool in_place = gemm != nullptr && g_blas_attention.load() && qkv.is_cpu() && qkv.scalar_type() == torch::kFloat32 &&
+                        qkv.is_contiguous() && m * 3 * d < (int64_t{1} << 31);
   for (const auto& g : groups) {
+    if (in_place) {
+      blas_attention(gemm, g, qkv, ctx, n_heads, scale);
+      continue;
+    }
     // g.count elements of g.n tokens each, only their own tokens: no padding, so no mask.
     const int64_t gn = g.count, n = g.n;
     const torch::Tensor blk =

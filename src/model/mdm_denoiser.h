@@ -58,8 +58,15 @@ struct AttentionGroup {
   int64_t count = 0;   // elements in the group
   int64_t offset = 0;  // packed row of the first element (when consecutive)
   torch::Tensor rows;  // [count·n] packed rows, undefined when the elements are consecutive
+  std::vector<int64_t> offsets;  // packed row of each element's first token
 };
 std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths);
+
+// Inference attention runs straight on the packed q/k/v rows with the process's BLAS sgemm (no
+// head copies, one call per element and head) where libtorch's BLAS exports it (OpenBLAS here);
+// otherwise, or when switched off (tests, benchmarks), with torch's baddbmm/bmm per group.
+bool blas_attention_available();
+void set_blas_attention(bool on);
 
 class MdmDenoiserImpl : public torch::nn::Module {
  public:

@@ -177,6 +177,32 @@ TEST(MdmDenoiser, PaddingDoesNotChangeValidOutputs) {
   EXPECT_LE((y2[1].narrow(0, 0, 9) - y1[0]).abs().max().item<double>(), 1e-5);
 }
 
+TEST(MdmDenoiser, BlasAttentionEqualsTorchAttention) {
+  // The in-place BLAS attention against torch's bmm path, on a batch whose attention groups
+  // are consecutive (rows 0-1), not consecutive (rows 2 and 4) and single (row 3), with masked
+  // text tokens and padded frames.
+  if (!stmc::model::blas_attention_available()) GTEST_SKIP() << "no sgemm_ in this process";
+  MdmConfig c;
+  c.latent_dim = 48, c.num_layers = 2, c.num_heads = 4, c.ff_size = 96, c.n_text_tokens = 3;
+  auto m = MdmModel::random(c, 11);
+  torch::manual_seed(5);
+  const int64_t b = 5, l = 20;
+  const std::vector<int64_t> frames = {20, 20, 13, 7, 13};
+  stmc::sampler::DenoiserInput in{torch::randn({b, l, 205}), torch::zeros({b, l}, torch::kBool),
+                                  torch::tensor({3, 50, 99, 0, 12}, torch::kInt64),
+                                  torch::randn({b, 3, 512}), torch::ones({b, 3}, torch::kBool)};
+  for (int64_t i = 0; i < b; ++i) in.mask[i].narrow(0, 0, frames[i]).fill_(true);
+  in.tx_mask[3].narrow(0, 1, 2).fill_(false);
+  stmc::model::set_blas_attention(false);
+  const torch::Tensor ref = m->forward(in);
+  stmc::model::set_blas_attention(true);
+  const torch::Tensor out = m->forward(in);
+  const double err = (out - ref).abs().max().item<double>();
+  std::printf("[ denoise ] BLAS attention vs torch bmm: max |diff| %.2e\n", err);
+  EXPECT_LE(err, 1e-5);
+  EXPECT_GT(ref.abs().max().item<double>(), 0.1);
+}
+
 TEST(MdmDenoiser, FullSizeArchitectureHasReferenceKeys) {
   const auto j = read_json("full_model_keys.json");
   const MdmConfig c = MdmConfig::from_json(j["config"], "full_model_keys.json");
