@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "motion/mirroring.h"
 #include "motion/synthetic_motion.h"
@@ -34,6 +35,22 @@ Motion shifted(const Motion& m, F f) {
     const V3 d = f(k);
     for (int j = 0; j < kNumJoints; ++j)
       for (int a = 0; a < 3; ++a) r.joints[(k * kNumJoints + j) * 3 + a] += d[a];
+  }
+  return r;
+}
+
+// Every joint turned about the vertical axis through the origin by f(frame) radians.
+template <typename F>
+Motion turned(const Motion& m, F f) {
+  Motion r = m;
+  for (int k = 0; k < m.n_frames; ++k) {
+    const double a = f(k), c = std::cos(a), s = std::sin(a);
+    for (int j = 0; j < kNumJoints; ++j) {
+      double* p = &r.joints[(k * kNumJoints + j) * 3];
+      const double x = p[0], y = p[1];
+      p[0] = c * x - s * y;
+      p[1] = s * x + c * y;
+    }
   }
   return r;
 }
@@ -166,6 +183,12 @@ TEST(ProbeSuite, TimelinesParseAndDemosPassTheirProbes) {
   EXPECT_FALSE(verdict("stand idle", walk));
   EXPECT_TRUE(verdict("turn left", walk));
   EXPECT_FALSE(verdict("turn right", walk));
+  // A turn, not a spin: standing still while turning 2 full revolutions left fails turn left.
+  const Motion spin = turned(still(120), [](int k) { return 4.0 * M_PI * k / 119.0; });
+  EXPECT_NEAR(heading_change_deg(spin, whole(spin)), 720.0, 1.0);
+  EXPECT_FALSE(verdict("turn left", spin));
+  EXPECT_TRUE(verdict("turn left", turned(still(120), [](int k) { return M_PI * k / 119.0; })));
+  EXPECT_TRUE(verdict("turn right", turned(still(120), [](int k) { return -M_PI * k / 119.0; })));
   EXPECT_FALSE(verdict("jump", walk));
 }
 

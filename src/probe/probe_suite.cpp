@@ -1,6 +1,7 @@
 #include "probe/probe_suite.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 
 #include "probe/motion_measures.h"
@@ -24,6 +25,7 @@ constexpr int kMinAlternations = 4;      // feet swap the lead (~2 per stride) i
 constexpr double kRunSpeed = 1.5;        // m/s (our data: walk 1.1, run 2.4)
 constexpr double kRunOverWalk = 1.25;    // run speed / walk speed
 constexpr double kTurnDeg = 45.0;        // heading change of a turn
+constexpr double kTurnMaxDeg = 360.0;    // ... and at most one revolution: a turn, not a spin
 constexpr double kRaisedFraction = 0.3;  // frames with the wrist above its shoulder
 constexpr double kLowFraction = 0.1;     // ... for the arm that should stay down (at most)
 constexpr int kWaveReversals = 3;        // side-to-side reversals of the waving wrist in 6 s
@@ -76,7 +78,8 @@ std::vector<ProbeCheck> raise_checks(const Motion& m, bool left, bool right) {
 std::vector<ProbeCheck> turn_checks(const Motion& m, double sign) {
   const double h = heading_change_deg(m, whole(m));
   return {sign > 0 ? check_at_least("heading change (deg, + = left)", h, kTurnDeg)
-                   : check_at_most("heading change (deg, + = left)", h, -kTurnDeg)};
+                   : check_at_most("heading change (deg, + = left)", h, -kTurnDeg),
+          check_at_most("heading change, absolute (deg)", std::abs(h), kTurnMaxDeg)};
 }
 
 std::vector<ProbeCheck> jump_checks(const Motion& m) {
