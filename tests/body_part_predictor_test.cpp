@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "core/file_util.h"
 #include "io/safetensors.h"
 #include "stmc/error.h"
 #include "test_support.h"
@@ -175,6 +176,36 @@ TEST(BodyPartTraining, ReadsLabelledTextsAndRejectsBadLines) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("bad.txt:2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BodyPartTraining, DatasetTextsSplitByClipAndSkipFreeText) {
+  const std::string dir = test::temp_dir("bodypart_dataset");
+  const auto write = [&](const std::string& index) {
+    core::write_file_atomic(dir + "/index.json", index);
+  };
+  write(R"({"clips": [
+    {"id": "a", "split": "train", "offset": 0, "n_frames": 5, "actions": ["wave"],
+     "captions": [{"text": "wave with the left hand", "parts": ["left arm"]},
+                  {"text": "walk and wave", "parts": ["legs", "left arm"]}]},
+    {"id": "b", "split": "test", "offset": 5, "n_frames": 5, "actions": ["walk"],
+     "captions": [{"text": "walk", "parts": ["legs"]}]},
+    {"id": "c", "split": "train", "offset": 10, "n_frames": 5,
+     "captions": [{"text": "dance - pirouette", "parts": ["legs"]}]}]})");
+  const auto ds = stmc::text::dataset_labelled_texts(dir);
+  ASSERT_EQ(ds.train.size(), 2u);
+  ASSERT_EQ(ds.held_out.size(), 1u);
+  EXPECT_EQ(ds.skipped_free_text, 1);  // clip c has no parsed action
+  EXPECT_EQ(ds.train[1].text, "walk and wave");
+  EXPECT_EQ(ds.train[1].parts, stmc::body_part_bit(stmc::BodyPart::kLegs) |
+                                   stmc::body_part_bit(stmc::BodyPart::kLeftArm));
+  write(R"({"clips": [{"id": "a", "split": "train", "offset": 0, "n_frames": 5,
+    "actions": ["wave"], "captions": [{"text": "wave"}]}]})");
+  try {
+    stmc::text::dataset_labelled_texts(dir);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("names no body parts"), std::string::npos) << e.what();
   }
 }
 

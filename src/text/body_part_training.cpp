@@ -1,6 +1,5 @@
 #include "text/body_part_training.h"
 
-#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <sstream>
@@ -8,6 +7,7 @@
 #include "core/file_util.h"
 #include "data/caption_catalogue.h"
 #include "data/captions.h"
+#include "eval/clip_index.h"
 #include "stmc/error.h"
 #include "stmc/timeline.h"
 
@@ -45,39 +45,20 @@ void add_captions(const data::ClipLabel& label, uint64_t seed, int n,
 }  // namespace
 
 DatasetTexts dataset_labelled_texts(const std::string& data_dir) {
-  const std::string path = data_dir + "/index.json";
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(core::read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw_format(path + ": not valid JSON (" + e.what() + "); rebuild it with `stmc data build`");
-  }
-  if (!j.contains("clips") || !j["clips"].is_array())
-    throw_format(path + ": no \"clips\" array; is this a dataset built by `stmc data build`?");
+  // One reader of a dataset folder's index.json (src/eval/clip_index.h).
+  const eval::ClipIndex index = eval::ClipIndex::load(data_dir);
   DatasetTexts out;
-  int ci = 0;
-  for (const auto& clip : j["clips"]) {
-    const std::string where = path + ": clips[" + std::to_string(ci++) + "]";
-    if (!clip.contains("captions") || !clip["captions"].is_array())
-      throw_format(where + ": no \"captions\" array");
-    const bool free_text_only =
-        !clip.contains("actions") || !clip["actions"].is_array() || clip["actions"].empty();
-    const std::string split = clip.value("split", "train");
-    for (const auto& cap : clip["captions"]) {
-      if (!cap.contains("text") || !cap["text"].is_string() || !cap.contains("parts") ||
-          !cap["parts"].is_array())
-        throw_format(where + ": a caption needs \"text\" (string) and \"parts\" (array)");
+  for (const eval::IndexedClip& clip : index.clips) {
+    const bool free_text_only = clip.action_key.empty();  // no parsed action: free text
+    for (const eval::ClipCaption& cap : clip.captions) {
       if (free_text_only) {
         ++out.skipped_free_text;
         continue;
       }
-      LabelledText e{cap["text"].get<std::string>(), 0};
-      for (const auto& p : cap["parts"]) {
-        const auto bp = p.is_string() ? body_part_from_name(p.get<std::string>()) : std::nullopt;
-        if (!bp) throw_format(where + ": unknown body part " + p.dump() + " in \"parts\"");
-        e.parts |= body_part_bit(*bp);
-      }
-      (split == "train" ? out.train : out.held_out).push_back(std::move(e));
+      if (cap.parts == 0)
+        throw_format(data_dir + "/index.json: clip " + clip.id + ": caption \"" + cap.text +
+                     "\" names no body parts (\"parts\")");
+      (clip.split == "train" ? out.train : out.held_out).push_back({cap.text, cap.parts});
     }
   }
   return out;

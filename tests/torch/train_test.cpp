@@ -17,14 +17,18 @@
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "motion/body_part_features.h"
+#include "io/safetensors.h"
+#include "stmc/body_parts.h"
 #include "stmc/error.h"
 #include "test_support.h"
+#include "text/tokenizer.h"
 #include "train/adamw.h"
 #include "train/crop_sampler.h"
 #include "train/train_config.h"
 #include "train/train_loop.h"
 #include "train/trainer.h"
 #include "train/training_batch.h"
+#include "train/training_set.h"
 
 namespace fs = std::filesystem;
 using namespace stmc::train;
@@ -94,6 +98,76 @@ bool same(const stmc::io::SafeTensors& a, const stmc::io::SafeTensors& b) {
 }
 
 }  // namespace
+
+// A `stmc data build`-shaped folder: 4 clips (train, val, test, and a train clip too short for
+// min_frames 5), raw features r·1000 + k, mean 1, std 2, a 2-word vocabulary.
+std::string write_dataset_folder(const std::string& name, const std::string& index_json) {
+  const std::string dir = stmc::test::temp_dir(name);
+  std::vector<float> f;
+  for (int r = 0; r < 25; ++r)
+    for (int k = 0; k < kNumFeatures; ++k) f.push_back(static_cast<float>(r * 1000 + k));
+  stmc::io::SafeTensors feats;
+  feats.add("features", stmc::io::TensorData::from_f32({25, kNumFeatures}, f));
+  feats.save(dir + "/features.safetensors");
+  stmc::io::SafeTensors stats;
+  stats.add("mean", stmc::io::TensorData::from_f64({kNumFeatures}, std::vector<double>(205, 1.0)));
+  stats.add("std", stmc::io::TensorData::from_f64({kNumFeatures}, std::vector<double>(205, 2.0)));
+  stats.save(dir + "/stats.safetensors");
+  stmc::io::SafeTensors vocab;
+  stmc::text::WordVectors({"walk", "wave"}, std::vector<float>(2 * kDim, 0.5f), kDim)
+      .add_to(&vocab, "text");
+  vocab.save(dir + "/vocab.safetensors");
+  stmc::core::write_file_atomic(dir + "/index.json", index_json);
+  return dir;
+}
+
+TEST(TrainingSetTest, LoadsADatasetFolderWithoutItsTestClips) {
+  const std::string dir = write_dataset_folder("trainset_ok", R"({"n_frames": 25, "clips": [
+    {"id": "a", "split": "train", "offset": 0, "n_frames": 8, "multi_action": true,
+     "captions": [{"text": "walk", "parts": ["legs"]}, {"text": "wave jump"}]},
+    {"id": "b", "split": "val", "offset": 8, "n_frames": 6,
+     "captions": [{"text": "wave", "parts": ["right arm", "head"]}]},
+    {"id": "c", "split": "test", "offset": 14, "n_frames": 7, "captions": [{"text": "walk"}]},
+    {"id": "d", "split": "train", "offset": 21, "n_frames": 4, "captions": [{"text": "walk"}]}]})");
+  const TrainingSet ts = TrainingSet::load_dir(dir, 8, /*min_frames=*/5);
+  ASSERT_EQ(ts.train.size(), 1u);  // "d" is too short, "c" is a test clip
+  ASSERT_EQ(ts.val.size(), 1u);
+  const TrainClip& a = ts.train[0];
+  EXPECT_EQ(a.id, "a");
+  EXPECT_TRUE(a.multi_action);
+  ASSERT_EQ(a.captions.size(), 2u);
+  EXPECT_EQ(a.captions[0].parts, stmc::body_part_bit(stmc::BodyPart::kLegs));
+  EXPECT_EQ(a.captions[1].parts, stmc::kAllBodyParts);  // no "parts": the whole body
+  EXPECT_EQ(a.captions[1].ids.size(), 2u);              // "jump" is out of the vocabulary
+  EXPECT_EQ(a.captions[1].ids[1], stmc::text::kUnknownToken);
+  EXPECT_EQ(ts.val[0].captions[0].parts, stmc::body_part_bit(stmc::BodyPart::kRightArm) |
+                                             stmc::body_part_bit(stmc::BodyPart::kHead));
+  // Features normalized with the folder's statistics: (x − 1) / (2 + 1e-12).
+  EXPECT_EQ(ts.n_frames(), 25);
+  EXPECT_NEAR(ts.frame(9)[3], (9003.0 - 1.0) / 2.0, 1e-3);
+  EXPECT_EQ(ts.vocab.size(), 2);
+
+  const auto err = [](const std::string& name, const std::string& index) {
+    const std::string d = write_dataset_folder(name, index);
+    return error_of([&] { TrainingSet::load_dir(d, 8); });
+  };
+  EXPECT_NE(err("trainset_part", R"({"n_frames": 25, "clips": [{"id": "a", "split": "train",
+      "offset": 0, "n_frames": 8, "captions": [{"text": "walk", "parts": ["tail"]}]}]})")
+                .find("unknown body part \"tail\""),
+            std::string::npos);
+  EXPECT_NE(err("trainset_rows", R"({"clips": [{"id": "a", "split": "train", "offset": 20,
+      "n_frames": 8, "captions": [{"text": "walk"}]}]})")
+                .find("outside the 25 rows"),
+            std::string::npos);
+  EXPECT_NE(err("trainset_noval", R"({"n_frames": 25, "clips": [{"id": "a", "split": "train",
+      "offset": 0, "n_frames": 8, "captions": [{"text": "walk"}]}]})")
+                .find("no validation clips"),
+            std::string::npos);
+  EXPECT_NE(err("trainset_field", R"({"n_frames": 25, "clips": [{"id": "a", "split": "train",
+      "n_frames": 8, "captions": []}]})")
+                .find("clips[0]: field \"offset\" is missing"),
+            std::string::npos);
+}
 
 TEST(TrainForward, EqualsInferenceForwardInEvalMode) {
   stmc::model::MdmConfig mc = tiny_config().model;
