@@ -31,3 +31,19 @@ def patch_numpy_bool():
 
     if not hasattr(np, "bool") or "bool" in getattr(np, "__former_attrs__", {}):
         np.bool = bool
+
+
+def load_npz_motion(npz_path):
+    """A fresh empty scene and the npz's joints (T, 24, 3) and frame rate (our AMASS-style npz)."""
+    import bpy
+    import numpy as np
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    data = np.load(npz_path)
+    return data["joints"], float(data["mocap_framerate"])
+
+
+def the_armature(scene):
+    """The one armature an import made (an assertion error when there is not exactly one)."""
+    arm = [o for o in scene.objects if o.type == "ARMATURE"]
+    assert len(arm) == 1, "expected one armature, got %d" % len(arm)
+    return arm[0]

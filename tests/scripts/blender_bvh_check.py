@@ -13,24 +13,19 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import bpy
 import numpy as np
-from blender_compat import SMPL_BODY_NAMES as NAMES, patch_bvh_importer
+from blender_compat import SMPL_BODY_NAMES as NAMES, load_npz_motion, patch_bvh_importer, the_armature
 
 TOL_M = 0.01
 
 
 
 def check(bvh_path, npz_path):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    data = np.load(npz_path)
-    joints = data["joints"]  # (T, 24, 3)
-    fps = float(data["mocap_framerate"])
+    joints, fps = load_npz_motion(npz_path)  # (T, 24, 3)
     bpy.ops.import_anim.bvh(filepath=bvh_path, axis_forward="-Z", axis_up="Y", global_scale=0.01,
                             frame_start=1, use_fps_scale=False, update_scene_fps=True,
                             update_scene_duration=True, rotate_mode="NATIVE")
     scene = bpy.context.scene
-    arm = [o for o in scene.objects if o.type == "ARMATURE"]
-    assert len(arm) == 1, "expected one armature, got %d" % len(arm)
-    arm = arm[0]
+    arm = the_armature(scene)
     n_frames = joints.shape[0]
     assert scene.render.fps / scene.render.fps_base == fps, "scene fps %s != %s" % (scene.render.fps, fps)
     first, last = arm.animation_data.action.frame_range

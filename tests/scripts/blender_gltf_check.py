@@ -12,24 +12,19 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 
 import bpy
 import numpy as np
-from blender_compat import SMPL_BODY_NAMES as NAMES, patch_numpy_bool
+from blender_compat import SMPL_BODY_NAMES as NAMES, load_npz_motion, patch_numpy_bool, the_armature
 
 TOL_M = 0.01
 
 
 def check(glb_path, npz_path):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    data = np.load(npz_path)
-    joints = data["joints"]  # (T, 24, 3)
-    fps = float(data["mocap_framerate"])
+    joints, fps = load_npz_motion(npz_path)  # (T, 24, 3)
     scene = bpy.context.scene
     # The importer turns key times into frames at the scene's frame rate.
     scene.render.fps = int(round(fps))
     scene.render.fps_base = 1.0
     bpy.ops.import_scene.gltf(filepath=glb_path)
-    arm = [o for o in scene.objects if o.type == "ARMATURE"]
-    assert len(arm) == 1, "expected one armature, got %d" % len(arm)
-    arm = arm[0]
+    arm = the_armature(scene)
     bones = [b.name for b in arm.data.bones]
     assert sorted(bones) == sorted(NAMES), "bones: %s" % bones
     meshes = [o for o in scene.objects if o.type == "MESH"]
