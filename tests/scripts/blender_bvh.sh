@@ -6,14 +6,9 @@ stmc=$1
 dir=$2
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_common.bash"
-require_blender
-rm -rf "$dir" && mkdir -p "$dir"
-
+blender_test_setup "$dir"
 pairs=()
-for demo in walk wave; do
-  "$stmc" export -q --demo "$demo" --frames 100 -o "$dir/$demo.bvh" -o "$dir/$demo.npz"
-  pairs+=("$dir/$demo.bvh" "$dir/$demo.npz")
-done
+add_demo_pairs "$stmc" "$dir" bvh 100
 
 # A golden decoded motion (joints and rotations from another skeleton), when numpy and the
 # golden files are at hand: golden safetensors -> AMASS-style npz -> stmc export -> BVH.

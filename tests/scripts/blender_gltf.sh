@@ -7,11 +7,7 @@ stmc=$1
 dir=$2
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/blender_common.bash"
-require_blender
-rm -rf "$dir" && mkdir -p "$dir"
+blender_test_setup "$dir"
 pairs=()
-for demo in walk wave; do
-  "$stmc" export -q --demo "$demo" --frames 60 -o "$dir/$demo.glb" -o "$dir/$demo.npz"
-  pairs+=("$dir/$demo.glb" "$dir/$demo.npz")
-done
+add_demo_pairs "$stmc" "$dir" glb 60
 run_blender_check "$here/blender_gltf_check.py" "$dir" "${pairs[@]}"
