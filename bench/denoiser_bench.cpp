@@ -14,39 +14,15 @@
 
 #include <torch/csrc/autograd/profiler_legacy.h>
 
+#include "bench_common.h"
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/mdm_denoiser.h"
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// Median wall time of `reps` calls (after one warm-up).
-template <typename F>
-double median_time(int reps, F&& f) {
-  f();
-  std::vector<double> t;
-  for (int i = 0; i < reps; ++i) {
-    const auto t0 = Clock::now();
-    f();
-    t.push_back(seconds_since(t0));
-  }
-  std::sort(t.begin(), t.end());
-  return t[t.size() / 2];
-}
-
-double sgemm_gflops(int64_t m, int64_t k, int64_t n, int reps) {
-  torch::manual_seed(0);
-  const torch::Tensor a = torch::randn({m, k}), b = torch::randn({k, n});
-  torch::Tensor c = torch::empty({m, n});
-  const double t = median_time(reps, [&] { torch::mm_out(c, a, b); });
-  return 2.0 * m * k * n / t / 1e9;
-}
+using stmc::bench::median_time;
+using stmc::bench::sgemm_gflops;
 
 // FLOPs of one forward (multiply-adds x 2) on the packed valid tokens, as the model runs it;
 // `padded` counts what a padded batch of B x max length would cost instead.
@@ -102,10 +78,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (std::getenv("OPENBLAS_CORETYPE") || std::getenv("OPENBLAS_L2_SIZE"))
-    std::fprintf(stderr,
-                 "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
-                 "representative numbers\n");
+  stmc::bench::warn_if_openblas_env();
 
   if (!no_malloc_tuning) stmc::core::tune_malloc();
   stmc::model::MdmConfig full;  // the released model: 512/8/8/2048

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_common.h"
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/glove_text_encoder.h"
@@ -38,25 +39,11 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
+using stmc::bench::Clock;
+using stmc::bench::seconds_since;
 
 double sgemm_gflops(int64_t n, int reps) {
-  torch::manual_seed(0);
-  const torch::Tensor a = torch::randn({n, n}), b = torch::randn({n, n});
-  torch::Tensor c = torch::empty({n, n});
-  torch::mm_out(c, a, b);
-  std::vector<double> t;
-  for (int i = 0; i < reps; ++i) {
-    const auto t0 = Clock::now();
-    torch::mm_out(c, a, b);
-    t.push_back(seconds_since(t0));
-  }
-  std::sort(t.begin(), t.end());
-  return 2.0 * n * n * n / t[t.size() / 2] / 1e9;
+  return stmc::bench::sgemm_gflops(n, n, n, reps);
 }
 
 // Wraps the model and counts the FLOPs of every forward as bench/denoiser_bench.cpp does:
@@ -231,10 +218,7 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  if (std::getenv("OPENBLAS_CORETYPE") || std::getenv("OPENBLAS_L2_SIZE"))
-    std::fprintf(stderr,
-                 "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
-                 "representative numbers\n");
+  stmc::bench::warn_if_openblas_env();
   stmc::core::tune_malloc();
 
   const std::vector<stmc::Timeline> all = stmc::read_timelines_file(mtt);
