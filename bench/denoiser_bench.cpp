@@ -100,7 +100,9 @@ int main(int argc, char** argv) {
     torch::NoGradGuard no_grad;
     const double sq = sgemm_gflops(1024, 1024, 1024, reps);
     const double shaped = sgemm_gflops(868, 512, 2048, reps);
-    std::printf("threads %d: sgemm 1024^3 %.1f GFLOP/s, [868x512]x[512x2048] %.1f GFLOP/s\n", nt,
+    std::printf("threads %d (libtorch %d, OpenBLAS %d): sgemm 1024^3 %.1f GFLOP/s, "
+                "[868x512]x[512x2048] %.1f GFLOP/s\n",
+                nt, at::get_num_threads(), stmc::engine::blas_threads(),
                 sq, shaped);
     for (const auto& c : cases) {
       auto model = stmc::model::MdmModel::random(c.config, 1234);

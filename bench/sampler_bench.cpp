@@ -256,7 +256,8 @@ int main(int argc, char** argv) {
     stmc::engine::configure_torch_threads(nt);
     torch::NoGradGuard no_grad;
     const double sq = sgemm_gflops(1024, 5);
-    std::printf("threads %d: sgemm 1024^3 %.1f GFLOP/s\n", nt, sq);
+    std::printf("threads %d (libtorch %d, OpenBLAS %d): sgemm 1024^3 %.1f GFLOP/s\n", nt,
+                at::get_num_threads(), stmc::engine::blas_threads(), sq);
     for (const auto& c : cases) {
       const int n = std::min<int>(c.n_timelines, static_cast<int>(all.size()));
       const std::vector<stmc::Timeline> tls(all.begin(), all.begin() + n);

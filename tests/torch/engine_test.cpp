@@ -11,6 +11,7 @@
 #include <fstream>
 
 #include "core/file_util.h"
+#include "engine/torch_runtime.h"
 #include "io/motion_files.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -40,6 +41,20 @@ Timeline timeline() {
 }
 
 }  // namespace
+
+TEST(TorchRuntime, ThreadCountReachesOpenBlasToo) {
+  // --threads N must bound the BLAS library's own pool too (OpenBLAS's pthreads build keeps one
+  // thread per core whatever libtorch's count is).
+  if (stmc::engine::blas_thread_setter() == nullptr) GTEST_SKIP() << "the BLAS is not OpenBLAS";
+  const int before = at::get_num_threads();
+  stmc::engine::configure_torch_threads(2);
+  EXPECT_EQ(stmc::engine::blas_threads(), 2);
+  EXPECT_EQ(at::get_num_threads(), 2);
+  stmc::engine::configure_torch_threads(1);
+  EXPECT_EQ(stmc::engine::blas_threads(), 1);
+  EXPECT_EQ(at::get_num_threads(), 1);
+  stmc::engine::configure_torch_threads(before);
+}
 
 TEST(Engine, SameSeedSameMotionEveryMode) {
   Engine engine = Engine::load(tiny_model_path());
