@@ -1,6 +1,9 @@
 #include "sampler/noise_source.h"
 
+#include <torch/torch.h>
+
 #include <cmath>
+#include <cstring>
 #include <string>
 
 #include "stmc/error.h"
@@ -36,22 +39,27 @@ void GoldenNoise::next(const std::vector<int64_t>& shape, float* out) {
 
 void GaussianNoise::next(const std::vector<int64_t>& shape, float* out) {
   const int64_t n = checked_numel(shape);
+  const int64_t pairs = (n + 1) / 2;
   // A per-draw base far apart from other draws' counters: hashing (seed, k) makes the streams of
   // draws unrelated even though each one is a run of consecutive splitmix64 counters.
   const uint64_t base =
       splitmix64(splitmix64(seed_) ^ (static_cast<uint64_t>(k_) * 0xD1B54A32D192ED03ull));
-  const double kTwoPi = 6.283185307179586476925;
-  const double kInv53 = 1.0 / 9007199254740992.0;  // 2^-53
-  for (int64_t i = 0; 2 * i < n; ++i) {
+  // Uniforms from the counters (serial, cheap), the transcendental part vectorized by torch.
+  torch::Tensor u = torch::empty({2, pairs}, torch::kFloat32);
+  float* u1 = u.data_ptr<float>();
+  float* u2 = u1 + pairs;
+  constexpr float kInv32 = 1.0f / 4294967296.0f;  // 2^-32
+  for (int64_t i = 0; i < pairs; ++i) {
     const uint64_t a = splitmix64(base + 2 * static_cast<uint64_t>(i));
     const uint64_t b = splitmix64(base + 2 * static_cast<uint64_t>(i) + 1);
-    // u1 in (0, 1] so log(u1) is finite; u2 in [0, 1).
-    const double u1 = (static_cast<double>(a >> 11) + 1.0) * kInv53;
-    const double u2 = static_cast<double>(b >> 11) * kInv53;
-    const double r = std::sqrt(-2.0 * std::log(u1));
-    out[2 * i] = static_cast<float>(r * std::cos(kTwoPi * u2));
-    if (2 * i + 1 < n) out[2 * i + 1] = static_cast<float>(r * std::sin(kTwoPi * u2));
+    // u1 in (0, 1] so log(u1) is finite (|z| up to 6.7); u2 in [0, 1).
+    u1[i] = static_cast<float>((a >> 32) + 1) * kInv32;
+    u2[i] = static_cast<float>(b >> 40) * (1.0f / 16777216.0f);
   }
+  const torch::Tensor r = u[0].log_().mul_(-2.0f).sqrt_();    // [pairs]
+  const torch::Tensor theta = u[1].mul_(6.283185307179586f);  // [pairs]
+  torch::Tensor z = torch::stack({r * torch::cos(theta), r * torch::sin(theta)}, 1);  // [pairs, 2]
+  std::memcpy(out, z.data_ptr<float>(), static_cast<size_t>(n) * sizeof(float));
   ++k_;
 }
 

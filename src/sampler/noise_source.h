@@ -36,9 +36,9 @@ class GoldenNoise final : public NoiseSource {
 
 // The default: true N(0, 1) by Box–Muller from a counter-based stream. Each element pair (2i,
 // 2i+1) of draw k takes two 64-bit words of splitmix64 at counter (base_k + 2i, base_k + 2i + 1),
-// base_k a hash of (seed, k). The value of an element depends only on (seed, k, index), so the
-// result cannot depend on thread counts or chunking (filling is serial today: ~1 ms per 60k
-// floats, small next to one denoiser forward).
+// base_k a hash of (seed, k): u1 from the high 32 bits, u2 from the high 24, in float32. The
+// value of an element depends only on (seed, k, index), so the result cannot depend on thread
+// counts or chunking. The log/sqrt/cos/sin run as vectorized torch ops.
 class GaussianNoise final : public NoiseSource {
  public:
   explicit GaussianNoise(uint64_t seed) : seed_(seed) {}
