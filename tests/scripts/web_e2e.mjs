@@ -126,7 +126,9 @@ async function run(page) {
   const pps = await page.evaluate(() => window.stmc.view.pps);
   const lane = async (i) => page.locator('.tl-track .tl-lane').nth(i).boundingBox();
   const xAt = (box, t) => box.x + 14 + t * pps;  // 14 px: the lane's padding before t = 0
-  const strip = (text) => page.locator('.strip', {hasText: text});
+  // A strip by its own prompt text (not by a message on it, which may quote a neighbour's text).
+  const strip = (text) => page.locator('.strip').filter(
+      {has: page.locator('.strip-text').getByText(text, {exact: true})});
   const handle = async (text, side) => {
     const b = await strip(text).boundingBox();
     return {x: side === 'left' ? b.x + 3 : b.x + b.width - 3, y: b.y + b.height / 2};
@@ -208,7 +210,7 @@ async function run(page) {
   await page.keyboard.press('Delete');
   check(await page.locator('.strip').count() === 2, 'Delete removes the selected strip');
   await page.keyboard.press('Control+z');
-  check(await page.locator('.strip', {hasText: 'running forward'}).count() === 1,
+  check(await strip('running forward').count() === 1,
         'Ctrl+Z restores it');
   await settle();
 
