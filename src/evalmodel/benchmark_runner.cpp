@@ -246,25 +246,35 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
 
   const int total = static_cast<int>(timelines.size() * modes.size());
   int done = 0;
-  for (size_t mi = 0; mi < modes.size(); ++mi) {
-    const std::string& method = o.methods[mi];
-    const std::string dir = o.out_dir + "/" + method;
-    fs::create_directories(dir);
-    const std::string sig = cache_signature(o, method);
+  // Per method: its table row and what the row is computed from.
+  struct MethodAcc {
     MethodRow row;
-    row.method = method;
-    eval::Embeddings crops{E, {}}, fid_crops{E, {}};
+    std::string dir, sig;
+    eval::Embeddings crops, fid_crops;
     std::vector<int> labels;
     RealismSums rs;
     double seconds = 0;
-    for (size_t i = 0; i < timelines.size(); ++i) {
-      const Timeline& tl = timelines[i];
-      char name[32];
-      std::snprintf(name, sizeof name, "%04zu", i);
-      if (o.progress) o.progress(done, total, method + " " + name);
-      const std::string path = dir + "/" + name + ".safetensors";
+  };
+  std::vector<MethodAcc> acc;
+  for (size_t mi = 0; mi < modes.size(); ++mi) {
+    MethodAcc a{{}, o.out_dir + "/" + o.methods[mi], cache_signature(o, o.methods[mi]),
+                eval::Embeddings{E, {}}, eval::Embeddings{E, {}}, {}, {}, 0};
+    a.row.method = o.methods[mi];
+    fs::create_directories(a.dir);
+    acc.push_back(std::move(a));
+  }
+  // Timelines outer, methods inner: a drift in the machine's load hits every method alike, so
+  // the seconds per timeline compare.
+  for (size_t i = 0; i < timelines.size(); ++i) {
+    const Timeline& tl = timelines[i];
+    char name[32];
+    std::snprintf(name, sizeof name, "%04zu", i);
+    for (size_t mi = 0; mi < modes.size(); ++mi) {
+      MethodAcc& a = acc[mi];
+      if (o.progress) o.progress(done, total, a.row.method + " " + name);
+      const std::string path = a.dir + "/" + name + ".safetensors";
       double secs = 0;
-      std::optional<Motion> m = load_cached(path, sig, &secs);
+      std::optional<Motion> m = load_cached(path, a.sig, &secs);
       if (!m) {
         GenerateOptions g;
         g.mode = modes[mi];
@@ -276,10 +286,10 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
         const auto t0 = std::chrono::steady_clock::now();
         m = engine.generate(tl, g);
         secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        save_cached(path, *m, sig, secs);
-        ++row.generated;
+        save_cached(path, *m, a.sig, secs);
+        ++a.row.generated;
       }
-      seconds += secs;
+      a.seconds += secs;
       ++done;
       const MotionData d = from_motion(*m);
       const std::vector<PlanText> texts = timeline_frame_texts(tl);
@@ -289,30 +299,33 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
         iv.emplace_back(t.start, t.end);
         const int k = bench.text_index(t.text);
         if (k < 0) {
-          ++row.uncovered_crops;
+          ++a.row.uncovered_crops;
           continue;
         }
         wins.push_back(modes[mi] == GenerationMode::kOneText ? window(d, 0, d.n_frames)
                                                              : window(d, t.start, t.end));
-        labels.push_back(k);
+        a.labels.push_back(k);
       }
       for (int s : eval::random_crop_starts(d.n_frames, kFidCropFrames, kFidCrops, kFidSeed + i))
         wins.push_back(window(d, s, s + kFidCropFrames));
       const eval::Embeddings e = evaluator.embed_motions(wins);
       const int n_sem = static_cast<int>(wins.size()) - kFidCrops;
-      for (int w = 0; w < e.size(); ++w) (w < n_sem ? crops : fid_crops).append(e.row(w));
+      for (int w = 0; w < e.size(); ++w) (w < n_sem ? a.crops : a.fid_crops).append(e.row(w));
       const std::vector<int> points = modes[mi] == GenerationMode::kOneText
                                           ? eval::quarter_points(d.n_frames)
                                           : eval::interior_boundaries(iv, d.n_frames);
-      rs.add(d, points, fps);
+      a.rs.add(d, points, fps);
     }
-    row.semantic = eval::semantic_scores(crops, text_emb, proto, labels);
-    row.fid = fid_crops.size() >= 2
-                  ? eval::frechet_distance(eval::gaussian_stats(fid_crops.rows, E), gt_stats)
+  }
+  for (MethodAcc& a : acc) {
+    MethodRow& row = a.row;
+    row.semantic = eval::semantic_scores(a.crops, text_emb, proto, a.labels);
+    row.fid = a.fid_crops.size() >= 2
+                  ? eval::frechet_distance(eval::gaussian_stats(a.fid_crops.rows, E), gt_stats)
                   : std::numeric_limits<double>::quiet_NaN();
-    rs.finish(&row);
+    a.rs.finish(&row);
     row.timelines = static_cast<int>(timelines.size());
-    row.seconds_per_timeline = timelines.empty() ? 0 : seconds / timelines.size();
+    row.seconds_per_timeline = timelines.empty() ? 0 : a.seconds / timelines.size();
     rows.push_back(row);
   }
   if (o.progress) o.progress(done, total, "done");
