@@ -43,7 +43,9 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   sub->add_option("--guidance", o.guidance, "Classifier-free guidance weight (2.5)");
   sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
       ->check(CLI::Range(0, 100000));
-  sub->add_option("--sampler", o.sampler, "ddpm (the reference) or ddim");
+  sub->add_option("--sampler", o.sampler,
+                  "ddpm (the reference), ddim, or ddpm-textbook (DDPM with sigma = sqrt of the "
+                  "posterior variance)");
 }
 
 #ifdef STMC_WITH_TORCH

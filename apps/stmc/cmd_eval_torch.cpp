@@ -149,7 +149,7 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--model", rn->opt.model, "generator model (default: the shipped one)");
   run->add_option("--evaluator", rn->opt.evaluator, "evaluator model (default: the shipped one)");
   run->add_option("--steps", rn->opt.steps, "sampler steps (DDIM; 0: the model's)");
-  run->add_option("--sampler", rn->sampler, "ddpm or ddim")->capture_default_str();
+  run->add_option("--sampler", rn->sampler, "ddpm, ddim or ddpm-textbook")->capture_default_str();
   run->add_option("--overlap", rn->overlap, "transition overlap in seconds (default 0.5)");
   run->add_option("--guidance", rn->opt.guidance, "CFG weight")->capture_default_str();
   run->add_option("--limit", rn->opt.limit, "only the first N timelines (a quick look)");

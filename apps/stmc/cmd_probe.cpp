@@ -198,7 +198,7 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--seeds", o->seeds, "Samples per probe (3); a probe passes on a majority")
           ->check(CLI::Range(1, 64));
       sub->add_option("--seed", o->seed, "Base random seed (1)");
-      sub->add_option("--sampler", o->sampler, "ddpm (default) or ddim");
+      sub->add_option("--sampler", o->sampler, "ddpm (default), ddim or ddpm-textbook");
       sub->add_option("--steps", o->steps, "Denoising steps (DDIM)");
       sub->add_option("--guidance", o->guidance, "Classifier-free guidance weight (2.5)");
       sub->add_option("--threads", o->threads, "CPU threads (1)")->check(CLI::Range(0, 256));

@@ -16,12 +16,18 @@
 namespace stmc {
 
 enum class GenerationMode { kStmc, kSinc, kSincLerp, kOneText, kSingleTrack };
-enum class SamplerKind { kDdpm, kDdim };
+// kDdpm: the reference's DDPM, whose noise scale is the posterior *variance* β̃_t (spec §4);
+// kDdpmTextbook: DDPM with σ_t = sqrt(β̃_t) (Ho et al. 2020); kDdim: DDIM (η = 0), any steps.
+enum class SamplerKind { kDdpm, kDdim, kDdpmTextbook };
+inline bool is_ddpm(SamplerKind k) {
+  return k == SamplerKind::kDdpm || k == SamplerKind::kDdpmTextbook;
+}
 
-// "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim".
-// Throw Error(kInvalidInput) listing the accepted names.
+// "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim",
+// "ddpm-textbook". Throw Error(kInvalidInput) listing the accepted names.
 GenerationMode parse_generation_mode(const std::string& name);
 SamplerKind parse_sampler_kind(const std::string& name);
+std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
 
 struct GenerateOptions {
   GenerationMode mode = GenerationMode::kStmc;

@@ -32,7 +32,17 @@ GenerationMode parse_generation_mode(const std::string& name) {
 SamplerKind parse_sampler_kind(const std::string& name) {
   if (name == "ddpm") return SamplerKind::kDdpm;
   if (name == "ddim") return SamplerKind::kDdim;
-  throw_invalid("unknown sampler '" + name + "' (expected ddpm or ddim)");
+  if (name == "ddpm-textbook") return SamplerKind::kDdpmTextbook;
+  throw_invalid("unknown sampler '" + name + "' (expected ddpm, ddim or ddpm-textbook)");
+}
+
+std::string sampler_kind_name(SamplerKind kind) {
+  switch (kind) {
+    case SamplerKind::kDdpm: return "ddpm";
+    case SamplerKind::kDdim: return "ddim";
+    case SamplerKind::kDdpmTextbook: return "ddpm-textbook";
+  }
+  return "?";
 }
 
 struct Engine::Impl {
@@ -108,7 +118,7 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   if (timelines.empty()) throw_invalid("no timeline to generate");
   if (!std::isfinite(options.guidance)) throw_invalid("--guidance must be a finite number");
   const int T = impl_->schedule.timesteps();
-  if (options.sampler == SamplerKind::kDdpm && options.steps != 0 && options.steps != T) {
+  if (is_ddpm(options.sampler) && options.steps != 0 && options.steps != T) {
     throw_invalid("the DDPM sampler runs all " + std::to_string(T) +
                   " steps of the model; use --sampler ddim for " + std::to_string(options.steps));
   }
@@ -147,8 +157,9 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   so.mode = options.mode == GenerationMode::kSinc       ? sampler::SamplingMode::kSinc
             : options.mode == GenerationMode::kSincLerp ? sampler::SamplingMode::kSincLerp
                                                         : sampler::SamplingMode::kStmc;
-  so.solver =
-      options.sampler == SamplerKind::kDdpm ? sampler::Solver::kDdpm : sampler::Solver::kDdim;
+  so.solver = is_ddpm(options.sampler) ? sampler::Solver::kDdpm : sampler::Solver::kDdim;
+  if (options.sampler == SamplerKind::kDdpmTextbook)
+    so.noise_scale = sampler::NoiseScale::kTextbook;
   so.ddim_steps = options.steps;
   so.guidance = options.guidance;
   so.hooks.progress = options.progress;
@@ -168,7 +179,7 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
         seq.data_ptr<float>(), r.max_t[i], motion::smplrifke::kExtractJointsFirstAngle, fps()));
   }
   if (stats != nullptr) {
-    stats->steps = options.sampler == SamplerKind::kDdpm || options.steps == 0 ? T : options.steps;
+    stats->steps = is_ddpm(options.sampler) || options.steps == 0 ? T : options.steps;
     stats->forwards_per_step = r.batching.forwards;
     stats->padding_waste = r.batching.waste();
     stats->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -84,7 +84,7 @@ std::string cache_signature(const BenchmarkRunOptions& o, const std::string& met
             {"model_bytes", static_cast<int64_t>(fs::file_size(o.model))},
             {"method", method},
             {"steps", o.steps},
-            {"sampler", o.sampler == SamplerKind::kDdpm ? "ddpm" : "ddim"},
+            {"sampler", sampler_kind_name(o.sampler)},
             {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
             {"guidance", o.guidance}};
   return j.dump();
@@ -367,7 +367,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
               {"model", o.model},
               {"evaluator", o.evaluator},
               {"steps", o.steps},
-              {"sampler", o.sampler == SamplerKind::kDdpm ? "ddpm" : "ddim"},
+              {"sampler", sampler_kind_name(o.sampler)},
               {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
               {"guidance", o.guidance},
               {"limit", o.limit},

@@ -265,7 +265,7 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
       option_error("steps", std::to_string(n) + " is not in 0.." + std::to_string(timesteps) +
                                 " (the model's diffusion steps; 0 means all)");
     }
-    if (g.sampler == SamplerKind::kDdpm && n != 0 && n != timesteps) {
+    if (is_ddpm(g.sampler) && n != 0 && n != timesteps) {
       option_error("steps", "the DDPM sampler runs all " + std::to_string(timesteps) +
                                 " steps of the model; use \"sampler\": \"ddim\" for " +
                                 std::to_string(n));

@@ -75,6 +75,26 @@ TEST(Engine, SameSeedSameMotionEveryMode) {
   }
 }
 
+TEST(Engine, TextbookDdpmRunsAllStepsWithMoreNoise) {
+  Engine engine = Engine::load(tiny_model_path());
+  for (const char* name : {"ddpm", "ddim", "ddpm-textbook"})
+    EXPECT_EQ(sampler_kind_name(parse_sampler_kind(name)), name);
+  EXPECT_EQ(stmc::test::error_code_of([] { parse_sampler_kind("ddpm2"); }),
+            ErrorCode::kInvalidInput);
+  GenerateOptions o;
+  o.seed = 9;
+  GenerateStats stats;
+  const Motion ref = engine.generate(timeline(), o);
+  o.sampler = SamplerKind::kDdpmTextbook;
+  const Motion a = engine.generate(timeline(), o, &stats);
+  const Motion b = engine.generate(timeline(), o);
+  EXPECT_EQ(stats.steps, 10);  // all of the model's steps, as the reference DDPM
+  EXPECT_EQ(a.joints, b.joints);
+  EXPECT_NE(a.joints, ref.joints);  // sqrt(β̃) > β̃: a different (noisier) path, same seed
+  o.steps = 4;
+  EXPECT_THROW(engine.generate(timeline(), o), Error);  // DDPM runs all steps
+}
+
 TEST(Engine, DdimBatchProgressAndCancel) {
   Engine engine = Engine::load(tiny_model_path());
   GenerateOptions o;
