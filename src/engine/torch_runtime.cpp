@@ -34,7 +34,8 @@ BlasThreadSetter blas_thread_setter() {
 
 int blas_threads() {
   using Getter = int (*)();
-  static const Getter fn = reinterpret_cast<Getter>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  static const Getter fn =
+      reinterpret_cast<Getter>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
   return fn != nullptr ? fn() : 0;
 }
 

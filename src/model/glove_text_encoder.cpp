@@ -40,7 +40,8 @@ TextReport GloveTextEncoder::report(const std::string& text) const {
   return r;
 }
 
-std::unique_ptr<TextEncoder> embedded_text_encoder(const ModelFile& file, const std::string& label) {
+std::unique_ptr<TextEncoder> embedded_text_encoder(const ModelFile& file,
+                                                   const std::string& label) {
   if (file.text_encoder.kind == kGloveWordsKind) {
     // Our own models (stmc train): the vocabulary travels inside the model file.
     const std::string prefix(kTextVocabPrefix);

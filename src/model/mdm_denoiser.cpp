@@ -213,8 +213,9 @@ torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const to
   torch::Tensor ctx = torch::empty({m, d}, h.options());  // [M, D] heads concatenated
   const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
   const SgemmFn gemm = blas_sgemm();
-  const bool in_place = gemm != nullptr && g_blas_attention.load() && qkv.is_cpu() && qkv.scalar_type() == torch::kFloat32 &&
-                        qkv.is_contiguous() && m * 3 * d < (int64_t{1} << 31);
+  const bool in_place = gemm != nullptr && g_blas_attention.load() && qkv.is_cpu() &&
+                        qkv.scalar_type() == torch::kFloat32 && qkv.is_contiguous() &&
+                        m * 3 * d < (int64_t{1} << 31);
   for (const auto& g : groups) {
     if (in_place) {
       blas_attention(gemm, g, qkv, ctx, n_heads, scale);
