@@ -98,6 +98,11 @@ void TrainConfig::validate(const std::string& where) const {
   need(grad_clip >= 0, "optim.grad_clip", "must be >= 0 (0 = off)");
   need(min_snr_gamma >= 0 && std::isfinite(min_snr_gamma), "optim.min_snr_gamma",
        "must be >= 0 (0 = uniform weighting)");
+  need(root_weight > 0 && std::isfinite(root_weight), "optim.root_weight", "must be > 0");
+  need(foot_velocity_weight >= 0 && std::isfinite(foot_velocity_weight),
+       "optim.foot_velocity_weight", "must be >= 0 (0 = off)");
+  need(foot_contact_weight >= 0 && std::isfinite(foot_contact_weight),
+       "optim.foot_contact_weight", "must be >= 0 (0 = off)");
   need(batch_size >= 1, "train.batch_size", "must be >= 1");
   need(micro_batches >= 1 && micro_batches <= batch_size, "train.micro_batches",
        "must be in 1..train.batch_size");
@@ -135,6 +140,9 @@ nlohmann::json TrainConfig::to_json() const {
             {"warmup_steps", warmup_steps},
             {"grad_clip", grad_clip},
             {"min_snr_gamma", min_snr_gamma},
+            {"root_weight", root_weight},
+            {"foot_velocity_weight", foot_velocity_weight},
+            {"foot_contact_weight", foot_contact_weight},
             {"lr_decay_start", lr_decay_start},
             {"lr_decay_steps", lr_decay_steps},
             {"lr_final", lr_final}}},
@@ -192,6 +200,9 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                 {"warmup_steps", number(&c.warmup_steps)},
                 {"grad_clip", number(&c.grad_clip)},
                 {"min_snr_gamma", number(&c.min_snr_gamma)},
+                {"root_weight", number(&c.root_weight)},
+                {"foot_velocity_weight", number(&c.foot_velocity_weight)},
+                {"foot_contact_weight", number(&c.foot_contact_weight)},
                 {"lr_decay_start", number(&c.lr_decay_start)},
                 {"lr_decay_steps", number(&c.lr_decay_steps)},
                 {"lr_final", number(&c.lr_final)}},

@@ -27,6 +27,16 @@ struct TrainConfig {
   // 2023) for x0 prediction, each example's MSE weighted by min(SNR_t, γ)/γ, so the low-noise
   // steps keep weight 1 and the steps with SNR below γ count less.
   double min_snr_gamma = 0;
+  // Extra loss terms (docs/training.md "Loss terms"); the defaults are the reference's plain MSE.
+  // root_weight multiplies the squared error of the root features [0:4] (pelvis height, local
+  // pelvis velocity, heading velocity): 4 of 205 numbers that carry the whole trajectory.
+  double root_weight = 1;
+  // Foot velocity: the frame-to-frame displacement of the ankles and feet decoded from the
+  // predicted x0 (local joints + root velocity + heading velocity, heading-invariant) against the
+  // data's, in units of 1 cm/frame; foot_contact_weight adds weight on the frames where the
+  // data's foot moves under 1 cm/frame (in contact), so a sliding foot costs more.
+  double foot_velocity_weight = 0;
+  double foot_contact_weight = 0;
   // Cosine lr decay: from `lr` at step lr_decay_start down to lr_final at lr_decay_start +
   // lr_decay_steps, then held (0 steps = constant lr, as the reference). Steps are global, so a
   // resumed run can start its decay where the constant-lr run stopped.

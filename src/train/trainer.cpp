@@ -84,6 +84,7 @@ struct Trainer::State {
   std::vector<HistoryEntry> history;
   std::vector<TrainBatch> val_batches;
   std::vector<int64_t> val_t;
+  LossOptions loss;
 };
 
 Trainer::Trainer(const TrainConfig& config, const TrainingSet& data) {
@@ -111,6 +112,12 @@ Trainer::Trainer(const TrainConfig& config, const TrainingSet& data) {
   s.adam = std::make_unique<AdamW>(
       s.params, AdamWOptions{config.weight_decay, config.beta1, config.beta2, config.adam_eps});
   s.text = text_stats(data);
+  s.loss.min_snr_gamma = config.min_snr_gamma;
+  s.loss.root_weight = config.root_weight;
+  s.loss.foot_velocity_weight = config.foot_velocity_weight;
+  s.loss.foot_contact_weight = config.foot_contact_weight;
+  s.loss.mean = torch::tensor(data.mean, torch::kFloat64).to(torch::kFloat32);
+  s.loss.std = torch::tensor(data.std, torch::kFloat64).to(torch::kFloat32);
   torch::manual_seed(config.seed ^ kTorchStream);
 
   // The fixed validation set: val_crops conditioned crops (caption 0) over the val clips.
@@ -162,7 +169,8 @@ double Trainer::step() {
   const torch::Tensor noise = torch::randn_like(b.x0);
   double loss_value = 0;
   if (s.cfg.micro_batches <= 1) {
-    torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.cfg.min_snr_gamma);
+    torch::Tensor loss = diffusion_loss_sum(*m, b, t, noise, s.schedule, s.loss) /
+                         static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
     loss.backward();
     loss_value = loss.item<double>();
   } else {
@@ -190,7 +198,7 @@ double Trainer::step() {
       c.tx_mask = b.tx_mask.index_select(0, idx);
       const torch::Tensor nc = noise.index_select(0, idx).narrow(1, 0, len).contiguous();
       torch::Tensor loss =
-          diffusion_loss_sum(*m, c, t.index_select(0, idx), nc, s.schedule, s.cfg.min_snr_gamma) / n;
+          diffusion_loss_sum(*m, c, t.index_select(0, idx), nc, s.schedule, s.loss) / n;
       loss.backward();
       loss_value += loss.item<double>();
     }

@@ -125,6 +125,64 @@ torch::Tensor loss_weights(const torch::Tensor& t, const sampler::NoiseSchedule&
   return w;
 }
 
+torch::Tensor foot_displacement(const torch::Tensor& u) {
+  using torch::indexing::Slice;
+  const int64_t L = u.size(1);
+  // Local joint j (SMPL 1..23) sits at 136 + 3·(j − 1).
+  std::vector<torch::Tensor> joints;
+  for (const int64_t j : {7, 8, 10, 11}) joints.push_back(u.narrow(2, 136 + 3 * (j - 1), 3));
+  const torch::Tensor p = torch::stack(joints, 2);       // [B, L, 4, 3]
+  const torch::Tensor h = u.narrow(2, 0, 1);              // [B, L, 1]
+  const torch::Tensor v = u.narrow(2, 1, 2).narrow(1, 0, L - 1).unsqueeze(2);  // [B, L−1, 1, 2]
+  const torch::Tensor w = u.narrow(2, 3, 1).narrow(1, 0, L - 1).unsqueeze(2);  // [B, L−1, 1, 1]
+  const torch::Tensor p0 = p.narrow(1, 0, L - 1), p1 = p.narrow(1, 1, L - 1);
+  const torch::Tensor c = torch::cos(w).squeeze(-1), s = torch::sin(w).squeeze(-1);  // [B,L−1,1]
+  const torch::Tensor x1 = p1.select(3, 0), y1 = p1.select(3, 1);
+  const torch::Tensor dx = c * x1 - s * y1 - p0.select(3, 0) + v.select(3, 0);
+  const torch::Tensor dy = s * x1 + c * y1 - p0.select(3, 1) + v.select(3, 1);
+  const torch::Tensor dz = (p1.select(3, 2) + h.narrow(1, 1, L - 1)) -
+                           (p0.select(3, 2) + h.narrow(1, 0, L - 1));
+  return torch::stack({dx, dy, dz}, 3);  // [B, L−1, 4, 3]
+}
+
+torch::Tensor foot_loss_per_example(const torch::Tensor& pred, const TrainBatch& b,
+                                    const LossOptions& o) {
+  constexpr double kUnit = 0.01;  // metres per frame (0.2 m/s at 20 fps), also the contact limit
+  const int64_t L = pred.size(1);
+  if (L < 2) return torch::zeros({pred.size(0)});
+  const torch::Tensor mean = o.mean.view({1, 1, -1}), scale = (o.std + 1e-12).view({1, 1, -1});
+  const torch::Tensor d_pred = foot_displacement(pred * scale + mean);
+  torch::Tensor d_data;
+  {
+    torch::NoGradGuard no_grad;
+    d_data = foot_displacement(b.x0 * scale + mean);
+  }
+  const torch::Tensor pair =
+      (b.mask.narrow(1, 0, L - 1) & b.mask.narrow(1, 1, L - 1)).to(torch::kFloat32);  // [B, L−1]
+  const torch::Tensor contact = (d_data.norm(2, 3) < kUnit).to(torch::kFloat32);     // [B,L−1,4]
+  const torch::Tensor weight =
+      (o.foot_velocity_weight + o.foot_contact_weight * contact) * pair.unsqueeze(-1);
+  const torch::Tensor se = ((d_pred - d_data) / kUnit).pow(2).sum(3);  // [B, L−1, 4]
+  return (weight * se).sum(std::vector<int64_t>{1, 2});
+}
+
+torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                                 const torch::Tensor& t, const torch::Tensor& noise,
+                                 const sampler::NoiseSchedule& schedule, const LossOptions& o) {
+  const torch::Tensor xt = q_sample(b, t, noise, schedule);
+  const torch::Tensor pred = net.forward_train(xt, b.mask, t, b.tx, b.tx_mask);
+  const torch::Tensor m = b.mask.unsqueeze(-1).to(torch::kFloat32);
+  torch::Tensor sq = ((pred - b.x0) * m).pow(2);
+  if (o.root_weight != 1) {
+    torch::Tensor fw = torch::ones({pred.size(2)});
+    fw.narrow(0, 0, 4).fill_(o.root_weight);
+    sq = sq * fw;
+  }
+  torch::Tensor per_example = sq.sum(std::vector<int64_t>{1, 2});
+  if (o.foot_terms()) per_example = per_example + foot_loss_per_example(pred, b, o);
+  return (per_example * loss_weights(t, schedule, o.min_snr_gamma)).sum();
+}
+
 torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
                                  const torch::Tensor& t, const torch::Tensor& noise,
                                  const sampler::NoiseSchedule& schedule, double min_snr_gamma) {

@@ -53,6 +53,30 @@ int64_t valid_entries(const TrainBatch& b);
 torch::Tensor loss_weights(const torch::Tensor& t, const sampler::NoiseSchedule& schedule,
                            double min_snr_gamma);
 
+// The loss terms beyond the x0 MSE (TrainConfig "optim" fields of the same names). `mean`/`std`
+// ([205] float32, the motion normalizer) are needed by the foot terms only.
+struct LossOptions {
+  double min_snr_gamma = 0;
+  double root_weight = 1;
+  double foot_velocity_weight = 0;
+  double foot_contact_weight = 0;
+  torch::Tensor mean, std;
+  bool foot_terms() const { return foot_velocity_weight > 0 || foot_contact_weight > 0; }
+};
+
+// The frame-to-frame displacement of the ankles and feet (SMPL joints 7, 8, 10, 11) in the
+// heading frame of the earlier frame, from unnormalized smplrifke features u [B, L, 205]:
+// d_t.xy = Rz(ω_t)·p_{t+1}.xy − p_t.xy + v_t and d_t.z = (p_{t+1}.z + h_{t+1}) − (p_t.z + h_t),
+// with p the pelvis-relative local joints, v the local pelvis velocity, ω the heading velocity
+// and h the pelvis height (spec §6 decoding). Its norm is the world foot speed. [B, L−1, 4, 3].
+torch::Tensor foot_displacement(const torch::Tensor& u);
+
+// The foot term's sum over the valid frame pairs of b (both frames valid), per example [B]:
+// Σ (foot_velocity_weight + foot_contact_weight·[|d_data| < 1 cm]) · ((d_pred − d_data)/1 cm)²
+// over the 4 joints and 3 axes, d from foot_displacement of the unnormalized features.
+torch::Tensor foot_loss_per_example(const torch::Tensor& pred, const TrainBatch& b,
+                                    const LossOptions& o);
+
 // The training loss (differentiable): forward_train on q_sample(x0), the squared error of each
 // valid entry weighted by its example's loss_weights, summed and divided by the number of
 // valid entries (with γ = 0 the plain mean over valid entries).
@@ -63,5 +87,10 @@ torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
 torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
                                  const torch::Tensor& t, const torch::Tensor& noise,
                                  const sampler::NoiseSchedule& schedule, double min_snr_gamma = 0);
+// With the extra terms: each example's (root-weighted) squared error plus its foot term, times
+// its loss_weights, summed (divide by valid_entries for the mean, as diffusion_loss does).
+torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                                 const torch::Tensor& t, const torch::Tensor& noise,
+                                 const sampler::NoiseSchedule& schedule, const LossOptions& o);
 
 }  // namespace stmc::train

@@ -16,6 +16,8 @@
 #include "core/file_util.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
+#include "motion/smplrifke.h"
+#include "motion_test_util.h"
 #include "motion/body_part_features.h"
 #include "io/safetensors.h"
 #include "stmc/body_parts.h"
@@ -279,6 +281,103 @@ TEST(TrainLoss, PaddedFramesAffectNeitherLossNorGradients) {
   EXPECT_EQ(b.tx_mask[2].sum().item<int64_t>(), 0);
   EXPECT_EQ(b.tx_mask[0].sum().item<int64_t>(), 2);
   EXPECT_EQ(b.tx.size(1), cfg.model.n_text_tokens);  // fixed text length: fixed PE offsets
+}
+
+// The foot displacement in the loss is the decoded world displacement of the ankles and feet:
+// its norm equals |J_{t+1} − J_t| of the joints the features came from, on a turning, walking,
+// bobbing synthetic motion.
+TEST(TrainLoss, FootDisplacementIsTheWorldFootMotion) {
+  const int T = 40;
+  const auto sm = stmc::test::synth_motion(T, 5, [](int t) { return 0.3 + 0.08 * t; });
+  const std::vector<double> f = stmc::motion::smplrifke::encode(sm.poses, sm.joints, T);
+  std::vector<float> ff(f.begin(), f.end());
+  const torch::Tensor u = torch::from_blob(ff.data(), {1, T, 205}, torch::kFloat32).clone();
+  const torch::Tensor d = foot_displacement(u);  // [1, T−1, 4, 3]
+  ASSERT_EQ(d.sizes(), (std::vector<int64_t>{1, T - 1, 4, 3}));
+  const int joints[4] = {7, 8, 10, 11};
+  double max_err = 0, max_speed = 0;
+  for (int t = 0; t + 1 < T; ++t) {
+    for (int k = 0; k < 4; ++k) {
+      double sq = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double dj = sm.joints[(static_cast<size_t>(t + 1) * 24 + joints[k]) * 3 + a] -
+                          sm.joints[(static_cast<size_t>(t) * 24 + joints[k]) * 3 + a];
+        sq += dj * dj;
+      }
+      const double got = d[0][t][k].norm().item<double>();
+      max_err = std::max(max_err, std::abs(got - std::sqrt(sq)));
+      max_speed = std::max(max_speed, std::sqrt(sq));
+    }
+  }
+  std::printf("[ train   ] foot displacement vs FK: max |err| %.2e m (max step %.3f m)\n",
+              max_err, max_speed);
+  EXPECT_GT(max_speed, 0.02);
+  EXPECT_LT(max_err, 1e-5);
+}
+
+// The extra loss terms: root_weight scales the root features' squared error, the foot term is 0
+// for a perfect prediction, grows with a sliding foot, weighs contact frames more with
+// foot_contact_weight and ignores padded frame pairs.
+TEST(TrainLoss, RootWeightAndFootTerms) {
+  const TrainingSet ts = synthetic_set(4, 1, 10, 30, 1);
+  const TrainConfig cfg = tiny_config();
+  auto m = stmc::model::MdmModel::random(cfg.model, 3);
+  auto& net = m->module();
+  net->eval();
+  const auto sched = stmc::sampler::NoiseSchedule::cosine(100);
+  const TextStats text = text_stats(ts);
+  std::vector<CropSpec> crops = {{0, 0, 10, 0, false}, {1, 2, 6, 1, false}};
+  const TrainBatch b = make_batch(ts, ts.train, crops, text, cfg.model.n_text_tokens);
+  const torch::Tensor t = torch::tensor({3, 40}, torch::kInt64);
+  torch::manual_seed(9);
+  const torch::Tensor noise = torch::randn_like(b.x0);
+  torch::NoGradGuard ng;
+  LossOptions plain;
+  EXPECT_NEAR(diffusion_loss_sum(*net, b, t, noise, sched, plain).item<double>(),
+              diffusion_loss_sum(*net, b, t, noise, sched, 0.0).item<double>(), 1e-4);
+  // root_weight w adds (w − 1)·(the root features' squared error).
+  const torch::Tensor pred = net->forward_train(q_sample(b, t, noise, sched), b.mask, t, b.tx,
+                                                b.tx_mask);
+  const torch::Tensor msk = b.mask.unsqueeze(-1).to(torch::kFloat32);
+  const double root_se = ((pred - b.x0) * msk).narrow(2, 0, 4).pow(2).sum().item<double>();
+  const double all_se = ((pred - b.x0) * msk).pow(2).sum().item<double>();
+  LossOptions root = plain;
+  root.root_weight = 10;
+  EXPECT_NEAR(diffusion_loss_sum(*net, b, t, noise, sched, root).item<double>(),
+              all_se + 9 * root_se, 1e-4 * all_se);
+  // Foot terms on hand-made predictions.
+  LossOptions foot;
+  foot.foot_velocity_weight = 1;
+  foot.mean = torch::tensor(ts.mean, torch::kFloat64).to(torch::kFloat32);
+  foot.std = torch::tensor(ts.std, torch::kFloat64).to(torch::kFloat32);
+  EXPECT_DOUBLE_EQ(foot_loss_per_example(b.x0, b, foot).abs().max().item<double>(), 0.0);
+  // A 2 cm/frame pelvis slide (local velocity x) moves all four joints by 2 cm a frame: each
+  // valid pair costs 4 joints · (2 cm / 1 cm)² = 16.
+  torch::Tensor slide = b.x0.clone();
+  slide.select(2, 1).add_(0.02 / (foot.std[1].item<double>() + 1e-12));
+  const torch::Tensor fl = foot_loss_per_example(slide, b, foot);
+  EXPECT_NEAR(fl[0].item<double>(), 16.0 * 9, 1e-2);  // 10 valid frames: 9 pairs
+  EXPECT_NEAR(fl[1].item<double>(), 16.0 * 5, 1e-2);  // 6 valid frames, padding ignored
+  // Contact weighting only adds on frames where the data's foot moves under 1 cm/frame.
+  LossOptions contact = foot;
+  contact.foot_contact_weight = 3;
+  const torch::Tensor fc = foot_loss_per_example(slide, b, contact);
+  const torch::Tensor u = b.x0 * (foot.std + 1e-12).view({1, 1, -1}) + foot.mean.view({1, 1, -1});
+  const torch::Tensor still =
+      (foot_displacement(u).norm(2, 3) < 0.01).to(torch::kFloat32).narrow(1, 0, 9)[0].sum();
+  EXPECT_NEAR(fc[0].item<double>(), 16.0 * 9 + 3 * 4.0 * still.item<double>(), 1e-2);
+  // Part of the total loss: diffusion_loss_sum adds it per example.
+  const double with_foot = diffusion_loss_sum(*net, b, t, noise, sched, foot).item<double>();
+  EXPECT_NEAR(with_foot - all_se, foot_loss_per_example(pred, b, foot).sum().item<double>(),
+              1e-3 * with_foot);
+  // Config fields, checked.
+  EXPECT_NE(error_of([] { TrainConfig::from_json({{"optim", {{"root_weight", 0}}}}, "c"); })
+                .find("optim.root_weight"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              TrainConfig::from_json({{"optim", {{"foot_contact_weight", -1}}}}, "c");
+            }).find("optim.foot_contact_weight"),
+            std::string::npos);
 }
 
 TEST(TrainCrops, CfgDropoutFrequenciesAndLengths) {
