@@ -1,6 +1,7 @@
 #include "train/crop_sampler.h"
 
 #include <algorithm>
+#include <map>
 #include <numeric>
 #include <sstream>
 
@@ -101,6 +102,21 @@ void ClipOrder::restore(int64_t epoch, int64_t pos) {
   epoch_ = epoch;
   pos_ = pos;
   reshuffle();
+}
+
+std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips) {
+  std::map<std::string, int> count;
+  for (const TrainClip& c : clips) ++count[c.action_key];
+  std::vector<int> slots;
+  for (size_t i = 0; i < clips.size(); ++i) {
+    const std::string& key = clips[i].action_key;
+    const int n = count[key];
+    const int repeat = min_clips <= 0 || key.empty() || n >= min_clips
+                           ? 1
+                           : std::min(kMaxActionRepeat, (min_clips + n - 1) / n);
+    for (int r = 0; r < repeat; ++r) slots.push_back(static_cast<int>(i));
+  }
+  return slots;
 }
 
 std::string rng_state(const Rng& rng) {

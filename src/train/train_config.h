@@ -70,6 +70,10 @@ struct TrainConfig {
   // parts' features from a random crop of another training clip, so the text is learnt to bind
   // its own parts whatever the rest of the body does (what STMC asks of a crop). 0 = off.
   double mix_parts = 0.0;
+  // Rare-action balancing (0 = off: every clip once per epoch): the clips of an action (its
+  // index.json action key) with n < balance_min_clips training clips are each visited
+  // min(8, ceil(balance_min_clips / n)) times per epoch (epoch_slots in crop_sampler.h).
+  int balance_min_clips = 0;
 
   // "val": a fixed set, so the loss is comparable over time.
   int val_crops = 128;    // validation crops (fixed seed), each at every t of the grid

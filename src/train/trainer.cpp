@@ -65,7 +65,8 @@ struct Trainer::State {
         ema(model::MdmModel::random(c.model, c.seed)),
         schedule(sampler::NoiseSchedule::cosine(c.timesteps)),
         crops(c),
-        order(static_cast<int>(d.train.size()), c.seed),
+        slots(epoch_slots(d.train, c.balance_min_clips)),
+        order(static_cast<int>(slots.size()), c.seed),
         rng(c.seed) {}
 
   TrainConfig cfg;
@@ -77,6 +78,7 @@ struct Trainer::State {
   sampler::NoiseSchedule schedule;
   TextStats text;
   CropSampler crops;
+  std::vector<int> slots;  // epoch_slots: the clip of each position of an epoch
   ClipOrder order;
   Rng rng;
   int64_t step = 0;
@@ -159,7 +161,7 @@ double Trainer::step() {
   State& s = *s_;
   std::vector<CropSpec> specs;
   for (int i = 0; i < s.cfg.batch_size; ++i)
-    specs.push_back(s.crops.sample(s.rng, s.data.train, s.order.next()));
+    specs.push_back(s.crops.sample(s.rng, s.data.train, s.slots[static_cast<size_t>(s.order.next())]));
   auto& m = s.net->module();
   m->zero_grad();
   // t and noise are drawn for the whole batch in sampling order whatever micro_batches is, so

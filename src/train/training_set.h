@@ -26,6 +26,7 @@ struct TrainClip {
   int64_t offset = 0;  // first row in TrainingSet::features
   int n_frames = 0;
   bool multi_action = false;  // several captioned actions in sequence: crop it whole
+  std::string action_key;     // index.json's actions joined with '+' ("" when unlabelled)
   std::vector<TrainCaption> captions;
 };
 

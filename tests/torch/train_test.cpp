@@ -438,6 +438,26 @@ TEST(TrainCrops, CfgDropoutFrequenciesAndLengths) {
   }
 }
 
+TEST(TrainCrops, RareActionsAreRepeatedPerEpoch) {
+  std::vector<TrainClip> clips(9);
+  for (int i = 0; i < 6; ++i) clips[i].action_key = "walk";
+  clips[6].action_key = "bow";
+  clips[7].action_key = "bow";
+  clips[8].action_key = "";  // unlabelled: once
+  EXPECT_EQ(epoch_slots(clips, 0), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8}));
+  // min 5: walk (6 clips) once, bow (2 clips) ceil(5/2) = 3 times each.
+  EXPECT_EQ(epoch_slots(clips, 5), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 6, 6, 7, 7, 7, 8}));
+  // The repeat is capped: min 100 gives walk ceil(100/6) = 17 -> 8, bow 8.
+  const std::vector<int> capped = epoch_slots(clips, 100);
+  EXPECT_EQ(std::count(capped.begin(), capped.end(), 0), kMaxActionRepeat);
+  EXPECT_EQ(std::count(capped.begin(), capped.end(), 7), kMaxActionRepeat);
+  EXPECT_EQ(std::count(capped.begin(), capped.end(), 8), 1);
+  EXPECT_NE(error_of([] {
+              TrainConfig::from_json({{"data", {{"balance_min_clips", -2}}}}, "c");
+            }).find("data.balance_min_clips"),
+            std::string::npos);
+}
+
 TEST(TrainCrops, ClipOrderVisitsEveryClipPerEpochAndRestores) {
   ClipOrder o(7, 3);
   std::vector<int> seen;
