@@ -525,7 +525,8 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
             std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
   for (const char* name : {"tiny", "xsmall", "small", "small-compose", "small-compose-continue",
-                           "small-compose-decay", "medium"}) {
+                           "small-compose-decay", "small-feet", "small-feet-strong",
+                           "small-feet-balanced", "medium"}) {
     const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
     EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
   }
