@@ -27,7 +27,8 @@ struct TrainConfig {
   // 2023) for x0 prediction, each example's MSE weighted by min(SNR_t, γ)/γ, so the low-noise
   // steps keep weight 1 and the steps with SNR below γ count less.
   double min_snr_gamma = 0;
-  // Extra loss terms (docs/training.md "Loss terms"); the defaults are the reference's plain MSE.
+  // Extra loss terms (docs/training.md "Extra loss terms"); the defaults give the reference's
+  // plain MSE.
   // root_weight multiplies the squared error of the root features [0:4] (pelvis height, local
   // pelvis velocity, heading velocity): 4 of 205 numbers that carry the whole trajectory.
   double root_weight = 1;

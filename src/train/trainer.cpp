@@ -160,8 +160,10 @@ std::vector<HistoryEntry>& Trainer::history() {
 double Trainer::step() {
   State& s = *s_;
   std::vector<CropSpec> specs;
-  for (int i = 0; i < s.cfg.batch_size; ++i)
-    specs.push_back(s.crops.sample(s.rng, s.data.train, s.slots[static_cast<size_t>(s.order.next())]));
+  for (int i = 0; i < s.cfg.batch_size; ++i) {
+    const int clip = s.slots[static_cast<size_t>(s.order.next())];
+    specs.push_back(s.crops.sample(s.rng, s.data.train, clip));
+  }
   auto& m = s.net->module();
   m->zero_grad();
   // t and noise are drawn for the whole batch in sampling order whatever micro_batches is, so

@@ -126,7 +126,6 @@ torch::Tensor loss_weights(const torch::Tensor& t, const sampler::NoiseSchedule&
 }
 
 torch::Tensor foot_displacement(const torch::Tensor& u) {
-  using torch::indexing::Slice;
   const int64_t L = u.size(1);
   // Local joint j (SMPL 1..23) sits at 136 + 3·(j − 1).
   std::vector<torch::Tensor> joints;
