@@ -173,8 +173,7 @@ double Trainer::step() {
   const torch::Tensor noise = torch::randn_like(b.x0);
   double loss_value = 0;
   if (s.cfg.micro_batches <= 1) {
-    torch::Tensor loss = diffusion_loss_sum(*m, b, t, noise, s.schedule, s.loss) /
-                         static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+    torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.loss);
     loss.backward();
     loss_value = loss.item<double>();
   } else {

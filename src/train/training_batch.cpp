@@ -5,6 +5,7 @@
 #include <cstring>
 
 #include "motion/body_part_features.h"
+#include "motion/smplrifke.h"
 
 namespace stmc::train {
 
@@ -127,20 +128,22 @@ torch::Tensor loss_weights(const torch::Tensor& t, const sampler::NoiseSchedule&
 
 torch::Tensor foot_displacement(const torch::Tensor& u) {
   const int64_t L = u.size(1);
-  // Local joint j (SMPL 1..23) sits at 136 + 3·(j − 1).
+  using namespace motion::smplrifke;
+  // Local joint j (SMPL 1..23) sits at kLocalJoints + 3·(j − 1): the ankles and the feet.
   std::vector<torch::Tensor> joints;
-  for (const int64_t j : {7, 8, 10, 11}) joints.push_back(u.narrow(2, 136 + 3 * (j - 1), 3));
-  const torch::Tensor p = torch::stack(joints, 2);       // [B, L, 4, 3]
-  const torch::Tensor h = u.narrow(2, 0, 1);              // [B, L, 1]
-  const torch::Tensor v = u.narrow(2, 1, 2).narrow(1, 0, L - 1).unsqueeze(2);  // [B, L−1, 1, 2]
-  const torch::Tensor w = u.narrow(2, 3, 1).narrow(1, 0, L - 1).unsqueeze(2);  // [B, L−1, 1, 1]
+  for (const int64_t j : {7, 8, 10, 11})
+    joints.push_back(u.narrow(2, kLocalJoints + 3 * (j - 1), 3));
+  const torch::Tensor p = torch::stack(joints, 2);                                  // [B, L, 4, 3]
+  const torch::Tensor h = u.narrow(2, kRootHeight, 1);                              // [B, L, 1]
+  const torch::Tensor v = u.narrow(2, kVelXY, 2).narrow(1, 0, L - 1).unsqueeze(2);  // [B,L−1,1,2]
+  const torch::Tensor w = u.narrow(2, kVelHeading, 1).narrow(1, 0, L - 1).unsqueeze(2);
   const torch::Tensor p0 = p.narrow(1, 0, L - 1), p1 = p.narrow(1, 1, L - 1);
   const torch::Tensor c = torch::cos(w).squeeze(-1), s = torch::sin(w).squeeze(-1);  // [B,L−1,1]
   const torch::Tensor x1 = p1.select(3, 0), y1 = p1.select(3, 1);
   const torch::Tensor dx = c * x1 - s * y1 - p0.select(3, 0) + v.select(3, 0);
   const torch::Tensor dy = s * x1 + c * y1 - p0.select(3, 1) + v.select(3, 1);
-  const torch::Tensor dz = (p1.select(3, 2) + h.narrow(1, 1, L - 1)) -
-                           (p0.select(3, 2) + h.narrow(1, 0, L - 1));
+  const torch::Tensor dz =
+      (p1.select(3, 2) + h.narrow(1, 1, L - 1)) - (p0.select(3, 2) + h.narrow(1, 0, L - 1));
   return torch::stack({dx, dy, dz}, 3);  // [B, L−1, 4, 3]
 }
 
@@ -149,7 +152,8 @@ torch::Tensor foot_loss_per_example(const torch::Tensor& pred, const TrainBatch&
   constexpr double kUnit = 0.01;  // metres per frame (0.2 m/s at 20 fps), also the contact limit
   const int64_t L = pred.size(1);
   if (L < 2) return torch::zeros({pred.size(0)});
-  const torch::Tensor mean = o.mean.view({1, 1, -1}), scale = (o.std + 1e-12).view({1, 1, -1});
+  const torch::Tensor mean = o.mean.view({1, 1, -1}),
+                      scale = (o.std + kNormalizerEps).view({1, 1, -1});
   const torch::Tensor d_pred = foot_displacement(pred * scale + mean);
   torch::Tensor d_data;
   {
@@ -158,7 +162,7 @@ torch::Tensor foot_loss_per_example(const torch::Tensor& pred, const TrainBatch&
   }
   const torch::Tensor pair =
       (b.mask.narrow(1, 0, L - 1) & b.mask.narrow(1, 1, L - 1)).to(torch::kFloat32);  // [B, L−1]
-  const torch::Tensor contact = (d_data.norm(2, 3) < kUnit).to(torch::kFloat32);     // [B,L−1,4]
+  const torch::Tensor contact = (d_data.norm(2, 3) < kUnit).to(torch::kFloat32);      // [B,L−1,4]
   const torch::Tensor weight =
       (o.foot_velocity_weight + o.foot_contact_weight * contact) * pair.unsqueeze(-1);
   const torch::Tensor se = ((d_pred - d_data) / kUnit).pow(2).sum(3);  // [B, L−1, 4]
@@ -174,9 +178,11 @@ torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& 
   torch::Tensor sq = ((pred - b.x0) * m).pow(2);
   if (o.root_weight != 1) {
     torch::Tensor fw = torch::ones({pred.size(2)});
-    fw.narrow(0, 0, 4).fill_(o.root_weight);
+    // The root features [0, kRot6d): height, local velocity, heading velocity.
+    fw.narrow(0, 0, motion::smplrifke::kRot6d).fill_(o.root_weight);
     sq = sq * fw;
   }
+  if (o.min_snr_gamma <= 0 && !o.foot_terms()) return sq.sum();  // every example's weight is 1
   torch::Tensor per_example = sq.sum(std::vector<int64_t>{1, 2});
   if (o.foot_terms()) per_example = per_example + foot_loss_per_example(pred, b, o);
   return (per_example * loss_weights(t, schedule, o.min_snr_gamma)).sum();
@@ -185,19 +191,24 @@ torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& 
 torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
                                  const torch::Tensor& t, const torch::Tensor& noise,
                                  const sampler::NoiseSchedule& schedule, double min_snr_gamma) {
-  const torch::Tensor xt = q_sample(b, t, noise, schedule);
-  const torch::Tensor pred = net.forward_train(xt, b.mask, t, b.tx, b.tx_mask);
-  if (min_snr_gamma <= 0) return masked_sq_error_sum(pred, b);
-  const torch::Tensor m = b.mask.unsqueeze(-1).to(torch::kFloat32);
-  const torch::Tensor per_example = ((pred - b.x0) * m).pow(2).sum(std::vector<int64_t>{1, 2});
-  return (per_example * loss_weights(t, schedule, min_snr_gamma)).sum();
+  LossOptions o;
+  o.min_snr_gamma = min_snr_gamma;
+  return diffusion_loss_sum(net, b, t, noise, schedule, o);
+}
+
+torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                             const torch::Tensor& t, const torch::Tensor& noise,
+                             const sampler::NoiseSchedule& schedule, const LossOptions& o) {
+  const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+  return diffusion_loss_sum(net, b, t, noise, schedule, o) / n;
 }
 
 torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
                              const torch::Tensor& t, const torch::Tensor& noise,
                              const sampler::NoiseSchedule& schedule, double min_snr_gamma) {
-  const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
-  return diffusion_loss_sum(net, b, t, noise, schedule, min_snr_gamma) / n;
+  LossOptions o;
+  o.min_snr_gamma = min_snr_gamma;
+  return diffusion_loss(net, b, t, noise, schedule, o);
 }
 
 }  // namespace stmc::train

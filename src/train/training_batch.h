@@ -88,9 +88,13 @@ torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& 
                                  const torch::Tensor& t, const torch::Tensor& noise,
                                  const sampler::NoiseSchedule& schedule, double min_snr_gamma = 0);
 // With the extra terms: each example's (root-weighted) squared error plus its foot term, times
-// its loss_weights, summed (divide by valid_entries for the mean, as diffusion_loss does).
+// its loss_weights, summed; diffusion_loss divides it by valid_entries. The overloads above are
+// these with LossOptions{min_snr_gamma}.
 torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
                                  const torch::Tensor& t, const torch::Tensor& noise,
                                  const sampler::NoiseSchedule& schedule, const LossOptions& o);
+torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
+                             const torch::Tensor& t, const torch::Tensor& noise,
+                             const sampler::NoiseSchedule& schedule, const LossOptions& o);
 
 }  // namespace stmc::train
