@@ -104,7 +104,7 @@ void ClipOrder::restore(int64_t epoch, int64_t pos) {
   reshuffle();
 }
 
-std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips) {
+std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips, int max_repeat) {
   std::map<std::string, int> count;
   for (const TrainClip& c : clips) ++count[c.action_key];
   std::vector<int> slots;
@@ -113,7 +113,7 @@ std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips)
     const int n = count[key];
     const int repeat = min_clips <= 0 || key.empty() || n >= min_clips
                            ? 1
-                           : std::min(kMaxActionRepeat, (min_clips + n - 1) / n);
+                           : std::min(max_repeat, (min_clips + n - 1) / n);
     for (int r = 0; r < repeat; ++r) slots.push_back(static_cast<int>(i));
   }
   return slots;

@@ -70,10 +70,11 @@ class ClipOrder {
 
 // The epoch's visit list: clip indices into `clips`, each clip once, except that with
 // min_clips > 0 the clips of an action key held by n < min_clips clips appear
-// min(kMaxActionRepeat, ceil(min_clips / n)) times (clips without an action key once). In clip
+// min(max_repeat, ceil(min_clips / n)) times (clips without an action key once). In clip
 // order, so a ClipOrder over its size shuffles the repeats among the rest.
-inline constexpr int kMaxActionRepeat = 8;
-std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips);
+inline constexpr int kMaxActionRepeat = 8;  // the default max_repeat (data.balance_max_repeat)
+std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips,
+                             int max_repeat = kMaxActionRepeat);
 
 // The mt19937_64 state as text (the standard stream form) and back; errors name `label`.
 std::string rng_state(const Rng& rng);

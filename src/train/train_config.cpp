@@ -120,6 +120,8 @@ void TrainConfig::validate(const std::string& where) const {
   need(drop_trans >= 0 && drop_trans <= 1, "data.drop_trans", "must be in [0, 1]");
   need(mix_parts >= 0 && mix_parts <= 1, "data.mix_parts", "must be in [0, 1]");
   need(balance_min_clips >= 0, "data.balance_min_clips", "must be >= 0 (0 = off)");
+  need(balance_max_repeat >= 1 && balance_max_repeat <= 1000, "data.balance_max_repeat",
+       "must be in 1..1000");
   need(val_crops >= 1, "val.crops", "must be >= 1");
   need(val_timesteps >= 1 && val_timesteps <= timesteps, "val.timesteps",
        "must be in 1..diffusion steps");
@@ -167,7 +169,8 @@ nlohmann::json TrainConfig::to_json() const {
             {"drop_trans", drop_trans},
             {"whole_multi_action", whole_multi_action},
             {"mix_parts", mix_parts},
-            {"balance_min_clips", balance_min_clips}}},
+            {"balance_min_clips", balance_min_clips},
+            {"balance_max_repeat", balance_max_repeat}}},
           {"val", {{"crops", val_crops}, {"timesteps", val_timesteps}}}};
 }
 
@@ -230,7 +233,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                 {"drop_trans", number(&c.drop_trans)},
                 {"whole_multi_action", boolean(&c.whole_multi_action)},
                 {"mix_parts", number(&c.mix_parts)},
-                {"balance_min_clips", number(&c.balance_min_clips)}},
+                {"balance_min_clips", number(&c.balance_min_clips)},
+                {"balance_max_repeat", number(&c.balance_max_repeat)}},
                where);
   read_section(j, "val", {{"crops", number(&c.val_crops)}, {"timesteps", number(&c.val_timesteps)}},
                where);

@@ -73,8 +73,10 @@ struct TrainConfig {
   double mix_parts = 0.0;
   // Rare-action balancing (0 = off: every clip once per epoch): the clips of an action (its
   // index.json action key) with n < balance_min_clips training clips are each visited
-  // min(8, ceil(balance_min_clips / n)) times per epoch (epoch_slots in crop_sampler.h).
+  // min(balance_max_repeat, ceil(balance_min_clips / n)) times per epoch (epoch_slots in
+  // crop_sampler.h).
   int balance_min_clips = 0;
+  int balance_max_repeat = 8;
 
   // "val": a fixed set, so the loss is comparable over time.
   int val_crops = 128;    // validation crops (fixed seed), each at every t of the grid

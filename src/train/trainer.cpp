@@ -65,7 +65,7 @@ struct Trainer::State {
         ema(model::MdmModel::random(c.model, c.seed)),
         schedule(sampler::NoiseSchedule::cosine(c.timesteps)),
         crops(c),
-        slots(epoch_slots(d.train, c.balance_min_clips)),
+        slots(epoch_slots(d.train, c.balance_min_clips, c.balance_max_repeat)),
         order(static_cast<int>(slots.size()), c.seed),
         rng(c.seed) {}
 

@@ -452,6 +452,17 @@ TEST(TrainCrops, RareActionsAreRepeatedPerEpoch) {
   EXPECT_EQ(std::count(capped.begin(), capped.end(), 0), kMaxActionRepeat);
   EXPECT_EQ(std::count(capped.begin(), capped.end(), 7), kMaxActionRepeat);
   EXPECT_EQ(std::count(capped.begin(), capped.end(), 8), 1);
+  // A larger cap (data.balance_max_repeat): walk ceil(100/6) = 17, bow ceil(100/2) = 50 -> 20.
+  const std::vector<int> wide = epoch_slots(clips, 100, 20);
+  EXPECT_EQ(std::count(wide.begin(), wide.end(), 0), 17);
+  EXPECT_EQ(std::count(wide.begin(), wide.end(), 7), 20);
+  EXPECT_EQ(std::count(wide.begin(), wide.end(), 8), 1);
+  EXPECT_EQ(
+      TrainConfig::from_json({{"data", {{"balance_max_repeat", 16}}}}, "c").balance_max_repeat, 16);
+  EXPECT_NE(error_of([] {
+              TrainConfig::from_json({{"data", {{"balance_max_repeat", 0}}}}, "c");
+            }).find("data.balance_max_repeat"),
+            std::string::npos);
   EXPECT_NE(error_of([] {
               TrainConfig::from_json({{"data", {{"balance_min_clips", -2}}}}, "c");
             }).find("data.balance_min_clips"),
@@ -524,9 +535,10 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"optim": {"lr_decay_steps": 10.5}})").find("optim.lr_decay_steps"),
             std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
-  for (const char* name : {"tiny", "xsmall", "small", "small-compose", "small-compose-continue",
-                           "small-compose-decay", "small-feet", "small-feet-strong",
-                           "small-feet-balanced", "medium"}) {
+  for (const char* name :
+       {"tiny", "xsmall", "small", "small-compose", "small-compose-continue", "small-compose-decay",
+        "small-feet", "small-feet-strong", "small-feet-balanced", "small-feet-balanced-restart",
+        "small-feet-balanced-rare", "medium"}) {
     const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
     EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
   }
