@@ -188,27 +188,11 @@ torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& 
   return (per_example * loss_weights(t, schedule, o.min_snr_gamma)).sum();
 }
 
-torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
-                                 const torch::Tensor& t, const torch::Tensor& noise,
-                                 const sampler::NoiseSchedule& schedule, double min_snr_gamma) {
-  LossOptions o;
-  o.min_snr_gamma = min_snr_gamma;
-  return diffusion_loss_sum(net, b, t, noise, schedule, o);
-}
-
 torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
                              const torch::Tensor& t, const torch::Tensor& noise,
                              const sampler::NoiseSchedule& schedule, const LossOptions& o) {
   const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
   return diffusion_loss_sum(net, b, t, noise, schedule, o) / n;
-}
-
-torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
-                             const torch::Tensor& t, const torch::Tensor& noise,
-                             const sampler::NoiseSchedule& schedule, double min_snr_gamma) {
-  LossOptions o;
-  o.min_snr_gamma = min_snr_gamma;
-  return diffusion_loss(net, b, t, noise, schedule, o);
 }
 
 }  // namespace stmc::train

@@ -77,24 +77,16 @@ torch::Tensor foot_displacement(const torch::Tensor& u);
 torch::Tensor foot_loss_per_example(const torch::Tensor& pred, const TrainBatch& b,
                                     const LossOptions& o);
 
-// The training loss (differentiable): forward_train on q_sample(x0), the squared error of each
-// valid entry weighted by its example's loss_weights, summed and divided by the number of
-// valid entries (with γ = 0 the plain mean over valid entries).
-torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
-                             const torch::Tensor& t, const torch::Tensor& noise,
-                             const sampler::NoiseSchedule& schedule, double min_snr_gamma = 0);
-// The same loss before the division: the (weighted) sum of squared errors over valid entries.
+// The training loss before the division (differentiable): forward_train on q_sample(x0), each
+// example's (root-weighted) squared error over its valid entries plus its foot term, times its
+// loss_weights, summed. With the default options: the plain sum of squared errors.
 torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
                                  const torch::Tensor& t, const torch::Tensor& noise,
-                                 const sampler::NoiseSchedule& schedule, double min_snr_gamma = 0);
-// With the extra terms: each example's (root-weighted) squared error plus its foot term, times
-// its loss_weights, summed; diffusion_loss divides it by valid_entries. The overloads above are
-// these with LossOptions{min_snr_gamma}.
-torch::Tensor diffusion_loss_sum(model::MdmDenoiserImpl& net, const TrainBatch& b,
-                                 const torch::Tensor& t, const torch::Tensor& noise,
-                                 const sampler::NoiseSchedule& schedule, const LossOptions& o);
+                                 const sampler::NoiseSchedule& schedule, const LossOptions& o = {});
+// diffusion_loss_sum divided by the number of valid entries (with the default options the plain
+// mean over valid entries).
 torch::Tensor diffusion_loss(model::MdmDenoiserImpl& net, const TrainBatch& b,
                              const torch::Tensor& t, const torch::Tensor& noise,
-                             const sampler::NoiseSchedule& schedule, const LossOptions& o);
+                             const sampler::NoiseSchedule& schedule, const LossOptions& o = {});
 
 }  // namespace stmc::train

@@ -273,7 +273,9 @@ TEST(TrainLoss, PaddedFramesAffectNeitherLossNorGradients) {
   EXPECT_DOUBLE_EQ(w[0].item<double>(), 1.0);  // t = 3: SNR far above γ
   EXPECT_LT(w[1].item<double>(), 1.0);         // t = 40: SNR ≈ 2.3 < γ
   EXPECT_LT(w[2].item<double>(), 0.01);        // t = 90: nearly pure noise
-  const double loss_w = diffusion_loss(*net, b, t, noise, sched, gamma).item<double>();
+  LossOptions min_snr;
+  min_snr.min_snr_gamma = gamma;
+  const double loss_w = diffusion_loss(*net, b, t, noise, sched, min_snr).item<double>();
   EXPECT_NEAR(loss_w, se_w / n, 1e-6 * loss_w);
   EXPECT_LT(loss_w, loss_a);
   EXPECT_TRUE(loss_weights(t, sched, 0).equal(torch::ones({3})));  // γ = 0: uniform
@@ -332,15 +334,15 @@ TEST(TrainLoss, RootWeightAndFootTerms) {
   torch::manual_seed(9);
   const torch::Tensor noise = torch::randn_like(b.x0);
   torch::NoGradGuard ng;
-  LossOptions plain;
-  EXPECT_NEAR(diffusion_loss_sum(*net, b, t, noise, sched, plain).item<double>(),
-              diffusion_loss_sum(*net, b, t, noise, sched, 0.0).item<double>(), 1e-4);
-  // root_weight w adds (w − 1)·(the root features' squared error).
   const torch::Tensor pred = net->forward_train(q_sample(b, t, noise, sched), b.mask, t, b.tx,
                                                 b.tx_mask);
   const torch::Tensor msk = b.mask.unsqueeze(-1).to(torch::kFloat32);
   const double root_se = ((pred - b.x0) * msk).narrow(2, 0, 4).pow(2).sum().item<double>();
   const double all_se = ((pred - b.x0) * msk).pow(2).sum().item<double>();
+  // The default options: the plain masked sum of squared errors.
+  LossOptions plain;
+  EXPECT_NEAR(diffusion_loss_sum(*net, b, t, noise, sched, plain).item<double>(), all_se, 1e-4);
+  // root_weight w adds (w − 1)·(the root features' squared error).
   LossOptions root = plain;
   root.root_weight = 10;
   EXPECT_NEAR(diffusion_loss_sum(*net, b, t, noise, sched, root).item<double>(),
