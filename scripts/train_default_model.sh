@@ -47,11 +47,10 @@ step() {  # the step the checkpoint is at (0 without one)
 for p in "${PHASES[@]}"; do
   config=${p%%:*} to=${p##*:}
   [ "$to" -le "$total" ] || to=$total
-  if [ ! -f "$run/checkpoint.safetensors" ]; then
-    "$stmc" train --data "$work/dataset" --config "$config" --out "$run" --threads 1 \
-      --max-steps "$to" --max-minutes "$minutes"
-  elif [ "$(step)" -lt "$to" ]; then
-    "$stmc" train --data "$work/dataset" --out "$run" --resume --config "$config" \
+  resume=()  # a fresh run without a checkpoint, else --resume with this phase's config
+  [ ! -f "$run/checkpoint.safetensors" ] || resume=(--resume)
+  if [ ${#resume[@]} -eq 0 ] || [ "$(step)" -lt "$to" ]; then
+    "$stmc" train --data "$work/dataset" --out "$run" "${resume[@]}" --config "$config" \
       --threads 1 --max-steps "$to" --max-minutes "$minutes"
   fi
   [ "$(step)" -ge "$to" ] || break  # out of time: run me again
