@@ -154,13 +154,27 @@ TEST(BvhRetarget, DataBuildCommand) {
                           "' --out '" + out + "' --captions 3 > '" + dir + "/log.txt' 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << core::read_file(dir + "/log.txt");
   const auto index = nlohmann::json::parse(core::read_file(out + "/index.json"));
-  EXPECT_EQ(index["clips"].size(), 8u);  // 4 clips + mirrors
+  EXPECT_EQ(index["clips"].size(), 10u);  // 4 clips + mirrors + the walk reversed, and its mirror
   EXPECT_EQ(index["summary"]["source_clips"], 4);
+  EXPECT_EQ(index["summary"]["reversed_clips"], 1);
   EXPECT_TRUE(std::filesystem::exists(out + "/features.safetensors"));
   EXPECT_TRUE(std::filesystem::exists(out + "/stats.safetensors"));
   EXPECT_TRUE(std::filesystem::exists(out + "/test_clips.txt"));
   const std::string log = core::read_file(dir + "/log.txt");
   EXPECT_NE(log.find("wave (left)"), std::string::npos) << log;
+  EXPECT_NE(log.find("walk_backwards (reversed walk)"), std::string::npos) << log;
+  const std::string plain = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
+                            "' --out '" + dir + "/plain' --captions 3 --reverse none > /dev/null";
+  ASSERT_EQ(std::system(plain.c_str()), 0);
+  EXPECT_EQ(nlohmann::json::parse(core::read_file(dir + "/plain/index.json"))["clips"].size(), 8u);
+  const std::string bad_rev = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
+                              "' --out '" + dir + "/o3' --reverse walk > '" + dir +
+                              "/rev.txt' 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad_rev.c_str())), 2);
+  EXPECT_NE(core::read_file(dir + "/rev.txt").find("--reverse: 'walk' is not ACTION=ACTION"),
+            std::string::npos)
+      << core::read_file(dir + "/rev.txt");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o3/index.json"));
   const std::string bad = "'" + test::stmc_binary() + "' data build --mocap '" + dir +
                           "/out' --out '" + dir + "/o2' > /dev/null 2>&1";
   const int rc = std::system(bad.c_str());

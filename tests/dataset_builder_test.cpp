@@ -213,3 +213,79 @@ TEST(DatasetBuilder, ScansASourceFolder) {
   EXPECT_EQ(scan.clips[1].id, "reactidle/genuine_000_genuine");
   EXPECT_GE(scan.notes.size(), 3u);  // bandai, cmu and cmu131 missing
 }
+
+// Forward walks also enter played backwards as "walk backwards" (with mirrors, in the source
+// clip's split); other actions do not; the table is checked against the caption catalogue.
+TEST(DatasetBuilder, TimeReversedCopiesOfForwardWalks) {
+  const auto rest = golden_rest();
+  const std::string out = test::temp_dir("dataset_reversed");
+  std::vector<data::ClipSource> clips;
+  for (int i = 0; i < 6; ++i) {
+    const std::string stem = "dataset-1_walk_normal_" + std::to_string(200 + i);
+    clips.push_back({"bandai/" + stem, "bandai", "/nowhere/" + stem + std::to_string(i), "bandai",
+                     data::bandai_label(stem)});
+  }
+  const auto raise = synthetic_clips(2);
+  clips.insert(clips.end(), raise.begin(), raise.end());
+  data::DatasetBuildOptions o;
+  o.out_dir = out;
+  o.rest_joints = rest;
+  o.captions_per_clip = 3;
+  o.thin_action_clips = 0;
+  const auto load = [&](const std::string& p) { return synthetic_bandai(p, rest); };
+  const auto sum = data::build_dataset(clips, o, load);
+  EXPECT_EQ(sum.source_clips, 8);
+  EXPECT_EQ(sum.reversed_clips, 6);
+  EXPECT_EQ(sum.clips, 6 * 4 + 2 * 2);
+  EXPECT_GT(sum.actions.at("walk").forward_speed, 0.5);
+  const auto& rev = sum.actions.at("walk_backwards (reversed walk)");
+  EXPECT_EQ(rev.clips, 6);
+  EXPECT_NEAR(rev.forward_speed, -sum.actions.at("walk").forward_speed, 0.05);
+  EXPECT_EQ(sum.actions.count("walk_backwards"), 0u);  // counted apart from captured ones
+
+  const auto index = nlohmann::json::parse(core::read_file(out + "/index.json"));
+  const auto f = io::SafeTensors::load(out + "/features.safetensors").get("features").to_f64();
+  std::map<std::string, nlohmann::json> by_id;
+  for (const auto& c : index["clips"]) by_id[c["id"]] = c;
+  EXPECT_EQ(by_id.size(), 28u);
+  for (int i = 0; i < 6; ++i) {
+    const std::string id = "bandai/dataset-1_walk_normal_" + std::to_string(200 + i);
+    ASSERT_TRUE(by_id.count(id + "#R") && by_id.count(id + "#R#M")) << id;
+    const auto& fwd = by_id[id];
+    for (const std::string v : {"#R", "#R#M"}) {
+      const auto& c = by_id[id + v];
+      EXPECT_TRUE(c["reversed"].get<bool>());
+      EXPECT_EQ(c["mirrored"].get<bool>(), v == "#R#M");
+      EXPECT_EQ(c["split"], fwd["split"]);
+      EXPECT_EQ(c["source_clip"], id);
+      EXPECT_EQ(c["actions"], nlohmann::json::array({"walk_backwards"}));
+      for (const auto& cap : c["captions"]) {
+        const std::string text = cap["text"];
+        EXPECT_NE(text.find("back"), std::string::npos) << text;
+        EXPECT_EQ(cap["parts"], nlohmann::json::array({"legs"})) << text;
+      }
+      // Frame t is the source's frame T-1-t: the root height agrees, the velocity flips.
+      const int64_t n = c["n_frames"], a = fwd["offset"], b = c["offset"];
+      ASSERT_EQ(n, fwd["n_frames"].get<int64_t>());
+      if (v == "#R") {
+        EXPECT_NEAR(f[b * 205], f[(a + n - 1) * 205], 1e-5);
+        double sf = 0, sr = 0;
+        for (int64_t t = 0; t + 1 < n; ++t) sf += f[(a + t) * 205 + 2], sr += f[(b + t) * 205 + 2];
+        EXPECT_LT(sf, 0);
+        EXPECT_NEAR(sr, -sf, 0.05 * std::abs(sf));
+      }
+    }
+    EXPECT_FALSE(fwd["reversed"].get<bool>());
+  }
+
+  o.out_dir.clear();
+  o.reverse_actions.clear();
+  EXPECT_EQ(data::build_dataset(clips, o, load).clips, 8 * 2);
+  o.reverse_actions = {{"walk", "moonwalk"}};
+  try {
+    data::build_dataset(clips, o, load);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--reverse: 'moonwalk'"), std::string::npos) << e.what();
+  }
+}

@@ -48,6 +48,7 @@ struct DataArgs {
   std::string mocap, out, glove, vocab_texts;
   int captions = 6;
   bool no_mirror = false;
+  std::string reverse = "walk=walk_backwards";
   double val = 0.05, test = 0.05;
   uint64_t seed = 1;
   int limit = 0;
@@ -88,6 +89,18 @@ int run(const DataArgs& a, bool write) {
   o.rest_joints = stmc::motion::rest_joints_from_lengths(stmc::motion::default_bone_lengths());
   o.captions_per_clip = a.captions;
   o.mirror = !a.no_mirror;
+  o.reverse_actions.clear();
+  if (a.reverse != "none") {
+    std::istringstream in(a.reverse);
+    std::string pair;
+    while (std::getline(in, pair, ',')) {
+      const auto eq = pair.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == pair.size())
+        stmc::throw_invalid("--reverse: '" + pair +
+                            "' is not ACTION=ACTION (e.g. walk=walk_backwards), or 'none'");
+      o.reverse_actions[pair.substr(0, eq)] = pair.substr(eq + 1);
+    }
+  }
   o.val_fraction = a.val;
   o.test_fraction = a.test;
   o.seed = a.seed;
@@ -135,6 +148,11 @@ STMC_REGISTER_COMMAND(
       build->add_option("--vocab-top", args->vocab_top, "most frequent GloVe words kept")
           ->capture_default_str();
       build->add_flag("--no-mirror", args->no_mirror, "no mirrored copies");
+      build
+          ->add_option("--reverse", args->reverse,
+                       "time-reversed copies: ACTION=ACTION[,...] (a clip of the first action, "
+                       "played backwards, captioned as the second), or 'none'")
+          ->capture_default_str();
       build->add_option("--val", args->val, "validation fraction of source clips")
           ->capture_default_str();
       build->add_option("--test", args->test, "test fraction of source clips")

@@ -1,7 +1,7 @@
-// `stmc train --data DIR --config FILE --out DIR [--resume] [--threads N] [--max-steps N]
-// [--max-minutes M]`: trains the MDM-SMPL denoiser on a `stmc data build` folder
-// (docs/training.md). Progress goes to stderr; the output folder holds the checkpoint (replaced
-// atomically), the exported EMA model file and the loss history.
+// `stmc train --data DIR --config FILE --out DIR [--resume] [--init-from CKPT] [--stats FILE]
+// [--threads N] [--max-steps N] [--max-minutes M]`: trains the MDM-SMPL denoiser on a `stmc data
+// build` folder (docs/training.md). Progress goes to stderr; the output folder holds the checkpoint
+// (replaced atomically), the exported EMA model file and the loss history.
 #ifdef STMC_WITH_TORCH
 #include <iostream>
 
@@ -13,7 +13,7 @@
 namespace {
 
 struct TrainArgs {
-  std::string data, config, out;
+  std::string data, config, out, init_from, stats;
   bool resume = false;
   // 1 measured 2.7x faster than 2 on the shared 2-core VM (docs/training.md, "Threads").
   int threads = 1;
@@ -30,6 +30,14 @@ STMC_REGISTER_COMMAND(
                       "checkpoint's");
       sub->add_option("--out", a->out, "output folder (checkpoint, model, history)")->required();
       sub->add_flag("--resume", a->resume, "continue from OUT/checkpoint.safetensors");
+      sub->add_option("--init-from", a->init_from,
+                      "fine-tune: start from another run's checkpoint.safetensors (weights, EMA, "
+                      "optimizer, step) on this --data")
+          ->check(CLI::ExistingFile);
+      sub->add_option("--stats", a->stats,
+                      "normalize with this stats.safetensors (the base run's dataset) instead of "
+                      "the --data folder's; give it again on --resume")
+          ->check(CLI::ExistingFile);
       sub->add_option("--threads", a->threads, "libtorch intra-op threads (default 1)")
           ->check(CLI::Range(1, 256));
       sub->add_option("--max-steps", a->max_steps, "total steps (overrides train.max_steps)")
@@ -47,12 +55,13 @@ STMC_REGISTER_COMMAND(
         engine::configure_torch_threads(a->threads);
         std::cerr << "train: loading " << a->data << " ..." << std::endl;
         const train::TrainingSet data =
-            train::TrainingSet::load_dir(a->data, cfg.model.n_text_tokens);
+            train::TrainingSet::load_dir(a->data, cfg.model.n_text_tokens, 1, a->stats);
         std::cerr << "train: " << data.fingerprint() << ", " << a->threads << " threads"
                   << std::endl;
         train::RunOptions opt;
         opt.out_dir = a->out;
         opt.resume = a->resume;
+        opt.init_from = a->init_from;
         opt.max_steps = a->max_steps;
         opt.max_minutes = a->max_minutes;
         opt.log = &std::cerr;

@@ -13,6 +13,7 @@
 #include "motion/rotation.h"
 #include "motion/skeleton.h"
 #include "motion/smplrifke.h"
+#include "motion/time_reversal.h"
 #include "stmc/error.h"
 #include "text/tokenizer.h"
 
@@ -151,6 +152,15 @@ void write_features(const std::string& path, const std::vector<float>& feats, in
   });
 }
 
+// The action a clip's time-reversed copy shows, or "" for no copy: only clips of one action
+// that the table maps, and no source sentences (they describe the clip as captured).
+std::string reversed_action(const ClipLabel& label,
+                            const std::map<std::string, std::string>& table) {
+  if (label.actions.size() != 1 || !label.free_texts.empty()) return "";
+  const auto it = table.find(label.actions[0].action);
+  return it == table.end() ? "" : it->second;
+}
+
 }  // namespace
 
 std::string split_of(const std::string& id, double val_fraction, double test_fraction) {
@@ -165,6 +175,11 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
   if (opts.rest_joints.size() != kNumJoints * 3)
     throw_invalid("build_dataset: rest_joints must be [24, 3]");
   if (opts.captions_per_clip < 1) throw_invalid("--captions must be at least 1");
+  for (const auto& [from, to] : opts.reverse_actions)
+    for (const auto& k : {from, to})
+      if (!is_caption_action(k))
+        throw_invalid("--reverse: '" + k + "' is not an action of the caption catalogue (" + from +
+                      "=" + to + ")");
   const bool write = !opts.out_dir.empty();
   if (write) std::filesystem::create_directories(opts.out_dir);
 
@@ -261,36 +276,74 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     }
     if (split == "test") test_ids.push_back(clip.id);
 
-    for (int mirrored = 0; mirrored <= (opts.mirror ? 1 : 0); ++mirrored) {
-      std::vector<double> f = mirrored ? sr::encode(motion::mirror_motion(m)) : feats;
-      std::vector<Caption> caps = captions;
-      if (mirrored)
-        for (auto& c : caps) c = mirror_caption(c);
-      if (split == "train") stats.add(f, m.n_frames);
-      if (write) features.insert(features.end(), f.begin(), f.end());
-      nlohmann::json jc;
-      jc["id"] = clip.id + (mirrored ? "#M" : "");
-      jc["source_clip"] = clip.id;
-      jc["source"] = clip.source;
-      jc["split"] = split;
-      jc["mirrored"] = mirrored == 1;
-      jc["offset"] = offset;
-      jc["n_frames"] = m.n_frames;
-      jc["multi_action"] = label.actions.size() > 1;
-      nlohmann::json acts = nlohmann::json::array();
-      for (const auto& a : label.actions) acts.push_back(action_key(a));
-      jc["actions"] = acts;
-      jc["style"] = label.style;
-      nlohmann::json jcap = nlohmann::json::array();
-      for (const auto& c : caps) {
-        jcap.push_back({{"text", c.text}, {"parts", parts_json(c.parts)}});
-        all_captions.push_back(c.text);
+    // The clip as captured, then (for a forward walk) played backwards as a backward walk;
+    // each with its mirror.
+    struct Variant {
+      const Motion* motion;
+      const std::vector<double>* feats;
+      std::vector<Caption> captions;
+      std::string suffix;
+      std::vector<std::string> actions;
+    };
+    std::vector<Variant> variants;
+    std::vector<std::string> keys;
+    for (const auto& a : label.actions) keys.push_back(action_key(a));
+    variants.push_back({&m, &feats, captions, "", keys});
+    Motion reversed;
+    std::vector<double> reversed_feats;
+    const auto rev = reversed_action(label, opts.reverse_actions);
+    if (!rev.empty()) {
+      ClipLabel rl = label;
+      rl.actions[0].action = rev;
+      reversed = motion::reverse_motion(m);
+      reversed_feats = sr::encode(reversed);
+      auto rcaps = make_captions(rl, opts.seed ^ fnv1a(clip.id + "#R"), opts.captions_per_clip);
+      const int n_rcaps = static_cast<int>(rcaps.size());
+      variants.push_back(
+          {&reversed, &reversed_feats, std::move(rcaps), "#R", {action_key(rl.actions[0])}});
+      double rfwd = 0, rlr = 0;
+      motion_sanity(reversed, &rfwd, &rlr);
+      auto& ac = sum.actions[action_key(rl.actions[0]) + " (reversed " + keys[0] + ")"];
+      ++ac.clips;
+      ac.seconds += seconds;
+      ac.captions += n_rcaps;
+      ac.forward_speed += rfwd * seconds;
+      ac.wrist_left_minus_right += rlr * seconds;
+      ac.turn_degrees -= turn;
+      ++sum.reversed_clips;
+    }
+
+    for (const auto& v : variants) {
+      for (int mirrored = 0; mirrored <= (opts.mirror ? 1 : 0); ++mirrored) {
+        std::vector<double> f = mirrored ? sr::encode(motion::mirror_motion(*v.motion)) : *v.feats;
+        std::vector<Caption> caps = v.captions;
+        if (mirrored)
+          for (auto& c : caps) c = mirror_caption(c);
+        if (split == "train") stats.add(f, v.motion->n_frames);
+        if (write) features.insert(features.end(), f.begin(), f.end());
+        nlohmann::json jc;
+        jc["id"] = clip.id + v.suffix + (mirrored ? "#M" : "");
+        jc["source_clip"] = clip.id;
+        jc["source"] = clip.source;
+        jc["split"] = split;
+        jc["mirrored"] = mirrored == 1;
+        jc["reversed"] = !v.suffix.empty();
+        jc["offset"] = offset;
+        jc["n_frames"] = v.motion->n_frames;
+        jc["multi_action"] = v.actions.size() > 1;
+        jc["actions"] = v.actions;
+        jc["style"] = label.style;
+        nlohmann::json jcap = nlohmann::json::array();
+        for (const auto& c : caps) {
+          jcap.push_back({{"text", c.text}, {"parts", parts_json(c.parts)}});
+          all_captions.push_back(c.text);
+        }
+        jc["captions"] = jcap;
+        index_clips.push_back(jc);
+        offset += v.motion->n_frames;
+        sum.captions += static_cast<int>(caps.size());
+        ++sum.clips;
       }
-      jc["captions"] = jcap;
-      index_clips.push_back(jc);
-      offset += m.n_frames;
-      sum.captions += static_cast<int>(caps.size());
-      ++sum.clips;
     }
   }
   if (progress) progress(done, static_cast<int>(clips.size()), "");
@@ -365,6 +418,7 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
   index["clips"] = index_clips;
   nlohmann::json js;
   js["source_clips"] = sum.source_clips;
+  js["reversed_clips"] = sum.reversed_clips;
   js["clips"] = sum.clips;
   js["hours"] = sum.seconds / 3600.0;
   js["captions"] = sum.captions;
@@ -386,8 +440,11 @@ std::string format_summary(const DatasetSummary& s) {
   std::string out;
   char buf[512];
   std::snprintf(
-      buf, sizeof(buf), "%d source clips (%d with mirrors), %.2f h, %d captions, %lld frames\n",
-      s.source_clips, s.clips, s.seconds / 3600.0, s.captions, static_cast<long long>(s.frames));
+      buf, sizeof(buf),
+      "%d source clips (%d also time-reversed; %d with mirrors and reversals), %.2f h, %d "
+      "captions, %lld frames\n",
+      s.source_clips, s.reversed_clips, s.clips, s.seconds / 3600.0, s.captions,
+      static_cast<long long>(s.frames));
   out += buf;
   for (const auto& [k, n] : s.split_clips) {
     std::snprintf(buf, sizeof(buf), "  %-6s %5d source clips\n", k.c_str(), n);

@@ -34,6 +34,11 @@ struct DatasetBuildOptions {
   std::vector<double> rest_joints;  // our SMPL rest skeleton [24, 3]
   int captions_per_clip = 6;
   bool mirror = true;
+  // Time-reversed copies (docs/data.md): a clip whose one action is a key here also enters the
+  // set played backwards, captioned as the mapped action, with its mirror, in the source clip's
+  // split. Forward walks played backwards are backward walks with real stepping; the captured
+  // backward walks are few (20 clips).
+  std::map<std::string, std::string> reverse_actions = {{"walk", "walk_backwards"}};
   double val_fraction = 0.05;
   double test_fraction = 0.05;
   int thin_action_clips = 10;
@@ -78,14 +83,16 @@ struct ActionCount {
 
 struct DatasetSummary {
   int source_clips = 0;
-  int clips = 0;  // with mirrors
+  int clips = 0;           // with mirrors and reversed copies
+  int reversed_clips = 0;  // source clips that also entered time-reversed
   int skipped = 0;
   std::map<std::string, int> split_clips;  // train / val / test source clips
   double seconds = 0;                      // source clips, at 20 fps
   int64_t frames = 0;                      // stored frames (mirrors included)
   int captions = 0;
   std::map<std::string, ActionCount> actions;  // source clips per action (a clip counts under
-                                               // each of its actions)
+                                               // each of its actions); reversed copies under
+                                               // "walk_backwards (reversed walk)"
   std::map<std::string, SourceQuality> quality;
   std::vector<std::string> notes;
   std::vector<std::string> vocab_missing;

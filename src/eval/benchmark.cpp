@@ -122,7 +122,7 @@ std::vector<TextCoverage> text_coverage(const ClipIndex& index,
       if (n > best) best = n, c.action_key = k;
     if (!c.action_key.empty())
       for (const IndexedClip& clip : index.clips) {
-        if (clip.split != "test" || clip.action_key != c.action_key) continue;
+        if (clip.split != "test" || clip.reversed || clip.action_key != c.action_key) continue;
         const int len = std::min(clip.n_frames, max_gt_frames);
         const int start = (clip.n_frames - len) / 2;
         c.ground_truth.push_back({clip.id, start, start + len});

@@ -61,6 +61,7 @@ ClipIndex ClipIndex::load(const std::string& dir) {
     c.id = field<std::string>(jc, "id", where);
     c.split = field<std::string>(jc, "split", where);
     c.mirrored = jc.value("mirrored", false);
+    c.reversed = jc.value("reversed", false);
     c.multi_action = jc.value("multi_action", false);
     c.offset = field<int64_t>(jc, "offset", where);
     c.n_frames = field<int>(jc, "n_frames", where);

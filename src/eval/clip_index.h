@@ -20,6 +20,7 @@ struct IndexedClip {
   std::string id;
   std::string split;  // "train", "val" or "test"
   bool mirrored = false;
+  bool reversed = false;  // a time-reversed copy (docs/data.md): training data, not ground truth
   bool multi_action = false;
   int64_t offset = 0;  // first row in features.safetensors
   int n_frames = 0;

@@ -50,7 +50,7 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
     const auto& c = index.clips[i];
     for (const auto& cap : c.captions)
       for (auto& w : text::tokenize(cap.text)) words.push_back(std::move(w));
-    if (c.split == "train" && c.n_frames >= kMinFrames && !c.captions.empty())
+    if (c.split == "train" && !c.reversed && c.n_frames >= kMinFrames && !c.captions.empty())
       train.push_back(static_cast<int>(i));
   }
   if (!o.vocab_texts.empty())

@@ -72,8 +72,7 @@ double TrainConfig::lr_at(int64_t step) const {
   double r = lr;
   if (warmup_steps > 0) r *= std::min(1.0, static_cast<double>(step + 1) / warmup_steps);
   if (lr_decay_steps > 0 && step > lr_decay_start) {
-    const double u =
-        std::min(1.0, static_cast<double>(step - lr_decay_start) / lr_decay_steps);
+    const double u = std::min(1.0, static_cast<double>(step - lr_decay_start) / lr_decay_steps);
     const double k = 0.5 * (1.0 + std::cos(M_PI * u));  // 1 → 0
     r = lr_final + (r - lr_final) * k;
   }
@@ -101,8 +100,8 @@ void TrainConfig::validate(const std::string& where) const {
   need(root_weight > 0 && std::isfinite(root_weight), "optim.root_weight", "must be > 0");
   need(foot_velocity_weight >= 0 && std::isfinite(foot_velocity_weight),
        "optim.foot_velocity_weight", "must be >= 0 (0 = off)");
-  need(foot_contact_weight >= 0 && std::isfinite(foot_contact_weight),
-       "optim.foot_contact_weight", "must be >= 0 (0 = off)");
+  need(foot_contact_weight >= 0 && std::isfinite(foot_contact_weight), "optim.foot_contact_weight",
+       "must be >= 0 (0 = off)");
   need(batch_size >= 1, "train.batch_size", "must be >= 1");
   need(micro_batches >= 1 && micro_batches <= batch_size, "train.micro_batches",
        "must be in 1..train.batch_size");

@@ -59,12 +59,22 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
   if (!opt.resume && fs::exists(ckpt))
     throw_invalid("train: " + ckpt +
                   " exists; pass --resume to continue it or choose another --out");
+  if (!opt.init_from.empty() && opt.resume)
+    throw_invalid("train: --init-from starts a new run; --resume continues one (not both)");
+  if (!opt.init_from.empty() && !fs::exists(opt.init_from))
+    throw_invalid("train --init-from: " + opt.init_from + " does not exist");
   std::error_code ec;
   fs::create_directories(opt.out_dir, ec);
   if (ec) throw Error(ErrorCode::kIo, opt.out_dir + ": cannot create the folder: " + ec.message());
 
   Trainer tr(config, data);
   if (opt.resume) tr.load_checkpoint(ckpt);
+  if (!opt.init_from.empty()) {
+    tr.load_checkpoint(opt.init_from, /*fine_tune=*/true);
+    if (opt.log)
+      *opt.log << "train: fine-tuning from " << opt.init_from << " (step " << tr.steps_done()
+               << ") on " << data.label << std::endl;
+  }
   core::write_file_atomic(opt.out_dir + "/config.json", config.to_json().dump(2) + "\n");
   const int64_t target = opt.max_steps > 0 ? opt.max_steps : config.max_steps;
   auto log = [&](const std::string& line) {

@@ -19,6 +19,8 @@ namespace stmc::train {
 struct RunOptions {
   std::string out_dir;
   bool resume = false;          // continue from out_dir/checkpoint.safetensors (must exist)
+  std::string init_from;        // fine-tune: start from another run's checkpoint (Trainer::
+                                // load_checkpoint fine_tune); not with resume
   int64_t max_steps = -1;       // > 0 overrides config.max_steps (the total, not the increment)
   double max_minutes = 0;       // > 0: stop (and checkpoint) after this much wall time in this run
   std::ostream* log = nullptr;  // progress lines (nullptr: quiet)

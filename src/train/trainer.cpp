@@ -3,11 +3,11 @@
 #include <ATen/CPUGeneratorImpl.h>
 #include <torch/torch.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstring>
-#include <numeric>
 #include <mutex>
+#include <numeric>
 
 #include "model/mdm_denoiser.h"
 #include "sampler/noise_schedule.h"
@@ -51,7 +51,8 @@ torch::Tensor from_f64(const std::vector<double>& v) {
 
 nlohmann::json history_json(const std::vector<HistoryEntry>& h) {
   nlohmann::json a = nlohmann::json::array();
-  for (const auto& e : h) a.push_back({e.step, e.seconds, e.loss, e.val, e.val_ema, e.val_ema_by_t});
+  for (const auto& e : h)
+    a.push_back({e.step, e.seconds, e.loss, e.val, e.val_ema, e.val_ema_by_t});
   return a;
 }
 
@@ -183,9 +184,9 @@ double Trainer::step() {
     const int n_b = static_cast<int>(specs.size());
     std::vector<int> order(static_cast<size_t>(n_b));
     std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](int a, int c) { return specs[static_cast<size_t>(a)].length <
-                                                specs[static_cast<size_t>(c)].length; });
+    std::stable_sort(order.begin(), order.end(), [&](int a, int c) {
+      return specs[static_cast<size_t>(a)].length < specs[static_cast<size_t>(c)].length;
+    });
     const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
     const int k = s.cfg.micro_batches;
     for (int q = 0; q < k; ++q) {
@@ -256,6 +257,8 @@ void Trainer::save_checkpoint(const std::string& path) const {
   }
   st.add("text_normalizer.mean", to_data(s.text.mean));
   st.add("text_normalizer.std", to_data(s.text.std));
+  st.add("motion_normalizer.mean", to_data(from_f64(s.data.mean)));
+  st.add("motion_normalizer.std", to_data(from_f64(s.data.std)));
   {
     at::Generator gen = at::detail::getDefaultCPUGenerator();
     std::lock_guard<std::mutex> lock(gen.mutex());
@@ -302,7 +305,7 @@ TrainConfig checkpoint_config(const std::string& path) {
   return TrainConfig::from_json(checkpoint_meta(st, path).at("config"), path + " (config)");
 }
 
-void Trainer::load_checkpoint(const std::string& path) {
+void Trainer::load_checkpoint(const std::string& path, bool fine_tune) {
   State& s = *s_;
   const io::SafeTensors st = io::SafeTensors::load(path);
   const nlohmann::json j = checkpoint_meta(st, path);
@@ -312,7 +315,7 @@ void Trainer::load_checkpoint(const std::string& path) {
       throw_invalid(path + ": field \"model\" differs from the config: the checkpoint has " +
                     saved.model.to_json().dump() + ", the config " + s.cfg.model.to_json().dump());
     const std::string fp = j.at("data").get<std::string>();
-    if (fp != s.data.fingerprint())
+    if (!fine_tune && fp != s.data.fingerprint())
       throw_invalid(path + ": trained on other data (" + fp + "), not " + s.data.label + " (" +
                     s.data.fingerprint() + ")");
     for (size_t i = 0; i < s.params.size(); ++i) {
@@ -324,19 +327,32 @@ void Trainer::load_checkpoint(const std::string& path) {
     }
     copy_into(s.text.mean, st.get("text_normalizer.mean"), path + " text_normalizer.mean");
     copy_into(s.text.std, st.get("text_normalizer.std"), path + " text_normalizer.std");
+    if (!fine_tune && st.has("motion_normalizer.mean")) {  // checkpoints since the fine-tunes
+      const auto mean = st.get("motion_normalizer.mean").to_f64();
+      const auto sd = st.get("motion_normalizer.std").to_f64();
+      for (size_t k = 0; k < mean.size() && k < s.data.mean.size(); ++k)
+        if (std::abs(mean[k] - s.data.mean[k]) > 1e-6 * (1 + std::abs(mean[k])) ||
+            std::abs(sd[k] - s.data.std[k]) > 1e-6 * (1 + std::abs(sd[k])))
+          throw_invalid(path + ": tensor \"motion_normalizer\" (feature " + std::to_string(k) +
+                        ") differs from the statistics of " + s.data.label +
+                        ": resume with the --stats the run started with");
+    }
     s.step = j.at("step").get<int64_t>();
     s.adam->set_steps(j.at("adam_steps").get<int64_t>());
-    set_rng_state(s.rng, j.at("rng").get<std::string>(), path);
-    s.order.restore(j.at("loader").at("epoch").get<int64_t>(),
-                    j.at("loader").at("position").get<int64_t>());
+    if (!fine_tune) {
+      set_rng_state(s.rng, j.at("rng").get<std::string>(), path);
+      s.order.restore(j.at("loader").at("epoch").get<int64_t>(),
+                      j.at("loader").at("position").get<int64_t>());
+    }
     s.seconds = j.at("seconds").get<double>();
     s.history.clear();
     for (const auto& e : j.at("history")) {
       HistoryEntry h{e.at(0).get<int64_t>(), e.at(1).get<double>(), e.at(2).get<double>(),
-                     e.at(3).get<double>(), e.at(4).get<double>(), {}};
+                     e.at(3).get<double>(),  e.at(4).get<double>(), {}};
       if (e.size() > 5) h.val_ema_by_t = e.at(5).get<std::vector<double>>();
       s.history.push_back(std::move(h));
     }
+    if (fine_tune) return;
     const io::TensorData& g = st.get("rng.torch");
     torch::Tensor gt = torch::empty({static_cast<int64_t>(g.bytes.size())}, torch::kUInt8);
     std::memcpy(gt.data_ptr<uint8_t>(), g.bytes.data(), g.bytes.size());

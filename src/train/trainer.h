@@ -61,8 +61,14 @@ class Trainer {
   // RNG states, loader position, step, config, history.
   void save_checkpoint(const std::string& path) const;
   // Restores everything save_checkpoint wrote. The checkpoint's model architecture and data
-  // fingerprint must equal this trainer's (errors name the field).
-  void load_checkpoint(const std::string& path);
+  // fingerprint must equal this trainer's, and so must its motion normalizer where it has one
+  // (errors name the field).
+  // fine_tune: start from another run's checkpoint on this trainer's data (which may differ):
+  // weights, EMA, AdamW moments, step, seconds, history and the text normalizer are taken; the
+  // data fingerprint is not checked, and the loader order and random streams stay this
+  // trainer's own (from its config seed). The motion normalizer is the data's: pass the base
+  // run's stats (TrainingSet::load_dir stats_path) to keep the one the weights were trained with.
+  void load_checkpoint(const std::string& path, bool fine_tune = false);
 
   // The EMA weights as our model file, with the motion/text normalizers and the vocabulary.
   model::ModelFile export_model(bool ema = true) const;

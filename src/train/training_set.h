@@ -43,8 +43,11 @@ struct TrainingSet {
   // Reads a `stmc data build` folder: normalizes the features with stats.safetensors
   // ((x − mean)/(std + 1e-12), reference Normalizer), tokenizes every caption with the
   // vocabulary (at most `max_tokens` words; longer captions are cut). Clips shorter than
-  // `min_frames` are skipped. Errors name the file and the field.
-  static TrainingSet load_dir(const std::string& dir, int max_tokens, int min_frames = 1);
+  // `min_frames` are skipped. Errors name the file and the field. A non-empty `stats_path` (a
+  // stats.safetensors, e.g. of the dataset a base model was trained on, for fine-tuning)
+  // normalizes with its "mean"/"std" instead of the folder's own.
+  static TrainingSet load_dir(const std::string& dir, int max_tokens, int min_frames = 1,
+                              const std::string& stats_path = "");
 
   // Normalizes raw features in place with mean/std (used by load_dir and by tests).
   void normalize_features();

@@ -14,12 +14,12 @@
 #include <random>
 
 #include "core/file_util.h"
+#include "io/safetensors.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
+#include "motion/body_part_features.h"
 #include "motion/smplrifke.h"
 #include "motion_test_util.h"
-#include "motion/body_part_features.h"
-#include "io/safetensors.h"
 #include "stmc/body_parts.h"
 #include "stmc/error.h"
 #include "test_support.h"
@@ -153,6 +153,24 @@ TEST(TrainingSetTest, LoadsADatasetFolderWithoutItsTestClips) {
     const std::string d = write_dataset_folder(name, index);
     return error_of([&] { TrainingSet::load_dir(d, 8); });
   };
+  // Fine-tuning normalizes with another dataset's statistics: (x − 3) / 4.
+  stmc::io::SafeTensors other;
+  other.add("mean", stmc::io::TensorData::from_f64({kNumFeatures}, std::vector<double>(205, 3.0)));
+  other.add("std", stmc::io::TensorData::from_f64({kNumFeatures}, std::vector<double>(205, 4.0)));
+  other.save(dir + "/other_stats.safetensors");
+  const TrainingSet tso = TrainingSet::load_dir(dir, 8, 5, dir + "/other_stats.safetensors");
+  EXPECT_NEAR(tso.frame(9)[3], (9003.0 - 3.0) / 4.0, 1e-3);
+  EXPECT_EQ(tso.mean[7], 3.0);
+  EXPECT_EQ(tso.fingerprint(), ts.fingerprint());
+  stmc::io::SafeTensors short_stats;
+  short_stats.add("mean", stmc::io::TensorData::from_f64({3}, {1, 2, 3}));
+  short_stats.add("std", stmc::io::TensorData::from_f64({3}, {1, 2, 3}));
+  short_stats.save(dir + "/short_stats.safetensors");
+  EXPECT_NE(error_of([&] {
+              TrainingSet::load_dir(dir, 8, 5, dir + "/short_stats.safetensors");
+            }).find("short_stats.safetensors: \"mean\" and \"std\" must have 205 values"),
+            std::string::npos);
+
   EXPECT_NE(err("trainset_part", R"({"n_frames": 25, "clips": [{"id": "a", "split": "train",
       "offset": 0, "n_frames": 8, "captions": [{"text": "walk", "parts": ["tail"]}]}]})")
                 .find("unknown body part \"tail\""),
@@ -311,8 +329,8 @@ TEST(TrainLoss, FootDisplacementIsTheWorldFootMotion) {
       max_speed = std::max(max_speed, std::sqrt(sq));
     }
   }
-  std::printf("[ train   ] foot displacement vs FK: max |err| %.2e m (max step %.3f m)\n",
-              max_err, max_speed);
+  std::printf("[ train   ] foot displacement vs FK: max |err| %.2e m (max step %.3f m)\n", max_err,
+              max_speed);
   EXPECT_GT(max_speed, 0.02);
   EXPECT_LT(max_err, 1e-5);
 }
@@ -334,8 +352,8 @@ TEST(TrainLoss, RootWeightAndFootTerms) {
   torch::manual_seed(9);
   const torch::Tensor noise = torch::randn_like(b.x0);
   torch::NoGradGuard ng;
-  const torch::Tensor pred = net->forward_train(q_sample(b, t, noise, sched), b.mask, t, b.tx,
-                                                b.tx_mask);
+  const torch::Tensor pred =
+      net->forward_train(q_sample(b, t, noise, sched), b.mask, t, b.tx, b.tx_mask);
   const torch::Tensor msk = b.mask.unsqueeze(-1).to(torch::kFloat32);
   const double root_se = ((pred - b.x0) * msk).narrow(2, 0, 4).pow(2).sum().item<double>();
   const double all_se = ((pred - b.x0) * msk).pow(2).sum().item<double>();
@@ -373,8 +391,9 @@ TEST(TrainLoss, RootWeightAndFootTerms) {
   EXPECT_NEAR(with_foot - all_se, foot_loss_per_example(pred, b, foot).sum().item<double>(),
               1e-3 * with_foot);
   // Config fields, checked.
-  EXPECT_NE(error_of([] { TrainConfig::from_json({{"optim", {{"root_weight", 0}}}}, "c"); })
-                .find("optim.root_weight"),
+  EXPECT_NE(error_of([] {
+              TrainConfig::from_json({{"optim", {{"root_weight", 0}}}}, "c");
+            }).find("optim.root_weight"),
             std::string::npos);
   EXPECT_NE(error_of([] {
               TrainConfig::from_json({{"optim", {{"foot_contact_weight", -1}}}}, "c");
@@ -654,9 +673,10 @@ TEST(Trainer, MicroBatchesGiveTheOneBatchStep) {
     EXPECT_NEAR(la[i], lb[i], (i == 0 ? 1e-5 : 1e-3) * la[i]) << "step " << i;
   double scale = 0;
   const double diff = max_weight_diff(ga, gb, &scale);
-  std::printf("[ train   ] micro-batches 3 vs 1: loss %.6f vs %.6f, max gradient difference %.2e "
-              "of %.2e\n",
-              la[0], lb[0], diff, scale);
+  std::printf(
+      "[ train   ] micro-batches 3 vs 1: loss %.6f vs %.6f, max gradient difference %.2e "
+      "of %.2e\n",
+      la[0], lb[0], diff, scale);
   EXPECT_GT(scale, 1e-4);
   EXPECT_LT(diff, 1e-4 * scale);
   // Config errors name the field.
@@ -708,6 +728,57 @@ TEST(Trainer, ResumeFromCheckpointIsExact) {
   other.model.num_layers = 1;
   Trainer d(other, ts);
   EXPECT_NE(error_of([&] { d.load_checkpoint(ckpt); }).find("\"model\""), std::string::npos);
+}
+
+// Fine-tuning (--init-from): another run's weights, EMA, optimizer and step on other data; a
+// plain resume on that data is refused, and so is one whose motion normalizer differs.
+TEST(Trainer, FineTuneStartsFromAnotherRunsCheckpoint) {
+  const TrainingSet base = synthetic_set(6, 2, 20, 40, 3);
+  const TrainingSet more = synthetic_set(9, 2, 20, 40, 5);
+  const TrainConfig cfg = tiny_config();
+  const std::string dir = stmc::test::temp_dir("train_finetune");
+  const std::string ckpt = dir + "/base.safetensors";
+  stmc::io::SafeTensors w, w_ema;
+  {
+    Trainer a(cfg, base);
+    for (int i = 0; i < 3; ++i) a.step();
+    a.save_checkpoint(ckpt);
+    w = a.weights(false);
+    w_ema = a.weights(true);
+  }
+  Trainer b(cfg, more);
+  EXPECT_NE(error_of([&] { b.load_checkpoint(ckpt); }).find("trained on other data"),
+            std::string::npos);
+  Trainer c(cfg, more);
+  c.load_checkpoint(ckpt, /*fine_tune=*/true);
+  EXPECT_EQ(c.steps_done(), 3);
+  EXPECT_TRUE(same(c.weights(false), w));
+  EXPECT_TRUE(same(c.weights(true), w_ema));
+  EXPECT_TRUE(std::isfinite(c.step()));
+  EXPECT_EQ(c.steps_done(), 4);
+  EXPECT_FALSE(same(c.weights(false), w));
+
+  TrainingSet shifted = base;  // same clips, another normalizer
+  shifted.mean[5] += 0.5;
+  Trainer d(cfg, shifted);
+  EXPECT_NE(error_of([&] { d.load_checkpoint(ckpt); }).find("\"motion_normalizer\" (feature 5)"),
+            std::string::npos);
+
+  RunOptions opt;
+  opt.out_dir = dir + "/ft";
+  opt.init_from = ckpt;
+  opt.max_steps = 5;
+  EXPECT_EQ(run_training(cfg, more, opt).steps, 5);
+  opt.resume = true;
+  EXPECT_NE(error_of([&] { run_training(cfg, more, opt); }).find("not both"), std::string::npos);
+  opt.init_from.clear();
+  opt.max_steps = 6;
+  EXPECT_EQ(run_training(cfg, more, opt).steps, 6);  // the fine-tune resumes on its own data
+  RunOptions missing;
+  missing.out_dir = dir + "/none";
+  missing.init_from = dir + "/nothing.safetensors";
+  EXPECT_NE(error_of([&] { run_training(cfg, more, missing); }).find("nothing.safetensors"),
+            std::string::npos);
 }
 
 TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
