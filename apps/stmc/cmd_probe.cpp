@@ -102,7 +102,8 @@ bool selected(const ProbeCliOptions& o, const std::string& name) {
   return false;
 }
 
-// Realism of held-out motion capture: the test clips (not mirrored) of a dataset folder.
+// Realism of held-out motion capture: the test clips (not mirrored, not time-reversed) of a
+// dataset folder.
 std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
   const std::string dir = o.reference_data;
   const nlohmann::json index = nlohmann::json::parse(core::read_file(dir + "/index.json"));
@@ -113,7 +114,8 @@ std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
   const std::vector<float> feats = f.to_f32();
   probe::NamedMotions nm{"motion capture (test clips)", {}};
   for (const auto& c : index.at("clips")) {
-    if (c.at("split") != "test" || c.at("mirrored").get<bool>()) continue;
+    if (c.at("split") != "test" || c.at("mirrored").get<bool>() || c.value("reversed", false))
+      continue;
     const int64_t off = c.at("offset").get<int64_t>(), n = c.at("n_frames").get<int64_t>();
     if (n < 20) continue;
     if (off < 0 || off + n > f.shape[0]) throw_format(dir + "/index.json: clip out of range");
