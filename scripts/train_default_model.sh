@@ -34,7 +34,8 @@ done
 [ -d "$work/mocap/cmu-131-bvh11" ] || tar xJf "$shared/mocap-extra/cmu-131-bvh11.tar.xz" -C "$work/mocap"
 cp -n "$shared/mocap/kitml-cmu-sentences.json" "$work/mocap/" 2> /dev/null || true
 if [ ! -f "$work/dataset/index.json" ]; then
-  "$stmc" data build --mocap "$work/mocap" --out "$work/dataset" \
+  # The phases below were trained without the time-reversed walks (docs/data.md).
+  "$stmc" data build --mocap "$work/mocap" --out "$work/dataset" --reverse none \
     --glove "$shared/text/glove.6B.100d.top40k.txt.xz" --vocab-texts "$shared/golden/mtt/texts.txt"
 fi
 # One intra-op thread and one BLAS thread: fastest on a small shared CPU (docs/training.md).
