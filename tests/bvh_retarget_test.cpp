@@ -151,7 +151,8 @@ TEST(BvhRetarget, DataBuildCommand) {
   core::write_file_atomic(mocap + "/reactidle/genuine/000_genuine.bvh",
                           make_bvh(kLayouts[2], 60, 0.0));
   const std::string cmd = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
-                          "' --out '" + out + "' --captions 3 > '" + dir + "/log.txt' 2>&1";
+                          "' --out '" + out + "' --captions 3 --reverse walk=walk_backwards > '" +
+                          dir + "/log.txt' 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << core::read_file(dir + "/log.txt");
   const auto index = nlohmann::json::parse(core::read_file(out + "/index.json"));
   EXPECT_EQ(index["clips"].size(), 10u);  // 4 clips + mirrors + the walk reversed, and its mirror
@@ -164,7 +165,8 @@ TEST(BvhRetarget, DataBuildCommand) {
   EXPECT_NE(log.find("wave (left)"), std::string::npos) << log;
   EXPECT_NE(log.find("walk_backwards (reversed walk)"), std::string::npos) << log;
   const std::string plain = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
-                            "' --out '" + dir + "/plain' --captions 3 --reverse none > /dev/null";
+                            "' --out '" + dir +
+                            "/plain' --captions 3 > /dev/null";  // default: none
   ASSERT_EQ(std::system(plain.c_str()), 0);
   EXPECT_EQ(nlohmann::json::parse(core::read_file(dir + "/plain/index.json"))["clips"].size(), 8u);
   const std::string bad_rev = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +

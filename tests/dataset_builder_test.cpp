@@ -232,6 +232,7 @@ TEST(DatasetBuilder, TimeReversedCopiesOfForwardWalks) {
   o.rest_joints = rest;
   o.captions_per_clip = 3;
   o.thin_action_clips = 0;
+  o.reverse_actions = {{"walk", "walk_backwards"}};
   const auto load = [&](const std::string& p) { return synthetic_bandai(p, rest); };
   const auto sum = data::build_dataset(clips, o, load);
   EXPECT_EQ(sum.source_clips, 8);

@@ -48,7 +48,7 @@ struct DataArgs {
   std::string mocap, out, glove, vocab_texts;
   int captions = 6;
   bool no_mirror = false;
-  std::string reverse = "walk=walk_backwards";
+  std::string reverse = "none";
   double val = 0.05, test = 0.05;
   uint64_t seed = 1;
   int limit = 0;
@@ -149,9 +149,10 @@ STMC_REGISTER_COMMAND(
           ->capture_default_str();
       build->add_flag("--no-mirror", args->no_mirror, "no mirrored copies");
       build
-          ->add_option("--reverse", args->reverse,
-                       "time-reversed copies: ACTION=ACTION[,...] (a clip of the first action, "
-                       "played backwards, captioned as the second), or 'none'")
+          ->add_option(
+              "--reverse", args->reverse,
+              "time-reversed copies: ACTION=ACTION[,...] (a clip of the first action, "
+              "played backwards, captioned as the second; e.g. walk=walk_backwards), or 'none'")
           ->capture_default_str();
       build->add_option("--val", args->val, "validation fraction of source clips")
           ->capture_default_str();

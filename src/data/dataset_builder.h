@@ -34,11 +34,13 @@ struct DatasetBuildOptions {
   std::vector<double> rest_joints;  // our SMPL rest skeleton [24, 3]
   int captions_per_clip = 6;
   bool mirror = true;
-  // Time-reversed copies (docs/data.md): a clip whose one action is a key here also enters the
-  // set played backwards, captioned as the mapped action, with its mirror, in the source clip's
-  // split. Forward walks played backwards are backward walks with real stepping; the captured
-  // backward walks are few (20 clips).
-  std::map<std::string, std::string> reverse_actions = {{"walk", "walk_backwards"}};
+  // Time-reversed copies (docs/data.md, `--reverse`): a clip whose one action is a key here also
+  // enters the set played backwards, captioned as the mapped action, with its mirror, in the
+  // source clip's split. E.g. {"walk", "walk_backwards"}: forward walks played backwards are
+  // backward walks with real stepping (the captured ones are 20 clips). Off by default: the
+  // shipped model was trained without them, and fine-tunes with them did not make it step
+  // backwards (models/MODEL_CARD.md).
+  std::map<std::string, std::string> reverse_actions;
   double val_fraction = 0.05;
   double test_fraction = 0.05;
   int thin_action_clips = 10;
