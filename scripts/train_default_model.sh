@@ -8,7 +8,7 @@
 # Run it again: it continues from the checkpoint (stmc train --resume), exactly. To start from
 # the committed checkpoint (the shipped model's training state) instead of step 0, copy
 # models/stmc-small-train.checkpoint.safetensors to $STMC_WORK/run/checkpoint.safetensors first.
-# Work folders: $STMC_WORK (default /tmp/stmc_work): mocap/, dataset/, run/.
+# Work folders: $STMC_WORK (default /tmp/stmc_work): mocap/, dataset/, run/, dataset_rev/, run_ft/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes=${1:-600}
@@ -58,6 +58,26 @@ for p in "${PHASES[@]}"; do
   [ "$to" -lt "$total" ] || break
 done
 [ "$(step)" -ge "$total" ] || { echo "not finished (step $(step) of $total): run me again"; exit 1; }
-cp "$work/run/model.safetensors" models/stmc-small.safetensors.tmp
+cp "$run/model.safetensors" models/stmc-small.safetensors.tmp
 mv models/stmc-small.safetensors.tmp models/stmc-small.safetensors
-echo "trained: models/stmc-small.safetensors (history: $work/run/history.json)"
+echo "trained: models/stmc-small.safetensors (history: $run/history.json)"
+# STMC_REVERSED_FINETUNE=1: also the unshipped candidate of models/MODEL_CARD.md ("Time-reversed
+# walks"): from the last phase's checkpoint, a fine-tune on the dataset with the forward walks
+# also played backwards (docs/data.md), normalized with the base dataset's statistics, to step
+# 46,470 (where that run's wall-time budget stopped it, before its cosine lr schedule ended).
+# ~65 min more; the result stays in $STMC_WORK/run_ft (models/ is not touched).
+[ "${STMC_REVERSED_FINETUNE:-0}" = 1 ] || exit 0
+FT_CONFIG=configs/small-feet-reversed-from39492-lr2e-4.json FT_STEPS=46470
+if [ ! -f "$work/dataset_rev/index.json" ]; then
+  "$stmc" data build --mocap "$work/mocap" --out "$work/dataset_rev" --reverse walk=walk_backwards \
+    --glove "$shared/text/glove.6B.100d.top40k.txt.xz" --vocab-texts "$shared/golden/mtt/texts.txt"
+fi
+ft=$work/run_ft
+ft_args=(--init-from "$run/checkpoint.safetensors")
+[ ! -f "$ft/checkpoint.safetensors" ] || ft_args=(--resume)
+if [ "$(run=$ft step)" -lt "$FT_STEPS" ]; then
+  "$stmc" train --data "$work/dataset_rev" --stats "$work/dataset/stats.safetensors" --out "$ft" \
+    "${ft_args[@]}" --config "$FT_CONFIG" --threads 1 --max-steps "$FT_STEPS" --max-minutes "$minutes"
+fi
+[ "$(run=$ft step)" -ge "$FT_STEPS" ] || { echo "fine-tune not finished: run me again"; exit 1; }
+echo "fine-tuned candidate: $ft/model.safetensors (stmc probe --model $ft/model.safetensors)"
