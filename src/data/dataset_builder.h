@@ -38,8 +38,8 @@ struct DatasetBuildOptions {
   // enters the set played backwards, captioned as the mapped action, with its mirror, in the
   // source clip's split. E.g. {"walk", "walk_backwards"}: forward walks played backwards are
   // backward walks with real stepping (the captured ones are 20 clips). Off by default: the
-  // shipped model was trained without them, and fine-tunes with them did not make it step
-  // backwards (models/MODEL_CARD.md).
+  // shipped model was trained without them; a fine-tune with them walks backwards but loses
+  // turns and text match (models/MODEL_CARD.md, "Time-reversed walks").
   std::map<std::string, std::string> reverse_actions;
   double val_fraction = 0.05;
   double test_fraction = 0.05;
