@@ -92,13 +92,15 @@ TEST(TextCoverage, CaptionsLabelsMirrorsAndTestClips) {
               clip("c", "train", "wave (right)", 50, {"wave with the left hand"}),  // minority
               clip("d", "test", "wave (left)", 300, {"somebody waves"}),
               clip("e", "test", "wave (right)", 40, {"y"}),
-              clip("f", "train", "crouch", 40, {"perform a squat"})};
+              clip("f", "train", "crouch", 40, {"perform a squat"}),
+              clip("g", "test", "wave (left)", 300, {"z"})};
+  ix.clips.back().reversed = true;  // a time-reversed copy: training data, never ground truth
   const auto cov = text_coverage(
       ix, {{"wave with the left hand", kLeft}, {"perform a squat", kLegs}, {"bow", kHead}}, 200);
   ASSERT_EQ(cov.size(), 3u);
   EXPECT_EQ(cov[0].action_key, "wave (left)");
   EXPECT_EQ(cov[0].caption_clips, 3);
-  ASSERT_EQ(cov[0].ground_truth.size(), 1u);  // test clip d only (by label, not caption)
+  ASSERT_EQ(cov[0].ground_truth.size(), 1u);  // test clip d only (by label, not caption; not g)
   EXPECT_EQ(cov[0].ground_truth[0].clip, "d");
   EXPECT_EQ(cov[0].ground_truth[0].start, 50);  // the middle 200 of 300 frames
   EXPECT_EQ(cov[0].ground_truth[0].end, 250);

@@ -265,15 +265,18 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     for (int t = 0; t + 1 < m.n_frames; ++t)
       turn += feats[static_cast<size_t>(t) * sr::kNumFeats + sr::kVelHeading];
     turn *= 180.0 / M_PI;
-    for (const auto& a : label.actions) {
-      auto& ac = sum.actions[action_key(a)];
+    const auto count = [&](const std::string& key, int n_captions, double fwd_speed,
+                           double wrist_lr, double turn_deg) {
+      auto& ac = sum.actions[key];
       ++ac.clips;
       ac.seconds += seconds;
-      ac.captions += static_cast<int>(captions.size());
-      ac.forward_speed += fwd * seconds;  // seconds-weighted, divided at the end
-      ac.wrist_left_minus_right += lr * seconds;
-      ac.turn_degrees += turn;  // per clip, divided by the clip count at the end
-    }
+      ac.captions += n_captions;
+      ac.forward_speed += fwd_speed * seconds;  // seconds-weighted, divided at the end
+      ac.wrist_left_minus_right += wrist_lr * seconds;
+      ac.turn_degrees += turn_deg;  // per clip, divided by the clip count at the end
+    };
+    for (const auto& a : label.actions)
+      count(action_key(a), static_cast<int>(captions.size()), fwd, lr, turn);
     if (split == "test") test_ids.push_back(clip.id);
 
     // The clip as captured, then (for a forward walk) played backwards as a backward walk;
@@ -298,18 +301,13 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
       reversed = motion::reverse_motion(m);
       reversed_feats = sr::encode(reversed);
       auto rcaps = make_captions(rl, opts.seed ^ fnv1a(clip.id + "#R"), opts.captions_per_clip);
-      const int n_rcaps = static_cast<int>(rcaps.size());
-      variants.push_back(
-          {&reversed, &reversed_feats, std::move(rcaps), "#R", {action_key(rl.actions[0])}});
       double rfwd = 0, rlr = 0;
       motion_sanity(reversed, &rfwd, &rlr);
-      auto& ac = sum.actions[action_key(rl.actions[0]) + " (reversed " + keys[0] + ")"];
-      ++ac.clips;
-      ac.seconds += seconds;
-      ac.captions += n_rcaps;
-      ac.forward_speed += rfwd * seconds;
-      ac.wrist_left_minus_right += rlr * seconds;
-      ac.turn_degrees -= turn;
+      // Counted apart from the captured clips of that action; the heading change flips.
+      count(action_key(rl.actions[0]) + " (reversed " + keys[0] + ")",
+            static_cast<int>(rcaps.size()), rfwd, rlr, -turn);
+      variants.push_back(
+          {&reversed, &reversed_feats, std::move(rcaps), "#R", {action_key(rl.actions[0])}});
       ++sum.reversed_clips;
     }
 

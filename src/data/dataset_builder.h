@@ -90,7 +90,7 @@ struct DatasetSummary {
   int skipped = 0;
   std::map<std::string, int> split_clips;  // train / val / test source clips
   double seconds = 0;                      // source clips, at 20 fps
-  int64_t frames = 0;                      // stored frames (mirrors included)
+  int64_t frames = 0;                      // stored frames (mirrors, reversed copies included)
   int captions = 0;
   std::map<std::string, ActionCount> actions;  // source clips per action (a clip counts under
                                                // each of its actions); reversed copies under

@@ -1,5 +1,6 @@
 #include "motion/time_reversal.h"
 
+#include <algorithm>
 #include <cstddef>
 
 namespace stmc::motion {
