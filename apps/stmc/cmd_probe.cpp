@@ -15,6 +15,7 @@
 
 #include "command.h"
 #include "core/file_util.h"
+#include "eval/clip_index.h"
 #include "io/motion_files.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
@@ -106,21 +107,14 @@ bool selected(const ProbeCliOptions& o, const std::string& name) {
 // dataset folder.
 std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
   const std::string dir = o.reference_data;
-  const nlohmann::json index = nlohmann::json::parse(core::read_file(dir + "/index.json"));
-  const io::SafeTensors st = io::SafeTensors::load(dir + "/features.safetensors");
-  const io::TensorData& f = st.get("features");
-  if (f.shape.size() != 2 || f.shape[1] != 205)
-    throw_format(dir + "/features.safetensors: tensor \"features\" must be [N, 205]");
-  const std::vector<float> feats = f.to_f32();
+  const eval::ClipIndex index = eval::ClipIndex::load(dir);  // checks each clip's row range
+  const eval::FeatureStore fs = eval::FeatureStore::load(dir);
   probe::NamedMotions nm{"motion capture (test clips)", {}};
-  for (const auto& c : index.at("clips")) {
-    if (c.at("split") != "test" || c.at("mirrored").get<bool>() || c.value("reversed", false))
-      continue;
-    const int64_t off = c.at("offset").get<int64_t>(), n = c.at("n_frames").get<int64_t>();
-    if (n < 20) continue;
-    if (off < 0 || off + n > f.shape[0]) throw_format(dir + "/index.json: clip out of range");
-    nm.motions.push_back(
-        motion::smplrifke::decode_motion(feats.data() + off * 205, static_cast<int>(n)));
+  for (const eval::IndexedClip& c : index.clips) {
+    if (c.split != "test" || c.mirrored || c.reversed || c.n_frames < 20) continue;
+    if (c.offset + c.n_frames > fs.n_rows())
+      throw_format(dir + "/index.json: clip " + c.id + " out of range");
+    nm.motions.push_back(motion::smplrifke::decode_motion(fs.row(c.offset), c.n_frames));
     if (static_cast<int>(nm.motions.size()) >= o.reference_clips) break;
   }
   if (nm.motions.empty()) throw_invalid(dir + ": no test clips in index.json");

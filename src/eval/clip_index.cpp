@@ -94,10 +94,10 @@ int ClipIndex::find(const std::string& id) const {
   return -1;
 }
 
-FeatureStore FeatureStore::load(const std::string& dir) {
+FeatureStore FeatureStore::load(const std::string& dir, const std::string& stats_path) {
   FeatureStore fs;
   {
-    const std::string p = dir + "/stats.safetensors";
+    const std::string p = stats_path.empty() ? dir + "/stats.safetensors" : stats_path;
     const io::SafeTensors st = io::SafeTensors::load(p);
     fs.mean = st.get("mean").to_f64();
     fs.std = st.get("std").to_f64();

@@ -43,11 +43,12 @@ struct ClipIndex {
 };
 
 // The dataset's feature rows and normalizer: features.safetensors read whole (F32 [N, 205],
-// unnormalized) and stats.safetensors (mean, std [205]).
+// unnormalized) and stats.safetensors (mean, std [205]), or the statistics of `stats_path`
+// instead when it is given (another dataset's, for fine-tuning).
 struct FeatureStore {
   std::vector<float> features;
   std::vector<double> mean, std;
-  static FeatureStore load(const std::string& dir);
+  static FeatureStore load(const std::string& dir, const std::string& stats_path = "");
   const float* row(int64_t r) const { return features.data() + r * 205; }
   int64_t n_rows() const { return static_cast<int64_t>(features.size() / 205); }
 };

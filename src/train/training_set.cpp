@@ -41,20 +41,11 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
   TrainingSet ts;
   ts.label = dir;
   // One reader of a dataset folder's index.json, features and statistics (src/eval/clip_index.h).
-  eval::FeatureStore store = eval::FeatureStore::load(dir);
+  eval::FeatureStore store = eval::FeatureStore::load(dir, stats_path);
   ts.mean = std::move(store.mean);
   ts.std = std::move(store.std);
   ts.features = std::move(store.features);
-  if (!stats_path.empty()) {
-    const io::SafeTensors st = io::SafeTensors::load(stats_path);
-    ts.mean = st.get("mean").to_f64();
-    ts.std = st.get("std").to_f64();
-    if (ts.mean.size() != static_cast<size_t>(kNumFeatures) ||
-        ts.std.size() != static_cast<size_t>(kNumFeatures))
-      throw_format(stats_path + ": \"mean\" and \"std\" must have " + std::to_string(kNumFeatures) +
-                   " values");
-    ts.label += " (normalized with " + stats_path + ")";
-  }
+  if (!stats_path.empty()) ts.label += " (normalized with " + stats_path + ")";
   {
     const io::SafeTensors vs = io::SafeTensors::load(dir + "/vocab.safetensors");
     ts.vocab = text::WordVectors::from(vs, "text");
