@@ -33,11 +33,12 @@ for f in "$shared"/mocap/*.tar.xz; do
 done
 [ -d "$work/mocap/cmu-131-bvh11" ] || tar xJf "$shared/mocap-extra/cmu-131-bvh11.tar.xz" -C "$work/mocap"
 cp -n "$shared/mocap/kitml-cmu-sentences.json" "$work/mocap/" 2> /dev/null || true
-if [ ! -f "$work/dataset/index.json" ]; then
-  # The phases below were trained without the time-reversed walks (docs/data.md).
-  "$stmc" data build --mocap "$work/mocap" --out "$work/dataset" --reverse none \
+build_dataset() {  # OUT REVERSE: stmc data build unless OUT already holds a dataset
+  [ -f "$1/index.json" ] || "$stmc" data build --mocap "$work/mocap" --out "$1" --reverse "$2" \
     --glove "$shared/text/glove.6B.100d.top40k.txt.xz" --vocab-texts "$shared/golden/mtt/texts.txt"
-fi
+}
+# The phases below were trained without the time-reversed walks (docs/data.md).
+build_dataset "$work/dataset" none
 # One intra-op thread and one BLAS thread: fastest on a small shared CPU (docs/training.md).
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 run=$work/run
@@ -68,10 +69,7 @@ echo "trained: models/stmc-small.safetensors (history: $run/history.json)"
 # ~65 min more; the result stays in $STMC_WORK/run_ft (models/ is not touched).
 [ "${STMC_REVERSED_FINETUNE:-0}" = 1 ] || exit 0
 FT_CONFIG=configs/small-feet-reversed-from39492-lr2e-4.json FT_STEPS=46470
-if [ ! -f "$work/dataset_rev/index.json" ]; then
-  "$stmc" data build --mocap "$work/mocap" --out "$work/dataset_rev" --reverse walk=walk_backwards \
-    --glove "$shared/text/glove.6B.100d.top40k.txt.xz" --vocab-texts "$shared/golden/mtt/texts.txt"
-fi
+build_dataset "$work/dataset_rev" walk=walk_backwards
 ft=$work/run_ft
 ft_args=(--init-from "$run/checkpoint.safetensors")
 [ ! -f "$ft/checkpoint.safetensors" ] || ft_args=(--resume)
