@@ -275,8 +275,9 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
       ac.wrist_left_minus_right += wrist_lr * seconds;
       ac.turn_degrees += turn_deg;  // per clip, divided by the clip count at the end
     };
-    for (const auto& a : label.actions)
-      count(action_key(a), static_cast<int>(captions.size()), fwd, lr, turn);
+    std::vector<std::string> keys;
+    for (const auto& a : label.actions) keys.push_back(action_key(a));
+    for (const auto& k : keys) count(k, static_cast<int>(captions.size()), fwd, lr, turn);
     if (split == "test") test_ids.push_back(clip.id);
 
     // The clip as captured, then (for a forward walk) played backwards as a backward walk;
@@ -289,8 +290,6 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
       std::vector<std::string> actions;
     };
     std::vector<Variant> variants;
-    std::vector<std::string> keys;
-    for (const auto& a : label.actions) keys.push_back(action_key(a));
     variants.push_back({&m, &feats, captions, "", keys});
     Motion reversed;
     std::vector<double> reversed_feats;
