@@ -556,13 +556,14 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"optim": {"lr_decay_steps": 10.5}})").find("optim.lr_decay_steps"),
             std::string::npos);
   EXPECT_EQ(err(R"({})"), "");
-  for (const char* name :
-       {"tiny", "xsmall", "small", "small-compose", "small-compose-continue", "small-compose-decay",
-        "small-feet", "small-feet-strong", "small-feet-balanced", "small-feet-balanced-restart",
-        "small-feet-balanced-rare", "medium"}) {
-    const std::string path = stmc::test::source_dir() + "/configs/" + std::string(name) + ".json";
-    EXPECT_EQ(error_of([&] { TrainConfig::load(path); }), "") << path;
+  // Every shipped config loads (the phases of scripts/train_default_model.sh and the fine-tunes).
+  int n_configs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(stmc::test::source_dir() + "/configs")) {
+    if (e.path().extension() != ".json") continue;
+    ++n_configs;
+    EXPECT_EQ(error_of([&] { TrainConfig::load(e.path().string()); }), "") << e.path();
   }
+  EXPECT_GE(n_configs, 12);
   // JSON round trip.
   const TrainConfig c = tiny_config();
   EXPECT_EQ(TrainConfig::from_json(c.to_json(), "rt").to_json(), c.to_json());
