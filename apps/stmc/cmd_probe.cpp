@@ -107,13 +107,12 @@ bool selected(const ProbeCliOptions& o, const std::string& name) {
 // dataset folder.
 std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
   const std::string dir = o.reference_data;
-  const eval::ClipIndex index = eval::ClipIndex::load(dir);  // checks each clip's row range
+  const eval::ClipIndex index = eval::ClipIndex::load(dir);
   const eval::FeatureStore fs = eval::FeatureStore::load(dir);
   probe::NamedMotions nm{"motion capture (test clips)", {}};
   for (const eval::IndexedClip& c : index.clips) {
     if (c.split != "test" || c.mirrored || c.reversed || c.n_frames < 20) continue;
-    if (c.offset + c.n_frames > fs.n_rows())
-      throw_format(dir + "/index.json: clip " + c.id + " out of range");
+    eval::check_clip_rows(c, fs.n_rows(), dir);
     nm.motions.push_back(motion::smplrifke::decode_motion(fs.row(c.offset), c.n_frames));
     if (static_cast<int>(nm.motions.size()) >= o.reference_clips) break;
   }

@@ -94,6 +94,13 @@ int ClipIndex::find(const std::string& id) const {
   return -1;
 }
 
+void check_clip_rows(const IndexedClip& c, int64_t n_rows, const std::string& dir) {
+  if (c.offset < 0 || c.offset + c.n_frames > n_rows)
+    throw_format(dir + "/index.json: clip " + c.id +
+                 ": rows [offset, offset + n_frames) outside the " + std::to_string(n_rows) +
+                 " rows of " + dir + "/features.safetensors");
+}
+
 FeatureStore FeatureStore::load(const std::string& dir, const std::string& stats_path) {
   FeatureStore fs;
   {

@@ -42,6 +42,11 @@ struct ClipIndex {
   int find(const std::string& id) const;
 };
 
+// Throws kFormat, naming DIR/index.json, the clip and DIR/features.safetensors, unless the
+// clip's rows [offset, offset + n_frames) are among the n_rows rows read from that file.
+// (ClipIndex::load checks them against index.json's own row count only.)
+void check_clip_rows(const IndexedClip& c, int64_t n_rows, const std::string& dir);
+
 // The dataset's feature rows and normalizer: features.safetensors read whole (F32 [N, 205],
 // unnormalized) and stats.safetensors (mean, std [205]), or the statistics of `stats_path`
 // instead when it is given (another dataset's, for fine-tuning).

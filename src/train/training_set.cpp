@@ -57,10 +57,7 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
   const int64_t n_rows = ts.n_frames();
   for (const eval::IndexedClip& ic : index.clips) {
     if (ic.split != "train" && ic.split != "val") continue;
-    if (ic.offset + ic.n_frames > n_rows)
-      throw_format(index_path + ": clip " + ic.id +
-                   ": rows [offset, offset + n_frames) outside the " + std::to_string(n_rows) +
-                   " rows of " + dir + "/features.safetensors");
+    eval::check_clip_rows(ic, n_rows, dir);
     if (ic.n_frames < min_frames) continue;
     TrainClip c;
     c.id = ic.id;
