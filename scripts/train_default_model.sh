@@ -42,9 +42,10 @@ build_dataset "$work/dataset" none
 # One intra-op thread and one BLAS thread: fastest on a small shared CPU (docs/training.md).
 export OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1
 run=$work/run
-step() {  # the step the checkpoint is at (0 without one)
-  [ -f "$run/history.json" ] || { echo 0; return; }
-  grep -o '"step": *[0-9]*' "$run/history.json" | tail -1 | grep -o '[0-9]*$'
+step() {  # [RUN]: the step RUN's checkpoint is at (0 without one); RUN defaults to $run
+  local dir=${1:-$run}
+  [ -f "$dir/history.json" ] || { echo 0; return; }
+  grep -o '"step": *[0-9]*' "$dir/history.json" | tail -1 | grep -o '[0-9]*$'
 }
 for p in "${PHASES[@]}"; do
   config=${p%%:*} to=${p##*:}
@@ -73,9 +74,9 @@ build_dataset "$work/dataset_rev" walk=walk_backwards
 ft=$work/run_ft
 ft_args=(--init-from "$run/checkpoint.safetensors")
 [ ! -f "$ft/checkpoint.safetensors" ] || ft_args=(--resume)
-if [ "$(run=$ft step)" -lt "$FT_STEPS" ]; then
+if [ "$(step "$ft")" -lt "$FT_STEPS" ]; then
   "$stmc" train --data "$work/dataset_rev" --stats "$work/dataset/stats.safetensors" --out "$ft" \
     "${ft_args[@]}" --config "$FT_CONFIG" --threads 1 --max-steps "$FT_STEPS" --max-minutes "$minutes"
 fi
-[ "$(run=$ft step)" -ge "$FT_STEPS" ] || { echo "fine-tune not finished: run me again"; exit 1; }
+[ "$(step "$ft")" -ge "$FT_STEPS" ] || { echo "fine-tune not finished: run me again"; exit 1; }
 echo "fine-tuned candidate: $ft/model.safetensors (stmc probe --model $ft/model.safetensors)"
