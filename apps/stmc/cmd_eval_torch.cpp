@@ -43,6 +43,7 @@ void print_retrieval(const std::string& data, const std::string& evaluator_path,
   const eval::Benchmark b = eval::Benchmark::load(benchmark);
   const eval::ClipIndex index = eval::ClipIndex::load(data);
   const eval::FeatureStore store = eval::FeatureStore::load(data);
+  eval::check_clip_rows(index, store, data);
   const evalmodel::RetrievalReport r = evalmodel::evaluator_retrieval(ev, b, index, store);
   std::printf("evaluator %s on the test clips of %s:\n\n%s", evaluator_path.c_str(), b.name.c_str(),
               r.markdown().c_str());

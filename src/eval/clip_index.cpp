@@ -101,6 +101,10 @@ void check_clip_rows(const IndexedClip& c, int64_t n_rows, const std::string& di
                  " rows of " + dir + "/features.safetensors");
 }
 
+void check_clip_rows(const ClipIndex& index, const FeatureStore& store, const std::string& dir) {
+  for (const IndexedClip& c : index.clips) check_clip_rows(c, store.n_rows(), dir);
+}
+
 FeatureStore FeatureStore::load(const std::string& dir, const std::string& stats_path) {
   FeatureStore fs;
   {

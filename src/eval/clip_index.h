@@ -58,6 +58,10 @@ struct FeatureStore {
   int64_t n_rows() const { return static_cast<int64_t>(features.size() / 205); }
 };
 
+// check_clip_rows for every clip of `index` against the rows of `store` (both read from DIR):
+// what a reader of clip rows calls before its first store.row(clip.offset + ...).
+void check_clip_rows(const ClipIndex& index, const FeatureStore& store, const std::string& dir);
+
 // Swaps the words "left" and "right" (the mirror of a label).
 std::string swap_left_right(const std::string& s);
 

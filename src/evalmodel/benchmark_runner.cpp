@@ -168,6 +168,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
   Engine engine = Engine::load(o.model);
   const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
   const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
+  eval::check_clip_rows(index, store, o.data_dir);
   const double fps = engine.fps();
   const int K = static_cast<int>(bench.texts.size());
 

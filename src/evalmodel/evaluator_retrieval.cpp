@@ -57,6 +57,8 @@ RetrievalReport evaluator_retrieval(const Evaluator& ev, const eval::Benchmark& 
         const int ci = index.find(g.clip);
         if (ci < 0)
           throw_invalid("retrieval: ground-truth clip \"" + g.clip + "\" not in the data");
+        if (g.start < 0 || g.end > index.clips[ci].n_frames || g.start >= g.end)
+          throw_invalid("retrieval: ground-truth window of \"" + g.clip + "\" outside the clip");
         const float* f = store.row(index.clips[ci].offset + g.start);
         windows.emplace_back(f, f + static_cast<size_t>(g.end - g.start) * 205);
         texts_of_clip.emplace_back();

@@ -36,6 +36,7 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
   std::ostream* log = o.log;
   const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
   const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
+  eval::check_clip_rows(index, store, o.data_dir);
   const text::WordVectors glove =
       text::WordVectors::from(io::SafeTensors::load(o.data_dir + "/vocab.safetensors"), "text");
   if (glove.dim() != cfg.word_dim)

@@ -262,4 +262,55 @@ TEST(BenchmarkRunner, RejectsBadInputBeforeWork) {
   EXPECT_THROW(evalmodel::run_benchmark(o), Error);
 }
 
+// A features file shorter than its index.json says (its "n_frames" agrees with the clips) is
+// an error naming the clip and the files before any row is read, not a read past the end.
+TEST(BenchmarkRunner, FeaturesShorterThanTheIndex) {
+  const Fixture& f = fixture();
+  const std::string data = test::temp_dir("eval_run_short") + "/data";
+  std::filesystem::create_directories(data);
+  for (const char* name : {"index.json", "stats.safetensors"})
+    std::filesystem::copy_file(f.data + "/" + name, data + "/" + name);
+  const io::SafeTensors full = io::SafeTensors::load(f.data + "/features.safetensors");
+  const std::vector<float> rows = full.get("features").to_f32();
+  io::SafeTensors cut;
+  cut.add("features", io::TensorData::from_f32({100, 205}, {rows.begin(), rows.begin() + 100 * 205}));
+  cut.save(data + "/features.safetensors");
+  const eval::ClipIndex ix = eval::ClipIndex::load(data);  // its own row count agrees
+  const eval::FeatureStore fs = eval::FeatureStore::load(data);
+  std::string msg;
+  try {
+    eval::check_clip_rows(ix, fs, data);
+  } catch (const Error& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("clip c1: rows [offset, offset + n_frames) outside the 100 rows of " + data +
+                     "/features.safetensors"),
+            std::string::npos)
+      << msg;
+  const std::string out = test::temp_dir("eval_run_short_out");
+  evalmodel::BenchmarkRunOptions o = options(out);
+  o.data_dir = data;
+  EXPECT_EQ(test::error_code_of([&] { evalmodel::run_benchmark(o); }), ErrorCode::kFormat);
+  EXPECT_FALSE(std::filesystem::exists(out + "/stmc"));
+  // The full folder passes the same check.
+  eval::check_clip_rows(eval::ClipIndex::load(f.data), eval::FeatureStore::load(f.data), f.data);
+}
+
+// A ground-truth window past its clip's end is named, not read.
+TEST(Evaluator, RetrievalRejectsAWindowOutsideTheClip) {
+  const Fixture& f = fixture();
+  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(f.evaluator);
+  eval::Benchmark b = eval::Benchmark::load(f.manifest);
+  b.texts[0].ground_truth[0].end = 61;  // c0 has 60 frames
+  const eval::ClipIndex ix = eval::ClipIndex::load(f.data);
+  const eval::FeatureStore fs = eval::FeatureStore::load(f.data);
+  std::string msg;
+  try {
+    evalmodel::evaluator_retrieval(ev, b, ix, fs);
+  } catch (const Error& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("ground-truth window of \"c0\" outside the clip"), std::string::npos) << msg;
+}
+
 }  // namespace
