@@ -289,4 +289,16 @@ std::vector<Timeline> Benchmark::read_timelines() const {
   return read_timelines_file(timelines_path, TimelineFormat::kText);
 }
 
+const IndexedClip& ground_truth_clip(const ClipIndex& index, const GroundTruthClip& g,
+                                     const std::string& where) {
+  const int ci = index.find(g.clip);
+  if (ci < 0)
+    throw_invalid(where + ": ground-truth clip \"" + g.clip + "\" is not in " + index.dir +
+                  "/index.json (was the benchmark made from another dataset?)");
+  const IndexedClip& c = index.clips[ci];
+  if (g.start < 0 || g.end > c.n_frames || g.start >= g.end)
+    throw_invalid(where + ": ground-truth window of \"" + g.clip + "\" outside the clip");
+  return c;
+}
+
 }  // namespace stmc::eval

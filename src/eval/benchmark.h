@@ -78,6 +78,11 @@ struct Benchmark {
   std::vector<Timeline> read_timelines() const;
 };
 
+// The clip of ground-truth window `g` in `index` (read from index.dir). Throws kInvalid, naming
+// `where` (the benchmark), when the clip is not in the index or [start, end) is not inside it.
+const IndexedClip& ground_truth_clip(const ClipIndex& index, const GroundTruthClip& g,
+                                     const std::string& where);
+
 // The golden folder for "golden:" paths, given the manifest's folder.
 std::string golden_dir_for(const std::string& manifest_dir);
 

@@ -180,13 +180,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
   std::vector<int> unique_gt;
   for (int k = 0; k < K; ++k)
     for (const auto& g : bench.texts[k].ground_truth) {
-      const int ci = index.find(g.clip);
-      if (ci < 0)
-        throw_invalid(o.benchmark + ": ground-truth clip \"" + g.clip + "\" is not in " +
-                      o.data_dir + "/index.json (was the benchmark made from another dataset?)");
-      const auto& c = index.clips[ci];
-      if (g.start < 0 || g.end > c.n_frames || g.start >= g.end)
-        throw_invalid(o.benchmark + ": ground-truth window of \"" + g.clip + "\" outside the clip");
+      const eval::IndexedClip& c = eval::ground_truth_clip(index, g, o.benchmark);
       const float* f0 = store.row(c.offset + g.start);
       MotionData d;
       d.n_frames = g.end - g.start;

@@ -4,8 +4,6 @@
 #include <map>
 #include <set>
 
-#include "stmc/error.h"
-
 namespace stmc::evalmodel {
 namespace {
 
@@ -54,12 +52,8 @@ RetrievalReport evaluator_retrieval(const Evaluator& ev, const eval::Benchmark& 
       const std::string key = g.clip + "@" + std::to_string(g.start);
       auto it = clip_of.find(key);
       if (it == clip_of.end()) {
-        const int ci = index.find(g.clip);
-        if (ci < 0)
-          throw_invalid("retrieval: ground-truth clip \"" + g.clip + "\" not in the data");
-        if (g.start < 0 || g.end > index.clips[ci].n_frames || g.start >= g.end)
-          throw_invalid("retrieval: ground-truth window of \"" + g.clip + "\" outside the clip");
-        const float* f = store.row(index.clips[ci].offset + g.start);
+        const eval::IndexedClip& c = eval::ground_truth_clip(index, g, "retrieval");
+        const float* f = store.row(c.offset + g.start);
         windows.emplace_back(f, f + static_cast<size_t>(g.end - g.start) * 205);
         texts_of_clip.emplace_back();
         it = clip_of.emplace(key, static_cast<int>(windows.size()) - 1).first;
