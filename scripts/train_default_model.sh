@@ -1,18 +1,26 @@
 #!/usr/bin/env bash
 # Reproduces the shipped model models/stmc-small.safetensors from the motion capture in
-# ../shared (docs/training.md, models/MODEL_CARD.md): extracts the BVH tarballs, builds the
-# dataset and trains in the shipped model's phases, each a --resume of the last with its own
-# config (the PHASES table below), and copies the EMA model into models/.
+# ../shared (docs/training.md, models/MODEL_CARD.md): extracts the BVH tarballs, builds the two
+# datasets (the base one, and one with the forward walks also played backwards), trains the base
+# model in six phases, each a --resume of the last with its own config (PHASES below), then
+# fine-tunes it on the reversed-walk set in two stages (FINETUNES below, each an --init-from of
+# the last), and copies the last stage's EMA model into models/.
 #   scripts/train_default_model.sh [MINUTES]   # wall-time budget per call, default 600
-# ~6.3 h on one free core of a 2-vCPU VM (models/MODEL_CARD.md). Interrupted (or out of budget)?
-# Run it again: it continues from the checkpoint (stmc train --resume), exactly. To start from
-# the committed checkpoint (the shipped model's training state) instead of step 0, copy
-# models/stmc-small-train.checkpoint.safetensors to $STMC_WORK/run/checkpoint.safetensors first.
-# Work folders: $STMC_WORK (default /tmp/stmc_work): mocap/, dataset/, run/, dataset_rev/, run_ft/.
+# ~8.1 h on one free core of a 2-vCPU VM: 6 h 22 min base, 90 + 15.5 min fine-tunes
+# (models/MODEL_CARD.md). Interrupted (or out of budget)? Run it again: it continues from the
+# last checkpoint (stmc train --resume), exactly. Shortcuts from the committed training states:
+#   models/stmc-small-base.checkpoint.safetensors -> $STMC_WORK/run/checkpoint.safetensors
+#     (the base at step 39,492: only the ~106 min of fine-tunes are left), or
+#   models/stmc-small-train.checkpoint.safetensors -> $STMC_WORK/run_tail/checkpoint.safetensors
+#     (the shipped model's own state, step 49,500: the model file is written with no step trained).
+# STMC_BASE_ONLY=1 stops after the base phases and ships that model (the model shipped before
+# 2026-12-14). Work folders: $STMC_WORK (default /tmp/stmc_work): mocap/, dataset/, run/,
+# dataset_rev/, run_ft/, run_tail/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 minutes=${1:-600}
-# config : last step of its phase. The final step can be lowered with STMC_TOTAL_STEPS.
+# config : last step of its phase. STMC_TOTAL_STEPS=N stops the base at step N and ships it (a
+# quick trial; no fine-tune).
 PHASES=(
   configs/small.json:7500                 # base
   configs/small-compose.json:9552         # + body-part composition
@@ -47,7 +55,22 @@ step() {  # [RUN]: the step RUN's checkpoint is at (0 without one); RUN defaults
   [ -f "$dir/history.json" ] || { echo 0; return; }
   grep -o '"step": *[0-9]*' "$dir/history.json" | tail -1 | grep -o '[0-9]*$'
 }
+# The fine-tunes: on the dataset with the forward walks also played backwards (docs/data.md),
+# normalized with the base dataset's statistics (the weights were trained with that normalizer).
+# run:config:last step; each stage starts (--init-from) from the previous one's checkpoint.
+FINETUNES=(
+  run_ft:configs/small-feet-reversed-from39492-b600.json:48000        # lr 2e-4 -> 1e-5, balancing 600
+  run_tail:configs/small-feet-reversed-from48000-b600-mix40.json:49500  # lr 6e-5 -> 1e-5, mix_parts 0.4
+)
+base_only=0
+[ "${STMC_BASE_ONLY:-0}" = 0 ] && [ -z "${STMC_TOTAL_STEPS:-}" ] || base_only=1
+first=-1  # the last fine-tune stage holding a checkpoint (e.g. a committed one copied in): it
+for i in "${!FINETUNES[@]}"; do  # continues from there, skipping the base and earlier stages
+  [ ! -f "$work/${FINETUNES[$i]%%:*}/checkpoint.safetensors" ] || first=$i
+done
+[ $base_only = 0 ] || first=-1
 for p in "${PHASES[@]}"; do
+  [ "$first" -lt 0 ] || break
   config=${p%%:*} to=${p##*:}
   [ "$to" -le "$total" ] || to=$total
   resume=()  # a fresh run without a checkpoint, else --resume with this phase's config
@@ -59,24 +82,26 @@ for p in "${PHASES[@]}"; do
   [ "$(step)" -ge "$to" ] || break  # out of time: run me again
   [ "$to" -lt "$total" ] || break
 done
-[ "$(step)" -ge "$total" ] || { echo "not finished (step $(step) of $total): run me again"; exit 1; }
-cp "$run/model.safetensors" models/stmc-small.safetensors.tmp
-mv models/stmc-small.safetensors.tmp models/stmc-small.safetensors
-echo "trained: models/stmc-small.safetensors (history: $run/history.json)"
-# STMC_REVERSED_FINETUNE=1: also the unshipped candidate of models/MODEL_CARD.md ("Time-reversed
-# walks"): from the last phase's checkpoint, a fine-tune on the dataset with the forward walks
-# also played backwards (docs/data.md), normalized with the base dataset's statistics, to step
-# 46,470 (where that run's wall-time budget stopped it, before its cosine lr schedule ended).
-# ~65 min more; the result stays in $STMC_WORK/run_ft (models/ is not touched).
-[ "${STMC_REVERSED_FINETUNE:-0}" = 1 ] || exit 0
-FT_CONFIG=configs/small-feet-reversed-from39492-lr2e-4.json FT_STEPS=46470
+[ "$first" -ge 0 ] || [ "$(step)" -ge "$total" ] || { echo "not finished (step $(step) of $total): run me again"; exit 1; }
+ship() {  # RUN: its EMA model file into models/, atomically
+  cp "$1/model.safetensors" models/stmc-small.safetensors.tmp
+  mv models/stmc-small.safetensors.tmp models/stmc-small.safetensors
+  echo "trained: models/stmc-small.safetensors (history: $1/history.json)"
+}
+[ $base_only = 0 ] || { ship "$run"; exit 0; }
 build_dataset "$work/dataset_rev" walk=walk_backwards
-ft=$work/run_ft
-ft_args=(--init-from "$run/checkpoint.safetensors")
-[ ! -f "$ft/checkpoint.safetensors" ] || ft_args=(--resume)
-if [ "$(step "$ft")" -lt "$FT_STEPS" ]; then
-  "$stmc" train --data "$work/dataset_rev" --stats "$work/dataset/stats.safetensors" --out "$ft" \
-    "${ft_args[@]}" --config "$FT_CONFIG" --threads 1 --max-steps "$FT_STEPS" --max-minutes "$minutes"
-fi
-[ "$(step "$ft")" -ge "$FT_STEPS" ] || { echo "fine-tune not finished: run me again"; exit 1; }
-echo "fine-tuned candidate: $ft/model.safetensors (stmc probe --model $ft/model.safetensors)"
+prev=$run
+[ "$first" -ge 0 ] || first=0
+for f in "${FINETUNES[@]:$first}"; do
+  IFS=: read -r name config to <<< "$f"
+  dir=$work/$name
+  args=(--init-from "$prev/checkpoint.safetensors")
+  [ ! -f "$dir/checkpoint.safetensors" ] || args=(--resume)
+  if [ "${args[0]}" = --init-from ] || [ "$(step "$dir")" -lt "$to" ] || [ ! -f "$dir/model.safetensors" ]; then
+    "$stmc" train --data "$work/dataset_rev" --stats "$work/dataset/stats.safetensors" --out "$dir" \
+      "${args[@]}" --config "$config" --threads 1 --max-steps "$to" --max-minutes "$minutes"
+  fi
+  [ "$(step "$dir")" -ge "$to" ] || { echo "fine-tune $name not finished: run me again"; exit 1; }
+  prev=$dir
+done
+ship "$prev"

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <optional>
 #include <string>
 
 #ifdef STMC_WITH_TORCH
@@ -28,11 +29,20 @@ inline void add_model_options(CLI::App* sub, ModelCliOptions& o) {
                   "shipped models/bodyparts.safetensors)");
 }
 
+// --guidance W into `out` (left unset when not given: the model's own weight is used).
+inline void add_guidance_option(CLI::App* sub, std::optional<double>& out) {
+  sub->add_option_function<double>(
+         "--guidance", [&out](const double& w) { out = w; },
+         "Classifier-free guidance weight (default: the model's, from its file; 2.5 if it names "
+         "none)")
+      ->check(CLI::Range(0.0, 50.0));
+}
+
 struct SamplingCliOptions {
   std::string mode;  // empty: stmc
   std::string sampler = "ddpm";
   int steps = 0;
-  double guidance = 2.5;
+  std::optional<double> guidance;  // unset: the model's (its "sampling" metadata, else 2.5)
   double overlap = -1;  // < 0: the timeline's own, else 0.5 s
 };
 
@@ -40,7 +50,7 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   sub->add_option("--mode", o.mode, "stmc (default), sinc, sinc-lerp, onetext or singletrack");
   sub->add_option("--overlap", o.overlap,
                   "Transition overlap in seconds (default: the timeline's, else 0.5)");
-  sub->add_option("--guidance", o.guidance, "Classifier-free guidance weight (2.5)");
+  add_guidance_option(sub, o.guidance);
   sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
       ->check(CLI::Range(0, 100000));
   sub->add_option("--sampler", o.sampler,

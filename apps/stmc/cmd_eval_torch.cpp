@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "cli_generation.h"
 #include "command.h"
 #include "engine/torch_runtime.h"
 #include "eval/benchmark.h"
@@ -152,7 +153,7 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--steps", rn->opt.steps, "sampler steps (DDIM; 0: the model's)");
   run->add_option("--sampler", rn->sampler, "ddpm, ddim or ddpm-textbook")->capture_default_str();
   run->add_option("--overlap", rn->overlap, "transition overlap in seconds (default 0.5)");
-  run->add_option("--guidance", rn->opt.guidance, "CFG weight")->capture_default_str();
+  app::add_guidance_option(run, rn->opt.guidance);
   run->add_option("--limit", rn->opt.limit, "only the first N timelines (a quick look)");
   run->add_option("--out", rn->opt.out_dir,
                   "cache and results folder (default eval_out/<benchmark>); rerun to resume");

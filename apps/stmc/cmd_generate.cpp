@@ -28,7 +28,11 @@ struct GenerateCliOptions {
   std::string timeline;
   std::vector<std::string> outputs;
   app::ModelCliOptions files;
-  app::SamplingCliOptions sampling{"stmc"};  // named in the summary line
+  app::SamplingCliOptions sampling = [] {
+    app::SamplingCliOptions s;
+    s.mode = "stmc";  // named in the summary line
+    return s;
+  }();
   uint64_t seed = 0;
   int threads = 1;
   int index = -1;
@@ -52,9 +56,12 @@ int run_generate(const GenerateCliOptions& o) {
   const Motion m = engine.generate(tl, g, &stats);
   const auto result = io::save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  std::printf("generated %d frames (%.2f s at %g fps), %s, %d steps, in %.2f s -> %zu file(s)\n",
-              m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(), stats.steps, stats.wall_s,
-              o.outputs.size());
+  std::printf(
+      "generated %d frames (%.2f s at %g fps), %s, %d steps, guidance %g%s, in %.2f s -> %zu "
+      "file(s)\n",
+      m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(), stats.steps,
+      o.sampling.guidance.value_or(engine.default_guidance()),
+      o.sampling.guidance ? "" : " (the model's)", stats.wall_s, o.outputs.size());
   return app::kExitOk;
 }
 

@@ -10,9 +10,11 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "cli_generation.h"
 #include "command.h"
 #include "core/file_util.h"
 #include "eval/clip_index.h"
@@ -37,7 +39,7 @@ struct ProbeCliOptions {
   uint64_t seed = 1;
   std::string sampler = "ddpm";
   int steps = 0;
-  double guidance = 2.5;
+  std::optional<double> guidance;  // unset: the model's
   int threads = 1;
   std::vector<std::string> only;
   std::string json_out, save_dir, reference_data;
@@ -152,8 +154,12 @@ int run_probe(const ProbeCliOptions& o) {
     std::fprintf(stderr, "probe: %zu probes x %d seeds with %s\n", specs.size(), o.seeds,
                  model.c_str());
     const std::vector<Motion> motions = engine.generate(batch, g, &stats);
-    std::printf("model %s, %zu probes x %d samples, %d steps, generated in %.1f s\n\n",
-                model.c_str(), specs.size(), o.seeds, stats.steps, stats.wall_s);
+    std::printf("model %s, %zu probes x %d samples, %s %d steps, guidance %g%s, seed %llu, "
+                "generated in %.1f s\n\n",
+                model.c_str(), specs.size(), o.seeds, o.sampler.c_str(), stats.steps,
+                o.guidance.value_or(engine.default_guidance()),
+                o.guidance ? "" : " (the model's)", static_cast<unsigned long long>(o.seed),
+                stats.wall_s);
     for (size_t i = 0; i < specs.size(); ++i) {
       probe::NamedMotions nm{specs[i]->name, {}};
       for (int k = 0; k < o.seeds; ++k) {
@@ -195,7 +201,7 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--seed", o->seed, "Base random seed (1)");
       sub->add_option("--sampler", o->sampler, "ddpm (default), ddim or ddpm-textbook");
       sub->add_option("--steps", o->steps, "Denoising steps (DDIM)");
-      sub->add_option("--guidance", o->guidance, "Classifier-free guidance weight (2.5)");
+      app::add_guidance_option(sub, o->guidance);
       sub->add_option("--threads", o->threads, "CPU threads (1)")->check(CLI::Range(0, 256));
       sub->add_option("--only", o->only, "Run only the probes whose name contains this (repeat)");
       sub->add_option("--json", o->json_out, "Also write the results as JSON");

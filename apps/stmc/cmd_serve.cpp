@@ -83,6 +83,7 @@ int run_serve(const ServeOptions& o) {
   config.model_path = model_path;
   config.fps = engine.fps();
   config.timesteps = engine.timesteps();
+  config.guidance = engine.default_guidance();
   // text_warnings only reads the model's vocabulary: safe beside the worker's generate().
   config.text_warnings = [&engine](const Timeline& tl) { return engine.text_warnings(tl); };
   std::optional<BodyPartAutofill> autofill;

@@ -32,7 +32,7 @@ std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind
 struct GenerateOptions {
   GenerationMode mode = GenerationMode::kStmc;
   std::optional<double> overlap_s;  // unset: the timeline's own (JSON), else 0.5 s
-  double guidance = 2.5;            // CFG weight w
+  std::optional<double> guidance;   // CFG weight w; unset: the model's (Engine::default_guidance)
   SamplerKind sampler = SamplerKind::kDdpm;
   int steps = 0;                 // 0: the model's T; DDPM needs exactly T
   uint64_t seed = 0;             // noise and SINC tie-breaks; same seed, same motion
@@ -63,6 +63,9 @@ class Engine {
   // words beyond its token limit (GloVe-word models); empty for table models and clean texts.
   std::vector<std::string> text_warnings(const Timeline& timeline) const;
   int timesteps() const;
+  // The CFG weight generate() uses when GenerateOptions::guidance is unset: the model file's
+  // "sampling" metadata (docs/model-format.md), else the reference's 2.5.
+  double default_guidance() const;
 
   // All timelines in one batch (padded to the longest), one Motion each. Everything (timelines,
   // options, texts) is validated before the first denoiser call.

@@ -112,11 +112,16 @@ int Engine::timesteps() const {
   return impl_->schedule.timesteps();
 }
 
+double Engine::default_guidance() const {
+  return impl_->file.default_guidance();
+}
+
 std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
                                      const GenerateOptions& options, GenerateStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
   if (timelines.empty()) throw_invalid("no timeline to generate");
-  if (!std::isfinite(options.guidance)) throw_invalid("--guidance must be a finite number");
+  const double guidance = options.guidance.value_or(default_guidance());
+  if (!std::isfinite(guidance)) throw_invalid("--guidance must be a finite number");
   const int T = impl_->schedule.timesteps();
   if (is_ddpm(options.sampler) && options.steps != 0 && options.steps != T) {
     throw_invalid("the DDPM sampler runs all " + std::to_string(T) +
@@ -161,7 +166,7 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   if (options.sampler == SamplerKind::kDdpmTextbook)
     so.noise_scale = sampler::NoiseScale::kTextbook;
   so.ddim_steps = options.steps;
-  so.guidance = options.guidance;
+  so.guidance = guidance;
   so.hooks.progress = options.progress;
   so.hooks.cancel = options.cancel;
   std::unique_ptr<sampler::NoiseSource> noise = sampler::make_noise_source(

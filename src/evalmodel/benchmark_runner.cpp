@@ -86,7 +86,7 @@ std::string cache_signature(const BenchmarkRunOptions& o, const std::string& met
             {"steps", o.steps},
             {"sampler", sampler_kind_name(o.sampler)},
             {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
-            {"guidance", o.guidance}};
+            {"guidance", o.guidance.value_or(std::nan(""))}};
   return j.dump();
 }
 
@@ -156,7 +156,8 @@ std::string results_stem(const BenchmarkRunOptions& o) {
   return o.limit > 0 ? "results-limit" + std::to_string(o.limit) : "results";
 }
 
-BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
+BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
+  BenchmarkRunOptions o = options;  // with the guidance resolved once the model is loaded
   // Everything is validated before the first generation.
   const eval::Benchmark bench = eval::Benchmark::load(o.benchmark);
   std::vector<Timeline> timelines = bench.read_timelines();
@@ -166,6 +167,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
   if (modes.empty()) throw_invalid("eval run: --methods names no method");
   const Evaluator evaluator = Evaluator::load(o.evaluator);
   Engine engine = Engine::load(o.model);
+  if (!o.guidance) o.guidance = engine.default_guidance();
   const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
   const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
   eval::check_clip_rows(index, store, o.data_dir);
@@ -364,7 +366,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& o) {
               {"steps", o.steps},
               {"sampler", sampler_kind_name(o.sampler)},
               {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
-              {"guidance", o.guidance},
+              {"guidance", *o.guidance},
               {"limit", o.limit},
               {"atomic_texts", atomic},
               {"rows", jr}};

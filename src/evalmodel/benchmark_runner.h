@@ -37,7 +37,7 @@ struct BenchmarkRunOptions {
   int steps = 0;
   SamplerKind sampler = SamplerKind::kDdpm;
   std::optional<double> overlap_s;
-  double guidance = 2.5;
+  std::optional<double> guidance;  // unset: the model's (Engine::default_guidance)
   int limit = 0;  // first N timelines (0: all)
   int threads = 1;
   // done, total, what: called before each generation and once at the end.

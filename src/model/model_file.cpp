@@ -1,5 +1,7 @@
 #include "model/model_file.h"
 
+#include <cmath>
+
 #include "stmc/error.h"
 
 namespace stmc::model {
@@ -64,6 +66,12 @@ void ModelFile::validate(const std::string& label) const {
          v + " must be [N, " + std::to_string(architecture.tx_dim) + "], not " +
              shape_string(shape));
   }
+  if (sampling.guidance) {
+    need(std::isfinite(*sampling.guidance) && *sampling.guidance >= 0 &&
+             *sampling.guidance <= kMaxGuidance,
+         "sampling.guidance must be a number in 0.." + std::to_string(static_cast<int>(kMaxGuidance)) +
+             ", not " + std::to_string(*sampling.guidance));
+  }
   need(text_encoder.dim == architecture.tx_dim,
        "text_encoder.dim (" + std::to_string(text_encoder.dim) +
            ") differs from architecture.tx_dim (" + std::to_string(architecture.tx_dim) + ")");
@@ -117,6 +125,19 @@ ModelFile ModelFile::parse(const io::SafeTensors& st, const std::string& label) 
   read_field(t, "dim", m.text_encoder.dim, label + " text_encoder");
   read_field(t, "n_tokens", m.text_encoder.n_tokens, label + " text_encoder");
   if (auto s = st.metadata().find("source"); s != st.metadata().end()) m.source = s->second;
+  const auto sampling = meta_json(st, "sampling", label, false);
+  if (!sampling.is_null()) {
+    if (!sampling.is_object())
+      throw_format(label + ": metadata \"sampling\" must be a JSON object");
+    for (const auto& [key, value] : sampling.items()) {
+      if (key != "guidance")
+        throw_format(label + ": metadata \"sampling\" has the unknown field \"" + key +
+                     "\" (known: guidance)");
+      if (!value.is_number())
+        throw_format(label + ": sampling: field \"guidance\" must be a number");
+      m.sampling.guidance = value.get<double>();
+    }
+  }
   const auto texts = meta_json(st, "text_table", label, false);
   if (!texts.is_null()) {
     std::vector<std::string> v;
@@ -161,6 +182,8 @@ io::SafeTensors ModelFile::to_safetensors() const {
                                                  {"n_tokens", text_encoder.n_tokens}}
                                       .dump());
   if (!source.empty()) st.set_metadata("source", source);
+  if (sampling.guidance)
+    st.set_metadata("sampling", nlohmann::json{{"guidance", *sampling.guidance}}.dump());
   if (text_table) {
     text_table->add_to(st, kTextTablePrefix);
     st.set_metadata("text_table", nlohmann::json(text_table->texts()).dump());

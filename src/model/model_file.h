@@ -2,7 +2,8 @@
 // state-dict names (`denoiser.*`, `motion_normalizer.{mean,std}`, `text_normalizer.{mean,std}`),
 // plus an optional embedded text-embedding table (`text_table.emb`, `text_table.length`).
 // `__metadata__` holds JSON documents: "architecture", "features", "diffusion",
-// "text_encoder", "text_table" (texts), and the strings "format", "format_version", "source".
+// "text_encoder", "text_table" (texts), the optional "sampling", and the strings "format",
+// "format_version", "source".
 // Torch-free; the strict tensor check uses the module's own names (mdm_state_dict_shapes).
 #pragma once
 
@@ -52,11 +53,24 @@ struct TextEncoderInfo {
   int n_tokens = 1;
 };
 
+// The CFG weight the reference samples with (spec §3), used when neither the caller nor the
+// model file names one.
+inline constexpr double kReferenceGuidance = 2.5;
+inline constexpr double kMaxGuidance = 50.0;
+
+// How the model is meant to be sampled (optional metadata "sampling"): `guidance`, the
+// classifier-free guidance weight that generation uses when the caller gives none (chosen for
+// this model by evaluation; models/MODEL_CARD.md). Unset: kReferenceGuidance.
+struct SamplingInfo {
+  std::optional<double> guidance;
+};
+
 struct ModelFile {
   MdmConfig architecture;
   FeatureInfo features;
   DiffusionInfo diffusion;
   TextEncoderInfo text_encoder;
+  SamplingInfo sampling;
   std::string source;       // provenance (free text)
   io::SafeTensors tensors;  // reference state-dict names (+ text_table.*)
   std::optional<TextTable> text_table;
@@ -65,6 +79,8 @@ struct ModelFile {
   // tensors against the architecture (missing/unexpected/mis-shaped ones named).
   static ModelFile load(const std::string& path);
   static ModelFile parse(const io::SafeTensors& st, const std::string& label);
+  // sampling.guidance, else kReferenceGuidance.
+  double default_guidance() const { return sampling.guidance.value_or(kReferenceGuidance); }
   // Validates, then writes atomically.
   void save(const std::string& path) const;
   io::SafeTensors to_safetensors() const;

@@ -42,6 +42,7 @@ struct ApiConfig {
   std::string model_path;
   double fps = kDefaultFps;
   int timesteps = 0;  // the model's T: the most denoising steps a job may ask for
+  double guidance = 2.5;  // the model's default CFG weight (jobs without "guidance" use it)
   size_t max_body_bytes = kDefaultMaxBodyBytes;
   // The model's notes on a timeline's texts (Engine::text_warnings); may be empty.
   std::function<std::vector<std::string>(const Timeline&)> text_warnings;

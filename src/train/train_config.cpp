@@ -122,6 +122,8 @@ void TrainConfig::validate(const std::string& where) const {
   need(balance_max_repeat >= 1 && balance_max_repeat <= 1000, "data.balance_max_repeat",
        "must be in 1..1000");
   need(val_crops >= 1, "val.crops", "must be >= 1");
+  need(sampling_guidance >= 0 && sampling_guidance <= 50, "sampling.guidance",
+       "must be in 0..50 (0 = none: generation uses 2.5)");
   need(val_timesteps >= 1 && val_timesteps <= timesteps, "val.timesteps",
        "must be in 1..diffusion steps");
   need(timesteps >= 1 && timesteps <= model.max_len, "train.timesteps",
@@ -170,19 +172,20 @@ nlohmann::json TrainConfig::to_json() const {
             {"mix_parts", mix_parts},
             {"balance_min_clips", balance_min_clips},
             {"balance_max_repeat", balance_max_repeat}}},
-          {"val", {{"crops", val_crops}, {"timesteps", val_timesteps}}}};
+          {"val", {{"crops", val_crops}, {"timesteps", val_timesteps}}},
+          {"sampling", {{"guidance", sampling_guidance}}}};
 }
 
 TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object()) throw_invalid(where + ": the training config must be a JSON object");
   TrainConfig c;
   for (auto it = j.begin(); it != j.end(); ++it) {
-    static const char* kSections[] = {"model", "optim", "train", "data", "val"};
+    static const char* kSections[] = {"model", "optim", "train", "data", "val", "sampling"};
     bool known = false;
     for (const char* s : kSections) known = known || it.key() == s;
     if (!known)
       throw_invalid(where + ": unknown section \"" + it.key() +
-                    "\" (known: model, optim, train, data, val)");
+                    "\" (known: model, optim, train, data, val, sampling)");
   }
   if (j.contains("model")) {
     // Unset architecture fields keep the trainer's defaults (GloVe tokens), not the reference's.
@@ -237,6 +240,7 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                where);
   read_section(j, "val", {{"crops", number(&c.val_crops)}, {"timesteps", number(&c.val_timesteps)}},
                where);
+  read_section(j, "sampling", {{"guidance", number(&c.sampling_guidance)}}, where);
   c.validate(where);
   return c;
 }

@@ -1,5 +1,5 @@
 // The trainer's configuration (`stmc train --config FILE`, docs/training.md): model size,
-// optimisation, EMA, crops and CFG dropout. One JSON object with the sections below; a missing
+// optimisation, EMA, crops and CFG dropout, and the sampling defaults the exported model carries. One JSON object with the sections below; a missing
 // key keeps its default, an unknown key or a wrong value is rejected naming the file and field.
 // Torch-free.
 #pragma once
@@ -82,6 +82,11 @@ struct TrainConfig {
   int val_crops = 128;    // validation crops (fixed seed), each at every t of the grid
   int val_timesteps = 4;  // t grid: evenly spaced over 0..T-1
   int timesteps = 100;    // diffusion steps T (spec §4)
+
+  // "sampling": not used by training; written into the exported model file's "sampling"
+  // metadata (docs/model-format.md) as the CFG weight generation uses when none is given.
+  // 0 = none (generation then uses the reference's 2.5).
+  double sampling_guidance = 0;
 
   static model::MdmConfig default_model();
   void validate(const std::string& where) const;

@@ -403,6 +403,7 @@ model::ModelFile Trainer::export_model(bool ema) const {
   f.text_encoder.embedding = "glove.6B.100d";
   f.text_encoder.dim = s.cfg.model.tx_dim;
   f.text_encoder.n_tokens = s.cfg.model.n_text_tokens;
+  if (s.cfg.sampling_guidance > 0) f.sampling.guidance = s.cfg.sampling_guidance;
   f.source = std::string("stmc train: ") + (ema ? "EMA" : "raw") + " weights at step " +
              std::to_string(s.step) + " on " + s.data.label + " (" + s.data.fingerprint() + ")";
   f.tensors = weights(ema);

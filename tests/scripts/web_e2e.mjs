@@ -113,6 +113,12 @@ async function main() {
 async function run(page) {
   await page.goto(args.url + '/');
   await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+  // The guidance field starts empty (the job then uses the model's weight) and shows that weight.
+  const health = await (await fetch(`${args.url}/api/health`)).json();
+  check(typeof health.model.guidance === 'number', `health names the model's guidance (${health.model.guidance})`);
+  const g = await page.$eval('#opt-guidance', (e) => ({value: e.value, placeholder: e.placeholder}));
+  check(g.value === '' && g.placeholder === `model: ${health.model.guidance}`,
+        `guidance field empty with the model's weight as placeholder (${JSON.stringify(g)})`);
   check(await page.isVisible('.tl-empty'), 'empty timeline shows the hint');
   const blank = await skeletonPixels(page);
   check(blank.w > 100 && blank.blue + blank.red < 20,

@@ -50,6 +50,18 @@ std::string glove_model_path() {
   return path;
 }
 
+// The same model with a recommended CFG weight in its file ("sampling" metadata).
+std::string guided_model_path() {
+  static const std::string path = [] {
+    model::ModelFile f = model::ModelFile::load(glove_model_path());
+    f.sampling.guidance = 4.0;
+    const std::string p = test::temp_dir("glove_model_guided") + "/guided.safetensors";
+    f.save(p);
+    return p;
+  }();
+  return path;
+}
+
 }  // namespace
 
 TEST(GloveTextEncoder, WordsPaddedMaskedUnknownAndEmpty) {
@@ -103,6 +115,44 @@ TEST(GloveTextEncoder, EngineGeneratesAnyTextAndWarns) {
                              .at(0);
   EXPECT_NE(engine.generate(other, o).joints, a.joints);
   EXPECT_EQ(engine.generate(tl, o).joints, a.joints);
+}
+
+TEST(GloveTextEncoder, UnsetGuidanceIsTheModelFilesWeight) {
+  const Timeline tl = parse_timelines("walk forward # 0 # 2 # legs\n", "t.txt").at(0);
+  Engine plain = Engine::load(glove_model_path());
+  Engine guided = Engine::load(guided_model_path());
+  EXPECT_EQ(plain.default_guidance(), 2.5);
+  EXPECT_EQ(guided.default_guidance(), 4.0);
+  GenerateOptions unset;
+  unset.seed = 3;
+  GenerateOptions w4 = unset, w25 = unset;
+  w4.guidance = 4.0;
+  w25.guidance = 2.5;
+  // Same weights, so only the guidance differs between the two files.
+  const Motion a = guided.generate(tl, unset);
+  EXPECT_EQ(a.joints, guided.generate(tl, w4).joints);
+  EXPECT_EQ(a.joints, plain.generate(tl, w4).joints);
+  EXPECT_NE(a.joints, guided.generate(tl, w25).joints);
+  EXPECT_EQ(plain.generate(tl, unset).joints, plain.generate(tl, w25).joints);
+  // The command line says which weight it used and whose it was.
+  const std::string dir = test::temp_dir("guided_cli");
+  core::write_file_atomic(dir + "/t.txt", "walk forward # 0 # 2 # legs\n");
+  for (const std::string extra : {"", " --guidance 1.5"}) {
+    const std::string cmd = test::stmc_binary() + " generate " + dir + "/t.txt -o " + dir +
+                            "/m.json --model " + guided_model_path() + " -q" + extra + " > " +
+                            dir + "/out.txt 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << core::read_file(dir + "/out.txt");
+    const std::string out = core::read_file(dir + "/out.txt");
+    const std::string want = extra.empty() ? "guidance 4 (the model's)" : "guidance 1.5,";
+    EXPECT_NE(out.find(want), std::string::npos) << out;
+  }
+  const std::string bad = test::stmc_binary() + " generate " + dir + "/t.txt -o " + dir +
+                          "/m.json --model " + guided_model_path() + " -q --guidance 80 > " +
+                          dir + "/bad.txt 2>&1";
+  const int rc = std::system(bad.c_str());
+  ASSERT_TRUE(WIFEXITED(rc));
+  EXPECT_EQ(WEXITSTATUS(rc), 2) << core::read_file(dir + "/bad.txt");
+  EXPECT_NE(core::read_file(dir + "/bad.txt").find("--guidance"), std::string::npos);
 }
 
 TEST(ProbeCli, TableAndJsonForSelectedProbes) {

@@ -184,6 +184,38 @@ TEST(ModelFile, RejectsInconsistentFiles) {
   EXPECT_NE(error_of([&] { ModelFile::parse(arch, "a"); }).find("bogus"), std::string::npos);
 }
 
+TEST(ModelFile, SamplingGuidanceIsOptionalAndChecked) {
+  auto m = MdmModel::random(small_config(), 5);
+  ModelFile f = m->to_model_file();
+  // Without the metadata: the reference's weight, and no "sampling" key is written.
+  EXPECT_FALSE(f.sampling.guidance);
+  EXPECT_EQ(f.default_guidance(), 2.5);
+  EXPECT_EQ(f.to_safetensors().metadata().count("sampling"), 0u);
+  f.sampling.guidance = 3.25;
+  const std::string path = stmc::test::temp_dir("model_sampling") + "/m.safetensors";
+  f.save(path);
+  const ModelFile g = ModelFile::load(path);
+  ASSERT_TRUE(g.sampling.guidance);
+  EXPECT_EQ(*g.sampling.guidance, 3.25);
+  EXPECT_EQ(g.default_guidance(), 3.25);
+  // Bad values and fields are named.
+  const SafeTensors st = g.to_safetensors();
+  auto with = [&](const std::string& v) {
+    SafeTensors x = st;
+    x.set_metadata("sampling", v);
+    return error_of([&] { ModelFile::parse(x, "s.safetensors"); });
+  };
+  EXPECT_NE(with(R"({"guidance": -1})").find("sampling.guidance must be a number in 0..50"),
+            std::string::npos);
+  EXPECT_NE(with(R"({"guidance": 99})").find("sampling.guidance"), std::string::npos);
+  EXPECT_NE(with(R"({"guidance": "high"})").find("\"guidance\" must be a number"),
+            std::string::npos);
+  EXPECT_NE(with(R"({"guidance": 3, "steps": 50})").find("unknown field \"steps\""),
+            std::string::npos);
+  EXPECT_NE(with(R"([3])").find("must be a JSON object"), std::string::npos);
+  EXPECT_NE(with("{").find("metadata \"sampling\" is not valid JSON"), std::string::npos);
+}
+
 TEST(TextTable, GoldenTableLookups) {
   const std::string path = stmc::test::golden_path("text_embeddings.safetensors");
   const TextTable t = TextTable::load(path);

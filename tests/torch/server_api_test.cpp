@@ -95,6 +95,7 @@ class ServerFixture : public ::testing::Test {
     config.model_path = tiny_model_path();
     config.fps = engine_->fps();
     config.timesteps = engine_->timesteps();
+    config.guidance = engine_->default_guidance();
     config.max_body_bytes = 64 * 1024;
     config.autofill = autofill_.get();
     config.text_warnings = [this](const Timeline& tl) { return engine_->text_warnings(tl); };
@@ -211,6 +212,7 @@ TEST_F(ServerFixture, Health) {
   EXPECT_EQ(j["status"], "ok");
   EXPECT_EQ(j["model"]["timesteps"], 10);
   EXPECT_EQ(j["model"]["fps"], 20.0);
+  EXPECT_EQ(j["model"]["guidance"], 2.5);  // the tiny model's file names none
   EXPECT_EQ(j["queue"]["capacity"], 3);
   EXPECT_EQ(j["queue"]["pending"], 0);
   EXPECT_EQ(j["limits"]["max_body_bytes"], 64 * 1024);

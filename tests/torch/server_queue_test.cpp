@@ -309,7 +309,7 @@ TEST(ServerValidation, GenerateOptions) {
   EXPECT_EQ(g.sampler, SamplerKind::kDdim);
   EXPECT_EQ(total, 25);
   EXPECT_EQ(*g.overlap_s, 0.25);
-  EXPECT_EQ(g.guidance, 3);
+  EXPECT_EQ(g.guidance.value_or(-1), 3);
   EXPECT_EQ(g.seed, 7u);
   const auto field_of = [](const char* json) {
     try {

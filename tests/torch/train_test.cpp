@@ -555,6 +555,10 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
             std::string::npos);
   EXPECT_NE(err(R"({"optim": {"lr_decay_steps": 10.5}})").find("optim.lr_decay_steps"),
             std::string::npos);
+  EXPECT_NE(err(R"({"sampling": {"guidance": -1}})").find("sampling.guidance"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"sampling": {"steps": 5}})").find("\"steps\""), std::string::npos);
+  EXPECT_EQ(err(R"({"sampling": {"guidance": 3}})"), "");
   EXPECT_EQ(err(R"({})"), "");
   // Every shipped config loads (the phases of scripts/train_default_model.sh and the fine-tunes).
   int n_configs = 0;
@@ -811,6 +815,16 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   const auto vocab = stmc::text::WordVectors::from(mf.tensors, "text_vocab");
   EXPECT_EQ(vocab.size(), ts.vocab.size());
   auto m = stmc::model::MdmModel::from_model_file(mf, "exported");
+  EXPECT_FALSE(mf.sampling.guidance) << "the config names no sampling.guidance";
+  // A config's sampling.guidance is written into the exported file (here by a resume that
+  // trains no step, as the shipped model's last phase is re-exported).
+  TrainConfig guided = cfg;
+  guided.sampling_guidance = 3.0;
+  EXPECT_EQ(run_training(guided, ts, opt).steps, 6);
+  const auto mg = stmc::model::ModelFile::load(dir + "/a/model.safetensors");
+  EXPECT_EQ(mg.sampling.guidance.value_or(0), 3.0);
+  EXPECT_EQ(mg.tensors.get("denoiser.to_skel_layer.bias").bytes,
+            mf.tensors.get("denoiser.to_skel_layer.bias").bytes);
   const auto hist = nlohmann::json::parse(stmc::core::read_file(dir + "/a/history.json"));
   EXPECT_EQ(hist.back().at("step").get<int>(), 6);
   EXPECT_GE(hist.size(), 2u);

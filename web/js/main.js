@@ -745,6 +745,7 @@ async function checkHealth() {
       `queue: ${q.pending ?? 0} waiting, ${q.running ?? 0} running, capacity ${q.capacity ?? '?'}` +
       (res.data.limits ? `\nlimits: ${res.data.limits.max_duration_s} s, ` +
                          `${res.data.limits.max_prompts} prompts per timeline` : '');
+  if (m && typeof m.guidance === 'number') $('opt-guidance').placeholder = `model: ${m.guidance}`;
   if (!m) {
     $('btn-generate').disabled = true;
     $('btn-generate').title = 'The server has no model: start it with --model FILE';
