@@ -66,8 +66,14 @@ STMC_REGISTER_COMMAND(
         opt.max_minutes = a->max_minutes;
         opt.log = &std::cerr;
         const train::RunResult r = train::run_training(cfg, data, opt);
-        std::printf("steps %lld  val %.4f  val(ema) %.4f  train time %.0f s\n",
-                    static_cast<long long>(r.steps), r.val.model, r.val.ema, r.seconds);
+        if (r.trained == 0) {
+          std::printf("steps %lld  (already reached: no step trained, files written again)  "
+                      "train time %.0f s\n",
+                      static_cast<long long>(r.steps), r.seconds);
+        } else {
+          std::printf("steps %lld  val %.4f  val(ema) %.4f  train time %.0f s\n",
+                      static_cast<long long>(r.steps), r.val.model, r.val.ema, r.seconds);
+        }
         return app::kExitOk;
       };
     });

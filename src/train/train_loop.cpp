@@ -91,6 +91,7 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
     log(buf);
   }
 
+  const int64_t first_step = tr.steps_done();
   const Clock::time_point run_start = Clock::now();
   Clock::time_point window_start = run_start;
   double loss_sum = 0, window_loss = 0;
@@ -155,7 +156,7 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
   }
   write_outputs(tr, opt.out_dir);
   log("train: checkpoint " + ckpt + ", model " + opt.out_dir + "/model.safetensors");
-  return {tr.steps_done(), val, tr.seconds()};
+  return {tr.steps_done(), tr.steps_done() - first_step, val, tr.seconds()};
 }
 
 }  // namespace stmc::train

@@ -27,8 +27,9 @@ struct RunOptions {
 };
 
 struct RunResult {
-  int64_t steps = 0;  // total steps done
-  ValLoss val;
+  int64_t steps = 0;    // total steps done
+  int64_t trained = 0;  // steps trained by this run (0: the target was reached before it)
+  ValLoss val;          // after this run's last step (unset when it trained none)
   double seconds = 0;  // total training seconds
 };
 

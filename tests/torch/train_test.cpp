@@ -803,6 +803,7 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   opt.max_steps = 6;
   const RunResult r2 = run_training(cfg, ts, opt);
   EXPECT_EQ(r2.steps, 6);
+  EXPECT_EQ(r2.trained, 2);
   RunOptions fresh;
   fresh.out_dir = dir + "/b";
   fresh.max_steps = 6;
@@ -820,7 +821,9 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   // trains no step, as the shipped model's last phase is re-exported).
   TrainConfig guided = cfg;
   guided.sampling_guidance = 3.0;
-  EXPECT_EQ(run_training(guided, ts, opt).steps, 6);
+  const RunResult again = run_training(guided, ts, opt);
+  EXPECT_EQ(again.steps, 6);
+  EXPECT_EQ(again.trained, 0);
   const auto mg = stmc::model::ModelFile::load(dir + "/a/model.safetensors");
   EXPECT_EQ(mg.sampling.guidance.value_or(0), 3.0);
   EXPECT_EQ(mg.tensors.get("denoiser.to_skel_layer.bias").bytes,
