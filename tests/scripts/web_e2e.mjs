@@ -130,13 +130,23 @@ async function run(page) {
   check(await page.locator('.tl-track').count() === 3, '+ Track adds a track');
 
   const pps = await page.evaluate(() => window.stmc.view.pps);
-  const lane = async (i) => page.locator('.tl-track .tl-lane').nth(i).boundingBox();
+  // An element's box, retried: the editor re-renders its DOM when a validation answer arrives,
+  // so on a loaded machine a located element can be replaced just before it is measured.
+  const box = async (locator) => {
+    for (let i = 0; i < 50; ++i) {
+      const b = await locator.boundingBox({timeout: 2000}).catch(() => null);
+      if (b) return b;
+      await page.waitForTimeout(100);
+    }
+    throw new Error('no bounding box for ' + locator);
+  };
+  const lane = async (i) => box(page.locator('.tl-track .tl-lane').nth(i));
   const xAt = (box, t) => box.x + 14 + t * pps;  // 14 px: the lane's padding before t = 0
   // A strip by its own prompt text (not by a message on it, which may quote a neighbour's text).
   const strip = (text) => page.locator('.strip').filter(
       {has: page.locator('.strip-text').getByText(text, {exact: true})});
   const handle = async (text, side) => {
-    const b = await strip(text).boundingBox();
+    const b = await box(strip(text));
     return {x: side === 'left' ? b.x + 3 : b.x + b.width - 3, y: b.y + b.height / 2};
   };
   const typePrompt = async (text) => {
@@ -164,7 +174,7 @@ async function run(page) {
   await page.mouse.dblclick(xAt(b1, 2.0), b1.y + b1.height / 2);
   await typePrompt('wave the right hand');
   await togglePart('right arm');
-  let sb = await strip('wave the right hand').boundingBox();
+  let sb = await box(strip('wave the right hand'));
   await drag(page, sb.x + sb.width / 2, sb.y + 10, sb.x + sb.width / 2 + 1.0 * pps, sb.y + 10);
 
   // 3. A strip at 7 s on track 1, no text yet: the server's message shows on that strip.
@@ -178,7 +188,7 @@ async function run(page) {
   await typePrompt('running forward');
   await togglePart('legs');
   //    Drag it left by 1.3 s: it stops at the end of "walking forward" (6 s), no gap.
-  sb = await strip('running forward').boundingBox();
+  sb = await box(strip('running forward'));
   await drag(page, sb.x + sb.width / 2, sb.y + 10, sb.x + sb.width / 2 - 1.3 * pps, sb.y + 10);
   await settle();
   check(await page.locator('.strip.has-error').count() === 0, 'no server errors left');
@@ -207,9 +217,9 @@ async function run(page) {
   check(await page.getAttribute('#problems', 'data-state') === 'ok', 'the server accepts it');
 
   // Zoom scales the strips; Delete removes the selected strip and Ctrl+Z brings it back.
-  const w0 = (await strip('walking forward').boundingBox()).width;
+  const w0 = (await box(strip('walking forward'))).width;
   await page.click('#btn-zoom-in');
-  const w1 = (await strip('walking forward').boundingBox()).width;
+  const w1 = (await box(strip('walking forward'))).width;
   check(Math.abs(w1 / w0 - 1.5) < 0.02, `zoom in widens the strips 1.5x (${w0} -> ${w1} px)`);
   await page.click('#btn-zoom-out');
   await strip('running forward').click();
@@ -246,18 +256,18 @@ async function run(page) {
   const px1 = await skeletonPixels(page);
   check(px1.blue > 50 && px1.red > 50,
         `viewer canvas shows the skeleton (${px1.blue} blue, ${px1.red} red px of ${px1.w}x${px1.h})`);
-  const head1 = await page.locator('.tl-playhead').boundingBox();
+  const head1 = await box(page.locator('.tl-playhead'));
   await page.waitForTimeout(800);
-  const head2 = await page.locator('.tl-playhead').boundingBox();
+  const head2 = await box(page.locator('.tl-playhead'));
   const px2 = await skeletonPixels(page);
   check(head2.x > head1.x + 5, `playhead moves during playback (${head1.x} -> ${head2.x} px)`);
   check(px2.sig !== px1.sig, 'the skeleton moves during playback (canvas changed)');
 
   // Pause and scrub on the ruler to 4 s: walking and waving are active, running is not.
   await page.click('#btn-play');
-  const ruler = await page.locator('.tl-ruler').boundingBox();
+  const ruler = await box(page.locator('.tl-ruler'));
   await page.mouse.click(xAt(ruler, 4.0), ruler.y + ruler.height / 2);
-  const headAt4 = await page.locator('.tl-playhead').boundingBox();
+  const headAt4 = await box(page.locator('.tl-playhead'));
   check(Math.abs(headAt4.x + headAt4.width / 2 - xAt(ruler, 4.0)) < 3, 'scrub moves the playhead to 4 s');
   check(Math.abs(Number(await page.inputValue('#scrub')) - 4.0) < 0.06, 'the scrub bar follows');
   const active = await page.locator('.strip.active').allTextContents();
