@@ -3,8 +3,11 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <optional>
 #include <string>
+
+#include "model/model_file.h"  // kMaxGuidance (torch-free)
 
 #ifdef STMC_WITH_TORCH
 #include "stmc/engine.h"
@@ -35,7 +38,7 @@ inline void add_guidance_option(CLI::App* sub, std::optional<double>& out) {
          "--guidance", [&out](const double& w) { out = w; },
          "Classifier-free guidance weight (default: the model's, from its file; 2.5 if it names "
          "none)")
-      ->check(CLI::Range(0.0, 50.0));
+      ->check(CLI::Range(0.0, model::kMaxGuidance));
 }
 
 struct SamplingCliOptions {
@@ -59,6 +62,14 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
 }
 
 #ifdef STMC_WITH_TORCH
+// "guidance W" for a summary line, with " (the model's)" when none was asked for.
+inline std::string describe_guidance(const std::optional<double>& asked, const Engine& engine) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "guidance %g%s", asked.value_or(engine.default_guidance()),
+                asked ? "" : " (the model's)");
+  return buf;
+}
+
 // Mode, sampler, overlap, guidance and steps into `g` (names checked by the engine's parsers).
 inline void apply_sampling(const SamplingCliOptions& o, GenerateOptions& g) {
   g.mode = parse_generation_mode(o.mode.empty() ? "stmc" : o.mode);

@@ -57,11 +57,10 @@ int run_generate(const GenerateCliOptions& o) {
   const auto result = io::save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
-      "generated %d frames (%.2f s at %g fps), %s, %d steps, guidance %g%s, in %.2f s -> %zu "
-      "file(s)\n",
+      "generated %d frames (%.2f s at %g fps), %s, %d steps, %s, in %.2f s -> %zu file(s)\n",
       m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(), stats.steps,
-      o.sampling.guidance.value_or(engine.default_guidance()),
-      o.sampling.guidance ? "" : " (the model's)", stats.wall_s, o.outputs.size());
+      app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s,
+      o.outputs.size());
   return app::kExitOk;
 }
 

@@ -154,12 +154,11 @@ int run_probe(const ProbeCliOptions& o) {
     std::fprintf(stderr, "probe: %zu probes x %d seeds with %s\n", specs.size(), o.seeds,
                  model.c_str());
     const std::vector<Motion> motions = engine.generate(batch, g, &stats);
-    std::printf("model %s, %zu probes x %d samples, %s %d steps, guidance %g%s, seed %llu, "
+    std::printf("model %s, %zu probes x %d samples, %s %d steps, %s, seed %llu, "
                 "generated in %.1f s\n\n",
                 model.c_str(), specs.size(), o.seeds, o.sampler.c_str(), stats.steps,
-                o.guidance.value_or(engine.default_guidance()),
-                o.guidance ? "" : " (the model's)", static_cast<unsigned long long>(o.seed),
-                stats.wall_s);
+                app::describe_guidance(o.guidance, engine).c_str(),
+                static_cast<unsigned long long>(o.seed), stats.wall_s);
     for (size_t i = 0; i < specs.size(); ++i) {
       probe::NamedMotions nm{specs[i]->name, {}};
       for (int k = 0; k < o.seeds; ++k) {

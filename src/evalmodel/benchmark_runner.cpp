@@ -86,7 +86,7 @@ std::string cache_signature(const BenchmarkRunOptions& o, const std::string& met
             {"steps", o.steps},
             {"sampler", sampler_kind_name(o.sampler)},
             {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
-            {"guidance", o.guidance.value_or(std::nan(""))}};
+            {"guidance", *o.guidance}};  // resolved by run_benchmark before any signature
   return j.dump();
 }
 

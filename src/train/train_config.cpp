@@ -5,6 +5,7 @@
 #include <map>
 
 #include "core/file_util.h"
+#include "model/model_file.h"
 #include "stmc/error.h"
 
 namespace stmc::train {
@@ -122,8 +123,9 @@ void TrainConfig::validate(const std::string& where) const {
   need(balance_max_repeat >= 1 && balance_max_repeat <= 1000, "data.balance_max_repeat",
        "must be in 1..1000");
   need(val_crops >= 1, "val.crops", "must be >= 1");
-  need(sampling_guidance >= 0 && sampling_guidance <= 50, "sampling.guidance",
-       "must be in 0..50 (0 = none: generation uses 2.5)");
+  need(sampling_guidance >= 0 && sampling_guidance <= model::kMaxGuidance, "sampling.guidance",
+       "must be in 0.." + std::to_string(static_cast<int>(model::kMaxGuidance)) +
+           " (0 = none: generation uses the reference's 2.5)");
   need(val_timesteps >= 1 && val_timesteps <= timesteps, "val.timesteps",
        "must be in 1..diffusion steps");
   need(timesteps >= 1 && timesteps <= model.max_len, "train.timesteps",

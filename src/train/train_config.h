@@ -1,6 +1,7 @@
 // The trainer's configuration (`stmc train --config FILE`, docs/training.md): model size,
-// optimisation, EMA, crops and CFG dropout, and the sampling defaults the exported model carries. One JSON object with the sections below; a missing
-// key keeps its default, an unknown key or a wrong value is rejected naming the file and field.
+// optimisation, EMA, crops and CFG dropout, and the sampling defaults the exported model
+// carries. One JSON object with the sections below; a missing key keeps its default, an unknown
+// key or a wrong value is rejected naming the file and field.
 // Torch-free.
 #pragma once
 
