@@ -45,6 +45,9 @@ target_include_directories(stmc_core PUBLIC include PRIVATE src)
 target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA)
 # Only src/render includes these headers; programs that link stmc_core get the libraries.
 target_link_libraries(stmc_core PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FFMPEG)
+# src/text/clip_tokenizer.cpp: Unicode categories, lowercasing and case folding (CLIP's BPE).
+pkg_check_modules(ICU REQUIRED IMPORTED_TARGET icu-uc)              # Debian: libicu-dev
+target_link_libraries(stmc_core PRIVATE PkgConfig::ICU)
 
 # The libtorch part (model, sampler, engine): its own library so that the core builds and tests
 # fast without it. Only these folders may include <torch/torch.h>.

@@ -13,6 +13,7 @@ pkgs=(
   zlib1g-dev           # deflate + crc32
   libzip-dev           # zip archives: .npz (numpy) files, PyTorch .pt/.ckpt checkpoints
   liblzma-dev          # .xz decompression: the GloVe word vectors (../shared/text/*.txt.xz)
+  libicu-dev           # Unicode (ICU): the CLIP tokenizer's letter/number classes and lowercasing
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
   libcpp-httplib-dev   # the HTTP server of `stmc serve` (cpp-httplib) and the API tests' client
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
