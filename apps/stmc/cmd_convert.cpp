@@ -26,6 +26,14 @@ STMC_REGISTER_COMMAND(
                       "Precomputed text embeddings to embed (safetensors with 'emb')");
       sub->add_option("--text-table-texts", o->text_table_texts,
                       "The table's texts JSON (default: beside the table, or its metadata)");
+      sub->add_option("--clip", o->clip,
+                      "CLIP text tower to embed, so any text works: OpenAI's ViT-B-32.pt, a "
+                      "state-dict .pt, or OpenAI / Hugging Face safetensors");
+      sub->add_option("--clip-heads", o->clip_heads,
+                      "Attention heads of the CLIP tower (default: from the file, else width/64)");
+      sub->add_option("--bpe", o->bpe,
+                      "CLIP's bpe_simple_vocab_16e6.txt.gz (github.com/openai/CLIP; default: "
+                      "beside the --clip file)");
       return [o, out] {
         const auto r = stmc::model::convert_reference(*o);
         r.model.save(*out);
@@ -37,7 +45,8 @@ STMC_REGISTER_COMMAND(
             r.model.tensors.names().size(),
             r.model.text_table
                 ? (", " + std::to_string(r.model.text_table->size()) + " embedded texts").c_str()
-                : "");
+            : r.model.clip ? ", CLIP text encoder"
+                           : "");
         return 0;
       };
     });

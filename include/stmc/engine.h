@@ -60,7 +60,8 @@ class Engine {
 
   double fps() const;
   // Notes on the texts of `timeline` for the user: words the model's vocabulary lacks and
-  // words beyond its token limit (GloVe-word models); empty for table models and clean texts.
+  // words beyond its token limit (GloVe-word models), BPE tokens beyond CLIP's context (CLIP
+  // models); empty for table models and clean texts.
   std::vector<std::string> text_warnings(const Timeline& timeline) const;
   int timesteps() const;
   // The CFG weight generate() uses when GenerateOptions::guidance is unset: the model file's

@@ -8,6 +8,7 @@
 
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
+#include "model/clip_text_encoder.h"
 #include "model/glove_text_encoder.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -87,6 +88,17 @@ double Engine::fps() const {
 }
 std::vector<std::string> Engine::text_warnings(const Timeline& timeline) const {
   std::vector<std::string> out;
+  if (const auto* clip = dynamic_cast<const model::ClipTextEncoder*>(impl_->text.get())) {
+    for (const auto& iv : timeline.intervals) {
+      const int cut = clip->truncated_tokens(iv.text);
+      if (cut > 0)
+        out.push_back((iv.location.empty() ? "'" + iv.text + "'"
+                                           : iv.location + ": '" + iv.text + "'") +
+                      ": " + std::to_string(cut) +
+                      " BPE token(s) beyond CLIP's 77-token context are ignored");
+    }
+    return out;
+  }
   const auto* glove = dynamic_cast<const model::GloveTextEncoder*>(impl_->text.get());
   if (glove == nullptr) return out;  // a table rejects unknown texts in generate()
   for (const auto& iv : timeline.intervals) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstring>
 
+#include "model/clip_text_encoder.h"
 #include "stmc/error.h"
 #include "text/tokenizer.h"
 
@@ -48,6 +49,7 @@ std::unique_ptr<TextEncoder> embedded_text_encoder(const ModelFile& file,
     auto vocab = text::WordVectors::from(file.tensors, prefix.substr(0, prefix.size() - 1));
     return std::make_unique<GloveTextEncoder>(std::move(vocab), file.text_encoder.n_tokens);
   }
+  if (file.text_encoder.kind == kClipKind) return clip_text_encoder_from(file, label);
   if (file.text_table) return std::make_unique<TableTextEncoder>(*file.text_table);
   throw_invalid(label + ": the model has no embedded text table; give one with a text-table file");
 }

@@ -395,7 +395,7 @@ int64_t MdmModel::n_parameters() const {
 std::unique_ptr<MdmModel> MdmModel::from_model_file(const ModelFile& file,
                                                     const std::string& label) {
   return from_state_dict(file.architecture, file.tensors, label,
-                         {kTextTablePrefix, kTextVocabPrefix});
+                         {kTextTablePrefix, kTextVocabPrefix, kClipPrefix});
 }
 
 ModelFile MdmModel::to_model_file() const {

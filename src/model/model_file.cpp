@@ -53,9 +53,30 @@ void ModelFile::validate(const std::string& label) const {
        "diffusion.schedule \"" + diffusion.schedule + "\" is not supported (cosine)");
   need(diffusion.prediction == "x",
        "diffusion.prediction \"" + diffusion.prediction + "\" is not supported (x)");
-  need(text_encoder.kind == "table" || text_encoder.kind == kGloveWordsKind,
+  need(text_encoder.kind == "table" || text_encoder.kind == kGloveWordsKind ||
+           text_encoder.kind == kClipKind,
        "text_encoder.kind \"" + text_encoder.kind + "\" is not supported (table, " +
-           kGloveWordsKind + ")");
+           kGloveWordsKind + ", " + kClipKind + ")");
+  TensorShapes expected = mdm_state_dict_shapes(architecture);
+  std::vector<std::string> ignored = {kTextTablePrefix, kTextVocabPrefix};
+  if (text_encoder.kind == kClipKind) {
+    need(clip.has_value(), "a \"clip\" text encoder needs the metadata \"clip\" (its sizes)");
+    clip->validate(label + " metadata \"clip\"");
+    need(clip->embed_dim == architecture.tx_dim,
+         "the CLIP text tower's embed_dim (" + std::to_string(clip->embed_dim) +
+             ") differs from architecture.tx_dim (" + std::to_string(architecture.tx_dim) + ")");
+    need(text_encoder.n_tokens == 1, "a \"clip\" text encoder gives one token per text "
+                                     "(text_encoder.n_tokens must be 1)");
+    need(tensors.has(kClipBpeTensor) && tensors.get(kClipBpeTensor).dtype == io::DType::kU8 &&
+             tensors.get(kClipBpeTensor).shape.size() == 1 &&
+             !tensors.get(kClipBpeTensor).bytes.empty(),
+         std::string("a \"clip\" text encoder needs the BPE merges as the U8 [n] tensor ") +
+             kClipBpeTensor);
+    for (auto& s : clip_text_shapes(*clip, kClipPrefix)) expected.push_back(std::move(s));
+    ignored.push_back(kClipBpeTensor);
+  } else {
+    need(!clip.has_value(), "metadata \"clip\" without text_encoder.kind \"clip\"");
+  }
   if (text_encoder.kind == kGloveWordsKind) {
     const std::string w = std::string(kTextVocabPrefix) + "words";
     const std::string v = std::string(kTextVocabPrefix) + "vectors";
@@ -86,8 +107,7 @@ void ModelFile::validate(const std::string& label) const {
     need(text_table->contains(""),
          "the embedded text table lacks the empty text \"\" (the unconditional input)");
   }
-  check_state_dict(mdm_state_dict_shapes(architecture), tensors, label,
-                   {kTextTablePrefix, kTextVocabPrefix});
+  check_state_dict(expected, tensors, label, ignored);
 }
 
 ModelFile ModelFile::parse(const io::SafeTensors& st, const std::string& label) {
@@ -125,6 +145,8 @@ ModelFile ModelFile::parse(const io::SafeTensors& st, const std::string& label) 
   read_field(t, "dim", m.text_encoder.dim, label + " text_encoder");
   read_field(t, "n_tokens", m.text_encoder.n_tokens, label + " text_encoder");
   if (auto s = st.metadata().find("source"); s != st.metadata().end()) m.source = s->second;
+  const auto clip = meta_json(st, "clip", label, false);
+  if (!clip.is_null()) m.clip = ClipTextConfig::from_json(clip, label + " metadata \"clip\"");
   const auto sampling = meta_json(st, "sampling", label, false);
   if (!sampling.is_null()) {
     if (!sampling.is_object())
@@ -160,8 +182,10 @@ io::SafeTensors ModelFile::to_safetensors() const {
   for (const auto& n : tensors.names())
     if (n.rfind(kTextTablePrefix, 0) != 0) {
       const io::TensorData& t = tensors.get(n);
-      // Stored as float32, whatever the source precision.
-      const bool keep = t.dtype == io::DType::kF32 || n.rfind(kTextVocabPrefix, 0) == 0;
+      // Stored as float32, whatever the source precision; the CLIP tower keeps F16 (computed
+      // in float32).
+      const bool keep = t.dtype == io::DType::kF32 || n.rfind(kTextVocabPrefix, 0) == 0 ||
+                        n.rfind(kClipPrefix, 0) == 0;
       st.add(n, keep ? t : io::TensorData::from_f32(t.shape, t.to_f32()));
     }
   st.set_metadata("format", kModelFormat);
@@ -182,6 +206,7 @@ io::SafeTensors ModelFile::to_safetensors() const {
                                                  {"n_tokens", text_encoder.n_tokens}}
                                       .dump());
   if (!source.empty()) st.set_metadata("source", source);
+  if (clip) st.set_metadata("clip", clip->to_json().dump());
   if (sampling.guidance)
     st.set_metadata("sampling", nlohmann::json{{"guidance", *sampling.guidance}}.dump());
   if (text_table) {

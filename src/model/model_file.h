@@ -2,7 +2,8 @@
 // state-dict names (`denoiser.*`, `motion_normalizer.{mean,std}`, `text_normalizer.{mean,std}`),
 // plus an optional embedded text-embedding table (`text_table.emb`, `text_table.length`).
 // `__metadata__` holds JSON documents: "architecture", "features", "diffusion",
-// "text_encoder", "text_table" (texts), the optional "sampling", and the strings "format",
+// "text_encoder", "text_table" (texts), "clip" (the CLIP text tower's sizes), the optional
+// "sampling", and the strings "format",
 // "format_version", "source".
 // Torch-free; the strict tensor check uses the module's own names (mdm_state_dict_shapes).
 #pragma once
@@ -12,6 +13,7 @@
 #include <string>
 
 #include "io/safetensors.h"
+#include "model/clip_weights.h"
 #include "model/mdm_config.h"
 #include "model/text_table.h"
 
@@ -46,6 +48,8 @@ struct TextEncoderInfo {
   // "table": precomputed embeddings looked up by text (embedded in the file or given apart).
   // "glove-words": one token per word (GloVe vectors from the embedded text_vocab.*), "" = no
   // tokens (all masked).
+  // "clip": OpenAI CLIP's text tower embedded under "clip." (sizes in metadata "clip") with its
+  // BPE merges (clip.bpe_merges): any text, one token per text (clip_text_encoder.h).
   std::string kind = "table";
   // What produced the embeddings; a table given apart must have been made the same way.
   std::string embedding = "clip-vit-b32";  // OpenAI CLIP ViT-B/32 encode_text, not L2-normalized
@@ -74,6 +78,7 @@ struct ModelFile {
   std::string source;       // provenance (free text)
   io::SafeTensors tensors;  // reference state-dict names (+ text_table.*)
   std::optional<TextTable> text_table;
+  std::optional<ClipTextConfig> clip;  // metadata "clip", kind "clip" only
 
   // Reads and validates everything: metadata fields, consistency between sections, and the
   // tensors against the architecture (missing/unexpected/mis-shaped ones named).

@@ -7,7 +7,9 @@
 
 #include "core/file_util.h"
 #include "io/torch_checkpoint.h"
+#include "model/clip_weights.h"
 #include "stmc/error.h"
+#include "text/clip_tokenizer.h"
 
 namespace stmc::model {
 
@@ -140,6 +142,79 @@ void apply_reference_config(const nlohmann::json& j, const std::string& label, M
   m.text_encoder.n_tokens = std::min(m.text_encoder.n_tokens, m.architecture.n_text_tokens);
 }
 
+std::string clip_merges_for_model_file(const text::ClipTokenizer& tok) {
+  const std::string& all = tok.merges_text();
+  size_t end = 0;
+  for (int line = 0; line < text::ClipTokenizer::kNumMerges + 1 && end != std::string::npos;
+       ++line) {
+    end = all.find('\n', end);
+    if (end != std::string::npos) ++end;
+  }
+  if (end == std::string::npos) return all;
+  std::string used = all.substr(0, end);
+  try {
+    text::ClipTokenizer::from_merges_text(used, "the used merges");
+  } catch (const Error&) {
+    return all;  // this tokenizer needs the whole file
+  }
+  return used;
+}
+
+void attach_clip_text_encoder(ModelFile& m, const ConvertOptions& o,
+                              std::vector<std::string>& notes) {
+  std::optional<int> heads;
+  if (o.clip_heads != 0) heads = o.clip_heads;
+  ClipTextWeights w = read_clip_text_weights(o.clip, heads);
+  const ClipTextConfig& c = w.config;
+  if (c.embed_dim != m.architecture.tx_dim)
+    throw_invalid(o.clip + ": the CLIP text tower's embed_dim " + std::to_string(c.embed_dim) +
+                  " differs from the denoiser's tx_dim " +
+                  std::to_string(m.architecture.tx_dim) +
+                  " (the model was trained on another text encoder)");
+  std::string bpe = o.bpe;
+  if (bpe.empty()) {
+    const fs::path beside = fs::path(o.clip).parent_path() / kClipBpeFileName;
+    if (!fs::exists(beside))
+      throw_invalid(std::string("--clip needs CLIP's BPE merges: pass --bpe ") +
+                    kClipBpeFileName +
+                    " (from https://github.com/openai/CLIP, clip/" + kClipBpeFileName +
+                    ", MIT licence), or put it beside " + o.clip);
+    bpe = beside.string();
+  }
+  if (!fs::exists(bpe)) throw_invalid(bpe + ": no such file (--bpe)");
+  const text::ClipTokenizer tok = text::ClipTokenizer::from_gz_file(bpe);
+  if (tok.vocab_size() != c.vocab_size)
+    throw_invalid(bpe + ": the BPE merges give " + std::to_string(tok.vocab_size()) +
+                  " token ids but " + o.clip + "'s token_embedding has " +
+                  std::to_string(c.vocab_size) + " rows");
+  const int n16 = store_lossless_f16(w.tensors);
+  int f16 = 0;
+  for (const auto& n : w.tensors.names()) {
+    f16 += w.tensors.get(n).dtype == io::DType::kF16;
+    m.tensors.add(kClipPrefix + n, w.tensors.get(n));
+  }
+  const std::string merges = clip_merges_for_model_file(tok);
+  m.tensors.add(kClipBpeTensor, io::TensorData::from_u8(
+                                    {static_cast<int64_t>(merges.size())},
+                                    std::vector<uint8_t>(merges.begin(), merges.end())));
+  m.clip = c;
+  m.text_encoder.kind = kClipKind;
+  m.text_encoder.n_tokens = 1;
+  m.text_encoder.dim = c.embed_dim;
+  m.text_encoder.embedding =
+      c.is_vit_b32() ? "clip-vit-b32"
+                     : "clip-text-w" + std::to_string(c.width) + "-l" + std::to_string(c.layers) +
+                           "-e" + std::to_string(c.embed_dim);
+  notes.push_back("CLIP text tower from " + o.clip + " (" + w.form + "): width " +
+                  std::to_string(c.width) + ", " + std::to_string(c.heads) + " heads, " +
+                  std::to_string(c.layers) + " layers, embed_dim " + std::to_string(c.embed_dim) +
+                  "; " + std::to_string(f16) + " of " + std::to_string(w.tensors.names().size()) +
+                  " tensors stored as F16" +
+                  (n16 ? " (" + std::to_string(n16) + " F32 ones hold only fp16 values)" : ""));
+  for (const auto& n : w.notes) notes.push_back(n);
+  notes.push_back("BPE merges from " + bpe);
+}
+
 ConvertResult convert_reference(const ConvertOptions& o) {
   ConvertResult r;
   ModelFile& m = r.model;
@@ -180,10 +255,21 @@ ConvertResult convert_reference(const ConvertOptions& o) {
           stats_dir / (std::string(which) + "_stats") / (std::string(stat) + ".pt");
       const bool have_file = !stats_dir.empty() && fs::exists(file);
       if (!sd.has(name)) {
-        if (!have_file)
-          throw_invalid(ckpt + ": no tensor \"" + name + "\" and no " +
-                        (stats_dir.empty() ? std::string("stats folder (convert the run folder)")
-                                           : file.string()));
+        if (!have_file && !stats_dir.empty())
+          throw_invalid(ckpt + ": no tensor \"" + name + "\" and no " + file.string());
+        if (!have_file) {
+          // A bare denoiser state dict (denoiser.* only): nothing says how it was normalized.
+          const int64_t n = std::string(which) == "motion" ? m.architecture.nfeats
+                                                           : m.architecture.tx_dim;
+          sd.add(name, io::TensorData::from_f32(
+                           {n}, std::vector<float>(static_cast<size_t>(n),
+                                                   std::string(stat) == "std" ? 1.0f : 0.0f)));
+          if (std::string(stat) == "std")
+            r.notes.push_back(std::string(which) + "_normalizer: not in " + ckpt +
+                              " and no stats folder: identity (mean 0, std 1) used; convert "
+                              "the run folder if the model was trained with its statistics");
+          continue;
+        }
         sd.add(name, io::read_torch_tensor(file.string()));
         r.notes.push_back(name + " taken from " + file.string());
       } else if (have_file) {
@@ -201,9 +287,12 @@ ConvertResult convert_reference(const ConvertOptions& o) {
     }
   }
   m.tensors = std::move(sd);
+  if (!o.text_table.empty() && !o.clip.empty())
+    throw_invalid("--text-table and --clip: give one (the CLIP tower encodes any text)");
   if (!o.text_table.empty()) {
     m.text_table = TextTable::load(o.text_table, o.text_table_texts);
   }
+  if (!o.clip.empty()) attach_clip_text_encoder(m, o, r.notes);
   m.source = "converted by stmc convert from " + fs::path(o.input).filename().string();
   m.validate(ckpt);
   return r;

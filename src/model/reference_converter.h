@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "model/model_file.h"
+#include "text/clip_tokenizer.h"
 
 namespace stmc::model {
 
@@ -21,7 +22,15 @@ struct ConvertOptions {
   std::string ckpt = "last";     // checkpoint name inside logs/checkpoints/
   std::string text_table;        // optional embeddings table to embed (safetensors)
   std::string text_table_texts;  // its texts JSON ("" = beside it / in its metadata)
+  // The CLIP text tower to embed (text_encoder.kind "clip", clip_weights.h: ViT-B-32.pt, a
+  // state dict .pt, OpenAI or Hugging Face safetensors) and its BPE merges
+  // (bpe_simple_vocab_16e6.txt.gz; "" = that name beside the CLIP file, else an error).
+  std::string clip;
+  int clip_heads = 0;  // 0: from the file, or width / 64
+  std::string bpe;
 };
+
+inline constexpr const char* kClipBpeFileName = "bpe_simple_vocab_16e6.txt.gz";
 
 struct ConvertResult {
   ModelFile model;
@@ -35,5 +44,14 @@ ConvertResult convert_reference(const ConvertOptions& options);
 // the spec §5 defaults). Fills `notes` with the assumptions made.
 void apply_reference_config(const nlohmann::json& config, const std::string& label, ModelFile& m,
                             std::vector<std::string>& notes);
+
+// The merges text to embed: the lines the tokenizer reads (header + 48,894 merges, 0.5 MB of
+// the file's 3.2 MB), when it rebuilds from them; else the whole text.
+std::string clip_merges_for_model_file(const text::ClipTokenizer& tokenizer);
+
+// Embeds the CLIP text tower of `options.clip` and the merges of `options.bpe` into `m`
+// (kind "clip"); the tower's embed_dim must equal the denoiser's tx_dim.
+void attach_clip_text_encoder(ModelFile& m, const ConvertOptions& options,
+                              std::vector<std::string>& notes);
 
 }  // namespace stmc::model
