@@ -13,7 +13,6 @@ namespace stmc::model {
 namespace {
 
 constexpr double kLayerNormEps = 1e-5;
-constexpr int64_t kBatch = 64;  // texts per forward (memory of the attention scores)
 
 torch::Tensor to_f32(const io::TensorData& t) {
   std::vector<float> v = t.to_f32();
@@ -206,8 +205,7 @@ size_t ClipTextEncoder::computed_count() const {
 torch::Tensor ClipTextEncoder::embed(const std::vector<std::string>& texts) const {
   const int64_t E = tower_.config().embed_dim, C = tower_.config().context_length;
   std::lock_guard<std::mutex> lock(mu_);
-  // This call's rows: cache hits, then the distinct misses computed in batches of similar
-  // length (sorted by end-token position, so a batch's prefix cut wastes little).
+  // This call's rows: cache hits, then the distinct misses.
   std::unordered_map<std::string, std::vector<float>> rows;
   std::vector<std::pair<int64_t, std::string>> missing;  // (eot, text)
   std::unordered_map<std::string, std::vector<int64_t>> ids;
@@ -224,18 +222,15 @@ torch::Tensor ClipTextEncoder::embed(const std::vector<std::string>& texts) cons
     missing.emplace_back(eot, t);
     ids[t] = std::move(tok);
   }
-  std::sort(missing.begin(), missing.end());
-  for (size_t start = 0; start < missing.size(); start += kBatch) {
-    const size_t n = std::min<size_t>(kBatch, missing.size() - start);
-    torch::Tensor tok = torch::empty({static_cast<int64_t>(n), C}, torch::kInt64);
-    for (size_t i = 0; i < n; ++i)
-      std::memcpy(tok[static_cast<int64_t>(i)].data_ptr<int64_t>(),
-                  ids[missing[start + i].second].data(), static_cast<size_t>(C) * 8);
+  // One forward per text, over its own prefix 0..eot: a text's embedding is then the same bits
+  // whatever else is encoded with it or sits in the cache (batching texts of other lengths
+  // changes the GEMM shapes, and so the last bits), so the same job gives the same motion.
+  for (const auto& [eot, t] : missing) {
+    torch::Tensor tok = torch::from_blob(ids[t].data(), {1, C}, torch::kInt64);
     const torch::Tensor emb = tower_.encode_tokens(tok, true);
     const float* p = emb.data_ptr<float>();
-    for (size_t i = 0; i < n; ++i)
-      rows[missing[start + i].second].assign(p + i * E, p + (i + 1) * E);
-    computed_ += n;
+    rows[t].assign(p, p + E);
+    ++computed_;
   }
   torch::Tensor out = torch::empty({static_cast<int64_t>(texts.size()), E}, torch::kFloat32);
   float* dst = out.data_ptr<float>();

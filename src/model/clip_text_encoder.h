@@ -72,7 +72,9 @@ class ClipTextEncoder : public TextEncoder {
 
   // [N, 1, embed_dim], mask all true ("" is the CLIP embedding of the empty text, the
   // reference's unconditional input). Each distinct text is computed once per call (and kept
-  // in the cache); never throws for a text (CLIP truncates at 77 tokens like the reference).
+  // in the cache), in its own forward over its prefix, so that its bits never depend on the
+  // other texts or the cache; never throws for a text (CLIP truncates at 77 tokens like the
+  // reference).
   TextTokens encode(const std::vector<std::string>& texts) const override;
   int64_t dim() const override { return tower_.config().embed_dim; }
   int64_t max_tokens() const override { return 1; }
