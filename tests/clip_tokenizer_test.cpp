@@ -229,6 +229,24 @@ TEST(ClipTokenizer, PreTokenizeAsPython) {
             (V{"!<|", "endoftext", "|>", "<|endoftext|>", "x"}));
   EXPECT_EQ(ClipTokenizer::pre_tokenize("cafe\u0301s na\u00efve"),
             (V{"cafe", "\u0301", "s", "na\u00efve"}));
+  // IGNORECASE: U+017F (long s, which str.lower() keeps) folds to 's' ...
+  EXPECT_EQ(ClipTokenizer::pre_tokenize("it'\u017f <|\u017ftartoftext|>"),
+            (V{"it", "'\u017f", "<|\u017ftartoftext|>"}));
+  // ... and U+0345 (Mn, whose case variants are letters) is in none of the classes.
+  EXPECT_EQ(ClipTokenizer::pre_tokenize("a\u0345b"), (V{"a", "b"}));
+  EXPECT_EQ(ClipTokenizer::pre_tokenize("x\x1cy"), (V{"x", "\x1c", "y"}));
+}
+
+TEST(ClipTokenizer, EncodeEdgeCasesAsPython) {
+  const ClipTokenizer& tok = tokenizer();
+  EXPECT_EQ(tok.encode("it'\u017f"), (std::vector<int>{585, 6, 129, 379}));
+  // Matched by the special-token alternative but not the special token: BPE'd.
+  EXPECT_EQ(tok.encode("<|\u017ftartoftext|>"),
+            (std::vector<int>{27, 91, 129, 123, 2002, 6659, 18169, 91, 285}));
+  EXPECT_EQ(tok.encode("a\u0345b"), (std::vector<int>{320, 321}));
+  EXPECT_EQ(tok.encode("<|startoftext|>x"), (std::vector<int>{49406, 343}));
+  EXPECT_EQ(tok.encode("IT'S"), (std::vector<int>{585, 568}));
+  EXPECT_EQ(tok.encode("x\x1cy"), (std::vector<int>{343, 472, 344}));
 }
 
 TEST(ClipTokenizer, InvalidUtf8) {

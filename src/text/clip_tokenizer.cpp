@@ -160,6 +160,16 @@ char32_t fold(char32_t c) {
   return static_cast<char32_t>(u_foldCase(static_cast<UChar32>(c), U_FOLD_CASE_DEFAULT));
 }
 
+// [^\s\p{L}\p{N}] under IGNORECASE: the `regex` module rejects a character when a case variant
+// of it is in the set, so U+0345 (Mn, folds to the letter U+03B9) is in no class at all and is
+// skipped. Checked for every code point against regex 2022.10.31.
+bool is_symbol(char32_t c) {
+  if (re_isspace(c) || is_letter(c) || is_number(c)) return false;
+  if (c < 0x80) return true;
+  const char32_t f = fold(c);
+  return !is_letter(f) && !is_number(f);
+}
+
 // Python's str.lower() of the whole text (the Final_Sigma context needs the whole text).
 std::u32string py_lower(const std::u32string& s) {
   bool ascii = true;
@@ -397,13 +407,13 @@ std::vector<Span> pre_tokenize32(const std::u32string& s) {
     } else if (is_number(c)) {
       out.push_back({pos, 1});
       ++pos;
-    } else if (!re_isspace(c)) {
+    } else if (is_symbol(c)) {
       size_t e = pos + 1;
-      while (e < n && !re_isspace(s[e]) && !is_letter(s[e]) && !is_number(s[e])) ++e;
+      while (e < n && is_symbol(s[e])) ++e;
       out.push_back({pos, e - pos});
       pos = e;
     } else {
-      ++pos;
+      ++pos;  // whitespace (or U+0345): matched by no alternative
     }
   }
   return out;
@@ -469,27 +479,36 @@ struct ClipTokenizer::Impl {
   mutable std::mutex cache_mutex;
   mutable std::unordered_map<std::string, std::vector<int>> cache;
 
+  const Merge* find_merge(int left, int right) const {
+    const auto it = merges.find((static_cast<uint64_t>(left) << 32) | static_cast<uint32_t>(right));
+    return it == merges.end() ? nullptr : &it->second;
+  }
   std::vector<int> bpe(const std::string& bytes) const;
+  std::vector<int> bpe_long(std::vector<int> w) const;
   std::vector<int> bpe_cached(const std::string& bytes) const;
 };
 
+// simple_tokenizer.py's bpe(): while a pair of adjacent symbols has a rank, take the lowest-rank
+// pair and merge all its occurrences in one left-to-right pass (no overlaps: x x x -> xx x).
+// This is quadratic in the word's length; long words take bpe_long, which gives the same result.
 std::vector<int> ClipTokenizer::Impl::bpe(const std::string& bytes) const {
   std::vector<int> w;
   w.reserve(bytes.size());
   for (char b : bytes) w.push_back(byte_id[static_cast<unsigned char>(b)]);
   w.back() = byte_end_id[static_cast<unsigned char>(bytes.back())];  // the last carries </w>
+  if (w.size() > 48) return bpe_long(std::move(w));
   std::vector<int> next;
   next.reserve(w.size());
   while (w.size() > 1) {
     // The lowest-rank pair present (get_pairs + min by rank).
     int best_rank = INT_MAX, left = -1, right = -1, merged = -1;
     for (size_t i = 0; i + 1 < w.size(); ++i) {
-      const auto it = merges.find((static_cast<uint64_t>(w[i]) << 32) | static_cast<uint32_t>(w[i + 1]));
-      if (it != merges.end() && it->second.rank < best_rank) {
-        best_rank = it->second.rank;
+      const Merge* m = find_merge(w[i], w[i + 1]);
+      if (m != nullptr && m->rank < best_rank) {
+        best_rank = m->rank;
         left = w[i];
         right = w[i + 1];
-        merged = it->second.merged;
+        merged = m->merged;
       }
     }
     if (merged < 0) break;
@@ -506,6 +525,69 @@ std::vector<int> ClipTokenizer::Impl::bpe(const std::string& bytes) const {
     w.swap(next);
   }
   return w;
+}
+
+// The same merges in O(n log n): the symbols are a linked list and the candidate pairs sit in a
+// min-heap by (rank, position). Python merges every occurrence of the lowest-rank pair in one
+// pass over the word as it was before that pass, so all heap entries of that rank are taken out
+// first and then applied left to right. (A merge never creates a pair of the same rank: that
+// would need the merged symbol to equal one of its halves. In a trained file a merge's result
+// only pairs at higher ranks anyway; the batches keep other files exact too.) An entry is stale,
+// and skipped, when its left symbol or the symbol after it has changed since it was pushed.
+// Checked against bpe() on 200 000 random words up to 400 bytes long.
+std::vector<int> ClipTokenizer::Impl::bpe_long(std::vector<int> w) const {
+  const int n = static_cast<int>(w.size());
+  std::vector<int> prev(static_cast<size_t>(n)), next(static_cast<size_t>(n));
+  std::vector<char> alive(static_cast<size_t>(n), 1);
+  for (int i = 0; i < n; ++i) {
+    prev[i] = i - 1;
+    next[i] = i + 1 < n ? i + 1 : -1;
+  }
+  struct Entry {
+    int rank, pos, left, right;
+    bool operator>(const Entry& o) const { return rank != o.rank ? rank > o.rank : pos > o.pos; }
+  };
+  std::vector<Entry> heap;
+  const auto push = [&](int pos) {
+    if (pos < 0 || next[pos] < 0) return;
+    const int r = next[pos];
+    if (const Merge* m = find_merge(w[pos], w[r])) {
+      heap.push_back({m->rank, pos, w[pos], w[r]});
+      std::push_heap(heap.begin(), heap.end(), std::greater<Entry>());
+    }
+  };
+  for (int i = 0; i + 1 < n; ++i) push(i);
+  std::vector<Entry> batch;
+  std::vector<int> touched;
+  while (!heap.empty()) {
+    const int rank = heap.front().rank;
+    batch.clear();
+    while (!heap.empty() && heap.front().rank == rank) {
+      std::pop_heap(heap.begin(), heap.end(), std::greater<Entry>());
+      batch.push_back(heap.back());
+      heap.pop_back();
+    }
+    // Popped in position order (ties on rank are ordered by position).
+    touched.clear();
+    for (const Entry& e : batch) {
+      const int l = e.pos;
+      if (!alive[l] || w[l] != e.left) continue;
+      const int r = next[l];
+      if (r < 0 || w[r] != e.right) continue;
+      w[l] = find_merge(e.left, e.right)->merged;
+      alive[r] = 0;
+      next[l] = next[r];
+      if (next[r] >= 0) prev[next[r]] = l;
+      touched.push_back(l);
+    }
+    for (int l : touched) {
+      push(prev[l]);
+      push(l);
+    }
+  }
+  std::vector<int> out;
+  for (int i = 0; i >= 0; i = next[i]) out.push_back(w[i]);
+  return out;
 }
 
 std::vector<int> ClipTokenizer::Impl::bpe_cached(const std::string& bytes) const {

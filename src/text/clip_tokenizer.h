@@ -14,7 +14,9 @@
 //      White_Space plus U+001C..U+001F), Python str.lower() (full lowercasing: final sigma,
 //      U+0130 -> "i\u0307").
 //   4. the pre-tokenizer regex <|startoftext|>|<|endoftext|>|'s|'t|'re|'ve|'m|'ll|'d|
-//      [\p{L}]+|[\p{N}]|[^\s\p{L}\p{N}]+ (IGNORECASE: literals compare by simple case folding).
+//      [\p{L}]+|[\p{N}]|[^\s\p{L}\p{N}]+ (IGNORECASE: literals compare by simple case folding,
+//      so "'\u017f" is a contraction; the negated class also excludes U+0345, whose case
+//      variants are letters: it is dropped).
 //   5. each pre-token's UTF-8 bytes -> BPE by merge rank; the two special-token strings map to
 //      their ids directly.
 // Unicode properties, case mapping and folding come from ICU (libicu-dev).
@@ -23,6 +25,7 @@
 // which is guarded by a mutex. Copies share the vocabulary and the cache.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
