@@ -95,6 +95,10 @@ int run_e2e(const stmc::model::ClipTextTower& tower, const std::string& bpe,
               path.c_str(), bytes / 1e6, static_cast<long>(mdm_params),
               static_cast<long>(tower.parameter_count()), build_s);
   t0 = Clock::now();
+  { const auto only_file = stmc::model::ModelFile::load(path); }
+  std::printf("ModelFile::load alone (read + parse + validate, no tensors built): %.2f s\n",
+              seconds_since(t0));
+  t0 = Clock::now();
   stmc::Engine engine = stmc::Engine::load(path);
   const double load_s = seconds_since(t0);
   std::printf("Engine::load: %.2f s (parse + validate + denoiser + CLIP tower widened to F32)\n",

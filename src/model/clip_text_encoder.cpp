@@ -14,7 +14,13 @@ namespace {
 
 constexpr double kLayerNormEps = 1e-5;
 
+// F16 / F32 straight from the bytes (torch's vectorised widening: the 63 M values of ViT-B/32
+// load several times faster than through TensorData::to_f32); other dtypes through it.
 torch::Tensor to_f32(const io::TensorData& t) {
+  void* data = const_cast<char*>(t.bytes.data());
+  if (t.dtype == io::DType::kF16)
+    return torch::from_blob(data, t.shape, torch::kFloat16).to(torch::kFloat32);
+  if (t.dtype == io::DType::kF32) return torch::from_blob(data, t.shape, torch::kFloat32).clone();
   std::vector<float> v = t.to_f32();
   return torch::from_blob(v.data(), t.shape, torch::kFloat32).clone();
 }
