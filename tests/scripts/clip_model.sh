@@ -70,6 +70,18 @@ for r in rows:
     print("text encode %r: max |diff| vs emb_fp16_weights %.2e" % (r["text"], d))
 EOF
 
+# GloVe-word models (the shipped one): word ids and one vector per word.
+if [ -f "$root/models/stmc-small.safetensors" ]; then
+  "$stmc" text encode --model "$root/models/stmc-small.safetensors" "walk forwards" "" > glove.jsonl
+  python3 - glove.jsonl <<'EOF2'
+import json, sys
+a, b = [json.loads(l) for l in open(sys.argv[1])]
+assert a["words"] == ["walk", "forwards"] and len(a["tokens"]) == 2, a["tokens"]
+assert len(a["embedding"]) == 2 and len(a["embedding"][0]) > 0
+assert b["tokens"] == [] and b["embedding"] == []
+EOF2
+fi
+
 # The other Engine commands take any prompt with the file.
 "$stmc" render T.txt -o r.png --model m.safetensors --frame 10 --size 160x120 --sampler ddim \
   --steps 3 -q
