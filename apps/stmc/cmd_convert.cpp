@@ -33,7 +33,7 @@ STMC_REGISTER_COMMAND(
                       "Attention heads of the CLIP tower (default: from the file, else width/64)");
       sub->add_option("--bpe", o->bpe,
                       "CLIP's bpe_simple_vocab_16e6.txt.gz (github.com/openai/CLIP; default: "
-                      "beside the --clip file)");
+                      "beside the --clip file, else in its parent folder)");
       return [o, out] {
         const auto r = stmc::model::convert_reference(*o);
         r.model.save(*out);

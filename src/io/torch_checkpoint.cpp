@@ -112,7 +112,12 @@ TorchFile read_torch_file(const std::string& path) {
   return parse_torch_file(core::read_file(path), path);
 }
 
-TorchFile parse_torch_file(const std::string& bytes, const std::string& label) {
+namespace {
+
+// `<root>/<pickle_name>` of a torch zip with storages under `<root>/<storage_dir>/<key>`; the
+// root is the folder holding data.pkl.
+TorchFile parse_torch_zip_pickle(const std::string& bytes, const std::string& label,
+                                 const std::string& pickle_name, const std::string& storage_dir) {
   if (!bytes.empty() && static_cast<uint8_t>(bytes[0]) == 0x80)
     throw_format(label +
                  ": legacy PyTorch (< 1.6) serialization is not supported; re-save it with "
@@ -162,9 +167,9 @@ TorchFile parse_torch_file(const std::string& bytes, const std::string& label) {
       if (!known)
         throw_format(label + ": storage " + key->s + " has unsupported type " + type->kind_name());
       const int64_t numel = as_int(pid->items[4], label + ": storage numel");
-      st.bytes = zip.read(root + "data/" + key->s);
+      st.bytes = zip.read(root + storage_dir + "/" + key->s);
       if (st.bytes.size() < static_cast<size_t>(numel) * dtype_size(st.dtype))
-        throw_format(label + ": storage data/" + key->s + " holds " +
+        throw_format(label + ": storage " + storage_dir + "/" + key->s + " holds " +
                      std::to_string(st.bytes.size()) + " bytes, fewer than its " +
                      std::to_string(numel) + " elements need");
       st.shape = {numel};
@@ -177,8 +182,32 @@ TorchFile parse_torch_file(const std::string& bytes, const std::string& label) {
     v->i = it->second;
     return v;
   };
-  out.root = unpickle(zip.read(root + "data.pkl"), load, label + " (data.pkl)");
+  const std::string entry = root + pickle_name;
+  if (!zip.has(entry)) throw_format(label + ": zip archive without " + entry);
+  out.root = unpickle(zip.read(entry), load, label + " (" + pickle_name + ")");
   return out;
+}
+
+}  // namespace
+
+TorchFile parse_torch_file(const std::string& bytes, const std::string& label) {
+  return parse_torch_zip_pickle(bytes, label, "data.pkl", "data");
+}
+
+TorchFile parse_torch_pickle(const std::string& bytes, const std::string& label,
+                             const std::string& pickle_name, const std::string& storage_dir) {
+  return parse_torch_zip_pickle(bytes, label, pickle_name, storage_dir);
+}
+
+std::vector<std::string> zip_entry_names(const std::string& zip_bytes, const std::string& label) {
+  return ZipReader(zip_bytes, label).names();
+}
+
+std::optional<std::string> zip_read_entry(const std::string& zip_bytes, const std::string& name,
+                                          const std::string& label) {
+  ZipReader zip(zip_bytes, label);
+  if (!zip.has(name)) return std::nullopt;
+  return zip.read(name);
 }
 
 bool torch_value_is_tensor(const PickleValue& v) {

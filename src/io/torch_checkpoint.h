@@ -8,6 +8,7 @@
 // honoured (views are materialised contiguous). The legacy pre-1.6 format is rejected.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,16 @@ struct TorchFile {
 
 TorchFile read_torch_file(const std::string& path);
 TorchFile parse_torch_file(const std::string& bytes, const std::string& label);
+// Another pickle of the same kind of zip: `<root>/<pickle_name>` with its storages under
+// `<root>/<storage_dir>/<key>`, where <root> is the folder holding data.pkl. E.g. a TorchScript
+// archive's "constants.pkl" (storages in "constants"). Never executes code.
+TorchFile parse_torch_pickle(const std::string& zip_bytes, const std::string& label,
+                             const std::string& pickle_name, const std::string& storage_dir);
+
+// Entry names of a zip archive held in memory, and one entry's bytes (nullopt when absent).
+std::vector<std::string> zip_entry_names(const std::string& zip_bytes, const std::string& label);
+std::optional<std::string> zip_read_entry(const std::string& zip_bytes, const std::string& name,
+                                          const std::string& label);
 
 // True when `v` is a tensor (a rebuilt tensor or parameter).
 bool torch_value_is_tensor(const PickleValue& v);

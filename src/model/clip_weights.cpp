@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <regex>
 #include <set>
 
 #include "core/file_util.h"
@@ -237,6 +238,104 @@ void walk_module(const io::TorchFile& f, const io::PickleValue& obj, const std::
   }
 }
 
+// A submodule of a TorchScript module object (an attribute holding a __torch__ object).
+const io::PickleValue* ts_child(const io::PickleValue* obj, const std::string& name) {
+  using Kind = io::PickleValue::Kind;
+  if (!obj || !obj->state || obj->state->kind != Kind::kDict) return nullptr;
+  const io::PickleRef v = obj->state->find(name);
+  if (!v || v->kind != Kind::kObject || !v->callable || v->callable->kind != Kind::kGlobal ||
+      !starts_with(v->callable->s, "__torch__."))
+    return nullptr;
+  return v.get();
+}
+
+// The head count a traced TorchScript archive states in its code: the text tower's
+// MultiheadAttention forward has `head_dim = torch.div(embed_dim, CONSTANTS.cN, ...)`, and
+// constants.pkl's item N is the count (a 0-dim int64 tensor). The code is read as text, never run.
+// nullopt when the module tree, the code line or the constant is not there (OpenAI's scripted
+// archive keeps num_heads in code we do not parse); then the caller falls back to width / 64.
+std::optional<int> torchscript_text_heads(const std::string& bytes, const io::TorchFile& f,
+                                          const std::string& label, std::string& where) {
+  using Kind = io::PickleValue::Kind;
+  const io::PickleValue* blocks = ts_child(ts_child(f.root.get(), "transformer"), "resblocks");
+  if (!blocks || !blocks->state || blocks->state->kind != Kind::kDict) return std::nullopt;
+  std::set<std::string> classes;  // e.g. __torch__.torch.nn.modules.activation.___torch_mangle_42.MultiheadAttention
+  for (const auto& [k, v] : blocks->state->dict) {
+    if (k->kind != Kind::kString) continue;
+    const io::PickleValue* block = ts_child(blocks, k->s);
+    if (!block) continue;  // an attribute such as `training`
+    const io::PickleValue* attn = ts_child(block, "attn");
+    if (!attn) return std::nullopt;
+    classes.insert(attn->callable->s);
+  }
+  if (classes.empty()) return std::nullopt;
+  std::string root;
+  for (const auto& n : io::zip_entry_names(bytes, label)) {
+    const size_t slash = n.find('/');
+    if (slash != std::string::npos && n.compare(slash, std::string::npos, "/data.pkl") == 0) {
+      root = n.substr(0, slash + 1);
+      break;
+    }
+  }
+  static const std::regex kHeadDim(
+      R"(head_dim\s*=\s*torch\.div\(\s*embed_dim\s*,\s*CONSTANTS\.c([0-9]+)\b)");
+  std::set<int64_t> indices;
+  std::string files;
+  for (const auto& cls : classes) {
+    const size_t dot = cls.rfind('.');
+    std::string file = cls.substr(0, dot);
+    for (char& c : file)
+      if (c == '.') c = '/';
+    file = root + "code/" + file + ".py";
+    const auto code = io::zip_read_entry(bytes, file, label);
+    if (!code) return std::nullopt;
+    bool found = false;
+    for (std::sregex_iterator it(code->begin(), code->end(), kHeadDim), end; it != end; ++it) {
+      indices.insert(std::stoll((*it)[1].str()));
+      found = true;
+    }
+    if (!found) return std::nullopt;
+    files += (files.empty() ? "" : ", ") + file;
+  }
+  const io::TorchFile consts = io::parse_torch_pickle(bytes, label, "constants.pkl", "constants");
+  if (consts.root->kind != Kind::kTuple) return std::nullopt;
+  std::set<int64_t> values;
+  std::string which;
+  for (const int64_t i : indices) {
+    if (i >= static_cast<int64_t>(consts.root->items.size())) return std::nullopt;
+    const io::PickleRef& c = consts.root->items[static_cast<size_t>(i)];
+    int64_t value = 0;
+    if (c->kind == Kind::kInt) {
+      value = c->i;
+    } else if (io::torch_value_is_tensor(*c)) {
+      const TensorData t = io::torch_value_to_tensor(consts, *c, "c" + std::to_string(i));
+      if (t.numel() != 1) return std::nullopt;
+      if (t.dtype == DType::kI64) {
+        std::memcpy(&value, t.bytes.data(), 8);
+      } else if (t.dtype == DType::kI32) {
+        int32_t v32;
+        std::memcpy(&v32, t.bytes.data(), 4);
+        value = v32;
+      } else {
+        return std::nullopt;
+      }
+    } else {
+      return std::nullopt;
+    }
+    values.insert(value);
+    which += (which.empty() ? "" : ", ") + ("CONSTANTS.c" + std::to_string(i)) + " = " +
+             std::to_string(value);
+  }
+  if (values.size() != 1)
+    throw_invalid(label + ": the TorchScript archive's text-tower attention code disagrees on "
+                          "the head count (" + which + " in " + files + "); pass --clip-heads N");
+  const int64_t heads = *values.begin();
+  if (heads < 1 || heads > (1 << 20)) return std::nullopt;
+  where = label + " TorchScript code (head_dim = embed_dim / " + which + " in " + files +
+          ", constants.pkl)";
+  return static_cast<int>(heads);
+}
+
 // Half of an exactly representable float (the caller checks the round trip).
 uint16_t float_to_half_exact(float x) {
   uint32_t u;
@@ -363,10 +462,20 @@ ClipTextConfig infer_clip_text_config(const SafeTensors& t, const std::string& p
   return c;
 }
 
+namespace {
+ClipTextWeights clip_text_weights_by(const SafeTensors& in, const std::string& label,
+                                     std::optional<int> heads, std::string heads_by);
+}  // namespace
+
 ClipTextWeights clip_text_weights_from(const SafeTensors& in, const std::string& label,
                                        std::optional<int> heads) {
+  return clip_text_weights_by(in, label, heads, "--clip-heads");
+}
+
+namespace {
+ClipTextWeights clip_text_weights_by(const SafeTensors& in, const std::string& label,
+                                     std::optional<int> heads, std::string heads_by) {
   ClipTextWeights w;
-  std::string heads_by = "--clip-heads";
   if (!heads) {
     // Our golden towers (and any safetensors written from a CLIP config) carry the count.
     auto it = in.metadata().find("transformer_heads");
@@ -399,6 +508,7 @@ ClipTextWeights clip_text_weights_from(const SafeTensors& in, const std::string&
   if (skipped) w.notes.push_back(std::to_string(skipped) + " non-text tensors skipped");
   return w;
 }
+}  // namespace
 
 ClipTextWeights read_clip_text_weights(const std::string& path, std::optional<int> heads) {
   std::error_code ec;
@@ -420,7 +530,9 @@ ClipTextWeights read_clip_text_weights(const std::string& path, std::optional<in
       sd = io::torch_state_dict(f);
       form = "state-dict";
     }
-    ClipTextWeights w = clip_text_weights_from(sd, path, heads);
+    std::string heads_by = "--clip-heads";
+    if (!heads && form == "torchscript") heads = torchscript_text_heads(bytes, f, path, heads_by);
+    ClipTextWeights w = clip_text_weights_by(sd, path, heads, heads_by);
     w.form = form;
     return w;
   }

@@ -68,7 +68,9 @@ struct ClipTextWeights {
 
 // Reads `path` in any of the forms above. `heads` (--clip-heads) overrides the count; without it
 // the count comes from the file (safetensors __metadata__ "transformer_heads", a Hugging Face
-// config.json beside the file: text_config.num_attention_heads) or width / 64. Missing,
+// config.json beside the file: text_config.num_attention_heads; a traced TorchScript archive:
+// the constant its text-tower MultiheadAttention code divides embed_dim by, from constants.pkl)
+// or width / 64. Missing,
 // unexpected or mis-shaped tensors: Error(kFormat) naming the file and tensor (in the file's own
 // names).
 ClipTextWeights read_clip_text_weights(const std::string& path, std::optional<int> heads = {});

@@ -173,13 +173,19 @@ void attach_clip_text_encoder(ModelFile& m, const ConvertOptions& o,
                   " (the model was trained on another text encoder)");
   std::string bpe = o.bpe;
   if (bpe.empty()) {
-    const fs::path beside = fs::path(o.clip).parent_path() / kClipBpeFileName;
-    if (!fs::exists(beside))
+    // Beside the --clip file, then one folder up (e.g. clip/ holding formats/ViT-B-32.pt).
+    const fs::path dir = fs::path(o.clip).parent_path();
+    const fs::path up = (dir.empty() ? fs::path(".") : dir) / "..";
+    for (const fs::path& p : {dir / kClipBpeFileName, up / kClipBpeFileName})
+      if (fs::exists(p)) {
+        bpe = p.lexically_normal().string();
+        break;
+      }
+    if (bpe.empty())
       throw_invalid(std::string("--clip needs CLIP's BPE merges: pass --bpe ") +
                     kClipBpeFileName +
                     " (from https://github.com/openai/CLIP, clip/" + kClipBpeFileName +
-                    ", MIT licence), or put it beside " + o.clip);
-    bpe = beside.string();
+                    ", MIT licence), or put it beside " + o.clip + " or in its parent folder");
   }
   if (!fs::exists(bpe)) throw_invalid(bpe + ": no such file (--bpe)");
   const text::ClipTokenizer tok = text::ClipTokenizer::from_gz_file(bpe);

@@ -16,8 +16,10 @@ if [ ! -f "$f/clip_jit.pt" ] || [ ! -f "$bpe" ]; then
   echo "skip: no $f/clip_jit.pt or $bpe"
   exit 77
 fi
+case $stmc in /*) ;; *) stmc=$PWD/$stmc ;; esac
 rm -rf "$dir" && mkdir -p "$dir"
 cd "$dir"
+dir=$PWD
 
 expect_fail() {  # expect_fail TEXT CMD...: exit status 2, TEXT in stderr, no m2.safetensors
   local want=$1
@@ -31,20 +33,43 @@ expect_fail() {  # expect_fail TEXT CMD...: exit status 2, TEXT in stderr, no m2
   [ ! -e m2.safetensors ] || { echo "m2.safetensors left behind"; exit 1; }
 }
 
-# The golden tower is 32 wide: its 4 heads are not width/64 and not in the archive.
+# The golden tower is 32 wide: its 4 heads are not width/64; the traced archive states them
+# only in its MultiheadAttention code (head_dim = embed_dim / CONSTANTS.cN, constants.pkl).
+# A copy without that code (and no merges beside it or one folder up) has no head information.
+mkdir -p nohead
+python3 - "$f/clip_jit.pt" nohead/clip_nohead.pt <<'EOF'
+import sys, zipfile
+with zipfile.ZipFile(sys.argv[1]) as src, zipfile.ZipFile(sys.argv[2], "w", zipfile.ZIP_STORED) as dst:
+    for e in src.infolist():
+        if "/torch/nn/modules/activation/" not in e.filename:
+            dst.writestr(e.filename, src.read(e.filename))
+EOF
 expect_fail "--clip-heads" "$stmc" convert "$f/mdm/denoiser.pt" --config "$f/mdm/config.json" \
-  --clip "$f/clip_jit.pt" --bpe "$bpe" -o m2.safetensors
-# No merges given and none beside the archive.
+  --clip nohead/clip_nohead.pt --bpe "$bpe" -o m2.safetensors
+# No merges given and none beside the archive or one folder up.
 expect_fail "--bpe" "$stmc" convert "$f/mdm/denoiser.pt" --config "$f/mdm/config.json" \
-  --clip "$f/clip_jit.pt" --clip-heads 4 -o m2.safetensors
+  --clip nohead/clip_nohead.pt --clip-heads 4 -o m2.safetensors
 # Tower A's embed_dim 64 is not the denoiser's tx_dim 16.
 expect_fail "tx_dim 16" "$stmc" convert "$f/mdm/denoiser.pt" --config "$f/mdm/config.json" \
   --clip "$golden/clip/clip_text_w32.safetensors" --bpe "$bpe" -o m2.safetensors
 
-"$stmc" convert "$f/mdm/denoiser.pt" --config "$f/mdm/config.json" --clip "$f/clip_jit.pt" \
-  --clip-heads 4 --bpe "$bpe" -o m.safetensors > convert.txt 2> notes.txt
+# The issue's command as given: no --clip-heads (4 from the archive's code), no --bpe (the
+# merges one folder above formats/clip_jit.pt). Run from the checkout with its relative paths
+# when the golden folder is the default one.
+if [ "$golden" = "$root/../shared/golden" ]; then
+  (cd "$root" && "$stmc" convert ../shared/golden/clip/formats/mdm/denoiser.pt \
+    --config ../shared/golden/clip/formats/mdm/config.json \
+    --clip ../shared/golden/clip/formats/clip_jit.pt -o "$dir/m.safetensors") \
+    > convert.txt 2> notes.txt
+else
+  "$stmc" convert "$f/mdm/denoiser.pt" --config "$f/mdm/config.json" --clip "$f/clip_jit.pt" \
+    -o m.safetensors > convert.txt 2> notes.txt
+fi
 grep -q "CLIP text encoder" convert.txt || { cat convert.txt notes.txt; exit 1; }
 grep -q "torchscript" notes.txt || { cat notes.txt; exit 1; }
+grep -q "4 heads from .*TorchScript code (head_dim = embed_dim / CONSTANTS.c" notes.txt ||
+  { cat notes.txt; exit 1; }
+grep -q "BPE merges from .*clip/bpe_simple_vocab_16e6.txt.gz" notes.txt || { cat notes.txt; exit 1; }
 
 # Texts in no table (and one that CLIP truncates: a warning, not an error).
 long=$(printf 'and then %.0s' $(seq 1 40))

@@ -11,6 +11,7 @@
 
 #include "core/file_util.h"
 #include "model/clip_text_encoder.h"
+#include "model/clip_weights.h"
 #include "model/glove_text_encoder.h"
 #include "model/model_file.h"
 #include "model/reference_converter.h"
@@ -44,10 +45,15 @@ stmc::model::ConvertOptions golden_options() {
   o.input = formats("mdm/denoiser.pt");
   o.config = formats("mdm/config.json");
   o.clip = formats("clip_jit.pt");
-  o.clip_heads = 4;  // the 32-wide golden tower (golden README); not in the archive
-  o.bpe = stmc::test::golden_path("clip/bpe_simple_vocab_16e6.txt.gz");
+  // Issue 19's command as given: no --clip-heads (the 32-wide tower's 4 heads come from the
+  // traced archive's MultiheadAttention code + constants.pkl), no --bpe (the merges lie one folder
+  // above formats/clip_jit.pt).
+  o.clip_heads = 0;
+  o.bpe.clear();
   return o;
 }
+
+std::string golden_bpe() { return stmc::test::golden_path("clip/bpe_simple_vocab_16e6.txt.gz"); }
 
 // Converted once for the whole binary.
 const std::string& converted_model() {
@@ -80,6 +86,29 @@ TEST(ClipModel, ConvertedFileCarriesTheTowerAndMerges) {
               bpe.bytes.size());
 }
 
+TEST(ClipModel, HeadsFromTheTracedArchivesCodeAndMergesFromItsParentFolder) {
+  const auto r = stmc::model::convert_reference(golden_options());
+  ASSERT_TRUE(r.model.clip.has_value());
+  EXPECT_EQ(r.model.clip->heads, 4);
+  std::string all;
+  for (const auto& n : r.notes) all += n + "\n";
+  EXPECT_NE(all.find("4 heads from " + formats("clip_jit.pt") + " TorchScript code (head_dim = "
+                     "embed_dim / CONSTANTS.c4 = 4"),
+            std::string::npos)
+      << all;
+  EXPECT_NE(all.find("BPE merges from " +
+                     fs::path(golden_bpe()).lexically_normal().string()),
+            std::string::npos)
+      << all;
+  // --clip-heads still wins over the archive's code.
+  auto o = golden_options();
+  o.clip_heads = 8;
+  const auto r8 = stmc::model::convert_reference(o);
+  EXPECT_EQ(r8.model.clip->heads, 8);
+  // The plain reader agrees.
+  EXPECT_EQ(stmc::model::read_clip_text_weights(formats("clip_jit.pt")).config.heads, 4);
+}
+
 TEST(ClipModel, EncoderGivesTheArchivesGoldenEmbeddings) {
   const ModelFile f = ModelFile::load(converted_model());
   const auto enc = stmc::model::embedded_text_encoder(f, converted_model());
@@ -106,7 +135,7 @@ TEST(ClipModel, EncoderGivesTheArchivesGoldenEmbeddings) {
 
 TEST(ClipModel, EachDistinctTextIsEncodedOnceAndTheCacheIsBounded) {
   const ModelFile f = ModelFile::load(converted_model());
-  auto tok = stmc::text::ClipTokenizer::from_gz_file(golden_options().bpe);
+  auto tok = stmc::text::ClipTokenizer::from_gz_file(golden_bpe());
   ClipTextEncoder enc(tok, stmc::model::ClipTextTower(*f.clip, f.tensors, "clip."), 2);
   const torch::Tensor a = enc.embed({"walk", "run", "walk", "walk"});
   EXPECT_EQ(enc.computed_count(), 2u);
@@ -150,7 +179,13 @@ TEST(ClipModel, ConvertAndLoadErrors) {
   EXPECT_NE(error_of([&] { stmc::model::convert_reference(o); }).find("tx_dim 16"),
             std::string::npos);
   o = golden_options();
-  o.bpe.clear();  // none beside the archive
+  {  // a copy of the archive with no merges beside it or one folder up
+    const std::string d = stmc::test::temp_dir("clip_nobpe") + "/a";
+    fs::create_directories(d);
+    fs::copy_file(o.clip, d + "/clip_jit.pt", fs::copy_options::overwrite_existing);
+    o.clip = d + "/clip_jit.pt";
+    o.clip_heads = 4;
+  }
   EXPECT_NE(error_of([&] { stmc::model::convert_reference(o); }).find("--bpe"),
             std::string::npos);
   o = golden_options();

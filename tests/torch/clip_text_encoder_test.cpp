@@ -203,8 +203,14 @@ TEST(ClipWeights, ThreeFormsGiveTheGoldenEmbeddings) {
 TEST(ClipWeights, HeadCountRules) {
   const std::string dir = stmc::test::golden_path("clip/formats/");
   // Width 32 says nothing about its heads: an error that asks for --clip-heads.
-  EXPECT_NE(error_of([&] { read_clip_text_weights(dir + "clip_jit.pt"); }).find("--clip-heads"),
+  EXPECT_NE(error_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors"); })
+                .find("--clip-heads"),
             std::string::npos);
+  // The traced archive states them in its MultiheadAttention code (CONSTANTS.c4 = 4).
+  const ClipTextWeights jit = read_clip_text_weights(dir + "clip_jit.pt");
+  EXPECT_EQ(jit.config.heads, 4);
+  ASSERT_FALSE(jit.notes.empty());
+  EXPECT_NE(jit.notes[0].find("TorchScript code"), std::string::npos) << jit.notes[0];
   EXPECT_NE(error_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors", 5); })
                 .find("do not divide"),
             std::string::npos);
