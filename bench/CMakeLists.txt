@@ -6,3 +6,8 @@ foreach(src ${STMC_BENCH_SOURCES})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE stmc_torch)
 endforeach()
+
+# Diagnostics run by hand (docs/results.md): per-step crop predictions.
+add_executable(compose_trace compose_trace.cpp)
+target_include_directories(compose_trace PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(compose_trace PRIVATE stmc_torch)

@@ -29,6 +29,20 @@ GenerationMode parse_generation_mode(const std::string& name);
 SamplerKind parse_sampler_kind(const std::string& name);
 std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
 
+// Diagnostics: one denoiser prediction at diffusion step t (T−1 first), unnormalized features
+// [n_frames, n_features] row-major. `crop` indexes the timeline's plan crops (all_intervals: the
+// texts, then the transitions), or is -1 for STMC's combined timeline (start 0, max_t frames).
+struct CropPrediction {
+  int t = 0;
+  int timeline = 0;
+  int crop = 0;
+  std::string text;
+  int start = 0;
+  int n_frames = 0;
+  int n_features = 0;
+  const float* x0 = nullptr;
+};
+
 struct GenerateOptions {
   GenerationMode mode = GenerationMode::kStmc;
   std::optional<double> overlap_s;  // unset: the timeline's own (JSON), else 0.5 s
@@ -40,6 +54,8 @@ struct GenerateOptions {
   bool reference_noise = false;  // the golden Irwin–Hall generator (conformance) instead of N(0,1)
   std::function<void(int step, int total)> progress;
   const std::atomic<bool>* cancel = nullptr;  // set it to stop: Error(kCancelled)
+  // Called at every step for every crop (and the combine) when set; slows sampling down.
+  std::function<void(const CropPrediction&)> on_prediction;
 };
 
 struct GenerateStats {

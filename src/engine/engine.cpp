@@ -181,6 +181,39 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   so.guidance = guidance;
   so.hooks.progress = options.progress;
   so.hooks.cancel = options.cancel;
+  if (options.on_prediction) {
+    so.on_x0 = [&](int t, const torch::Tensor& crops_x0, const torch::Tensor& combined_x0) {
+      const torch::Tensor c = impl_->model->unnormalize_motion(crops_x0).contiguous();  // [N,L,F]
+      const int64_t n_feat = c.size(2);
+      int64_t row = 0;
+      for (size_t i = 0; i < plans.size(); ++i) {
+        for (size_t k = 0; k < plans[i].all_intervals.size(); ++k, ++row) {
+          CropPrediction p;
+          p.t = t;
+          p.timeline = static_cast<int>(i);
+          p.crop = static_cast<int>(k);
+          p.text = plans[i].texts[k];
+          p.start = plans[i].all_intervals[k].start;
+          p.n_frames = plans[i].all_intervals[k].length();
+          p.n_features = static_cast<int>(n_feat);
+          p.x0 = c[row].data_ptr<float>();
+          options.on_prediction(p);
+        }
+      }
+      if (!combined_x0.defined()) return;
+      const torch::Tensor m = impl_->model->unnormalize_motion(combined_x0).contiguous();
+      for (size_t i = 0; i < plans.size(); ++i) {
+        CropPrediction p;
+        p.t = t;
+        p.timeline = static_cast<int>(i);
+        p.crop = -1;
+        p.n_frames = plans[i].max_t;
+        p.n_features = static_cast<int>(n_feat);
+        p.x0 = m[static_cast<int64_t>(i)].data_ptr<float>();
+        options.on_prediction(p);
+      }
+    };
+  }
   std::unique_ptr<sampler::NoiseSource> noise = sampler::make_noise_source(
       options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian,
       options.seed);

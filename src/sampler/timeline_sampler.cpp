@@ -58,11 +58,18 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
   if (!sinc) {
     shape = {layout.n_seq(), layout.n_frames(), n_features};
     x0_fn = [&](const torch::Tensor& x, int t) {
-      return layout.combine(guided(layout.crop(x), t));  // [S, T, F]
+      const torch::Tensor crops_x0 = guided(layout.crop(x), t);  // [N, Lmax, F]
+      torch::Tensor combined = layout.combine(crops_x0);         // [S, T, F]
+      if (options.on_x0) options.on_x0(t, crops_x0, combined);
+      return combined;
     };
   } else {
     shape = {layout.n_crops(), layout.max_crop_length(), n_features};
-    x0_fn = [&](const torch::Tensor& x, int t) { return guided(x, t); };  // [N, Lmax, F]
+    x0_fn = [&](const torch::Tensor& x, int t) {
+      torch::Tensor crops_x0 = guided(x, t);  // [N, Lmax, F]
+      if (options.on_x0) options.on_x0(t, crops_x0, torch::Tensor());
+      return crops_x0;
+    };
   }
   torch::Tensor x0 =
       options.solver == Solver::kDdpm

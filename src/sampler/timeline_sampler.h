@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,10 @@ struct SamplerOptions {
   double guidance = 2.5;  // w in u + w(c − u); 1 disables the uncond pass
   GroupingOptions grouping;
   LoopHooks hooks;
+  // Diagnostics: at every step t, the CFG x0 prediction of every crop [N, Lmax, F] and, in STMC
+  // mode, their combine [S, T, F] (undefined in the SINC modes), both normalized.
+  std::function<void(int t, const torch::Tensor& crops_x0, const torch::Tensor& combined_x0)>
+      on_x0;
 };
 
 struct SampleResult {

@@ -164,3 +164,48 @@ TEST(Engine, GenerateCommand) {
   EXPECT_EQ(run(base + " -o " + dir + "/c.xyz"), 2);
   EXPECT_FALSE(std::filesystem::exists(dir + "/c.npz"));
 }
+
+TEST(Engine, PredictionHookSeesEveryCropAndTheCombine) {
+  Engine engine = Engine::load(tiny_model_path());
+  GenerateOptions o;
+  o.seed = 2;
+  const Motion plain = engine.generate(timeline(), o);
+  struct Seen {
+    int t, crop, start, n_frames, n_features;
+    std::string text;
+    std::vector<float> x0;
+  };
+  std::vector<Seen> seen;
+  o.on_prediction = [&](const CropPrediction& p) {
+    seen.push_back({p.t, p.crop, p.start, p.n_frames, p.n_features, p.text,
+                    std::vector<float>(p.x0, p.x0 + static_cast<size_t>(p.n_frames) * p.n_features)});
+  };
+  const Motion hooked = engine.generate(timeline(), o);
+  EXPECT_EQ(plain.joints, hooked.joints) << "the hook only looks";
+  // 10 steps x (4 crops: two texts, two transitions + the combine).
+  ASSERT_EQ(seen.size(), 50u);
+  EXPECT_EQ(seen.front().t, 9);
+  EXPECT_EQ(seen.back().t, 0);
+  EXPECT_EQ(seen[4].crop, -1);
+  EXPECT_EQ(seen[4].n_frames, 60);
+  EXPECT_EQ(seen[0].text, "walk in a circle");
+  EXPECT_EQ(seen[1].text, "wave the right hand");
+  EXPECT_EQ(seen[2].text, "");
+  // Inside the wave, away from its transitions, the combine's right arm is the wave crop's.
+  const Seen& wave = seen[45 + 1];
+  const Seen& combined = seen[49];
+  ASSERT_EQ(wave.crop, 1);
+  const int frame = 30;  // 1.5 s
+  ASSERT_GE(frame, wave.start);
+  ASSERT_LT(frame, wave.start + wave.n_frames);
+  const int f_wrist = 136 + 3 * (21 - 1) + 2;  // right wrist local z
+  const int f_pelvis_height = 0;               // legs: the walk crop's
+  EXPECT_NEAR(combined.x0[static_cast<size_t>(frame) * 205 + f_wrist],
+              wave.x0[static_cast<size_t>(frame - wave.start) * 205 + f_wrist], 1e-5);
+  EXPECT_NEAR(combined.x0[static_cast<size_t>(frame) * 205 + f_pelvis_height],
+              seen[45].x0[static_cast<size_t>(frame) * 205 + f_pelvis_height], 1e-5);
+  EXPECT_GT(std::abs(wave.x0[static_cast<size_t>(frame - wave.start) * 205 + f_pelvis_height] -
+                     seen[45].x0[static_cast<size_t>(frame) * 205 + f_pelvis_height]),
+            0.0f)
+      << "the two crops predict different legs, so the check above can fail";
+}
