@@ -21,6 +21,7 @@
 #include "io/motion_files.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
+#include "probe/composition_probes.h"
 #include "probe/probe_suite.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
@@ -42,6 +43,7 @@ struct ProbeCliOptions {
   std::optional<double> guidance;  // unset: the model's
   int threads = 1;
   std::vector<std::string> only;
+  std::string suite = "main";
   std::string json_out, save_dir, reference_data;
   int reference_clips = 200;
   bool quiet = false;
@@ -126,21 +128,30 @@ int run_probe(const ProbeCliOptions& o) {
   if (o.seeds < 1) throw_invalid("--seeds must be >= 1");
   std::vector<ProbeResult> results;
   std::vector<probe::NamedMotions> all;
+  std::vector<probe::HeldCount> held;
   if (!o.reference_data.empty()) {
     all = reference_motions(o);
     std::printf("reference: %zu held-out motion-capture clips of %s\n\n", all[0].motions.size(),
                 o.reference_data.c_str());
   } else {
     const std::string model = o.model.empty() ? default_generator_model() : o.model;
-    std::vector<const probe::ProbeSpec*> specs;
-    std::vector<Timeline> batch;
-    for (const auto& spec : probe::probe_suite()) {
-      if (!selected(o, spec.name)) continue;
-      const std::vector<Timeline> tl = parse_timelines(spec.timeline, "probe '" + spec.name + "'");
-      specs.push_back(&spec);
-      for (int k = 0; k < o.seeds; ++k) batch.push_back(tl.at(0));
-    }
-    if (specs.empty()) throw_invalid("--only matches no probe");
+    // What to generate: the main suite (STMC, the engine's default mode) and/or the composition
+    // suite (each probe with its own mode); one batch per mode.
+    struct Job {
+      const probe::ProbeSpec* spec;
+      GenerationMode mode;
+      const probe::CompositionProbe* composition;  // null for the main suite
+    };
+    std::vector<Job> jobs;
+    if (o.suite != "main" && o.suite != "compose" && o.suite != "all")
+      throw_invalid("--suite must be main, compose or all (got '" + o.suite + "')");
+    if (o.suite != "compose")
+      for (const auto& spec : probe::probe_suite())
+        if (selected(o, spec.name)) jobs.push_back({&spec, GenerationMode::kStmc, nullptr});
+    if (o.suite != "main")
+      for (const auto& c : probe::composition_suite())
+        if (selected(o, c.spec.name)) jobs.push_back({&c.spec, c.mode, &c});
+    if (jobs.empty()) throw_invalid("--only matches no probe");
     Engine engine = Engine::load(model);
     GenerateOptions g;
     g.sampler = parse_sampler_kind(o.sampler);
@@ -149,31 +160,58 @@ int run_probe(const ProbeCliOptions& o) {
     g.guidance = o.guidance;
     g.threads = o.threads;
     app::ProgressBar bar;
-    if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
-    GenerateStats stats;
-    std::fprintf(stderr, "probe: %zu probes x %d seeds with %s\n", specs.size(), o.seeds,
+    std::fprintf(stderr, "probe: %zu probes x %d seeds with %s\n", jobs.size(), o.seeds,
                  model.c_str());
-    const std::vector<Motion> motions = engine.generate(batch, g, &stats);
+    std::vector<std::vector<Motion>> samples(jobs.size());
+    double wall = 0;
+    int steps = 0;
+    for (const GenerationMode mode : {GenerationMode::kStmc, GenerationMode::kSinc}) {
+      std::vector<size_t> idx;
+      std::vector<Timeline> batch;
+      for (size_t i = 0; i < jobs.size(); ++i) {
+        if (jobs[i].mode != mode) continue;
+        const std::vector<Timeline> tl =
+            parse_timelines(jobs[i].spec->timeline, "probe '" + jobs[i].spec->name + "'");
+        idx.push_back(i);
+        for (int k = 0; k < o.seeds; ++k) batch.push_back(tl.at(0));
+      }
+      if (batch.empty()) continue;
+      g.mode = mode;
+      if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
+      GenerateStats stats;
+      const std::vector<Motion> motions = engine.generate(batch, g, &stats);
+      wall += stats.wall_s;
+      steps = stats.steps;
+      for (size_t j = 0; j < idx.size(); ++j)
+        for (int k = 0; k < o.seeds; ++k)
+          samples[idx[j]].push_back(motions[j * static_cast<size_t>(o.seeds) + k]);
+    }
     std::printf("model %s, %zu probes x %d samples, %s %d steps, %s, seed %llu, "
                 "generated in %.1f s\n\n",
-                model.c_str(), specs.size(), o.seeds, o.sampler.c_str(), stats.steps,
+                model.c_str(), jobs.size(), o.seeds, o.sampler.c_str(), steps,
                 app::describe_guidance(o.guidance, engine).c_str(),
-                static_cast<unsigned long long>(o.seed), stats.wall_s);
-    for (size_t i = 0; i < specs.size(); ++i) {
-      probe::NamedMotions nm{specs[i]->name, {}};
-      for (int k = 0; k < o.seeds; ++k) {
-        nm.motions.push_back(motions[i * static_cast<size_t>(o.seeds) + static_cast<size_t>(k)]);
-        if (!o.save_dir.empty()) {
-          std::string stem = specs[i]->name;
-          for (char& ch : stem)
-            if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                static_cast<unsigned long long>(o.seed), wall);
+    std::vector<probe::CompositionProbe> comps;
+    std::vector<std::vector<Motion>> comp_samples;
+    for (size_t i = 0; i < jobs.size(); ++i) {
+      probe::NamedMotions nm{jobs[i].spec->name, samples[i]};
+      if (!o.save_dir.empty()) {
+        std::string stem = jobs[i].spec->name;
+        for (char& ch : stem)
+          if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+        for (size_t k = 0; k < nm.motions.size(); ++k) {
           const std::string base = o.save_dir + "/" + stem + "_" + std::to_string(k);
-          io::save_motion_files(nm.motions.back(), {base + ".npz", base + ".bvh"});
+          io::save_motion_files(nm.motions[k], {base + ".npz", base + ".bvh"});
         }
       }
-      results.push_back(probe::judge_samples(*specs[i], nm.motions));
+      results.push_back(probe::judge_samples(*jobs[i].spec, nm.motions));
+      if (jobs[i].composition != nullptr) {
+        comps.push_back(*jobs[i].composition);
+        comp_samples.push_back(nm.motions);
+      }
       all.push_back(std::move(nm));
     }
+    held = probe::count_held(comps, comp_samples);
     for (auto& r : probe::judge_relations(all)) results.push_back(std::move(r));
   }
   results.push_back(probe::judge_realism(all));
@@ -185,7 +223,27 @@ int run_probe(const ProbeCliOptions& o) {
   }
   std::printf("\n%zu probes: %zu pass, %d fail, %d fail with thin data\n", results.size(),
               results.size() - static_cast<size_t>(failed + thin_failed), failed, thin_failed);
-  if (!o.json_out.empty()) core::write_file_atomic(o.json_out, to_json(results).dump(1) + "\n");
+  if (!held.empty()) {
+    std::printf("\narm action held (wrist above shoulder%s in a majority of samples):\n",
+                ", and waving");
+    for (const auto& h : held)
+      std::printf("  %s %-5s %d of %d compositions (%.0f%%)\n",
+                  h.mode == GenerationMode::kStmc ? "STMC" : "SINC", probe::arm_side_name(h.side),
+                  h.held, h.total, h.total ? 100.0 * h.held / h.total : 0.0);
+  }
+  if (!o.json_out.empty()) {
+    nlohmann::json j = to_json(results);
+    if (!held.empty()) {
+      nlohmann::json hj = nlohmann::json::array();
+      for (const auto& h : held)
+        hj.push_back({{"mode", h.mode == GenerationMode::kStmc ? "stmc" : "sinc"},
+                      {"side", probe::arm_side_name(h.side)},
+                      {"held", h.held},
+                      {"total", h.total}});
+      j = {{"probes", j}, {"arm_action_held", hj}};
+    }
+    core::write_file_atomic(o.json_out, j.dump(1) + "\n");
+  }
   return failed == 0 ? app::kExitOk : app::kExitFailure;
 }
 
@@ -203,6 +261,10 @@ STMC_REGISTER_COMMAND(
       app::add_guidance_option(sub, o->guidance);
       sub->add_option("--threads", o->threads, "CPU threads (1)")->check(CLI::Range(0, 256));
       sub->add_option("--only", o->only, "Run only the probes whose name contains this (repeat)");
+      sub->add_option("--suite", o->suite,
+                      "main (default: single actions, the README composition, realism), "
+                      "compose (arm actions over leg actions and A-then-B pairs, STMC and SINC "
+                      "on the same seeds) or all");
       sub->add_option("--json", o->json_out, "Also write the results as JSON");
       sub->add_option("--save", o->save_dir, "Save every generated motion (.npz, .bvh) here");
       sub->add_option("--reference-data", o->reference_data,
