@@ -67,7 +67,13 @@ CropSpec CropSampler::sample(Rng& rng, const std::vector<TrainClip>& clips, int 
     const BodyPartSet parts =
         clips[static_cast<size_t>(clip_index)].captions[static_cast<size_t>(c.caption)].parts;
     if (bernoulli(rng, config_.mix_parts) && parts != kAllBodyParts) {
-      const int donor = uniform_int(rng, 0, static_cast<int>(clips.size()) - 1);
+      // The focus draw only when enabled, so earlier configs keep their random stream.
+      const bool focus = config_.mix_donor_share > 0 && bernoulli(rng, config_.mix_donor_share);
+      const int donor =
+          focus && !donor_pool_.empty()
+              ? donor_pool_[static_cast<size_t>(
+                    uniform_int(rng, 0, static_cast<int>(donor_pool_.size()) - 1))]
+              : uniform_int(rng, 0, static_cast<int>(clips.size()) - 1);
       const int n = clips[static_cast<size_t>(donor)].n_frames;
       if (donor != clip_index && n >= c.length) {
         c.donor_clip = donor;
@@ -77,6 +83,35 @@ CropSpec CropSampler::sample(Rng& rng, const std::vector<TrainClip>& clips, int 
     }
   }
   return c;
+}
+
+bool action_key_has(const std::string& action_key, const std::vector<std::string>& actions) {
+  size_t pos = 0;
+  while (pos <= action_key.size()) {
+    size_t end = action_key.find('+', pos);
+    if (end == std::string::npos) end = action_key.size();
+    std::string name = action_key.substr(pos, end - pos);
+    const size_t paren = name.find(" (");
+    if (paren != std::string::npos) name.resize(paren);
+    if (!name.empty() && std::find(actions.begin(), actions.end(), name) != actions.end())
+      return true;
+    pos = end + 1;
+  }
+  return false;
+}
+
+void CropSampler::prepare_donors(const std::vector<TrainClip>& clips) {
+  donor_pool_.clear();
+  if (config_.mix_donor_actions.empty()) return;
+  for (size_t i = 0; i < clips.size(); ++i)
+    if (action_key_has(clips[i].action_key, config_.mix_donor_actions))
+      donor_pool_.push_back(static_cast<int>(i));
+  if (donor_pool_.empty()) {
+    std::string names;
+    for (const auto& a : config_.mix_donor_actions) names += (names.empty() ? "" : ", ") + a;
+    throw_invalid("training config: field \"data.mix_donor_actions\": no training clip has one "
+                  "of the actions " + names);
+  }
 }
 
 void ClipOrder::reshuffle() {

@@ -40,6 +40,9 @@ struct CropSpec {
 class CropSampler {
  public:
   CropSampler(const TrainConfig& config) : config_(config) {}
+  // The donor pool of data.mix_donor_actions among `clips` (the list sample() is then called
+  // with); throws Error(kInvalidInput) when the actions are set and no clip has one of them.
+  void prepare_donors(const std::vector<TrainClip>& clips);
   // A training example from clip `clip_index` of `clips` (drop_cond / drop_trans applied).
   CropSpec sample(Rng& rng, const std::vector<TrainClip>& clips, int clip_index) const;
   // A conditioned crop with caption 0 (validation, as the reference's val uses index 0).
@@ -48,7 +51,12 @@ class CropSampler {
 
  private:
   TrainConfig config_;
+  std::vector<int> donor_pool_;  // clip indices with a data.mix_donor_actions action
 };
+
+// True when one of the actions of `action_key` (index.json's actions joined with '+', each
+// "name" or "name (side)") is named in `actions`.
+bool action_key_has(const std::string& action_key, const std::vector<std::string>& actions);
 
 // A shuffled pass over n clips per epoch; the permutation of an epoch depends only on
 // (seed, epoch), so (epoch, pos) is the whole loader state.

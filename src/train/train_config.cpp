@@ -27,6 +27,17 @@ Setter number(T* out) {
   };
 }
 
+Setter strings(std::vector<std::string>* out) {
+  return [out](const nlohmann::json& v, const std::string& field) {
+    if (!v.is_array()) throw_invalid(field + " must be a list of strings");
+    out->clear();
+    for (const auto& e : v) {
+      if (!e.is_string()) throw_invalid(field + " must be a list of strings");
+      out->push_back(e.get<std::string>());
+    }
+  };
+}
+
 Setter boolean(bool* out) {
   return [out](const nlohmann::json& v, const std::string& field) {
     if (!v.is_boolean()) throw_invalid(field + " must be true or false");
@@ -119,6 +130,11 @@ void TrainConfig::validate(const std::string& where) const {
   need(drop_cond >= 0 && drop_cond <= 1, "data.drop_cond", "must be in [0, 1]");
   need(drop_trans >= 0 && drop_trans <= 1, "data.drop_trans", "must be in [0, 1]");
   need(mix_parts >= 0 && mix_parts <= 1, "data.mix_parts", "must be in [0, 1]");
+  need(mix_donor_share >= 0 && mix_donor_share <= 1, "data.mix_donor_share", "must be in [0, 1]");
+  need(mix_donor_share == 0 || !mix_donor_actions.empty(), "data.mix_donor_share",
+       "needs data.mix_donor_actions (the actions to draw the donors from)");
+  for (const std::string& a : mix_donor_actions)
+    need(!a.empty(), "data.mix_donor_actions", "must not hold an empty action name");
   need(balance_min_clips >= 0, "data.balance_min_clips", "must be >= 0 (0 = off)");
   need(balance_max_repeat >= 1 && balance_max_repeat <= 1000, "data.balance_max_repeat",
        "must be in 1..1000");
@@ -136,7 +152,7 @@ void TrainConfig::validate(const std::string& where) const {
 }
 
 nlohmann::json TrainConfig::to_json() const {
-  return {{"model", model.to_json()},
+  nlohmann::json j = {{"model", model.to_json()},
           {"optim",
            {{"lr", lr},
             {"weight_decay", weight_decay},
@@ -176,6 +192,12 @@ nlohmann::json TrainConfig::to_json() const {
             {"balance_max_repeat", balance_max_repeat}}},
           {"val", {{"crops", val_crops}, {"timesteps", val_timesteps}}},
           {"sampling", {{"guidance", sampling_guidance}}}};
+  // Written only when used, so the configs of runs made before these fields read back the same.
+  if (!mix_donor_actions.empty() || mix_donor_share != 0) {
+    j["data"]["mix_donor_actions"] = mix_donor_actions;
+    j["data"]["mix_donor_share"] = mix_donor_share;
+  }
+  return j;
 }
 
 TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& where) {
@@ -237,6 +259,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                 {"drop_trans", number(&c.drop_trans)},
                 {"whole_multi_action", boolean(&c.whole_multi_action)},
                 {"mix_parts", number(&c.mix_parts)},
+                {"mix_donor_actions", strings(&c.mix_donor_actions)},
+                {"mix_donor_share", number(&c.mix_donor_share)},
                 {"balance_min_clips", number(&c.balance_min_clips)},
                 {"balance_max_repeat", number(&c.balance_max_repeat)}},
                where);

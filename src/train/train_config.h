@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include "model/mdm_config.h"
 
@@ -72,6 +73,13 @@ struct TrainConfig {
   // parts' features from a random crop of another training clip, so the text is learnt to bind
   // its own parts whatever the rest of the body does (what STMC asks of a crop). 0 = off.
   double mix_parts = 0.0;
+  // Where the donors come from (issue 18): with probability mix_donor_share the donor is drawn
+  // among the clips whose action key has one of the actions in mix_donor_actions (the name
+  // before any " (side)", e.g. "walk", "run", "stand"), else among all clips. Composition at
+  // sampling time puts arm prompts over leg prompts, which the captured data never shows
+  // together; uniform donors make such pairs a small share of the mixes. 0 / empty = off.
+  std::vector<std::string> mix_donor_actions;
+  double mix_donor_share = 0.0;
   // Rare-action balancing (0 = off: every clip once per epoch): the clips of an action (its
   // index.json action key) with n < balance_min_clips training clips are each visited
   // min(balance_max_repeat, ceil(balance_min_clips / n)) times per epoch (epoch_slots in

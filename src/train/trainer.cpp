@@ -100,6 +100,7 @@ Trainer::Trainer(const TrainConfig& config, const TrainingSet& data) {
     throw_invalid(data.label + ": the training set needs train and val clips");
   s_ = std::make_unique<State>(config, data);
   State& s = *s_;
+  s.crops.prepare_donors(data.train);
   auto& m = s.net->module();
   m->train();
   for (const auto& p : m->named_parameters(true)) {

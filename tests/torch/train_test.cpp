@@ -878,3 +878,63 @@ TEST(TrainCrops, BodyPartMixingTakesTheOtherPartsFromADonor) {
   // Captions about every part are never mixed.
   for (int i = 0; i < 100; ++i) EXPECT_EQ(s.sample(rng, ts.train, 1).donor_clip, -1);
 }
+
+TEST(TrainCrops, DonorsComeFromTheNamedActions) {
+  EXPECT_TRUE(stmc::train::action_key_has("walk", {"walk"}));
+  EXPECT_TRUE(stmc::train::action_key_has("raise (left)+walk_turn (right)", {"walk_turn"}));
+  EXPECT_FALSE(stmc::train::action_key_has("walk_turn (left)", {"walk"}));
+  EXPECT_FALSE(stmc::train::action_key_has("", {"walk"}));
+  TrainingSet ts = synthetic_set(8, 2, 60, 80, 11);
+  const stmc::BodyPartSet arm = stmc::body_part_bit(stmc::BodyPart::kLeftArm);
+  for (auto& cap : ts.train[0].captions) cap.parts = arm;
+  ts.train[0].action_key = "raise (left)";
+  for (size_t i = 1; i < ts.train.size(); ++i) ts.train[i].action_key = i % 3 ? "wave (right)" : "walk";
+  TrainConfig cfg = tiny_config();
+  cfg.drop_cond = 0.0;
+  cfg.mix_parts = 1.0;
+  cfg.mix_donor_actions = {"walk", "run"};
+  cfg.mix_donor_share = 1.0;
+  CropSampler s(cfg);
+  s.prepare_donors(ts.train);
+  Rng rng(3);
+  int donors = 0;
+  for (int i = 0; i < 200; ++i) {
+    const CropSpec c = s.sample(rng, ts.train, 0);
+    if (c.donor_clip < 0) continue;
+    ++donors;
+    EXPECT_EQ(ts.train[static_cast<size_t>(c.donor_clip)].action_key, "walk");
+    EXPECT_EQ(c.keep_parts, arm);
+  }
+  EXPECT_GT(donors, 150);
+  // Share 0.5: donors from both the pool and the rest.
+  cfg.mix_donor_share = 0.5;
+  CropSampler half(cfg);
+  half.prepare_donors(ts.train);
+  int walk = 0, other = 0;
+  for (int i = 0; i < 400; ++i) {
+    const CropSpec c = half.sample(rng, ts.train, 0);
+    if (c.donor_clip < 0) continue;
+    (ts.train[static_cast<size_t>(c.donor_clip)].action_key == "walk" ? walk : other)++;
+  }
+  EXPECT_GT(other, 60);
+  EXPECT_GT(walk, other) << "half the donors from the pool, and some of the rest are walks too";
+  // No clip with the named actions, and a share without actions: clear errors.
+  cfg.mix_donor_actions = {"swim"};
+  CropSampler none(cfg);
+  EXPECT_NE(error_of([&] { none.prepare_donors(ts.train); }).find("swim"), std::string::npos);
+  TrainConfig bad = tiny_config();
+  bad.mix_donor_share = 0.5;
+  EXPECT_NE(error_of([&] { bad.validate("cfg"); }).find("data.mix_donor_actions"),
+            std::string::npos);
+  // The config reads and writes the fields, and an old config's JSON has none of them.
+  EXPECT_FALSE(tiny_config().to_json().at("data").contains("mix_donor_actions"));
+  nlohmann::json j = tiny_config().to_json();
+  j["data"]["mix_donor_actions"] = {"walk"};
+  j["data"]["mix_donor_share"] = 0.25;
+  const TrainConfig back = TrainConfig::from_json(j, "j");
+  EXPECT_EQ(back.mix_donor_actions, std::vector<std::string>{"walk"});
+  EXPECT_EQ(back.mix_donor_share, 0.25);
+  j["data"]["mix_donor_actions"] = "walk";
+  EXPECT_NE(error_of([&] { TrainConfig::from_json(j, "j"); }).find("list of strings"),
+            std::string::npos);
+}
