@@ -224,8 +224,8 @@ int run_probe(const ProbeCliOptions& o) {
   std::printf("\n%zu probes: %zu pass, %d fail, %d fail with thin data\n", results.size(),
               results.size() - static_cast<size_t>(failed + thin_failed), failed, thin_failed);
   if (!held.empty()) {
-    std::printf("\narm action held (wrist above shoulder%s in a majority of samples):\n",
-                ", and waving");
+    std::printf(
+        "\narm action held (wrist above shoulder, and waving, in a majority of samples):\n");
     for (const auto& h : held)
       std::printf("  %s %-5s %d of %d compositions (%.0f%%)\n",
                   h.mode == GenerationMode::kStmc ? "STMC" : "SINC", probe::arm_side_name(h.side),

@@ -9,14 +9,9 @@ namespace stmc::probe {
 
 namespace {
 
-// Thresholds as the main suite (probe_suite.cpp, docs/probes.md).
-constexpr double kWalkSpeed = 0.5;       // m/s forwards
-constexpr double kBackwardsSpeed = 0.2;  // m/s backwards
-constexpr double kRunSpeed = 1.5;        // m/s
-constexpr double kCircleDeg = 45.0;      // heading change of walking in a circle, 8 s
-constexpr double kIdleSpeed = 0.15;      // m/s
-constexpr double kRaisedFraction = 0.3;  // frames with the wrist above its shoulder
-constexpr int kWaveReversals = 2;        // side-to-side reversals of the waving wrist in 4 s
+// The walk, run, idle and raised-wrist thresholds are the main suite's (probe_suite.h).
+constexpr double kCircleDeg = 45.0;  // heading change of walking in a circle, 8 s
+constexpr int kWaveReversals = 2;    // side-to-side reversals of the waving wrist in 4 s
 
 struct Legs {
   const char* name;

@@ -19,20 +19,15 @@ namespace {
 
 // Thresholds are physical, not fitted to a model (docs/probes.md gives the reasoning and the
 // values measured on held-out motion capture).
-constexpr double kWalkSpeed = 0.5;       // m/s forwards (people walk at 1.0-1.5)
-constexpr double kBackwardsSpeed = 0.2;  // m/s backwards (slower: ~0.6 in our data)
 constexpr int kMinAlternations = 4;      // feet swap the lead (~2 per stride) in 6 s
-constexpr double kRunSpeed = 1.5;        // m/s (our data: walk 1.1, run 2.4)
 constexpr double kRunOverWalk = 1.25;    // run speed / walk speed
 constexpr double kTurnDeg = 45.0;        // heading change of a turn
 constexpr double kTurnMaxDeg = 360.0;    // ... and at most one revolution: a turn, not a spin
-constexpr double kRaisedFraction = 0.3;  // frames with the wrist above its shoulder
 constexpr double kLowFraction = 0.1;     // ... for the arm that should stay down (at most)
 constexpr int kWaveReversals = 3;        // side-to-side reversals of the waving wrist in 6 s
 constexpr double kBowDrop = 0.15;        // m the head drops
 constexpr double kBowReturn = 0.10;      // m it may still be down at the end
 constexpr double kIdleExcursion = 0.30;  // m the pelvis may wander
-constexpr double kIdleSpeed = 0.15;      // m/s
 constexpr double kPickHeight = 0.35;     // m: a wrist this close to the floor
 constexpr int kAirborneFrames = 2;       // frames with both feet off the floor
 constexpr double kJumpRise = 0.08;       // m the pelvis rises

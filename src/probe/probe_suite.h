@@ -55,6 +55,14 @@ struct NamedMotions {
 std::vector<ProbeResult> judge_relations(const std::vector<NamedMotions>& all);
 ProbeResult judge_realism(const std::vector<NamedMotions>& all);
 
+// Action thresholds shared by the main and the composition suites (docs/probes.md gives the
+// reasoning and the values measured on held-out motion capture).
+inline constexpr double kWalkSpeed = 0.5;       // m/s forwards (people walk at 1.0-1.5)
+inline constexpr double kBackwardsSpeed = 0.2;  // m/s backwards (slower: ~0.6 in our data)
+inline constexpr double kRunSpeed = 1.5;        // m/s (our data: walk 1.1, run 2.4)
+inline constexpr double kRaisedFraction = 0.3;  // frames with the wrist above its shoulder
+inline constexpr double kIdleSpeed = 0.15;      // m/s
+
 // Realism thresholds (docs/probes.md).
 inline constexpr double kMaxFootSkating = 0.30;        // m/s, mean foot speed while in contact
 inline constexpr double kMaxBoneDrift = 0.05;          // mean over bones of std/mean length
