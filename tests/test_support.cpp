@@ -51,4 +51,14 @@ ErrorCode error_code_of(const std::function<void()>& f) {
   return ErrorCode::kInternal;
 }
 
+std::string error_message_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error";
+  return "";
+}
+
 }  // namespace stmc::test

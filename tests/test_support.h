@@ -22,5 +22,7 @@ std::string temp_dir(const std::string& name);
 int run_stmc(const std::string& args);
 // The code of the stmc::Error that f throws (a test failure if it throws none).
 ErrorCode error_code_of(const std::function<void()>& f);
+// The message of the stmc::Error that f throws ("" and a test failure when it throws none).
+std::string error_message_of(const std::function<void()>& f);
 
 }  // namespace stmc::test

@@ -21,20 +21,12 @@
 #include "test_support.h"
 
 namespace fs = std::filesystem;
+using stmc::test::error_message_of;
 using stmc::model::ClipTextEncoder;
 using stmc::model::ModelFile;
 
 namespace {
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const stmc::Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return "";
-}
 
 std::string formats(const std::string& rel) {
   return stmc::test::golden_path("clip/formats/" + rel);
@@ -176,7 +168,7 @@ TEST(ClipModel, ConvertAndLoadErrors) {
   auto o = golden_options();
   o.clip = stmc::test::golden_path("clip/clip_text_w32.safetensors");
   o.clip_heads = 0;
-  EXPECT_NE(error_of([&] { stmc::model::convert_reference(o); }).find("tx_dim 16"),
+  EXPECT_NE(error_message_of([&] { stmc::model::convert_reference(o); }).find("tx_dim 16"),
             std::string::npos);
   o = golden_options();
   {  // a copy of the archive with no merges beside it or one folder up
@@ -186,11 +178,11 @@ TEST(ClipModel, ConvertAndLoadErrors) {
     o.clip = d + "/clip_jit.pt";
     o.clip_heads = 4;
   }
-  EXPECT_NE(error_of([&] { stmc::model::convert_reference(o); }).find("--bpe"),
+  EXPECT_NE(error_message_of([&] { stmc::model::convert_reference(o); }).find("--bpe"),
             std::string::npos);
   o = golden_options();
   o.text_table = stmc::test::golden_path("text_embeddings.safetensors");
-  EXPECT_NE(error_of([&] { stmc::model::convert_reference(o); }).find("--text-table and --clip"),
+  EXPECT_NE(error_message_of([&] { stmc::model::convert_reference(o); }).find("--text-table and --clip"),
             std::string::npos);
 
   // A model file missing one tower tensor, without its merges, with a wrong embed_dim.
@@ -206,19 +198,19 @@ TEST(ClipModel, ConvertAndLoadErrors) {
   };
   const std::string missing = "clip.transformer.resblocks.1.attn.in_proj_bias";
   without(missing).to_safetensors().save(dir + "/missing.safetensors");
-  EXPECT_NE(error_of([&] { ModelFile::load(dir + "/missing.safetensors"); }).find(missing),
+  EXPECT_NE(error_message_of([&] { ModelFile::load(dir + "/missing.safetensors"); }).find(missing),
             std::string::npos);
   without(stmc::model::kClipBpeTensor).to_safetensors().save(dir + "/nobpe.safetensors");
-  EXPECT_NE(error_of([&] { ModelFile::load(dir + "/nobpe.safetensors"); }).find("bpe_merges"),
+  EXPECT_NE(error_message_of([&] { ModelFile::load(dir + "/nobpe.safetensors"); }).find("bpe_merges"),
             std::string::npos);
   ModelFile wrong = good;
   wrong.clip->embed_dim = 32;
   wrong.to_safetensors().save(dir + "/dim.safetensors");
-  EXPECT_NE(error_of([&] { ModelFile::load(dir + "/dim.safetensors"); }).find("embed_dim"),
+  EXPECT_NE(error_message_of([&] { ModelFile::load(dir + "/dim.safetensors"); }).find("embed_dim"),
             std::string::npos);
   ModelFile heads = good;
   heads.clip->heads = 5;
   heads.to_safetensors().save(dir + "/heads.safetensors");
-  EXPECT_NE(error_of([&] { ModelFile::load(dir + "/heads.safetensors"); }).find("5 heads"),
+  EXPECT_NE(error_message_of([&] { ModelFile::load(dir + "/heads.safetensors"); }).find("5 heads"),
             std::string::npos);
 }

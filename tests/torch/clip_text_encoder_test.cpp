@@ -19,6 +19,7 @@
 #include "test_support.h"
 
 namespace fs = std::filesystem;
+using stmc::test::error_message_of;
 using stmc::io::SafeTensors;
 using stmc::io::TensorData;
 using stmc::model::ClipTextTower;
@@ -42,15 +43,6 @@ torch::Tensor to_tensor(const TensorData& td) {
   return torch::from_blob(v.data(), td.shape, torch::kFloat64).clone().to(torch::kFloat32);
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const stmc::Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return "";
-}
 
 struct RowStats {
   double max_abs = 0, min_cos = 1;
@@ -203,7 +195,7 @@ TEST(ClipWeights, ThreeFormsGiveTheGoldenEmbeddings) {
 TEST(ClipWeights, HeadCountRules) {
   const std::string dir = stmc::test::golden_path("clip/formats/");
   // Width 32 says nothing about its heads: an error that asks for --clip-heads.
-  EXPECT_NE(error_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors"); })
+  EXPECT_NE(error_message_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors"); })
                 .find("--clip-heads"),
             std::string::npos);
   // The traced archive states them in its MultiheadAttention code (CONSTANTS.c4 = 4).
@@ -211,7 +203,7 @@ TEST(ClipWeights, HeadCountRules) {
   EXPECT_EQ(jit.config.heads, 4);
   ASSERT_FALSE(jit.notes.empty());
   EXPECT_NE(jit.notes[0].find("TorchScript code"), std::string::npos) << jit.notes[0];
-  EXPECT_NE(error_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors", 5); })
+  EXPECT_NE(error_message_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors", 5); })
                 .find("do not divide"),
             std::string::npos);
   std::string why;
@@ -269,19 +261,19 @@ TEST(ClipWeights, CorruptedFilesNameTheTensor) {
   for (const Case& c : cases) {
     const std::string path = tmp + "/" + c.file;
     c.st.save(path);
-    const std::string e = error_of([&] { read_clip_text_weights(path, kFormatsHeads); });
+    const std::string e = error_message_of([&] { read_clip_text_weights(path, kFormatsHeads); });
     EXPECT_NE(e.find(c.expect), std::string::npos) << e;
     EXPECT_NE(e.find(path), std::string::npos) << e;
   }
   // A state dict .pt missing a tensor, and a file that is no CLIP tower at all.
   const std::string pt = tmp + "/missing.pt";
   stmc::io::write_torch_file(pt, without(openai, c_fc), {});
-  EXPECT_NE(error_of([&] { read_clip_text_weights(pt, kFormatsHeads); }).find(c_fc),
+  EXPECT_NE(error_message_of([&] { read_clip_text_weights(pt, kFormatsHeads); }).find(c_fc),
             std::string::npos);
   stmc::core::write_file_atomic(tmp + "/junk.safetensors", "not a safetensors file at all");
   EXPECT_EQ(stmc::test::error_code_of([&] { read_clip_text_weights(tmp + "/junk.safetensors"); }),
             stmc::ErrorCode::kFormat);
-  EXPECT_NE(error_of([&] { read_clip_text_weights(tmp + "/none.pt"); }).find("no such file"),
+  EXPECT_NE(error_message_of([&] { read_clip_text_weights(tmp + "/none.pt"); }).find("no such file"),
             std::string::npos);
 }
 

@@ -24,6 +24,7 @@
 #include "test_support.h"
 
 namespace fs = std::filesystem;
+using stmc::test::error_message_of;
 using stmc::io::SafeTensors;
 using stmc::io::TensorData;
 using stmc::model::MdmConfig;
@@ -56,15 +57,6 @@ torch::Tensor to_tensor(const TensorData& td) {
   return torch::from_blob(v.data(), td.shape, torch::kFloat32).clone();
 }
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const stmc::Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return "";
-}
 
 nlohmann::json first_denoiser_case() {
   return nlohmann::json::parse(
@@ -158,7 +150,7 @@ TEST(ModelFile, RejectsInconsistentFiles) {
   // Not our format.
   SafeTensors plain;
   for (const auto& n : st.names()) plain.add(n, st.get(n));
-  EXPECT_NE(error_of([&] { ModelFile::parse(plain, "p.safetensors"); }).find("stmc convert"),
+  EXPECT_NE(error_message_of([&] { ModelFile::parse(plain, "p.safetensors"); }).find("stmc convert"),
             std::string::npos);
   // A tensor of the wrong shape is named with both shapes.
   SafeTensors bad;
@@ -166,7 +158,7 @@ TEST(ModelFile, RejectsInconsistentFiles) {
   for (const auto& n : st.names())
     bad.add(n,
             n == "denoiser.to_skel_layer.bias" ? TensorData::from_f32({3}, {1, 2, 3}) : st.get(n));
-  const std::string e = error_of([&] { ModelFile::parse(bad, "b.safetensors"); });
+  const std::string e = error_message_of([&] { ModelFile::parse(bad, "b.safetensors"); });
   EXPECT_NE(e.find("\"denoiser.to_skel_layer.bias\" has shape [3] but the architecture needs "
                    "[205]"),
             std::string::npos)
@@ -174,14 +166,14 @@ TEST(ModelFile, RejectsInconsistentFiles) {
   // Metadata sections disagreeing with each other.
   SafeTensors feat = st;
   feat.set_metadata("features", R"({"layout":"smplrifke","nfeats":263,"fps":20})");
-  EXPECT_NE(error_of([&] { ModelFile::parse(feat, "f"); }).find("features.nfeats"),
+  EXPECT_NE(error_message_of([&] { ModelFile::parse(feat, "f"); }).find("features.nfeats"),
             std::string::npos);
   SafeTensors ver = st;
   ver.set_metadata("format_version", "99");
-  EXPECT_NE(error_of([&] { ModelFile::parse(ver, "v"); }).find("version 99"), std::string::npos);
+  EXPECT_NE(error_message_of([&] { ModelFile::parse(ver, "v"); }).find("version 99"), std::string::npos);
   SafeTensors arch = st;
   arch.set_metadata("architecture", R"({"latent_dim": 32, "bogus": 1})");
-  EXPECT_NE(error_of([&] { ModelFile::parse(arch, "a"); }).find("bogus"), std::string::npos);
+  EXPECT_NE(error_message_of([&] { ModelFile::parse(arch, "a"); }).find("bogus"), std::string::npos);
 }
 
 TEST(ModelFile, SamplingGuidanceIsOptionalAndChecked) {
@@ -203,7 +195,7 @@ TEST(ModelFile, SamplingGuidanceIsOptionalAndChecked) {
   auto with = [&](const std::string& v) {
     SafeTensors x = st;
     x.set_metadata("sampling", v);
-    return error_of([&] { ModelFile::parse(x, "s.safetensors"); });
+    return error_message_of([&] { ModelFile::parse(x, "s.safetensors"); });
   };
   EXPECT_NE(with(R"({"guidance": -1})").find("sampling.guidance must be a number in 0..50"),
             std::string::npos);
@@ -236,7 +228,7 @@ TEST(TextTable, GoldenTableLookups) {
     EXPECT_EQ(std::memcmp(tok.tokens[i].data_ptr<float>(), want, 512 * sizeof(float)), 0) << i;
   }
   std::printf("[ golden  ] %lld table texts looked up\n", static_cast<long long>(t.size()));
-  const std::string e = error_of([&] { enc.encode({"", "dance the tango"}); });
+  const std::string e = error_message_of([&] { enc.encode({"", "dance the tango"}); });
   EXPECT_NE(e.find("\"dance the tango\""), std::string::npos) << e;
   EXPECT_NE(e.find(path), std::string::npos) << e;
 }
@@ -253,11 +245,11 @@ TEST(TextTable, MultiTokenRowsAndBadTables) {
   EXPECT_EQ(tok.tokens[0][1][0].item<float>(), 3);
   EXPECT_EQ(tok.tokens[1][1][0].item<float>(), 0);  // padded token zero
   EXPECT_EQ(TextTable({"", "x"}, {9, 9, 9, 9, 1, 2, 3, 4}, 2, 2, {1, 2}, "m").row_data(0)[2], 0);
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(error_message_of([] {
               TextTable({"a", "a"}, {1, 2}, 1, 1, {}, "dup");
             }).find("twice"),
             std::string::npos);
-  EXPECT_NE(error_of([] {
+  EXPECT_NE(error_message_of([] {
               TextTable({"a", "b"}, {1}, 1, 1, {}, "rows");
             }).find("same order"),
             std::string::npos);
@@ -266,7 +258,7 @@ TEST(TextTable, MultiTokenRowsAndBadTables) {
   SafeTensors st;
   st.add("emb", TensorData::from_f32({1, 2}, {1, 2}));
   st.save(dir + "/t.safetensors");
-  EXPECT_NE(error_of([&] { TextTable::load(dir + "/t.safetensors"); }).find("t.json"),
+  EXPECT_NE(error_message_of([&] { TextTable::load(dir + "/t.safetensors"); }).find("t.json"),
             std::string::npos);
   stmc::core::write_file_atomic(dir + "/t.json", R"([""])");
   EXPECT_EQ(TextTable::load(dir + "/t.safetensors").size(), 1);
