@@ -283,8 +283,9 @@ TEST(ClipTokenizer, BadMergesFiles) {
   const std::string dir = test::temp_dir("clip_tokenizer");
   const std::string text = tokenizer().merges_text();
 
+  // A missing input file is an input error (exit 2), as for every reader (issue 21).
   EXPECT_EQ(test::error_code_of([&] { ClipTokenizer::from_gz_file(dir + "/missing.txt.gz"); }),
-            ErrorCode::kIo);
+            ErrorCode::kInvalidInput);
 
   write_bytes(dir + "/plain.txt.gz", text.substr(0, 1000));
   std::string msg = error_message(ErrorCode::kFormat,

@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "command.h"
+#include "core/json_input.h"
 #include "core/malloc_tuning.h"
 #include "stmc/error.h"
 
@@ -43,13 +44,14 @@ int main(int argc, char** argv) {
   try {
     return action ? action() : kExitBadInput;
   } catch (const stmc::Error& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    // Bounded: no input can make the message large (it quotes excerpts; this is the backstop).
+    std::fprintf(stderr, "error: %s\n", stmc::core::bounded_message(e.what()).c_str());
     const bool bad_input = e.code() == stmc::ErrorCode::kInvalidInput ||
                            e.code() == stmc::ErrorCode::kFormat ||
                            e.code() == stmc::ErrorCode::kUnsupported;
     return bad_input ? kExitBadInput : kExitFailure;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: internal: %s\n", e.what());
+    std::fprintf(stderr, "error: internal: %s\n", stmc::core::bounded_message(e.what()).c_str());
     return kExitFailure;
   }
 }

@@ -97,17 +97,9 @@ MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std:
   MotionWriteResult result;
   std::vector<std::string> data;
   for (const auto& p : paths) data.push_back(serialize(motion, p, result));
-  std::vector<std::string> written;
-  try {
-    for (size_t i = 0; i < paths.size(); ++i) {
-      core::write_file_atomic(paths[i], data[i]);
-      written.push_back(paths[i]);
-    }
-  } catch (...) {
-    std::error_code ec;
-    for (const auto& w : written) std::filesystem::remove(w, ec);
-    throw;
-  }
+  // Every file staged (unnamed, flushed) before the first is renamed into place: killed
+  // before that, no output and no temporary is left; a failed rename removes the others.
+  core::write_files_atomic(paths, data);
   return result;
 }
 

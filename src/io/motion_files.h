@@ -23,10 +23,11 @@ struct MotionWriteResult {
   std::vector<std::string> warnings;  // e.g. a BVH whose fixed bones miss the joints by > 2 cm
 };
 
-// Serialises the motion for every path in memory first, then writes each file atomically; if
-// one write fails, the files already written by this call are removed and the error re-thrown
-// (a failed call leaves no output; an output that existed before and was already replaced is
-// removed too).
+// Serialises the motion for every path in memory first, then stages every file in full
+// (core::write_files_atomic) before renaming them into place one after the other; if one
+// fails, the files already renamed by this call are removed and the error re-thrown (a failed
+// call leaves no output; an output that existed before and was already replaced is removed
+// too). Killed (kill -9) while staging, it leaves neither outputs nor temporary files.
 MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths);
 
 // The bytes of one format in memory ("bvh", "glb", "npz" or "json", as the extensions), for the

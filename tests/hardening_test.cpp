@@ -1,0 +1,305 @@
+// Regression tests of issue 21's bad-input audit: each malformed input is made here, and each
+// test failed (crash, silent out-of-bounds read, memory blow-up, uncaught exception, exit 0 with
+// an unreadable output) before its fix. Also the readers' resource limits
+// (docs/reliability.md).
+#include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <zip.h>
+#include <zlib.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "core/file_util.h"
+#include "core/json_input.h"
+#include "io/bvh_reader.h"
+#include "io/motion_files.h"
+#include "io/motion_json.h"
+#include "io/npz.h"
+#include "io/pickle.h"
+#include "io/safetensors.h"
+#include "io/torch_checkpoint.h"
+#include "motion/synthetic_motion.h"
+#include "stmc/error.h"
+#include "stmc/timeline.h"
+#include "test_support.h"
+
+namespace {
+
+using namespace stmc;
+namespace fs = std::filesystem;
+
+// ---- fixtures: files made by hand ------------------------------------------------------------
+
+// A zip of stored members (libzip), as torch.save and numpy.savez write them.
+std::string make_zip(const std::vector<std::pair<std::string, std::string>>& members) {
+  zip_error_t err;
+  zip_error_init(&err);
+  zip_source_t* src = zip_source_buffer_create(nullptr, 0, 0, &err);
+  zip_source_keep(src);
+  zip_t* za = zip_open_from_source(src, ZIP_TRUNCATE, &err);
+  for (const auto& [name, data] : members) {
+    zip_source_t* m = zip_source_buffer(za, data.data(), data.size(), 0);
+    const zip_int64_t i = zip_file_add(za, name.c_str(), m, 0);
+    zip_set_file_compression(za, static_cast<zip_uint64_t>(i), ZIP_CM_STORE, 0);
+  }
+  zip_close(za);
+  zip_source_open(src);
+  zip_source_seek(src, 0, SEEK_END);
+  const zip_int64_t size = zip_source_tell(src);
+  zip_source_seek(src, 0, SEEK_SET);
+  std::string out(static_cast<size_t>(size), '\0');
+  zip_source_read(src, out.data(), static_cast<zip_uint64_t>(size));
+  zip_source_close(src);
+  zip_source_free(src);
+  return out;
+}
+
+void put_le(std::string& s, uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) s += static_cast<char>((v >> (8 * i)) & 0xff);
+}
+
+// A one-member zip written by hand: `deflated` is the raw deflate stream, `declared_size` what
+// the headers claim the member inflates to (a zip may lie).
+std::string hand_zip(const std::string& name, const std::string& deflated, uint32_t crc,
+                     uint32_t declared_size) {
+  std::string local = "PK\x03\x04";
+  put_le(local, 20, 2);  // version needed
+  put_le(local, 0, 2);   // flags
+  put_le(local, 8, 2);   // deflate
+  put_le(local, 0, 4);   // time, date
+  put_le(local, crc, 4);
+  put_le(local, deflated.size(), 4);
+  put_le(local, declared_size, 4);
+  put_le(local, name.size(), 2);
+  put_le(local, 0, 2);
+  local += name;
+  std::string central = "PK\x01\x02";
+  put_le(central, 20, 2);
+  put_le(central, 20, 2);
+  put_le(central, 0, 2);
+  put_le(central, 8, 2);
+  put_le(central, 0, 4);
+  put_le(central, crc, 4);
+  put_le(central, deflated.size(), 4);
+  put_le(central, declared_size, 4);
+  put_le(central, name.size(), 2);
+  put_le(central, 0, 2);
+  put_le(central, 0, 2);
+  put_le(central, 0, 2);
+  put_le(central, 0, 2);
+  put_le(central, 0, 4);
+  put_le(central, 0, 4);  // local header offset
+  central += name;
+  const size_t cd_offset = local.size() + deflated.size();
+  std::string eocd = "PK\x05\x06";
+  put_le(eocd, 0, 4);
+  put_le(eocd, 1, 2);
+  put_le(eocd, 1, 2);
+  put_le(eocd, central.size(), 4);
+  put_le(eocd, cd_offset, 4);
+  put_le(eocd, 0, 2);
+  return local + deflated + central + eocd;
+}
+
+// Raw deflate of `total` zero bytes, and their CRC, without holding them in memory.
+std::string deflate_zeros(size_t total, uint32_t* crc) {
+  z_stream z = {};
+  deflateInit2(&z, 9, Z_DEFLATED, -15, 9, Z_DEFAULT_STRATEGY);
+  const std::vector<unsigned char> zeros(1 << 20, 0);
+  std::string out;
+  std::vector<unsigned char> buf(1 << 16);
+  uLong c = crc32(0, nullptr, 0);
+  for (size_t done = 0; done < total;) {
+    const size_t n = std::min(zeros.size(), total - done);
+    c = crc32(c, zeros.data(), static_cast<uInt>(n));
+    done += n;
+    z.next_in = const_cast<unsigned char*>(zeros.data());
+    z.avail_in = static_cast<uInt>(n);
+    const int flush = done == total ? Z_FINISH : Z_NO_FLUSH;
+    do {
+      z.next_out = buf.data();
+      z.avail_out = static_cast<uInt>(buf.size());
+      deflate(&z, flush);
+      out.append(reinterpret_cast<char*>(buf.data()), buf.size() - z.avail_out);
+    } while (z.avail_out == 0);
+  }
+  deflateEnd(&z);
+  *crc = static_cast<uint32_t>(c);
+  return out;
+}
+
+long max_rss_mb() {
+  rusage ru = {};
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_maxrss / 1024;
+}
+
+// Pickle opcodes for the checkpoint fixtures (protocol 2, as torch.save writes).
+std::string pk_str(const std::string& s) {
+  std::string o = "X";
+  put_le(o, s.size(), 4);
+  return o + s;
+}
+std::string pk_int(int64_t v) {  // LONG1 with 8 bytes: any int64
+  std::string o = "\x8a\x08";
+  put_le(o, static_cast<uint64_t>(v), 8);
+  return o;
+}
+// `'name': _rebuild_tensor_v2(storage 0 of 4 floats, offset, size, stride, False, {})`
+std::string pk_tensor_entry(const std::string& name, int64_t offset, std::vector<int64_t> size,
+                            std::vector<int64_t> stride) {
+  std::string o = pk_str(name);
+  o += "ctorch._utils\n_rebuild_tensor_v2\n(";
+  o += "(" + pk_str("storage") + "ctorch\nFloatStorage\n" + pk_str("0") + pk_str("cpu") +
+       pk_int(4) + "tQ";
+  o += pk_int(offset) + "(";
+  for (auto s : size) o += pk_int(s);
+  o += "t(";
+  for (auto s : stride) o += pk_int(s);
+  o += "t\x89" "ccollections\nOrderedDict\n)R" "tR";
+  return o;
+}
+std::string torch_zip(const std::string& pickle_body) {
+  const std::string pkl = std::string("\x80\x02}(") + pickle_body + "u.";
+  std::string storage;
+  for (float f : {1.0f, 2.0f, 3.0f, 4.0f}) storage.append(reinterpret_cast<const char*>(&f), 4);
+  return make_zip({{"archive/data.pkl", pkl},
+                   {"archive/byteorder", "little"},
+                   {"archive/data/0", storage},
+                   {"archive/version", "3\n"}});
+}
+
+std::string npy_header(const std::string& descr, const std::string& shape) {
+  std::string h = "{'descr': '" + descr + "', 'fortran_order': False, 'shape': " + shape + ", }";
+  while ((10 + h.size() + 1) % 64) h += ' ';
+  h += '\n';
+  std::string out = "\x93NUMPY\x01";
+  out += '\0';
+  put_le(out, h.size(), 2);
+  return out + h;
+}
+
+std::string write_temp(const std::string& dir, const std::string& name, const std::string& data) {
+  const std::string p = dir + "/" + name;
+  std::ofstream(p, std::ios::binary) << data;
+  return p;
+}
+
+// stderr of `stmc ARGS` and its exit status.
+std::pair<int, std::string> stmc_stderr(const std::string& args, const std::string& dir) {
+  const std::string err = dir + "/stderr.txt";
+  const std::string cmd = test::stmc_binary() + " " + args + " > /dev/null 2> " + err;
+  const int rc = std::system(cmd.c_str());
+  std::ifstream in(err, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, text};
+}
+
+// ---- 1: deep pickles -------------------------------------------------------------------------
+
+// ---- 5: BVH ----------------------------------------------------------------------------------
+
+std::string bvh_without_channels(const std::string& frames) {
+  return "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 0\n  JOINT Spine\n  {\n"
+         "    OFFSET 0 1 0\n    CHANNELS 0\n    End Site\n    {\n      OFFSET 0 1 0\n    }\n"
+         "  }\n}\nMOTION\nFrames: " +
+         frames + "\nFrame Time: 0.05\n";
+}
+
+TEST(Hardening, Defect13PlantedSymlinkAtTheTemporaryNameIsNotFollowed) {
+  const std::string dir = test::temp_dir("h_symlink");
+  const std::string victim = write_temp(dir, "victim.txt", "precious\n");
+  const std::string out = dir + "/out.json";
+  // The old temporary name, and the target itself, as symlinks to the victim.
+  fs::create_symlink(victim, out + ".tmp." + std::to_string(::getpid()));
+  core::write_file_atomic(out, std::string("{}\n"));
+  EXPECT_EQ(core::read_file(victim), "precious\n");
+  EXPECT_FALSE(fs::is_symlink(out));
+  EXPECT_EQ(core::read_file(out), "{}\n");
+  fs::remove(out);
+  fs::create_symlink(victim, out);
+  core::write_file_atomic(out, std::string("[]\n"));
+  EXPECT_EQ(core::read_file(victim), "precious\n");
+  EXPECT_FALSE(fs::is_symlink(out));
+  // Nothing else is left in the folder but the planted link.
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(dir)) n += e.path().filename().string()[0] == '.';
+  EXPECT_EQ(n, 0u);
+}
+
+TEST(Hardening, Defect14KilledWhileWritingOutputsLeavesNoFiles) {
+  // The child writes four outputs and is killed (SIGXFSZ: a file-size limit between the sizes
+  // of the outputs) while writing the largest, the last: before, the first ones were in place
+  // and `<out>.tmp.<pid>` was left.
+  const Motion m = motion::make_synthetic_motion("walk", 200);
+  const std::string dir = test::temp_dir("h_kill");
+  std::vector<std::pair<size_t, std::string>> outs;
+  for (const char* ext : {"bvh", "npz", "glb", "json"})
+    outs.emplace_back(io::serialize_motion(m, ext, "m", nullptr).size(),
+                      dir + "/m." + std::string(ext));
+  std::sort(outs.begin(), outs.end());
+  ASSERT_LT(outs[2].first, outs[3].first);
+  const rlim_t limit = (outs[2].first + outs[3].first) / 2;
+  std::vector<std::string> paths;
+  for (const auto& o : outs) paths.push_back(o.second);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    rlimit rl = {limit, limit};
+    setrlimit(RLIMIT_FSIZE, &rl);
+    try {
+      io::save_motion_files(m, paths);
+    } catch (...) {
+      _exit(3);
+    }
+    _exit(0);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status)) << "the child was meant to die writing the largest file";
+  EXPECT_EQ(WTERMSIG(status), SIGXFSZ);
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
+  EXPECT_TRUE(left.empty()) << left.size() << " files left, e.g. " << left[0];
+  // Unkilled, all four are written.
+  io::save_motion_files(m, paths);
+  for (const auto& p : paths) EXPECT_TRUE(fs::is_regular_file(p)) << p;
+}
+
+// ---- 16: inputs that are not files -----------------------------------------------------------
+
+TEST(Hardening, Defect16MissingInputExitsTwoEverywhereAndAFolderIsNamedAsOne) {
+  const std::string dir = test::temp_dir("h_missing");
+  // (generate and convert, torch commands: tests/torch/hardening_server_test.cpp)
+  for (const std::string& cmd :
+       {"plan " + dir + "/none.txt", "export " + dir + "/none.json -o " + dir + "/o.json"}) {
+    const auto [rc, err] = stmc_stderr(cmd, dir);
+    EXPECT_EQ(rc, 2) << cmd << ": " << err;
+    EXPECT_NE(err.find("none."), std::string::npos) << cmd << ": " << err;
+  }
+  const auto [rc, err] = stmc_stderr("plan " + dir, dir);
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(err.find("is a folder, not a file"), std::string::npos) << err;
+  EXPECT_EQ(test::error_code_of([&] { core::read_file(dir); }), ErrorCode::kInvalidInput);
+}
+
+TEST(Hardening, ReadFileLimitIsEnforced) {
+  const std::string dir = test::temp_dir("h_read");
+  const std::string p = write_temp(dir, "f.bin", std::string(1000, 'x'));
+  EXPECT_EQ(core::read_file(p, 1000).size(), 1000u);
+  EXPECT_NE(test::error_message_of([&] { core::read_file(p, 999, "a test file"); })
+                .find("more than the 999 bytes allowed for a test file"),
+            std::string::npos);
+}
+
+}  // namespace

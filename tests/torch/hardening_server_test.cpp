@@ -1,0 +1,161 @@
+// Issue 21, the parts that need the torch library: a model file's architecture bounds (defect
+// 7) and the HTTP server (defects 6 and 9 over the API, 16's NUL path; the server limits of
+// docs/reliability.md), over raw loopback sockets so that each limit is hit exactly.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "model/mdm_denoiser.h"
+#include "model/model_file.h"
+#include "motion/synthetic_motion.h"
+#include "server/api.h"
+#include "server/http_request.h"
+#include "server/http_server.h"
+#include "server/job_queue.h"
+#include "server/request_validation.h"
+#include "stmc/error.h"
+#include "test_support.h"
+
+namespace {
+
+using namespace stmc;
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// ---- 7: architecture bounds ------------------------------------------------------------------
+
+TEST(HardeningCli, Defect16MissingInputExitsTwoForGenerateAndConvert) {
+  // Before: 1 for generate (an I/O error), 2 for convert.
+  const std::string dir = test::temp_dir("h_missing_torch");
+  for (const std::string& cmd :
+       {"generate " + dir + "/none.txt -o " + dir + "/o.json",
+        "convert " + dir + "/none.pt -o " + dir + "/o.safetensors"}) {
+    EXPECT_EQ(test::run_stmc(cmd), 2) << cmd;
+  }
+  EXPECT_EQ(test::run_stmc("generate " + dir + " -o " + dir + "/o.json"), 2);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o.json"));
+}
+
+// ---- the server ------------------------------------------------------------------------------
+
+// A raw client: what it sends is exactly what a test writes.
+class Raw {
+ public:
+  explicit Raw(int port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a = {};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ok_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+  }
+  ~Raw() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  bool ok() const { return ok_; }
+  bool send(const std::string& s) {
+    return ::send(fd_, s.data(), s.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(s.size());
+  }
+  // Everything until the server closes, or `timeout_ms` passes; a whole response when
+  // `one_response` (by its Content-Length).
+  std::string read(int timeout_ms, bool one_response = true) {
+    std::string out;
+    const auto t0 = Clock::now();
+    while (ms_since(t0) < timeout_ms) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 20) <= 0) continue;
+      char buf[65536];
+      const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+      if (n <= 0) {
+        closed_ = true;
+        break;
+      }
+      out.append(buf, static_cast<size_t>(n));
+      if (one_response && complete(out)) break;
+    }
+    return out;
+  }
+  bool closed() const { return closed_; }
+
+  static bool complete(const std::string& r) {
+    const size_t e = r.find("\r\n\r\n");
+    if (e == std::string::npos) return false;
+    const size_t cl = r.find("Content-Length: ");
+    if (cl == std::string::npos || cl > e) return true;
+    return r.size() >= e + 4 + std::stoul(r.substr(cl + 16));
+  }
+  static int status(const std::string& r) {
+    return r.size() > 12 && r.rfind("HTTP/1.", 0) == 0 ? std::stoi(r.substr(9, 3)) : 0;
+  }
+
+ private:
+  int fd_ = -1;
+  bool ok_ = false;
+  bool closed_ = false;
+};
+
+class HardeningServer : public ::testing::Test {
+ protected:
+  void start(server::HttpServerOptions ho = {}) {
+    queue_ = std::make_unique<server::JobQueue>(
+        [](const server::JobRequest&, const GenerateOptions&, std::vector<std::string>&) {
+          return motion::make_synthetic_motion("walk", 20);
+        },
+        server::JobQueueLimits{4, 8});
+    server::ApiConfig config;
+    config.max_body_bytes = 64 * 1024;
+    config.timesteps = 100;
+    api_ = std::make_unique<server::Api>(config, *queue_);
+    web_ = test::temp_dir("hardening_web");
+    std::ofstream(web_ + "/index.html") << "<!doctype html><title>editor</title>\n";
+    ho.port = 0;
+    ho.web_root = web_;
+    http_ = std::make_unique<server::HttpServer>(*api_, ho);
+    port_ = http_->bind();
+    thread_ = std::thread([this] { http_->run(); });
+    for (int i = 0; i < 200 && health_ms() < 0; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  void TearDown() override {
+    if (http_) http_->stop();
+    if (thread_.joinable()) thread_.join();
+    if (queue_) queue_->shutdown();
+  }
+  // One GET /api/health on a new connection: its time in ms, or -1 without a 200.
+  double health_ms() {
+    const auto t0 = Clock::now();
+    Raw c(port_);
+    if (!c.ok() || !c.send("GET /api/health HTTP/1.1\r\nHost: x\r\n\r\n")) return -1;
+    const std::string r = c.read(2000);
+    return Raw::status(r) == 200 ? ms_since(t0) : -1;
+  }
+  std::string request(const std::string& raw, int timeout_ms = 3000) {
+    Raw c(port_);
+    c.send(raw);
+    return c.read(timeout_ms);
+  }
+
+  std::unique_ptr<server::JobQueue> queue_;
+  std::unique_ptr<server::Api> api_;
+  std::unique_ptr<server::HttpServer> http_;
+  std::thread thread_;
+  std::string web_;
+  int port_ = 0;
+};
+
+}  // namespace
