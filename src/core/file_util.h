@@ -16,8 +16,8 @@
 
 namespace stmc::core {
 
-// The largest input file read_file takes unless told otherwise (the CLIP model file, the
-// largest input we know, is 235 MB; a torch checkpoint of ViT-B/32 is 350 MB).
+// The largest input file read_file takes unless told otherwise (the converted CLIP model file,
+// the largest input we write, is about 235 MB).
 inline constexpr uint64_t kMaxInputFileBytes = uint64_t(2) << 30;  // 2 GiB
 
 // Reads the file as bytes. Error(kInvalidInput) naming the path when it does not exist, is a
