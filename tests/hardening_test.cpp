@@ -208,6 +208,102 @@ std::pair<int, std::string> stmc_stderr(const std::string& args, const std::stri
 
 // ---- 1: deep pickles -------------------------------------------------------------------------
 
+TEST(Hardening, Defect01DeepTuplesAndListsAreRejectedNotAStackOverflow) {
+  // 1e6 nested tuples (EMPTY_TUPLE, then TUPLE1 a million times) and lists (MARK x 1e6, then
+  // LIST x 1e6): before, freeing the values recursed a million levels deep (SIGSEGV).
+  const int n = 1000000;
+  const std::string tuples = "\x80\x02)" + std::string(n, '\x85') + ".";
+  const std::string lists = "\x80\x02" + std::string(n, '(') + std::string(n, 'l') + ".";
+  for (const auto& p : {tuples, lists}) {
+    const std::string msg = test::error_message_of([&] { io::unpickle(p, nullptr, "deep.pkl"); });
+    EXPECT_NE(msg.find("deep.pkl"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("nested deeper than 1000"), std::string::npos) << msg;
+  }
+  // The same inside a checkpoint, through the file reader.
+  const std::string ckpt = make_zip({{"archive/data.pkl", tuples}, {"archive/version", "3\n"}});
+  EXPECT_EQ(test::error_code_of([&] { io::parse_torch_file(ckpt, "c07.pt"); }),
+            ErrorCode::kFormat);
+  // At the bound itself it still reads (torch checkpoints nest a few levels).
+  const std::string ok = "\x80\x02)" + std::string(io::kMaxPickleDepth - 1, '\x85') + ".";
+  EXPECT_EQ(io::unpickle(ok, nullptr, "ok.pkl")->depth, io::kMaxPickleDepth);
+}
+
+TEST(Hardening, PickleCyclesAndChangesAfterNestingAreRejected) {
+  // l = []; l.append(l): EMPTY_LIST, MEMOIZE, BINGET 0, APPEND.
+  const std::string self("\x80\x04]\x94h\x00" "a.", 8);
+  EXPECT_NE(test::error_message_of([&] { io::unpickle(self, nullptr, "c.pkl"); })
+                .find("inside itself"),
+            std::string::npos);
+  // a = []; b = [a]; a.append(b): a is inside b before it changes.
+  const std::string loop("\x80\x04]\x94]\x94h\x00" "ah\x00h\x01" "a.", 14);
+  EXPECT_NE(test::error_message_of([&] { io::unpickle(loop, nullptr, "c.pkl"); })
+                .find("already inside"),
+            std::string::npos);
+}
+
+TEST(Hardening, PickleDictWithManyKeysIsLinear) {
+  // 200k string keys in one SETITEMS: the replace-equal-key rule was a linear search per key.
+  std::string p = "\x80\x02}(";
+  for (int i = 0; i < 200000; ++i) p += pk_str("k" + std::to_string(i)) + "K\x01";
+  p += "u.";
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto v = io::unpickle(p, nullptr, "keys.pkl");
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(v->dict.size(), 200000u);
+  EXPECT_LT(s, 5.0);
+}
+
+TEST(Hardening, PickleLargerThanTheLimitIsRejected) {
+  const std::string big(io::kMaxPickleBytes + 1, 'N');
+  EXPECT_NE(test::error_message_of([&] { io::unpickle(big, nullptr, "big.pkl"); })
+                .find("allowed"),
+            std::string::npos);
+}
+
+// ---- 2, 3, 15: tensor views and code in checkpoints -------------------------------------------
+
+TEST(Hardening, Defect02StrideTimesSizeOverflowIsRejected) {
+  // size (5,), stride (2^61 + 1,): stride * (size - 1) wraps around int64 to a small number.
+  const auto f = io::parse_torch_file(
+      torch_zip(pk_tensor_entry("w", 0, {5}, {2305843009213693953LL})), "c10.pt");
+  const std::string msg = test::error_message_of([&] { io::torch_state_dict(f); });
+  EXPECT_NE(msg.find("exceed its storage"), std::string::npos) << msg;
+}
+
+TEST(Hardening, Defect03HugeStorageOffsetIsRejectedNotReadOutOfBounds) {
+  // offset 2^63 - 2 with size (2, 2): offset + extent overflows; before, the copy read bytes
+  // from outside the storage and the file converted (exit 0).
+  const auto f = io::parse_torch_file(
+      torch_zip(pk_tensor_entry("w", 9223372036854775806LL, {2, 2}, {2, 1})), "c23.pt");
+  EXPECT_EQ(test::error_code_of([&] { io::torch_state_dict(f); }), ErrorCode::kFormat);
+  // Negative offsets and a size of -1 as well; a good view still reads.
+  const auto neg = io::parse_torch_file(torch_zip(pk_tensor_entry("w", -1, {2}, {1})), "n.pt");
+  EXPECT_EQ(test::error_code_of([&] { io::torch_state_dict(neg); }), ErrorCode::kFormat);
+  const auto good = io::parse_torch_file(torch_zip(pk_tensor_entry("w", 1, {2}, {2})), "g.pt");
+  EXPECT_EQ(io::torch_state_dict(good).get("w").to_f32(), (std::vector<float>{2, 4}));
+}
+
+TEST(Hardening, StrideZeroViewBeyondTheLimitIsRejected) {
+  const auto f = io::parse_torch_file(
+      torch_zip(pk_tensor_entry("w", 0, {int64_t(1) << 40}, {0})), "bcast.pt");
+  EXPECT_NE(test::error_message_of([&] { io::torch_state_dict(f); }).find("repeats"),
+            std::string::npos);
+}
+
+TEST(Hardening, Defect15CodeInAStateDictIsRefusedNamingIt) {
+  // An otherwise valid state dict with 'evil': posix.system('touch ...'): skipped silently
+  // before; refused now, naming the entry and the callable (never run either way).
+  const std::string body = pk_tensor_entry("w", 0, {4}, {1}) + pk_str("evil") +
+                           "cposix\nsystem\n(" + pk_str("touch /tmp/PWNED") + "tR";
+  const auto f = io::parse_torch_file(torch_zip(body), "c15.pt");
+  const std::string msg = test::error_message_of([&] { io::torch_state_dict(f); });
+  EXPECT_NE(msg.find("\"evil\""), std::string::npos) << msg;
+  EXPECT_NE(msg.find("posix.system"), std::string::npos) << msg;
+  EXPECT_FALSE(fs::exists("/tmp/PWNED"));
+}
+
+// ---- 4: npz ----------------------------------------------------------------------------------
+
 // ---- 5: BVH ----------------------------------------------------------------------------------
 
 std::string bvh_without_channels(const std::string& frames) {

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <algorithm>
 #include <unordered_map>
 
 #include "stmc/error.h"
@@ -154,11 +155,26 @@ class Machine {
   }
   void push(PickleRef v) { stack_.push_back(std::move(v)); }
 
-  static PickleRef tuple(std::vector<PickleRef> items) {
-    auto t = make(Kind::kTuple);
+  // `child` goes inside `parent`: no cycle, the depth bound kept, and the child frozen.
+  void adopt(PickleValue& parent, PickleValue& child) {
+    if (&parent == &child) fail("a value put inside itself (a cycle)");
+    if (child.depth + 1 > kMaxPickleDepth)
+      fail("values nested deeper than " + std::to_string(kMaxPickleDepth) + " levels");
+    child.contained = true;
+    parent.depth = std::max(parent.depth, child.depth + 1);
+  }
+  // A value about to be changed (APPEND, SETITEMS, BUILD, ...) must not be inside another yet.
+  void check_mutable(const PickleValue& v) {
+    if (v.contained)
+      fail("changing a " + v.kind_name() + " that is already inside another value");
+  }
+  PickleRef container(Kind k, std::vector<PickleRef> items) {
+    auto t = make(k);
+    for (const auto& c : items) adopt(*t, *c);
     t->items = std::move(items);
     return t;
   }
+  PickleRef tuple(std::vector<PickleRef> items) { return container(Kind::kTuple, std::move(items)); }
   static PickleRef str(Kind k, std::string s) {
     auto v = make(k);
     v->s = std::move(s);
@@ -197,21 +213,24 @@ class Machine {
         if (q != "collections.defaultdict" && args->kind == Kind::kTuple && !args->items.empty() &&
             args->items[0]->kind == Kind::kList) {
           for (const auto& kv : args->items[0]->items)
-            if (kv->kind == Kind::kTuple && kv->items.size() == 2)
+            if (kv->kind == Kind::kTuple && kv->items.size() == 2) {
+              adopt(*d, *kv->items[0]);
+              adopt(*d, *kv->items[1]);
               d->dict.emplace_back(kv->items[0], kv->items[1]);
+            }
         }
         return d;
       }
       if ((q == "builtins.set" || q == "__builtin__.set" || q == "builtins.frozenset") &&
           args->kind == Kind::kTuple) {
-        auto s = make(Kind::kSet);
-        if (!args->items.empty()) s->items = args->items[0]->items;
-        return s;
+        if (!args->items.empty()) return container(Kind::kSet, args->items[0]->items);
+        return make(Kind::kSet);
       }
     }
-    auto o = make(Kind::kObject);
+    auto o = args->kind == Kind::kTuple ? container(Kind::kObject, args->items)
+                                        : make(Kind::kObject);
+    adopt(*o, *callable);
     o->callable = callable;
-    if (args->kind == Kind::kTuple) o->items = args->items;
     return o;
   }
 
@@ -225,17 +244,26 @@ class Machine {
   void set_items(const PickleRef& target, std::vector<PickleRef> kv) {
     if (kv.size() % 2) fail("odd number of items for SETITEMS");
     if (target->kind != Kind::kDict) return;  // an inert object's items are not needed
+    check_mutable(*target);
+    // String keys replace an earlier equal key, as in Python; an index keeps that linear.
+    auto& slot = key_index_[target.get()];
+    slot.first = target;  // kept alive: the address stays this dict's
+    auto& index = slot.second;
+    if (index.empty() && !target->dict.empty())
+      for (size_t i = 0; i < target->dict.size(); ++i)
+        if (target->dict[i].first->kind == Kind::kString)
+          index.emplace(target->dict[i].first->s, i);
     for (size_t k = 0; k < kv.size(); k += 2) {
-      bool replaced = false;
+      adopt(*target, *kv[k]);
+      adopt(*target, *kv[k + 1]);
       if (kv[k]->kind == Kind::kString) {
-        for (auto& e : target->dict)
-          if (e.first->kind == Kind::kString && e.first->s == kv[k]->s) {
-            e.second = kv[k + 1];
-            replaced = true;
-            break;
-          }
+        const auto [it, fresh] = index.emplace(kv[k]->s, target->dict.size());
+        if (!fresh) {
+          target->dict[it->second].second = kv[k + 1];
+          continue;
+        }
       }
-      if (!replaced) target->dict.emplace_back(kv[k], kv[k + 1]);
+      target->dict.emplace_back(kv[k], kv[k + 1]);
     }
   }
 
@@ -381,21 +409,25 @@ class Machine {
       case kEmptyList:
         push(make(Kind::kList));
         break;
-      case kList: {
-        auto l = make(Kind::kList);
-        l->items = pop_mark();
-        push(l);
+      case kList:
+        push(container(Kind::kList, pop_mark()));
         break;
-      }
       case kAppend: {
         auto v = pop();
-        if (top()->kind == Kind::kList) top()->items.push_back(v);
+        if (top()->kind == Kind::kList) {
+          check_mutable(*top());
+          adopt(*top(), *v);
+          top()->items.push_back(v);
+        }
         break;
       }
       case kAppends: {
         auto items = pop_mark();
-        if (top()->kind == Kind::kList)
+        if (top()->kind == Kind::kList) {
+          check_mutable(*top());
+          for (const auto& v : items) adopt(*top(), *v);
           top()->items.insert(top()->items.end(), items.begin(), items.end());
+        }
         break;
       }
       case kEmptyDict:
@@ -422,16 +454,16 @@ class Machine {
         break;
       case kAddItems: {
         auto items = pop_mark();
-        if (top()->kind == Kind::kSet)
+        if (top()->kind == Kind::kSet) {
+          check_mutable(*top());
+          for (const auto& v : items) adopt(*top(), *v);
           top()->items.insert(top()->items.end(), items.begin(), items.end());
+        }
         break;
       }
-      case kFrozenSet: {
-        auto s = make(Kind::kSet);
-        s->items = pop_mark();
-        push(s);
+      case kFrozenSet:
+        push(container(Kind::kSet, pop_mark()));
         break;
-      }
       case kGlobal: {
         const std::string module = line();
         const std::string name = line();
@@ -463,6 +495,8 @@ class Machine {
       }
       case kBuild: {
         auto state = pop();
+        check_mutable(*top());
+        adopt(*top(), *state);
         top()->state = state;  // object state (e.g. OrderedDict._metadata) kept, not applied
         break;
       }
@@ -511,6 +545,9 @@ class Machine {
   std::vector<PickleRef> stack_;
   std::vector<size_t> marks_;
   std::unordered_map<uint64_t, PickleRef> memo_;
+  std::unordered_map<const PickleValue*,
+                     std::pair<PickleRef, std::unordered_map<std::string, size_t>>>
+      key_index_;
 };
 
 }  // namespace
@@ -556,6 +593,10 @@ std::string PickleValue::kind_name() const {
 
 PickleRef unpickle(const std::string& bytes, const PersistentLoad& persistent_load,
                    const std::string& label) {
+  if (bytes.size() > kMaxPickleBytes)
+    throw_format(label + ": the pickle is " + std::to_string(bytes.size()) +
+                 " bytes, more than the " + std::to_string(kMaxPickleBytes >> 20) +
+                 " MiB allowed (docs/reliability.md)");
   return Machine(bytes, persistent_load, label).run();
 }
 

@@ -42,6 +42,11 @@ struct PickleValue {
   std::vector<std::pair<PickleRef, PickleRef>> dict;  // kDict
   PickleRef callable;  // kObject: the kGlobal called (or instantiated)
   PickleRef state;     // kObject: BUILD state, when any
+  // 1 for a scalar, 1 + the deepest child for a container (bounded by kMaxPickleDepth).
+  int depth = 1;
+  // Set once the value is inside a container (or an object's state): it is not changed after
+  // that, so the values form no cycle and each depth stays exact.
+  bool contained = false;
 
   bool is_global(const char* qualified) const { return kind == Kind::kGlobal && s == qualified; }
   // Dict lookup by string key; nullptr when absent or not a dict.
@@ -49,11 +54,18 @@ struct PickleValue {
   std::string kind_name() const;
 };
 
+// Bounds of the reader (docs/reliability.md): nesting (torch checkpoints nest under 10
+// levels; every value is freed recursively, so this bounds the stack) and the pickle's size.
+inline constexpr int kMaxPickleDepth = 1000;
+inline constexpr size_t kMaxPickleBytes = size_t(256) << 20;  // 256 MiB
+
 // Resolves a persistent id (the BINPERSID argument) to a value (e.g. a storage handle).
 using PersistentLoad = std::function<PickleRef(const PickleRef& pid)>;
 
 // Runs the pickle in `bytes` and returns the top-level value. Errors (Error kFormat) name
-// `label`, the byte offset and the opcode.
+// `label`, the byte offset and the opcode: also nesting deeper than kMaxPickleDepth, a value
+// put inside itself, and changing a value that is already inside another (which Python's
+// pickler never writes).
 PickleRef unpickle(const std::string& bytes, const PersistentLoad& persistent_load,
                    const std::string& label);
 

@@ -33,6 +33,10 @@ struct TensorData {
   static TensorData from_u8(std::vector<int64_t> shape, const std::vector<uint8_t>& v);
 };
 
+// Bounds of a safetensors header (docs/reliability.md); the shipped model file has 70 entries.
+inline constexpr size_t kMaxSafetensorsEntries = 100000;
+inline constexpr size_t kMaxTensorRank = 8;
+
 class SafeTensors {
  public:
   // Parses and validates a whole file (header JSON, dtypes, shapes vs. offsets, overlaps).

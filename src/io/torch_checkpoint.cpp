@@ -8,6 +8,8 @@
 #include <memory>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
+#include "io/zip_util.h"
 #include "stmc/error.h"
 
 namespace stmc::io {
@@ -64,22 +66,14 @@ class ZipReader {
     return out;
   }
   bool has(const std::string& name) const { return zip_name_locate(za_, name.c_str(), 0) >= 0; }
-  std::string read(const std::string& name) const {
+  // The entry's bytes; at most `max_bytes` are inflated, whatever its header says.
+  std::string read(const std::string& name, uint64_t max_bytes = kMaxTorchEntryBytes) const {
     const zip_int64_t idx = zip_name_locate(za_, name.c_str(), 0);
     if (idx < 0) throw_format(label_ + ": the archive has no entry \"" + name + "\"");
-    zip_stat_t st;
-    zip_stat_init(&st);
-    if (zip_stat_index(za_, static_cast<zip_uint64_t>(idx), 0, &st) != 0 ||
-        !(st.valid & ZIP_STAT_SIZE))
-      throw_format(label_ + ": cannot stat zip entry \"" + name + "\"");
-    std::string out(static_cast<size_t>(st.size), '\0');
-    zip_file_t* f = zip_fopen_index(za_, static_cast<zip_uint64_t>(idx), 0);
-    if (!f) throw_format(label_ + ": cannot open zip entry \"" + name + "\"");
-    const zip_int64_t got = zip_fread(f, out.data(), st.size);
-    zip_fclose(f);
-    if (got < 0 || static_cast<zip_uint64_t>(got) != st.size)
-      throw_format(label_ + ": cannot read zip entry \"" + name + "\" (corrupt archive)");
-    return out;
+    return read_zip_member(za_, static_cast<zip_uint64_t>(idx),
+                           label_ + ": zip entry \"" + name + "\"", max_bytes,
+                           "the " + std::to_string(max_bytes >> 20) +
+                               " MiB allowed for this entry of a checkpoint");
   }
 
  private:
@@ -168,7 +162,7 @@ TorchFile parse_torch_zip_pickle(const std::string& bytes, const std::string& la
         throw_format(label + ": storage " + key->s + " has unsupported type " + type->kind_name());
       const int64_t numel = as_int(pid->items[4], label + ": storage numel");
       st.bytes = zip.read(root + storage_dir + "/" + key->s);
-      if (st.bytes.size() < static_cast<size_t>(numel) * dtype_size(st.dtype))
+      if (numel < 0 || static_cast<uint64_t>(numel) > st.bytes.size() / dtype_size(st.dtype))
         throw_format(label + ": storage " + storage_dir + "/" + key->s + " holds " +
                      std::to_string(st.bytes.size()) + " bytes, fewer than its " +
                      std::to_string(numel) + " elements need");
@@ -184,7 +178,7 @@ TorchFile parse_torch_zip_pickle(const std::string& bytes, const std::string& la
   };
   const std::string entry = root + pickle_name;
   if (!zip.has(entry)) throw_format(label + ": zip archive without " + entry);
-  out.root = unpickle(zip.read(entry), load, label + " (" + pickle_name + ")");
+  out.root = unpickle(zip.read(entry, kMaxPickleBytes), load, label + " (" + pickle_name + ")");
   return out;
 }
 
@@ -240,18 +234,41 @@ TensorData torch_value_to_tensor(const TorchFile& f, const PickleValue& v,
   t.dtype = st.dtype;
   t.shape = size;
   const size_t es = dtype_size(st.dtype);
-  const int64_t n = t.numel();
-  // Bounds: the largest element touched must lie inside the storage.
-  int64_t hi = offset, lo = offset;
-  for (size_t d = 0; d < size.size(); ++d) {
-    if (size[d] < 0) throw_format(where + ": negative size " + shape_str(size));
-    if (size[d] == 0) continue;
-    (stride[d] >= 0 ? hi : lo) += stride[d] * (size[d] - 1);
-  }
-  if (n > 0 && (lo < 0 || hi >= st.numel()))
+  if (size.size() > kMaxTensorRank)
+    throw_format(where + ": rank " + std::to_string(size.size()) + " exceeds " +
+                 std::to_string(kMaxTensorRank));
+  const auto bad_view = [&] {
     throw_format(where + ": size " + shape_str(size) + ", stride " + shape_str(stride) +
                  " and offset " + std::to_string(offset) + " exceed its storage of " +
                  std::to_string(st.numel()) + " elements");
+  };
+  // Bounds, in overflow-checked arithmetic: the element count, and the lowest and highest
+  // element touched, must lie inside the storage.
+  int64_t n = 1;
+  bool empty = false;
+  for (size_t d = 0; d < size.size(); ++d) {
+    if (size[d] < 0) throw_format(where + ": negative size " + shape_str(size));
+    empty |= size[d] == 0;
+  }
+  if (offset < 0) bad_view();
+  int64_t hi = offset, lo = offset;
+  if (!empty) {
+    for (size_t d = 0; d < size.size(); ++d) {
+      int64_t reach = 0;
+      if (__builtin_mul_overflow(n, size[d], &n) ||
+          __builtin_mul_overflow(stride[d], size[d] - 1, &reach) ||
+          __builtin_add_overflow(stride[d] >= 0 ? hi : lo, reach, stride[d] >= 0 ? &hi : &lo))
+        bad_view();
+    }
+    if (lo < 0 || hi >= st.numel()) bad_view();
+    // A view may repeat elements (stride 0); its copy stays near the storage's size.
+    if (n > st.numel() && static_cast<uint64_t>(n) * es > (uint64_t(64) << 20))
+      throw_format(where + ": size " + shape_str(size) + " repeats its storage of " +
+                   std::to_string(st.numel()) + " elements beyond the 64 MiB allowed for a view");
+  } else {
+    n = 0;
+    if (offset > st.numel()) bad_view();
+  }
   t.bytes.resize(static_cast<size_t>(n) * es);
   if (n == 0) return t;
   // Contiguous fast path, else an odometer walk over the strides.
@@ -299,6 +316,19 @@ SafeTensors torch_state_dict(const TorchFile& f) {
   }
   SafeTensors out;
   for (const auto& [k, v] : sd->dict) {
+    // A call of anything but a tensor rebuild is code the checkpoint runs when Python loads
+    // it (posix.system, builtins.eval, ...): never run here, and not silently skipped either.
+    if ((v->kind == Kind::kObject || v->kind == Kind::kGlobal) && !torch_value_is_tensor(*v)) {
+      const std::string callee = v->kind == Kind::kGlobal
+                                     ? v->s
+                                     : (v->callable ? v->callable->s : std::string("?"));
+      throw_format(f.label + ": state dict entry \"" +
+                   (k->kind == Kind::kString ? core::excerpt(k->s, 100) : k->kind_name()) +
+                   "\" is " + (v->kind == Kind::kGlobal ? "a reference to " : "a call of ") +
+                   core::excerpt(callee, 100) +
+                   ", not a tensor: code that Python would run when loading the file; refusing "
+                   "the checkpoint (re-save only the tensors: torch.save(model.state_dict()))");
+    }
     if (k->kind != Kind::kString || !torch_value_is_tensor(*v)) continue;
     if (out.has(k->s)) throw_format(f.label + ": state dict repeats key \"" + k->s + "\"");
     out.add(k->s, torch_value_to_tensor(f, *v, k->s));

@@ -8,6 +8,7 @@
 // honoured (views are materialised contiguous). The legacy pre-1.6 format is rejected.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -16,6 +17,10 @@
 #include "io/safetensors.h"
 
 namespace stmc::io {
+
+// Bounds of the reader (docs/reliability.md): one inflated zip entry (a storage), the file
+// itself (core::kMaxInputFileBytes), the pickle (kMaxPickleBytes, io/pickle.h).
+inline constexpr uint64_t kMaxTorchEntryBytes = uint64_t(2) << 30;  // 2 GiB
 
 // The unpickled top-level object. Tensors appear as kObject values whose callable is
 // torch._utils._rebuild_tensor_v2 / _rebuild_parameter; use torch_value_to_tensor on them.
