@@ -304,6 +304,56 @@ TEST(Hardening, Defect15CodeInAStateDictIsRefusedNamingIt) {
 
 // ---- 4: npz ----------------------------------------------------------------------------------
 
+TEST(Hardening, Defect04NpzZipBombStopsAtTheLimit) {
+  // 300 MiB of zeros in a 300 kB member: rejected by the bound on what an .npz may inflate to
+  // (before: the whole member was inflated, 3.2 GB for the audit's file, exit 0).
+  uint32_t crc = 0;
+  const size_t n = size_t(300) << 20;
+  const std::string zip =
+      hand_zip("poses.npy", deflate_zeros(n, &crc), crc, static_cast<uint32_t>(n));
+  EXPECT_LT(zip.size(), 2u << 20);
+  const long before = max_rss_mb();
+  const std::string msg = test::error_message_of([&] { io::Npz::parse(zip, "n02.npz"); });
+  EXPECT_NE(msg.find("n02.npz: member 'poses.npy'"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("inflates to more than the 256 MiB allowed"), std::string::npos) << msg;
+  EXPECT_LT(max_rss_mb() - before, 600);
+}
+
+TEST(Hardening, Defect04NpzMemberThatLiesAboutItsSizeAllocatesNothing) {
+  // A 1 kB member whose headers claim 4 GiB: before, 4 GiB were allocated up front.
+  uint32_t crc = 0;
+  const std::string zip = hand_zip("a.npy", deflate_zeros(1024, &crc), crc, 0xFFFFFF00u);
+  const long before = max_rss_mb();
+  const std::string msg = test::error_message_of([&] { io::Npz::parse(zip, "n03.npz"); });
+  EXPECT_NE(msg.find("allowed"), std::string::npos) << msg;
+  EXPECT_LT(max_rss_mb() - before, 100);
+  // Claiming less than it holds: rejected too, without reading on.
+  const std::string small = hand_zip("a.npy", deflate_zeros(1 << 20, &crc), crc, 100);
+  EXPECT_NE(test::error_message_of([&] { io::Npz::parse(small, "n03b.npz"); })
+                .find("corrupt or truncated"),
+            std::string::npos);
+}
+
+TEST(Hardening, Defect04NpyTextArrayOfZeroWidthIsBounded) {
+  // '<U0' with 2^40 elements: 247 bytes; before, 2^40 empty strings (2.2 GB, then bad_alloc).
+  const std::string npy = npy_header("<U0", "(1099511627776,)");
+  const std::string zip = make_zip({{"gender.npy", npy}});
+  EXPECT_LT(zip.size(), 400u);
+  EXPECT_EQ(test::error_code_of([&] { io::Npz::parse(zip, "n04.npz"); }), ErrorCode::kFormat);
+  // A text array within the bound still reads.
+  const std::string ok = make_zip({{"g.npy", npy_header("<U1", "(2,)") + std::string("a\0\0\0b\0\0\0", 8)}});
+  EXPECT_EQ(io::Npz::parse(ok, "ok.npz").get("g").text, (std::vector<std::string>{"a", "b"}));
+}
+
+TEST(Hardening, NpzWithTooManyMembersIsRejected) {
+  std::vector<std::pair<std::string, std::string>> m;
+  for (size_t i = 0; i <= io::kMaxNpzMembers; ++i)
+    m.emplace_back("a" + std::to_string(i) + ".npy", npy_header("<f8", "(0,)"));
+  EXPECT_NE(test::error_message_of([&] { io::Npz::parse(make_zip(m), "many.npz"); })
+                .find("more than the 1000 allowed"),
+            std::string::npos);
+}
+
 // ---- 5: BVH ----------------------------------------------------------------------------------
 
 std::string bvh_without_channels(const std::string& frames) {

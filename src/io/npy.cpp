@@ -241,7 +241,12 @@ NpyArray npy_parse(const std::string& bytes, const std::string& label) {
       width = width * 10 + static_cast<size_t>(code[k] - '0');
     }
     const size_t unit = code[0] == 'U' ? 4 : 1;
-    if (data.size() < width * unit * numel)
+    // Each element is one string: a bound on their number, whatever their width (a '<U0'
+    // array of 2^40 empty strings is 247 bytes on disk).
+    if (numel > static_cast<int64_t>(kMaxNpyTextElements))
+      throw_format(label + ": .npy text array of " + std::to_string(numel) +
+                   " strings; at most " + std::to_string(kMaxNpyTextElements) + " are read");
+    if (data.size() < width * unit * static_cast<size_t>(numel))
       throw_format(label + ": .npy data is shorter than its shape");
     a.is_text = true;
     for (int64_t i = 0; i < numel; ++i) {
@@ -283,7 +288,7 @@ NpyArray npy_parse(const std::string& bytes, const std::string& label) {
 }
 
 NpyArray load_npy(const std::string& path) {
-  return npy_parse(core::read_file(path), path);
+  return npy_parse(core::read_file(path, uint64_t(1) << 30, "an .npy file"), path);
 }
 
 void save_npy(const std::string& path, const NpyArray& a) {

@@ -16,6 +16,10 @@
 
 namespace stmc::io {
 
+// The most strings a text (<U / S) array may hold (docs/reliability.md); numeric arrays are
+// bounded by their data.
+inline constexpr size_t kMaxNpyTextElements = 1000000;
+
 struct NpyArray {
   // Numeric arrays: dtype, shape ({} for a 0-d scalar) and little-endian bytes, with
   // TensorData's converting accessors.

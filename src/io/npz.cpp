@@ -5,6 +5,8 @@
 #include <memory>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
+#include "io/zip_util.h"
 #include "stmc/error.h"
 
 namespace stmc::io {
@@ -16,7 +18,6 @@ constexpr time_t kFixedMtime = 315532800;
 
 namespace {
 
-constexpr zip_uint64_t kMaxMemberBytes = zip_uint64_t(4) << 30;  // 4 GiB
 
 struct ZipCloser {
   void operator()(zip_t* z) const { zip_discard(z); }
@@ -47,26 +48,26 @@ Npz Npz::parse(const std::string& bytes, const std::string& label) {
   }
   std::unique_ptr<zip_t, ZipCloser> guard(za);  // discarding the archive frees the source
   const zip_int64_t n = zip_get_num_entries(za, 0);
+  if (n > static_cast<zip_int64_t>(kMaxNpzMembers))
+    throw_format(label + ": " + std::to_string(n) + " members, more than the " +
+                 std::to_string(kMaxNpzMembers) + " allowed in an .npz");
+  uint64_t total = 0;  // inflated bytes so far: bounded over all members
   for (zip_int64_t i = 0; i < n; ++i) {
     zip_stat_t st;
     zip_stat_init(&st);
     if (zip_stat_index(za, static_cast<zip_uint64_t>(i), 0, &st) != 0 ||
-        !(st.valid & ZIP_STAT_NAME) || !(st.valid & ZIP_STAT_SIZE))
+        !(st.valid & ZIP_STAT_NAME))
       throw_format(label + ": zip entry " + std::to_string(i) +
                    " cannot be read: " + zip_strerror(za));
     std::string name = st.name;
     if (!name.empty() && name.back() == '/') continue;  // a folder entry
-    if (st.size > kMaxMemberBytes) throw_format(label + ": member '" + name + "' is too large");
-    zip_file_t* f = zip_fopen_index(za, static_cast<zip_uint64_t>(i), 0);
-    if (f == nullptr)
-      throw_format(label + ": member '" + name + "' cannot be opened: " + zip_strerror(za));
-    std::string data(static_cast<size_t>(st.size), '\0');
-    const zip_int64_t got = zip_fread(f, data.data(), st.size);
-    const std::string ferr = got < 0 ? zip_file_strerror(f) : "";
-    zip_fclose(f);
-    if (got < 0 || static_cast<zip_uint64_t>(got) != st.size)
-      throw_format(label + ": member '" + name + "' is corrupt or truncated" +
-                   (ferr.empty() ? "" : ": " + ferr));
+    const std::string data =
+        read_zip_member(za, static_cast<zip_uint64_t>(i),
+                        label + ": member '" + core::excerpt(name, 100) + "'",
+                        kMaxNpzBytes - total,
+                        "the " + std::to_string(kMaxNpzBytes >> 20) +
+                            " MiB allowed for all the arrays of one .npz");
+    total += data.size();
     const std::string member_label = label + ":" + name;
     if (name.size() > 4 && name.compare(name.size() - 4, 4, ".npy") == 0)
       name.resize(name.size() - 4);
@@ -76,7 +77,7 @@ Npz Npz::parse(const std::string& bytes, const std::string& label) {
 }
 
 Npz Npz::load(const std::string& path) {
-  return parse(core::read_file(path), path);
+  return parse(core::read_file(path, kMaxNpzBytes, "an .npz file"), path);
 }
 
 bool Npz::has(const std::string& name) const {

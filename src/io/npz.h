@@ -2,6 +2,7 @@
 // numpy.savez_compressed (deflate) write them. Member order is kept.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -9,6 +10,11 @@
 #include "io/npy.h"
 
 namespace stmc::io {
+
+// Bounds of the reader (docs/reliability.md): all members inflated together, and their number.
+// A 10-minute AMASS sequence at 120 fps holds about 90 MB of poses.
+inline constexpr uint64_t kMaxNpzBytes = uint64_t(256) << 20;  // 256 MiB
+inline constexpr size_t kMaxNpzMembers = 1000;
 
 class Npz {
  public:
