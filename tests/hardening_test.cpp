@@ -363,6 +363,45 @@ std::string bvh_without_channels(const std::string& frames) {
          frames + "\nFrame Time: 0.05\n";
 }
 
+TEST(Hardening, Defect05BvhWithoutChannelsAndHugeFrameCountIsRejectedWithItsLine) {
+  // Before: parsed (no values needed), then bad_alloc building 1e8 poses, exit 1, no location.
+  const std::string msg = test::error_message_of(
+      [&] { io::parse_bvh(bvh_without_channels("100000000"), "m06.bvh"); });
+  EXPECT_EQ(msg.rfind("m06.bvh:17: BVH: frame count", 0), 0u) << msg;
+  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(bvh_without_channels("5000"), "z.bvh"); })
+                .find("no channels"),
+            std::string::npos);
+  // The CLI: exit 2 naming the file and line.
+  const std::string dir = test::temp_dir("h_bvh");
+  const std::string in = write_temp(dir, "m06.bvh", bvh_without_channels("100000000"));
+  const auto [rc, err] = stmc_stderr("export " + in + " -o " + dir + "/o.json", dir);
+  EXPECT_EQ(rc, 2);
+  EXPECT_NE(err.find("m06.bvh:17:"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(dir + "/o.json"));
+}
+
+TEST(Hardening, BvhJointLimitsAreEnforced) {
+  std::string deep = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n";
+  for (int i = 0; i < io::kMaxBvhDepth + 1; ++i) deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
+  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(deep, "deep.bvh"); })
+                .find("nested deeper than 256"),
+            std::string::npos);
+  std::string wide = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n";
+  for (int i = 0; i < io::kMaxBvhNodes + 1; ++i)
+    wide += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\n";
+  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(wide, "wide.bvh"); })
+                .find("more than 1000 joints"),
+            std::string::npos);
+  const std::string big_frames =
+      "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1000001\n"
+      "Frame Time: 0.01\n";
+  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(big_frames, "f.bvh"); })
+                .find("more than the 1000000 allowed"),
+            std::string::npos);
+}
+
+// ---- 6, 16: JSON -----------------------------------------------------------------------------
+
 TEST(Hardening, Defect13PlantedSymlinkAtTheTemporaryNameIsNotFollowed) {
   const std::string dir = test::temp_dir("h_symlink");
   const std::string victim = write_temp(dir, "victim.txt", "precious\n");

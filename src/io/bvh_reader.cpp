@@ -6,6 +6,7 @@
 #include <cstdlib>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
 #include "stmc/error.h"
 
 namespace stmc::io {
@@ -13,8 +14,6 @@ namespace stmc::io {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
-constexpr int kMaxNodes = 10000;
-constexpr long kMaxFrames = 100000000;
 
 struct Token {
   std::string text;
@@ -94,7 +93,7 @@ class Parser {
   void expect_keyword(const char* kw) {
     const Token& t = next(kw);
     if (!iequals(t.text, kw))
-      fail(t.line, std::string("expected '") + kw + "', found '" + t.text + "'");
+      fail(t.line, std::string("expected '") + kw + "', found '" + core::excerpt(t.text) + "'");
   }
   double number(const char* what) {
     const Token& t = next(what);
@@ -106,13 +105,15 @@ class Parser {
     const double v = std::strtod(t.text.c_str(), &end);
     if (end != t.text.c_str() + t.text.size() || t.text.empty() || errno == ERANGE ||
         !std::isfinite(v))
-      fail(t.line, std::string("expected a number for ") + what + ", found '" + t.text + "'");
+      fail(t.line, std::string("expected a number for ") + what + ", found '" + core::excerpt(t.text) + "'");
     return v;
   }
 
   // ROOT/JOINT name { OFFSET x y z CHANNELS n ... (JOINT|End Site)* }
-  void parse_node(Bvh& bvh, int parent) {
+  void parse_node(Bvh& bvh, int parent, int depth = 1) {
     const Token& kw = next("ROOT/JOINT");
+    if (depth > kMaxBvhDepth)
+      fail(kw.line, "joints nested deeper than " + std::to_string(kMaxBvhDepth) + " levels");
     BvhNode node;
     node.parent = parent;
     node.line = kw.line;
@@ -120,7 +121,7 @@ class Parser {
     if (end_site) {
       const Token& site = next("'Site'");
       if (!iequals(site.text, "Site"))
-        fail(site.line, "expected 'End Site', found 'End " + site.text + "'");
+        fail(site.line, "expected 'End Site', found 'End " + core::excerpt(site.text) + "'");
       node.end_site = true;
     }
     // The name: the rest of the keyword's line (names may contain spaces).
@@ -132,32 +133,33 @@ class Parser {
     if (end_site) {
       node.name = name.empty() ? bvh.nodes[parent].name + "_end" : name;
     } else {
-      if (name.empty()) fail(kw.line, "joint without a name after '" + kw.text + "'");
+      if (name.empty()) fail(kw.line, "joint without a name after '" + core::excerpt(kw.text) + "'");
       node.name = name;
     }
-    if (static_cast<int>(bvh.nodes.size()) >= kMaxNodes) fail(kw.line, "too many joints");
+    if (static_cast<int>(bvh.nodes.size()) >= kMaxBvhNodes)
+      fail(kw.line, "more than " + std::to_string(kMaxBvhNodes) + " joints");
     const Token& open = next("'{'");
     if (open.text != "{")
-      fail(open.line, "expected '{' after '" + node.name + "', found '" + open.text + "'");
+      fail(open.line, "expected '{' after '" + core::excerpt(node.name) + "', found '" + core::excerpt(open.text) + "'");
     const Token& off = next("OFFSET");
     if (!iequals(off.text, "OFFSET"))
-      fail(off.line, "expected 'OFFSET' in '" + node.name + "', found '" + off.text + "'");
+      fail(off.line, "expected 'OFFSET' in '" + core::excerpt(node.name) + "', found '" + core::excerpt(off.text) + "'");
     for (int c = 0; c < 3; ++c) node.offset[c] = number("OFFSET");
     if (!end_site) {
       const Token& ch = next("CHANNELS");
       if (!iequals(ch.text, "CHANNELS"))
-        fail(ch.line, "expected 'CHANNELS' in '" + node.name + "', found '" + ch.text + "'");
+        fail(ch.line, "expected 'CHANNELS' in '" + core::excerpt(node.name) + "', found '" + core::excerpt(ch.text) + "'");
       const Token& nt = next("a channel count");
       const double n = to_number(nt, "the channel count");
       if (n != std::floor(n) || n < 0 || n > 6)
-        fail(nt.line, "channel count must be 0 to 6, found '" + nt.text + "'");
+        fail(nt.line, "channel count must be 0 to 6, found '" + core::excerpt(nt.text) + "'");
       bool seen[6] = {};
       for (int i = 0; i < static_cast<int>(n); ++i) {
         const Token& c = next("a channel name");
         BvhChannel k;
         if (!channel_from_name(c.text, &k))
-          fail(c.line, "unknown channel '" + c.text + "' (expected X/Y/Z position/rotation)");
-        if (seen[static_cast<int>(k)]) fail(c.line, "channel '" + c.text + "' listed twice");
+          fail(c.line, "unknown channel '" + core::excerpt(c.text) + "' (expected X/Y/Z position/rotation)");
+        if (seen[static_cast<int>(k)]) fail(c.line, "channel '" + core::excerpt(c.text) + "' listed twice");
         seen[static_cast<int>(k)] = true;
         node.channels.push_back(k);
       }
@@ -168,18 +170,18 @@ class Parser {
     bvh.nodes.push_back(node);
     for (;;) {
       if (at_end())
-        fail(last_line(), "unexpected end of file inside '" + node.name + "' (missing '}')");
+        fail(last_line(), "unexpected end of file inside '" + core::excerpt(node.name) + "' (missing '}')");
       const Token& t = peek();
       if (t.text == "}") {
         ++pos_;
         break;
       }
-      if (end_site) fail(t.line, "an End Site holds only an OFFSET, found '" + t.text + "'");
+      if (end_site) fail(t.line, "an End Site holds only an OFFSET, found '" + core::excerpt(t.text) + "'");
       if (iequals(t.text, "JOINT") || iequals(t.text, "End")) {
-        parse_node(bvh, index);
+        parse_node(bvh, index, depth + 1);
       } else {
         fail(t.line,
-             "expected 'JOINT', 'End Site' or '}' in '" + node.name + "', found '" + t.text + "'");
+             "expected 'JOINT', 'End Site' or '}' in '" + core::excerpt(node.name) + "', found '" + core::excerpt(t.text) + "'");
       }
     }
   }
@@ -204,15 +206,27 @@ class Parser {
     } else if (f.text.size() > 7 && iequals(f.text.substr(0, 7), "Frames:")) {
       count = f.text.substr(7);
     } else {
-      fail(f.line, "expected 'Frames:', found '" + f.text + "'");
+      fail(f.line, "expected 'Frames:', found '" + core::excerpt(f.text) + "'");
     }
     const double n = to_number({count, f.line}, "Frames");
-    if (n != std::floor(n) || n < 0 || n > kMaxFrames)
-      fail(f.line, "bad frame count '" + count + "'");
+    if (n != std::floor(n) || n < 0) fail(f.line, "bad frame count '" + core::excerpt(count) + "'");
+    if (n > kMaxBvhFrames)
+      fail(f.line, "frame count " + core::excerpt(count) + " is more than the " +
+                       std::to_string(kMaxBvhFrames) + " allowed");
+    // Every frame is one pose of every joint in memory, whatever the channels hold (a
+    // skeleton with no channels holds no values for its frames).
+    if (n * static_cast<double>(bvh.nodes.size()) > kMaxBvhFrameJoints)
+      fail(f.line, "frame count " + core::excerpt(count) + " for " +
+                       std::to_string(bvh.nodes.size()) + " joints is more than the " +
+                       std::to_string(static_cast<long long>(kMaxBvhFrameJoints)) +
+                       " joint poses allowed");
+    if (bvh.n_channels == 0 && n > 1)
+      fail(f.line, "the skeleton has no channels (CHANNELS 0 everywhere), so its " +
+                       core::excerpt(count) + " frames hold no motion");
     bvh.n_frames = static_cast<int>(n);
     const Token& ft = next("'Frame Time:'");
     if (!iequals(ft.text, "Frame"))
-      fail(ft.line, "expected 'Frame Time:', found '" + ft.text + "'");
+      fail(ft.line, "expected 'Frame Time:', found '" + core::excerpt(ft.text) + "'");
     const Token& tt = next("'Time:'");
     std::string value;
     if (iequals(tt.text, "Time:")) {
@@ -220,10 +234,10 @@ class Parser {
     } else if (tt.text.size() > 5 && iequals(tt.text.substr(0, 5), "Time:")) {
       value = tt.text.substr(5);
     } else {
-      fail(tt.line, "expected 'Frame Time:', found 'Frame " + tt.text + "'");
+      fail(tt.line, "expected 'Frame Time:', found 'Frame " + core::excerpt(tt.text) + "'");
     }
     bvh.frame_time = to_number({value, tt.line}, "Frame Time");
-    if (!(bvh.frame_time > 0)) fail(tt.line, "Frame Time must be positive, found '" + value + "'");
+    if (!(bvh.frame_time > 0)) fail(tt.line, "Frame Time must be positive, found '" + core::excerpt(value) + "'");
 
     const size_t expected = static_cast<size_t>(bvh.n_frames) * bvh.n_channels;
     const size_t available = tokens_.size() - pos_;
@@ -282,7 +296,7 @@ Bvh parse_bvh(const std::string& text, const std::string& label) {
 }
 
 Bvh load_bvh(const std::string& path) {
-  return parse_bvh(core::read_file(path), path);
+  return parse_bvh(core::read_file(path, kMaxBvhFileBytes, "a BVH file"), path);
 }
 
 BvhLocalTransform bvh_local_transform(const Bvh& bvh, int node, int frame) {

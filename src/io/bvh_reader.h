@@ -15,6 +15,7 @@
 // Units and axes are the file's own (no conversion here).
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,14 @@ struct Bvh {
 };
 
 // `label` names the source in error messages (a path, or "<memory>").
+// Bounds of the reader (docs/reliability.md). A motion capture take of an hour at 120 fps is
+// 432,000 frames; skeletons have under 200 joints.
+inline constexpr uint64_t kMaxBvhFileBytes = uint64_t(512) << 20;  // 512 MiB
+inline constexpr int kMaxBvhNodes = 1000;                           // joints and end sites
+inline constexpr int kMaxBvhDepth = 256;                            // JOINT nesting
+inline constexpr long kMaxBvhFrames = 1000000;
+inline constexpr double kMaxBvhFrameJoints = 2e7;  // frames x joints (the poses in memory)
+
 Bvh parse_bvh(const std::string& text, const std::string& label = "<memory>");
 Bvh load_bvh(const std::string& path);
 
