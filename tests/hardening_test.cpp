@@ -402,6 +402,33 @@ TEST(Hardening, BvhJointLimitsAreEnforced) {
 
 // ---- 6, 16: JSON -----------------------------------------------------------------------------
 
+TEST(Hardening, Defect11MotionWithHugeValuesIsNotWrittenAsNull) {
+  Motion m = motion::make_synthetic_motion("walk", 10);
+  m.joints[5] = 1e308;  // round6(1e308) was inf: written as null, then unreadable
+  EXPECT_EQ(test::error_code_of([&] { io::write_motion_json(m); }), ErrorCode::kInvalidInput);
+  Motion f = motion::make_synthetic_motion("walk", 10);
+  f.fps = 1e308;  // was written and read back
+  EXPECT_EQ(test::error_code_of([&] { io::write_motion_json(f); }), ErrorCode::kInvalidInput);
+  // What is written reads back: the largest allowed coordinate.
+  Motion ok = motion::make_synthetic_motion("walk", 10);
+  ok.trans[0] = kMaxMotionCoordinate;
+  ok.joints[0] = kMaxMotionCoordinate;
+  EXPECT_EQ(io::parse_motion_json(io::write_motion_json(ok), "ok.json").joints[0],
+            kMaxMotionCoordinate);
+  // Reading a file with 1e308: rejected naming the file and array.
+  nlohmann::json j = nlohmann::json::parse(io::write_motion_json(ok));
+  j["joints"][0][0][0] = 1e308;
+  const std::string msg = test::error_message_of([&] { io::parse_motion_json(j.dump(), "k12.json"); });
+  EXPECT_EQ(msg.rfind("k12.json: motion: array 'joints'", 0), 0u) << msg;
+  j = nlohmann::json::parse(io::write_motion_json(ok));
+  j["fps"] = 1e308;
+  EXPECT_NE(test::error_message_of([&] { io::parse_motion_json(j.dump(), "k07.json"); })
+                .find("k07.json: fps"),
+            std::string::npos);
+}
+
+// ---- 13, 14: outputs -------------------------------------------------------------------------
+
 TEST(Hardening, Defect13PlantedSymlinkAtTheTemporaryNameIsNotFollowed) {
   const std::string dir = test::temp_dir("h_symlink");
   const std::string victim = write_temp(dir, "victim.txt", "precious\n");

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
 #include "motion/rotation.h"
 #include "motion/skeleton.h"
 #include "stmc/error.h"
@@ -113,10 +114,12 @@ void save_motion_json(const std::string& path, const Motion& motion) {
 
 Motion parse_motion_json(const std::string& text, const std::string& label) {
   json j;
-  try {
-    j = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw_format(label + ": not valid JSON: " + e.what());
+  if (const auto bad = core::parse_json_input(text, j)) {
+    throw_format(label + ": not valid JSON: " +
+                 (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
+                  : bad->path.empty()            ? ""
+                                                 : bad->path + ": ") +
+                 bad->message);
   }
   if (!j.is_object()) throw_format(label + ": a motion JSON file holds one object");
   const json& format = field(j, "format", label);
@@ -136,8 +139,8 @@ Motion parse_motion_json(const std::string& text, const std::string& label) {
       fail(label, key, "expected \"" + want + "\"");
   }
   const json& fps = field(j, "fps", label);
-  if (!fps.is_number() || !(fps.get<double>() > 0) || !std::isfinite(fps.get<double>()))
-    fail(label, "fps", "expected a positive number");
+  if (!fps.is_number() || !(fps.get<double>() > 0) || !(fps.get<double>() <= kMaxMotionFps))
+    fail(label, "fps", "expected a positive number of at most 1000");
   const json& nf = field(j, "n_frames", label);
   if (!nf.is_number_integer() || nf.get<long long>() < 1 || nf.get<long long>() > 10000000)
     fail(label, "n_frames", "expected a positive integer");
@@ -173,12 +176,16 @@ Motion parse_motion_json(const std::string& text, const std::string& label) {
     const motion::Vec3 aa = motion::quat_to_axis_angle(q);
     for (int c = 0; c < 3; ++c) m.poses[3 * i + c] = aa[c];
   }
-  m.validate();
+  try {
+    m.validate();
+  } catch (const Error& e) {
+    throw Error(ErrorCode::kFormat, label + ": " + e.what());
+  }
   return m;
 }
 
 Motion load_motion_json(const std::string& path) {
-  return parse_motion_json(core::read_file(path), path);
+  return parse_motion_json(core::read_file(path, uint64_t(1) << 30, "a motion JSON file"), path);
 }
 
 }  // namespace stmc::io
