@@ -402,6 +402,77 @@ TEST(Hardening, BvhJointLimitsAreEnforced) {
 
 // ---- 6, 16: JSON -----------------------------------------------------------------------------
 
+TEST(Hardening, Defect06NumberOverflowInJsonIsAnErrorNamingTheFile) {
+  // 1e400 does not fit a double: nlohmann throws out_of_range (not parse_error), which escaped
+  // every reader (exit 1, no file name; HTTP 500 on /api/plan).
+  const std::string tl =
+      R"({"tracks": [{"intervals": [{"text": "walk", "start": 0, "end": 1e400}]}]})";
+  const std::string msg = test::error_message_of([&] { parse_timelines(tl, "j17.json"); });
+  EXPECT_EQ(msg.rfind("j17.json:1:", 0), 0u) << msg;
+  EXPECT_NE(msg.find("number overflow"), std::string::npos) << msg;
+  EXPECT_EQ(test::error_code_of([&] { parse_timelines(tl, "j17.json"); }),
+            ErrorCode::kInvalidInput);
+  // A safetensors header with 1e400.
+  std::string header = R"({"w": {"dtype": "F32", "shape": [1], "data_offsets": [0, 1e400]}})";
+  while (header.size() % 8) header += ' ';
+  std::string st;
+  put_le(st, header.size(), 8);
+  st += header + std::string(4, '\0');
+  EXPECT_NE(test::error_message_of([&] { io::SafeTensors::parse(st, "h.safetensors"); })
+                .find("h.safetensors: safetensors header is not valid JSON"),
+            std::string::npos);
+  // Motion JSON.
+  EXPECT_EQ(test::error_code_of([&] { io::parse_motion_json("{\"fps\": -1e999}", "m.json"); }),
+            ErrorCode::kFormat);
+}
+
+TEST(Hardening, Defect16DuplicateJsonKeysAreRejectedWithTheirPath) {
+  const std::string tl =
+      R"({"tracks": [{"intervals": [{"text": "walk", "start": 0, "end": 1, "end": 5}]}]})";
+  const std::string msg = test::error_message_of([&] { parse_timelines(tl, "dup.json"); });
+  EXPECT_EQ(msg, "dup.json: tracks[0].intervals[0]: duplicate key \"end\" (each key may appear "
+                 "once)");
+  nlohmann::json j;
+  const auto e = core::parse_json_input(R"({"a": {"b": 1, "b": 2}})", j);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->path, "a");
+  // Not a duplicate: the same key in two objects.
+  EXPECT_FALSE(core::parse_json_input(R"([{"a": 1}, {"a": 2}])", j));
+}
+
+TEST(Hardening, JsonNestingIsBounded) {
+  nlohmann::json j;
+  const std::string deep = std::string(1000, '[') + std::string(1000, ']');
+  const auto e = core::parse_json_input(deep, j);
+  ASSERT_TRUE(e);
+  EXPECT_NE(e->message.find("nesting deeper than 64"), std::string::npos);
+  EXPECT_EQ(test::error_code_of([&] { parse_timelines(deep, "deep.json"); }),
+            ErrorCode::kInvalidInput);
+  const std::string ok = std::string(64, '[') + std::string(64, ']');
+  EXPECT_FALSE(core::parse_json_input(ok, j));
+}
+
+TEST(Hardening, Defect16OverlappingSafetensorsOffsetsAreRejected) {
+  std::string header =
+      R"({"a": {"dtype": "F32", "shape": [2], "data_offsets": [0, 8]},)"
+      R"( "b": {"dtype": "F32", "shape": [2], "data_offsets": [4, 12]}})";
+  while (header.size() % 8) header += ' ';
+  std::string st;
+  put_le(st, header.size(), 8);
+  st += header + std::string(12, '\0');
+  const std::string msg = test::error_message_of([&] { io::SafeTensors::parse(st, "o.st"); });
+  EXPECT_NE(msg.find("overlap"), std::string::npos) << msg;
+  // Wrong JSON types in an entry: a format error, not a JSON library exception.
+  std::string h2 = R"({"a": {"dtype": 7, "shape": [2], "data_offsets": [0, 8]}})";
+  while (h2.size() % 8) h2 += ' ';
+  std::string st2;
+  put_le(st2, h2.size(), 8);
+  st2 += h2 + std::string(8, '\0');
+  EXPECT_EQ(test::error_code_of([&] { io::SafeTensors::parse(st2, "t.st"); }), ErrorCode::kFormat);
+}
+
+// ---- 8, 12: timelines ------------------------------------------------------------------------
+
 TEST(Hardening, Defect11MotionWithHugeValuesIsNotWrittenAsNull) {
   Motion m = motion::make_synthetic_motion("walk", 10);
   m.joints[5] = 1e308;  // round6(1e308) was inf: written as null, then unreadable
@@ -511,6 +582,29 @@ TEST(Hardening, ReadFileLimitIsEnforced) {
   EXPECT_EQ(core::read_file(p, 1000).size(), 1000u);
   EXPECT_NE(test::error_message_of([&] { core::read_file(p, 999, "a test file"); })
                 .find("more than the 999 bytes allowed for a test file"),
+            std::string::npos);
+}
+
+TEST(Hardening, SafetensorsEntryAndRankLimitsAreEnforced) {
+  std::string header = R"({"a": {"dtype": "F32", "shape": [1,1,1,1,1,1,1,1,1], "data_offsets": [0, 4]}})";
+  while (header.size() % 8) header += ' ';
+  std::string st;
+  put_le(st, header.size(), 8);
+  st += header + std::string(4, '\0');
+  EXPECT_NE(test::error_message_of([&] { io::SafeTensors::parse(st, "r.st"); })
+                .find("at most 8 sizes"),
+            std::string::npos);
+  std::string many = "{";
+  for (size_t i = 0; i <= io::kMaxSafetensorsEntries; ++i)
+    many += (i ? "," : "") + std::string("\"t") + std::to_string(i) +
+            R"(": {"dtype": "F32", "shape": [0], "data_offsets": [0, 0]})";
+  many += "}";
+  while (many.size() % 8) many += ' ';
+  std::string st2;
+  put_le(st2, many.size(), 8);
+  st2 += many;
+  EXPECT_NE(test::error_message_of([&] { io::SafeTensors::parse(st2, "m.st"); })
+                .find("more than the 100000 allowed"),
             std::string::npos);
 }
 

@@ -13,7 +13,7 @@
 namespace stmc::core {
 
 // Nesting bound of every JSON input (docs/reliability.md): the deepest input we read, a
-// timeline file, nests 5 levels.
+// {"timelines": [...]} file, nests 8 levels.
 inline constexpr int kMaxJsonDepth = 64;
 
 struct JsonInputError {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include "core/file_util.h"
+#include "core/json_input.h"
 #include "stmc/error.h"
 
 namespace stmc::io {
@@ -161,51 +162,87 @@ SafeTensors SafeTensors::parse(const std::string& bytes, const std::string& labe
     throw_format(label + ": safetensors header length " + std::to_string(n) +
                  " exceeds the file size");
   nlohmann::json header;
-  try {
-    header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + 8 + static_cast<long>(n));
-  } catch (const nlohmann::json::exception& e) {
-    throw_format(label + ": safetensors header is not valid JSON: " + e.what());
+  if (const auto bad = core::parse_json_input(std::string_view(bytes).substr(8, n), header)) {
+    throw_format(label + ": safetensors header is not valid JSON: " +
+                 (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
+                  : bad->path.empty()            ? ""
+                                                 : bad->path + ": ") +
+                 bad->message);
   }
   if (!header.is_object()) throw_format(label + ": safetensors header is not a JSON object");
   const uint64_t data_start = 8 + n;
   const uint64_t data_size = bytes.size() - data_start;
-  std::vector<std::pair<uint64_t, std::string>> by_offset;
+  if (header.size() > kMaxSafetensorsEntries)
+    throw_format(label + ": safetensors header lists " + std::to_string(header.size()) +
+                 " entries, more than the " + std::to_string(kMaxSafetensorsEntries) + " allowed");
+  struct Range {
+    uint64_t begin, end;
+    std::string name;
+  };
+  std::vector<Range> ranges;
   for (auto it = header.begin(); it != header.end(); ++it) {
     const std::string& name = it.key();
     if (name == "__metadata__") {
       if (!it->is_object()) throw_format(label + ": __metadata__ is not an object");
       for (auto m = it->begin(); m != it->end(); ++m) {
-        if (!m->is_string()) throw_format(label + ": metadata \"" + m.key() + "\" is not a string");
+        if (!m->is_string())
+          throw_format(label + ": metadata \"" + core::excerpt(m.key(), 60) +
+                       "\" is not a string");
         st.metadata_[m.key()] = m->get<std::string>();
       }
       continue;
     }
     const auto& e = *it;
-    const std::string where = label + ": tensor \"" + name + "\"";
+    const std::string where = label + ": tensor \"" + core::excerpt(name, 100) + "\"";
     if (!e.is_object() || !e.contains("dtype") || !e.contains("shape") ||
         !e.contains("data_offsets"))
       throw_format(where + ": entry needs dtype, shape and data_offsets");
     TensorData t;
-    t.dtype = dtype_from_name(e["dtype"].get<std::string>());
-    for (const auto& s : e["shape"]) {
+    if (!e["dtype"].is_string()) throw_format(where + ": dtype must be a string");
+    try {
+      t.dtype = dtype_from_name(e["dtype"].get<std::string>());
+    } catch (const Error& err) {
+      throw_format(where + ": " + err.what());
+    }
+    const auto& shape = e["shape"];
+    if (!shape.is_array() || shape.size() > kMaxTensorRank)
+      throw_format(where + ": shape must be an array of at most " +
+                   std::to_string(kMaxTensorRank) + " sizes");
+    uint64_t numel = 1;
+    bool overflow = false;
+    for (const auto& s : shape) {
       if (!s.is_number_integer() || s.get<int64_t>() < 0)
         throw_format(where + ": shape entries must be non-negative integers");
+      const uint64_t d = static_cast<uint64_t>(s.get<int64_t>());
+      overflow |= __builtin_mul_overflow(numel, d, &numel);
       t.shape.push_back(s.get<int64_t>());
     }
+    for (const int64_t d : t.shape) overflow &= d != 0;
+    if (overflow) throw_format(where + ": shape is larger than the file's data");
     const auto& off = e["data_offsets"];
-    if (!off.is_array() || off.size() != 2)
-      throw_format(where + ": data_offsets must be [begin, end]");
+    if (!off.is_array() || off.size() != 2 || !off[0].is_number_unsigned() ||
+        !off[1].is_number_unsigned())
+      throw_format(where + ": data_offsets must be [begin, end], non-negative integers");
     const uint64_t b = off[0].get<uint64_t>(), en = off[1].get<uint64_t>();
     if (b > en || en > data_size) throw_format(where + ": data_offsets out of the file's data");
-    if (en - b != static_cast<uint64_t>(t.numel()) * dtype_size(t.dtype))
+    if (numel > data_size || en - b != numel * dtype_size(t.dtype))
       throw_format(where + ": data size " + std::to_string(en - b) +
                    " does not match shape and dtype");
     t.bytes.assign(bytes.data() + data_start + b, en - b);
-    by_offset.emplace_back(b, name);
+    ranges.push_back(Range{b, en, name});
     st.tensors_.emplace(name, std::move(t));
   }
-  std::sort(by_offset.begin(), by_offset.end());
-  for (auto& [b, name] : by_offset) st.order_.push_back(name);
+  std::sort(ranges.begin(), ranges.end(), [](const Range& a, const Range& b) {
+    return a.begin != b.begin ? a.begin < b.begin : a.end < b.end;
+  });
+  for (size_t i = 0; i < ranges.size(); ++i) {
+    if (i > 0 && ranges[i].begin < ranges[i].end && ranges[i].begin < ranges[i - 1].end)
+      throw_format(label + ": tensors \"" + core::excerpt(ranges[i - 1].name, 100) + "\" and \"" +
+                   core::excerpt(ranges[i].name, 100) + "\" overlap in the data (bytes " +
+                   std::to_string(ranges[i].begin) + " to " +
+                   std::to_string(std::min(ranges[i].end, ranges[i - 1].end)) + ")");
+    st.order_.push_back(ranges[i].name);
+  }
   return st;
 }
 

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "core/json_input.h"
 #include "stmc/error.h"
 
 namespace stmc::model {
@@ -17,11 +18,11 @@ nlohmann::json meta_json(const io::SafeTensors& st, const std::string& key,
                    "\" is missing (convert reference checkpoints with `stmc convert`)");
     return nlohmann::json();
   }
-  try {
-    return nlohmann::json::parse(it->second);
-  } catch (const nlohmann::json::exception& e) {
-    throw_format(label + ": metadata \"" + key + "\" is not valid JSON: " + e.what());
-  }
+  nlohmann::json j;
+  if (const auto bad = core::parse_json_input(it->second, j))
+    throw_format(label + ": metadata \"" + key + "\" is not valid JSON: " +
+                 (bad->path.empty() ? "" : bad->path + ": ") + bad->message);
+  return j;
 }
 
 template <typename T>

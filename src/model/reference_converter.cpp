@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
 #include "io/torch_checkpoint.h"
 #include "model/clip_weights.h"
 #include "stmc/error.h"
@@ -51,11 +52,14 @@ std::string clip_embedding_id(const std::string& name) {
 }
 
 nlohmann::json read_json_file(const std::string& path) {
-  try {
-    return nlohmann::json::parse(core::read_file(path));
-  } catch (const nlohmann::json::exception& e) {
-    throw_format(path + ": not valid JSON: " + e.what());
-  }
+  nlohmann::json j;
+  if (const auto bad = core::parse_json_input(core::read_file(path, 16 << 20, "a JSON config"), j))
+    throw_format(path + ": not valid JSON: " +
+                 (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
+                  : bad->path.empty()            ? ""
+                                                 : bad->path + ": ") +
+                 bad->message);
+  return j;
 }
 
 // Architecture from the tensor shapes alone (a bare state dict without a config). The head

@@ -4,6 +4,7 @@
 #include <limits>
 #include <regex>
 
+#include "core/json_input.h"
 #include "stmc/plan_builder.h"
 
 namespace stmc::server {
@@ -130,14 +131,12 @@ Json error_json(const ApiError& error) {
 
 Json parse_json_body(const std::string& body) {
   Json doc;
-  try {
-    doc = Json::parse(body);
-  } catch (const Json::parse_error& e) {
-    std::string what = e.what();
-    const size_t colon = what.rfind(": ");
-    if (colon != std::string::npos) what = what.substr(colon + 2);
-    throw ApiError(
-        400, "the request body is not JSON (at byte " + std::to_string(e.byte) + "): " + what);
+  if (const auto bad = core::parse_json_input(body, doc)) {
+    if (bad->byte == std::string::npos)
+      throw ApiError(400, "the request body is not valid JSON: " +
+                              (bad->path.empty() ? "" : bad->path + ": ") + bad->message);
+    throw ApiError(400, "the request body is not JSON (at byte " + std::to_string(bad->byte + 1) +
+                            "): " + bad->message);
   }
   if (!doc.is_object()) {
     throw ApiError(400,
@@ -155,7 +154,7 @@ void check_keys(const Json& object, const std::string& where,
     std::string list;
     for (const char* k : allowed) list += std::string(list.empty() ? "" : ", ") + "\"" + k + "\"";
     FieldError e;
-    e.message = where + ": unknown key \"" + it.key() + "\"; allowed keys: " + list;
+    e.message = where + ": unknown key \"" + core::excerpt(it.key(), 60) + "\"; allowed keys: " + list;
     e.field = it.key();
     throw ApiError(422, e.message, {e});
   }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "core/json_input.h"
 #include "core/py_text.h"
 #include "stmc/error.h"
 #include "timeline/timeline_messages.h"
@@ -54,7 +55,7 @@ class Reader {
         std::string list;
         for (const char* k : allowed)
           list += std::string(list.empty() ? "" : ", ") + "\"" + k + "\"";
-        fail(path, "unknown key \"" + it.key() + "\"; allowed keys: " + list);
+        fail(path, "unknown key \"" + core::excerpt(it.key(), 60) + "\"; allowed keys: " + list);
       }
     }
   }
@@ -214,15 +215,12 @@ std::vector<Timeline> parse_json_timelines(std::string_view content, const std::
                   "); save the file as UTF-8");
   }
   Json doc;
-  try {
-    doc = Json::parse(content.begin(), content.end());
-  } catch (const Json::parse_error& e) {
-    const auto [line, col] = line_col(content, e.byte > 0 ? e.byte - 1 : 0);
-    std::string what = e.what();
-    const size_t colon = what.rfind(": ");
-    if (colon != std::string::npos) what = what.substr(colon + 2);
+  if (const auto bad = core::parse_json_input(content, doc)) {
+    if (bad->byte == std::string::npos)
+      throw_invalid(label + ": " + (bad->path.empty() ? "" : bad->path + ": ") + bad->message);
+    const auto [line, col] = line_col(content, bad->byte);
     throw_invalid(label + ":" + std::to_string(line) + ":" + std::to_string(col) +
-                  ": invalid JSON: " + what);
+                  ": invalid JSON: " + bad->message);
   }
   Reader reader(label);
   std::vector<Timeline> out;
