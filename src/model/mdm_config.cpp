@@ -1,6 +1,7 @@
 #include "model/mdm_config.h"
 
 #include <map>
+#include <tuple>
 
 #include "stmc/error.h"
 
@@ -26,18 +27,35 @@ void MdmConfig::validate(const std::string& where) const {
   auto need = [&](bool ok, const std::string& what) {
     if (!ok) throw_invalid(where + ": invalid denoiser architecture: " + what);
   };
-  need(nfeats >= 1, "nfeats must be >= 1");
-  need(tx_dim >= 1, "tx_dim must be >= 1");
-  need(latent_dim >= 2 && latent_dim % 2 == 0, "latent_dim must be even and >= 2");
-  need(num_heads >= 1 && latent_dim % num_heads == 0,
+  for (const auto& [name, value, lo, hi] : field_bounds()) {
+    need(value >= lo && value <= hi, std::string(name) + " " + std::to_string(value) +
+                                         " is not in " + std::to_string(lo) + ".." +
+                                         std::to_string(hi));
+  }
+  need(latent_dim % 2 == 0, "latent_dim must be even and >= 2");
+  need(latent_dim % num_heads == 0,
        "num_heads must divide latent_dim (" + std::to_string(latent_dim) + ")");
-  need(ff_size >= 1, "ff_size must be >= 1");
-  need(num_layers >= 0, "num_layers must be >= 0");
-  need(nb_registers >= 0, "nb_registers must be >= 0");
-  need(n_text_tokens >= 1, "n_text_tokens must be >= 1");
   need(max_len >= n_info_tokens() + 1, "max_len must leave room for motion frames");
   need(activation == "gelu", "activation \"" + activation + "\" is not supported (only gelu)");
   need(dropout >= 0 && dropout < 1, "dropout must be in [0, 1)");
+}
+
+std::vector<std::tuple<const char*, int, int, int>> MdmConfig::field_bounds() const {
+  // Each field's range: generous for the MDMs we know (the released model has 27 M
+  // parameters, the shipped one 0.94 M), small enough that no single field can ask for an
+  // absurd module; min_parameters() then ties the whole to the file's size.
+  return {{"nfeats", nfeats, 1, 4096},          {"tx_dim", tx_dim, 1, 8192},
+          {"latent_dim", latent_dim, 2, 8192},  {"ff_size", ff_size, 1, 65536},
+          {"num_layers", num_layers, 0, 256},   {"num_heads", num_heads, 1, 256},
+          {"nb_registers", nb_registers, 0, 1024}, {"n_text_tokens", n_text_tokens, 1, 1024},
+          {"max_len", max_len, 1, 1000000}};
+}
+
+double MdmConfig::min_parameters() const {
+  const double l = latent_dim;
+  // Per layer: attention in/out projections (4 l^2) and the two feed-forward matrices (2 l ff);
+  // then the motion input and output projections and the text projection.
+  return num_layers * (4.0 * l * l + 2.0 * l * ff_size) + 2.0 * nfeats * l + tx_dim * l;
 }
 
 nlohmann::json MdmConfig::to_json() const {
@@ -69,8 +87,10 @@ MdmConfig MdmConfig::from_json(const nlohmann::json& j, const std::string& where
   for (auto it = j.begin(); it != j.end(); ++it) {
     const std::string& k = it.key();
     if (auto f = ints.find(k); f != ints.end()) {
-      if (!it->is_number_integer())
-        throw_invalid(where + ": architecture field \"" + k + "\" must be an integer");
+      if (!it->is_number_integer() || it->get<int64_t>() < -(int64_t(1) << 30) ||
+          it->get<int64_t>() > (int64_t(1) << 30))
+        throw_invalid(where + ": architecture field \"" + k + "\" must be an integer" +
+                      (it->is_number_integer() ? " of at most 2^30" : ""));
       *f->second = it->get<int>();
     } else if (k == "activation") {
       if (!it->is_string()) throw_invalid(where + ": \"activation\" must be a string");

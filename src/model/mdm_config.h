@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -31,6 +32,12 @@ struct MdmConfig {
 
   // Throws Error(kInvalidInput) naming the field; `where` names the source (file, option).
   void validate(const std::string& where) const;
+  // A lower bound of the number of weights the architecture has (its transformer layers and
+  // input/output projections), computed without building it: a model file must hold at least
+  // that many numbers, which bounds what loading it can allocate (docs/reliability.md).
+  double min_parameters() const;
+  // (name, value, min, max) of the integer fields, as validate() checks them.
+  std::vector<std::tuple<const char*, int, int, int>> field_bounds() const;
   nlohmann::json to_json() const;
   // Missing keys keep the defaults above (spec §5); unknown keys are rejected.
   static MdmConfig from_json(const nlohmann::json& j, const std::string& where);

@@ -58,6 +58,19 @@ void ModelFile::validate(const std::string& label) const {
            text_encoder.kind == kClipKind,
        "text_encoder.kind \"" + text_encoder.kind + "\" is not supported (table, " +
            kGloveWordsKind + ", " + kClipKind + ")");
+  // Before the module is built to list its tensors: the file must hold at least the weights
+  // the architecture implies, so that a few bytes claiming latent_dim 1e6 cannot make us
+  // allocate terabytes.
+  double held = 0;
+  for (const auto& n : tensors.names()) held += static_cast<double>(tensors.get(n).numel());
+  const double needed = architecture.min_parameters();
+  if (needed > held)
+    throw_format(label + ": the architecture (latent_dim " +
+                 std::to_string(architecture.latent_dim) + ", ff_size " +
+                 std::to_string(architecture.ff_size) + ", " +
+                 std::to_string(architecture.num_layers) + " layers) needs at least " +
+                 std::to_string(static_cast<long long>(needed)) + " weights but the file holds " +
+                 std::to_string(static_cast<long long>(held)) + " numbers in all");
   TensorShapes expected = mdm_state_dict_shapes(architecture);
   std::vector<std::string> ignored = {kTextTablePrefix, kTextVocabPrefix};
   if (text_encoder.kind == kClipKind) {

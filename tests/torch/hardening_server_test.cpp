@@ -39,6 +39,34 @@ double ms_since(Clock::time_point t) {
 
 // ---- 7: architecture bounds ------------------------------------------------------------------
 
+TEST(HardeningModel, Defect07HugeArchitectureIsRejectedBeforeAnyAllocation) {
+  model::MdmConfig c;
+  c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48, c.n_text_tokens = 1;
+  io::SafeTensors st = model::MdmModel::random(c, 3)->to_model_file().to_safetensors();
+  // latent_dim 1e6: out of range (before: the module was built to list its shapes, 8 TB).
+  nlohmann::json arch = nlohmann::json::parse(st.metadata().at("architecture"));
+  arch["latent_dim"] = 1000000;
+  st.set_metadata("architecture", arch.dump());
+  const std::string msg = test::error_message_of([&] { model::ModelFile::parse(st, "big.st"); });
+  EXPECT_NE(msg.find("latent_dim 1000000 is not in 2..8192"), std::string::npos) << msg;
+  // In range, but far more weights than the file holds: rejected by the size check.
+  arch["latent_dim"] = 8192;
+  arch["ff_size"] = 65536;
+  arch["num_layers"] = 256;
+  arch["num_heads"] = 8;
+  st.set_metadata("architecture", arch.dump());
+  const auto t0 = Clock::now();
+  const std::string msg2 = test::error_message_of([&] { model::ModelFile::parse(st, "big.st"); });
+  EXPECT_NE(msg2.find("needs at least"), std::string::npos) << msg2;
+  EXPECT_LT(ms_since(t0), 2000);
+  // Integers beyond int: named, not truncated.
+  arch["latent_dim"] = 4294967298LL;
+  st.set_metadata("architecture", arch.dump());
+  EXPECT_NE(test::error_message_of([&] { model::ModelFile::parse(st, "big.st"); })
+                .find("must be an integer of at most 2^30"),
+            std::string::npos);
+}
+
 TEST(HardeningCli, Defect16MissingInputExitsTwoForGenerateAndConvert) {
   // Before: 1 for generate (an I/O error), 2 for convert.
   const std::string dir = test::temp_dir("h_missing_torch");
