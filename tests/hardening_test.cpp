@@ -473,6 +473,54 @@ TEST(Hardening, Defect16OverlappingSafetensorsOffsetsAreRejected) {
 
 // ---- 8, 12: timelines ------------------------------------------------------------------------
 
+TEST(Hardening, Defect08HundredThousandLineTimelineParsesInLinearTime) {
+  std::string text;
+  for (int i = 0; i < 100000; ++i) text += "a # 0 # 1 # legs\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto tls = parse_timelines(text, "t20.txt");
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(s, 3.0) << "13.7 s before (quadratic track assignment)";
+  ASSERT_EQ(tls.size(), 1u);
+  EXPECT_NE(test::error_message_of([&] { validate_timeline(tls[0]); })
+                .find("100000 intervals; at most 64"),
+            std::string::npos);
+}
+
+TEST(Hardening, Defect12MessagesQuoteBoundedExcerpts) {
+  // A 10 MB line with a bad time: the message quoted the field (20 MB on stderr).
+  const std::string line = "walk # 0 # " + std::string(10 << 20, 'x') + " # legs\n";
+  const std::string msg = test::error_message_of([&] { parse_timelines(line, "long.txt"); });
+  EXPECT_LT(msg.size(), 400u);
+  EXPECT_NE(msg.find("(10485760 bytes)"), std::string::npos) << msg;
+  // An unknown body part of 1 MB; an unknown JSON key of 1 MB.
+  const std::string bp = "walk # 0 # 1 # " + std::string(1 << 20, 'q') + "\n";
+  EXPECT_LT(test::error_message_of([&] { parse_timelines(bp, "bp.txt"); }).size(), 600u);
+  const std::string key = "{\"" + std::string(1 << 20, 'k') + "\": 1, \"tracks\": []}";
+  EXPECT_LT(test::error_message_of([&] { parse_timelines(key, "k.json"); }).size(), 600u);
+  // Whatever the message, the CLI prints at most ~4 kB.
+  EXPECT_LE(core::bounded_message(std::string(1 << 20, 'm')).size(), 4200u);
+  const std::string dir = test::temp_dir("h_msg");
+  const std::string in = write_temp(dir, "long.txt", line);
+  const auto [rc, err] = stmc_stderr("plan " + in, dir);
+  EXPECT_EQ(rc, 2);
+  EXPECT_LT(err.size(), 1000u) << err.substr(0, 200);
+}
+
+TEST(Hardening, TimelineFileLargerThanTheLimitIsRejected) {
+  const std::string dir = test::temp_dir("h_tlsize");
+  const std::string p = dir + "/big.txt";
+  {
+    std::ofstream out(p, std::ios::binary);
+    out.seekp(static_cast<std::streamoff>(kMaxTimelineFileBytes));
+    out.put('\n');  // sparse: 64 MiB + 1 without writing them
+  }
+  const std::string msg = test::error_message_of([&] { read_timelines_file(p); });
+  EXPECT_NE(msg.find("more than the 64 MiB allowed for a timeline file"), std::string::npos)
+      << msg;
+}
+
+// ---- 11: motion bounds -----------------------------------------------------------------------
+
 TEST(Hardening, Defect11MotionWithHugeValuesIsNotWrittenAsNull) {
   Motion m = motion::make_synthetic_motion("walk", 10);
   m.joints[5] = 1e308;  // round6(1e308) was inf: written as null, then unreadable

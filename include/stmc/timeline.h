@@ -22,6 +22,7 @@ inline constexpr int kMaxPromptsPerTimeline = 64;      // texts = text crops in 
 inline constexpr int kMaxTimelinesPerFile = 10000;
 inline constexpr size_t kMaxTextBytes = 1000;  // CLIP reads 77 tokens anyway
 inline constexpr double kMaxOverlapSeconds = 5.0;
+inline constexpr size_t kMaxTimelineFileBytes = size_t(64) << 20;  // 64 MiB (docs/reliability.md)
 inline constexpr double kDefaultFps = 20.0;
 inline constexpr double kDefaultOverlapSeconds = 0.5;
 
@@ -85,7 +86,8 @@ void write_timelines_file(const std::string& path, const std::vector<Timeline>& 
 void validate_timeline(const Timeline& timeline);
 
 // Track assignment for files without tracks: intervals in file order each go to the first track
-// whose intervals do not overlap it ([start, end) in seconds, touching is fine).
+// whose intervals do not overlap it ([start, end) in seconds, touching is fine). A timeline of
+// more than kMaxPromptsPerTimeline intervals (which validation rejects) is left on track 0.
 void assign_tracks_greedy(Timeline& timeline);
 
 // The reference's frame conversion: int(fps * seconds) (truncation toward zero, in double).

@@ -31,7 +31,7 @@ std::vector<Timeline> parse_timelines(std::string_view content, const std::strin
 }
 
 std::vector<Timeline> read_timelines_file(const std::string& path, TimelineFormat format) {
-  const std::string content = core::read_file(path);
+  const std::string content = core::read_file(path, kMaxTimelineFileBytes, "a timeline file");
   if (format == TimelineFormat::kAuto) {
     const std::string ext = core::file_extension(path);
     if (ext == "json") format = TimelineFormat::kJson;

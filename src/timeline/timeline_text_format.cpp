@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/json_input.h"
 #include "core/py_text.h"
 #include "stmc/error.h"
 #include "timeline/timeline_messages.h"
@@ -65,7 +66,7 @@ double parse_time(std::string_view field, const char* name, const std::string& a
     case core::FloatParse::kOk:
       return v;
     case core::FloatParse::kNotFinite:
-      throw_invalid(at + name + " time \"" + std::string(field) +
+      throw_invalid(at + name + " time \"" + core::excerpt(field) +
                     "\" is not a finite number; write seconds, e.g. 2.5");
     case core::FloatParse::kNotANumber:
       break;
@@ -74,7 +75,7 @@ double parse_time(std::string_view field, const char* name, const std::string& a
     throw_invalid(at + "the " + name +
                   " time is empty; write seconds, e.g. `walk # 0 # 2.5 # legs`");
   }
-  throw_invalid(at + name + " time \"" + std::string(field) +
+  throw_invalid(at + name + " time \"" + core::excerpt(field) +
                 "\" is not a number; write seconds, e.g. 2.5");
 }
 
@@ -85,7 +86,7 @@ std::string unknown_body_part_message(const std::string& name) {
   if (name.empty()) {
     msg = "empty body-part name (a trailing '#' or two '#' in a row); remove the extra '#'";
   } else {
-    msg = "body part \"" + name + "\" is unknown";
+    msg = "body part \"" + core::excerpt(name, 60) + "\" is unknown";
     const std::string lower = lower_ascii(name);
     if (lower != name && body_part_from_name(lower)) {
       msg += "; names are case-sensitive: write \"" + lower + "\"";
