@@ -1,5 +1,10 @@
-// The HTTP side of `stmc serve`: cpp-httplib (Debian libcpp-httplib-dev) routes /api/* to the
-// Api and serves the web app's static files. This is the only file that sees httplib.
+// The HTTP side of `stmc serve`: routes /api/* to the Api and serves the web app's static files.
+// One event-loop thread (poll) reads requests and writes responses on every connection; a few
+// worker threads run the handlers. A slow client (slowloris, a slow reader) holds only a
+// connection slot and its buffers, never a thread, and every phase has a deadline; when all
+// slots are taken the oldest connection still sending its head makes room. GET /api/health is
+// answered on the loop itself, so it stays fast however busy the workers are. The limits are
+// listed in docs/reliability.md.
 #pragma once
 
 #include <cstddef>
@@ -16,6 +21,19 @@ struct HttpServerOptions {
   std::string web_root;            // the web app (index.html); empty: a placeholder page at /
   // Served at /vendor/three/ (three.js from npm); empty: <web_root>/node_modules/three.
   std::string three_dir;
+
+  // Limits (docs/reliability.md). The body limit is the Api's max_body_bytes.
+  size_t max_connections = 256;      // open at once; then the oldest still sending makes room
+  int workers = 8;                   // handler threads
+  size_t max_waiting = 64;           // complete requests waiting for a worker; then 503
+  size_t max_header_bytes = 16 * 1024;
+  size_t max_header_count = 100;
+  double head_timeout_s = 10;        // first byte of a request to its complete head
+  double body_timeout_s = 30;        // first byte of a request to its complete body
+  double idle_timeout_s = 5;         // keep-alive: between requests
+  double write_timeout_s = 30;       // a response, fully written
+  int max_requests_per_connection = 1000;
+  size_t max_static_file_bytes = size_t(64) << 20;
 };
 
 class HttpServer {

@@ -186,4 +186,150 @@ class HardeningServer : public ::testing::Test {
   int port_ = 0;
 };
 
+TEST_F(HardeningServer, Defect06NumberOverflowInABodyIs400Not500) {
+  start();
+  const std::string body =
+      R"({"timeline": {"tracks": [{"intervals": [{"text": "walk", "start": 0, "end": 1e400}]}]}})";
+  const std::string r = request("POST /api/plan HTTP/1.1\r\nContent-Length: " +
+                                std::to_string(body.size()) + "\r\n\r\n" + body);
+  EXPECT_EQ(Raw::status(r), 400) << r;
+  EXPECT_NE(r.find("number overflow"), std::string::npos) << r;
+  // And a duplicate key.
+  try {
+    server::parse_json_body(R"({"timeline": 1, "timeline": 2})");
+    ADD_FAILURE() << "no error";
+  } catch (const server::ApiError& e) {
+    EXPECT_EQ(e.status(), 400);
+    EXPECT_NE(std::string(e.what()).find("duplicate key \"timeline\""), std::string::npos);
+  }
+}
+
+TEST_F(HardeningServer, Defect09SlowClientsDoNotStarveHealth) {
+  start();
+  // 10 (and then 100) slowloris clients: each sends a part of a head and stalls. Before, 10 of
+  // them held every handler thread and /api/health went unanswered for 16 s.
+  std::vector<std::unique_ptr<Raw>> slow;
+  for (int i = 0; i < 100; ++i) {
+    slow.push_back(std::make_unique<Raw>(port_));
+    slow.back()->send("POST /api/plan HTTP/1.1\r\nContent-Length: 100\r\nX-Slow: ");
+  }
+  double worst = 0;
+  for (int i = 0; i < 20; ++i) {
+    const double ms = health_ms();
+    ASSERT_GE(ms, 0) << "health did not answer";
+    worst = std::max(worst, ms);
+  }
+  EXPECT_LT(worst, 100.0);
+}
+
+TEST_F(HardeningServer, Defect09HeaderCountAndSizeAreLimited) {
+  start();
+  std::string many = "GET /api/health HTTP/1.1\r\n";
+  for (int i = 0; i < 101; ++i) many += "X-H" + std::to_string(i) + ": 1\r\n";
+  EXPECT_EQ(Raw::status(request(many + "\r\n")), 431);
+  std::string hundred = "GET /api/health HTTP/1.1\r\n";
+  for (int i = 0; i < 100; ++i) hundred += "X-H" + std::to_string(i) + ": 1\r\n";
+  EXPECT_EQ(Raw::status(request(hundred + "\r\n")), 200);
+  // 100k headers are refused as soon as the head passes 16 KiB, without reading them all.
+  const std::string big = "GET /api/health HTTP/1.1\r\nX-Big: " + std::string(20000, 'a');
+  EXPECT_EQ(Raw::status(request(big)), 431);
+  EXPECT_EQ(Raw::status(request("GET /" + std::string(9000, 'a') + " HTTP/1.1\r\n\r\n")), 414);
+}
+
+TEST_F(HardeningServer, BodyLimitAndChunkedBodies) {
+  start();
+  // Larger than max_body_bytes: 413 from the head alone, before the body is read.
+  EXPECT_EQ(Raw::status(request("POST /api/plan HTTP/1.1\r\nContent-Length: 70000\r\n\r\n")), 413);
+  EXPECT_EQ(Raw::status(request("POST /api/plan HTTP/1.1\r\nTransfer-Encoding: chunked\r\n\r\n")),
+            501);
+  EXPECT_EQ(Raw::status(request("POST /api/plan HTTP/1.1\r\nContent-Length: 1\r\nContent-Length:"
+                                " 2\r\n\r\nab")),
+            400);
+}
+
+TEST_F(HardeningServer, ReadTimeoutsCloseStalledRequests) {
+  server::HttpServerOptions ho;
+  ho.head_timeout_s = 0.3;
+  ho.body_timeout_s = 0.6;
+  ho.idle_timeout_s = 0.3;
+  start(ho);
+  {
+    Raw c(port_);
+    c.send("GET /api/health HTTP/1.1\r\n");  // never finished
+    const auto t0 = Clock::now();
+    const std::string r = c.read(3000, false);
+    EXPECT_EQ(Raw::status(r), 408);
+    EXPECT_LT(ms_since(t0), 2000);
+  }
+  {
+    Raw c(port_);
+    c.send("POST /api/plan HTTP/1.1\r\nContent-Length: 10\r\n\r\nabc");  // body never finished
+    EXPECT_EQ(Raw::status(c.read(3000, false)), 408);
+  }
+  {
+    Raw c(port_);  // an idle keep-alive connection is closed
+    c.send("GET /api/health HTTP/1.1\r\n\r\n");
+    c.read(1000);
+    const auto t0 = Clock::now();
+    c.read(3000, false);
+    EXPECT_TRUE(c.closed());
+    EXPECT_LT(ms_since(t0), 2000);
+  }
+}
+
+TEST_F(HardeningServer, ConnectionLimitEvictsTheOldestStalledClient) {
+  server::HttpServerOptions ho;
+  ho.max_connections = 8;
+  start(ho);
+  std::vector<std::unique_ptr<Raw>> slow;
+  for (int i = 0; i < 30; ++i) {
+    slow.push_back(std::make_unique<Raw>(port_));
+    slow.back()->send("GET /api/health HTTP/1.1\r\nX-Slow: ");
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  // Health still answers: each new connection makes room by closing the oldest stalled one.
+  for (int i = 0; i < 5; ++i) EXPECT_GE(health_ms(), 0);
+  // The first slow clients were closed.
+  EXPECT_TRUE(slow[0]->read(1000, false).empty() && slow[0]->closed());
+}
+
+TEST_F(HardeningServer, Defect16NulInAStaticPathIsRejected) {
+  start();
+  // /index.html%00.js served index.html as JavaScript.
+  const std::string r = request("GET /index.html%00.js HTTP/1.1\r\n\r\n");
+  EXPECT_EQ(Raw::status(r), 400) << r;
+  EXPECT_EQ(r.find("<title>editor"), std::string::npos);
+  EXPECT_EQ(Raw::status(request("GET /../../etc/passwd HTTP/1.1\r\n\r\n")), 400);
+  EXPECT_EQ(Raw::status(request("GET /%2e%2e/etc/passwd HTTP/1.1\r\n\r\n")), 400);
+  const std::string ok = request("GET / HTTP/1.1\r\n\r\n");
+  EXPECT_EQ(Raw::status(ok), 200);
+  EXPECT_NE(ok.find("text/html"), std::string::npos);
+  EXPECT_FALSE(server::static_file_path(std::string("/a\0.js", 6)));
+}
+
+TEST_F(HardeningServer, KeepAlivePipeliningAndExpectContinue) {
+  start();
+  Raw c(port_);
+  c.send("GET /api/health HTTP/1.1\r\n\r\nGET /api/health HTTP/1.1\r\n\r\n");
+  std::string both = c.read(2000, false);
+  size_t n = 0;
+  for (size_t p = 0; (p = both.find("HTTP/1.1 200", p)) != std::string::npos; ++p) ++n;
+  EXPECT_EQ(n, 2u);
+  Raw e(port_);
+  const std::string body = R"({"text": "walk # 0 # 2 # legs\n"})";
+  e.send("POST /api/timeline/parse HTTP/1.1\r\nExpect: 100-continue\r\nContent-Length: " +
+         std::to_string(body.size()) + "\r\n\r\n");
+  EXPECT_EQ(Raw::status(e.read(1000, false)), 100);
+}
+
+TEST_F(HardeningServer, FullWaitingQueueAnswers503) {
+  server::HttpServerOptions ho;
+  ho.workers = 1;
+  ho.max_waiting = 0;  // every request that needs a worker is refused: the bound itself
+  start(ho);
+  const std::string r = request("GET /api/jobs/none HTTP/1.1\r\n\r\n");
+  EXPECT_EQ(Raw::status(r), 503) << r;
+  EXPECT_GE(health_ms(), 0);  // health is answered on the loop
+}
+
 }  // namespace
