@@ -133,6 +133,7 @@ struct HttpServer::Impl {
     Clock::time_point request_start;  // first byte of the current request (or idle start)
     Clock::time_point write_start;
     bool idle = true;  // no byte of the next request yet
+    bool held = false;  // a complete request waits for room among the handlers' jobs
     int served = 0;
   };
   struct Job {
@@ -196,7 +197,13 @@ struct HttpServer::Impl {
       return error_response(405, "method " + core::excerpt(h.method, 16) + " is not allowed for " +
                                      core::excerpt(h.path, 200));
     const auto rel = static_file_path(h.path);
-    if (!rel) return error_response(400, "bad path: " + core::excerpt(h.path, 200));
+    if (!rel) {
+      // A NUL or a backslash is a malformed path; a "." or ".." segment names nothing we serve.
+      const bool malformed = h.path.find('\0') != std::string::npos ||
+                             h.path.find('\\') != std::string::npos;
+      return error_response(malformed ? 400 : 404,
+                            (malformed ? "bad path: " : "not found: ") + core::excerpt(h.path, 200));
+    }
     std::string file;
     const std::string vendor = "/vendor/three/";
     if (rel->rfind(vendor, 0) == 0 && is_dir(three)) {
@@ -302,6 +309,14 @@ struct HttpServer::Impl {
         }
         return;
       }
+      const bool health = c.head.method == "GET" && c.head.path == "/api/health";
+      if (!health) {
+        // Back-pressure: with max_waiting requests queued for the handlers, this one stays in
+        // its buffer (and the connection is not read) until a handler frees a place.
+        std::lock_guard<std::mutex> lock(mu);
+        c.held = jobs.size() >= opt.max_waiting;
+        if (c.held) return;
+      }
       HttpRequestHead head = std::move(c.head);
       std::string body = c.in.substr(head.head_bytes, head.content_length);
       c.in.erase(0, need);
@@ -309,18 +324,13 @@ struct HttpServer::Impl {
       c.idle = true;
       ++c.served;
       if (c.served >= opt.max_requests_per_connection || stopping) head.keep_alive = false;
-      if (head.method == "GET" && head.path == "/api/health") {
+      if (health) {
         // On the loop: cheap, and it must answer while every worker is busy.
         const bool keep = head.keep_alive;
         start_response(c, respond(head, std::move(body), keep), !keep);
         return;
       }
       std::unique_lock<std::mutex> lock(mu);
-      if (jobs.size() >= opt.max_waiting) {
-        lock.unlock();
-        return fail(c, 503, "the server is busy (" + std::to_string(opt.max_waiting) +
-                                " requests waiting); retry shortly");
-      }
       jobs.push_back(Job{c.id, std::move(head), std::move(body)});
       lock.unlock();
       cv.notify_one();
@@ -393,7 +403,7 @@ struct HttpServer::Impl {
   bool evict_one() {
     const Conn* victim = nullptr;
     for (const auto& [id, c] : conns) {
-      if (c.state != State::kReading && c.state != State::kDraining) continue;
+      if ((c.state != State::kReading || c.held) && c.state != State::kDraining) continue;
       if (!victim || c.request_start < victim->request_start) victim = &c;
     }
     if (!victim) return false;
@@ -428,7 +438,9 @@ struct HttpServer::Impl {
     std::vector<uint64_t> expired;
     for (auto& [id, c] : conns) {
       double left = 1e9;
-      if (c.state == State::kReading) {
+      if (c.state == State::kReading && c.held) {
+        left = 1e9;  // a complete request, waiting for a handler
+      } else if (c.state == State::kReading) {
         const double limit =
             c.idle ? opt.idle_timeout_s : (c.has_head ? opt.body_timeout_s : opt.head_timeout_s);
         left = limit - seconds_since(c.request_start);
@@ -498,7 +510,7 @@ struct HttpServer::Impl {
         ids.push_back(0);
       }
       for (auto& [id, c] : conns) {
-        if (c.state == State::kWaiting) continue;  // its response comes from a worker
+        if (c.state == State::kWaiting || c.held) continue;  // nothing to read or write now
         short ev = 0;
         if (c.state == State::kReading || c.state == State::kDraining) ev = POLLIN;
         if (c.state == State::kWriting) ev = POLLOUT;
@@ -538,6 +550,17 @@ struct HttpServer::Impl {
         }
       }
       take_done();
+      // Handlers freed places: the held requests go on, oldest connection first.
+      for (auto& [id, c] : conns) {
+        if (!c.held) continue;
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (jobs.size() >= opt.max_waiting) break;
+        }
+        c.held = false;
+        advance(c);
+        if (c.held) break;
+      }
     }
     {
       std::lock_guard<std::mutex> lock(mu);

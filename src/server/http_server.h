@@ -25,7 +25,8 @@ struct HttpServerOptions {
   // Limits (docs/reliability.md). The body limit is the Api's max_body_bytes.
   size_t max_connections = 256;      // open at once; then the oldest still sending makes room
   int workers = 8;                   // handler threads
-  size_t max_waiting = 64;           // complete requests waiting for a worker; then 503
+  size_t max_waiting = 64;           // requests queued for the workers; then the next ones wait
+                                     // in their connections' buffers (back-pressure)
   size_t max_header_bytes = 16 * 1024;
   size_t max_header_count = 100;
   double head_timeout_s = 10;        // first byte of a request to its complete head

@@ -299,8 +299,9 @@ TEST_F(HardeningServer, Defect16NulInAStaticPathIsRejected) {
   const std::string r = request("GET /index.html%00.js HTTP/1.1\r\n\r\n");
   EXPECT_EQ(Raw::status(r), 400) << r;
   EXPECT_EQ(r.find("<title>editor"), std::string::npos);
-  EXPECT_EQ(Raw::status(request("GET /../../etc/passwd HTTP/1.1\r\n\r\n")), 400);
-  EXPECT_EQ(Raw::status(request("GET /%2e%2e/etc/passwd HTTP/1.1\r\n\r\n")), 400);
+  EXPECT_EQ(Raw::status(request("GET /../../etc/passwd HTTP/1.1\r\n\r\n")), 404);
+  EXPECT_EQ(Raw::status(request("GET /%2e%2e/etc/passwd HTTP/1.1\r\n\r\n")), 404);
+  EXPECT_EQ(Raw::status(request("GET /a%5c..%5cindex.html HTTP/1.1\r\n\r\n")), 400);
   const std::string ok = request("GET / HTTP/1.1\r\n\r\n");
   EXPECT_EQ(Raw::status(ok), 200);
   EXPECT_NE(ok.find("text/html"), std::string::npos);
@@ -322,14 +323,20 @@ TEST_F(HardeningServer, KeepAlivePipeliningAndExpectContinue) {
   EXPECT_EQ(Raw::status(e.read(1000, false)), 100);
 }
 
-TEST_F(HardeningServer, FullWaitingQueueAnswers503) {
+TEST_F(HardeningServer, FullHandlerQueueHoldsRequestsButNotHealth) {
   server::HttpServerOptions ho;
   ho.workers = 1;
-  ho.max_waiting = 0;  // every request that needs a worker is refused: the bound itself
+  ho.max_waiting = 0;  // no room for the handlers at all: the bound itself
   start(ho);
-  const std::string r = request("GET /api/jobs/none HTTP/1.1\r\n\r\n");
-  EXPECT_EQ(Raw::status(r), 503) << r;
-  EXPECT_GE(health_ms(), 0);  // health is answered on the loop
+  // A request that needs a handler waits in its connection (back-pressure, no error)...
+  Raw c(port_);
+  c.send("GET /api/jobs/none HTTP/1.1\r\n\r\n");
+  EXPECT_EQ(c.read(500), "");
+  EXPECT_FALSE(c.closed());
+  // ...while health is answered on the loop.
+  const double ms = health_ms();
+  EXPECT_GE(ms, 0);
+  EXPECT_LT(ms, 100);
 }
 
 }  // namespace
