@@ -85,3 +85,12 @@ if(STMC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# libFuzzer harnesses of the readers (needs clang; scripts/fuzz.sh configures the build).
+option(STMC_FUZZ "Build the libFuzzer harnesses in fuzz/ (clang)" OFF)
+if(STMC_FUZZ)
+  # Coverage instrumentation for libFuzzer in the library itself (the harnesses link the
+  # fuzzer runtime; other programs of this build get the sanitizers' weak coverage hooks).
+  target_compile_options(stmc_core PRIVATE -fsanitize=fuzzer-no-link)
+  add_subdirectory(fuzz)
+endif()

@@ -23,6 +23,7 @@ pkgs=(
   libgif-dev           # `stmc render`: animated GIF output (giflib)
   libavcodec-dev libavformat-dev libswscale-dev  # `stmc render`: MP4 (H.264 via libx264, else MPEG-4)
   chromium             # the browser of the web app's end-to-end test (headless, driven by playwright-core)
+  clang-14 libfuzzer-14-dev  # scripts/fuzz.sh: the libFuzzer harnesses and the ASan/UBSan unit tests
 )
 if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then
   pkgs+=(blender)      # the real BVH client in the tests (headless `blender -b`)

@@ -39,3 +39,23 @@ foreach(script ${STMC_SCRIPT_TESTS})
   add_test(NAME script.${name} COMMAND bash ${script} $<TARGET_FILE:stmc> ${CMAKE_CURRENT_BINARY_DIR}/script_${name})
   set_tests_properties(script.${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
 endforeach()
+
+# The sanitizer build (STMC_FUZZ, scripts/fuzz.sh): the readers' unit tests once more in a binary
+# of their own, small enough to build and run under ASan + UBSan in CI (scripts/fuzz.sh --ci);
+# `scripts/fuzz.sh --unit-tests` runs every torch-free test (stmc_tests) instead.
+if(STMC_FUZZ)
+  set(STMC_READER_TEST_SOURCES)
+  foreach(t hardening npz safetensors torch_checkpoint bvh_reader motion_json timeline_json
+          timeline_text plan_edge export_cli py_text)
+    list(APPEND STMC_READER_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cpp)
+  endforeach()
+  add_executable(stmc_reader_tests ${STMC_READER_TEST_SOURCES} test_support.cpp)
+  target_include_directories(stmc_reader_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(stmc_reader_tests PRIVATE stmc_core GTest::gtest GTest::gtest_main)
+  target_compile_definitions(stmc_reader_tests PRIVATE
+    STMC_DEFAULT_GOLDEN_DIR="${STMC_DEFAULT_GOLDEN}"
+    STMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    STMC_BINARY_PATH="$<TARGET_FILE:stmc>")
+  add_dependencies(stmc_reader_tests stmc)
+  gtest_discover_tests(stmc_reader_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "sanitized.")
+endif()
