@@ -1,7 +1,7 @@
 // Writes the seed corpora of the harnesses (scripts/fuzz.sh runs it) from the project's own
 // files and writers: the timelines of bench/mtt/stmc_mtt.txt (the benchmark the tests read),
 // the synthetic motions the exporter tests use in every format, small safetensors and
-// torch.save files from the checkpoint writer, and the requests the server tests send.
+// torch.save files from the checkpoint writer, and requests like those the server tests send.
 //   fuzz_make_seeds SOURCE_DIR OUT_DIR   ->  OUT_DIR/<harness>/seed_NNN
 #include <cstdio>
 #include <filesystem>
