@@ -22,6 +22,8 @@
 
 #include "core/file_util.h"
 #include "core/json_input.h"
+#include "eval/benchmark.h"
+#include "eval/clip_index.h"
 #include "io/bvh_reader.h"
 #include "io/motion_files.h"
 #include "io/motion_json.h"
@@ -424,6 +426,19 @@ TEST(Hardening, Defect06NumberOverflowInJsonIsAnErrorNamingTheFile) {
   // Motion JSON.
   EXPECT_EQ(test::error_code_of([&] { io::parse_motion_json("{\"fps\": -1e999}", "m.json"); }),
             ErrorCode::kFormat);
+}
+
+TEST(Hardening, Defect06BenchmarkAndClipIndexFilesUseTheStrictReader) {
+  // The evaluation inputs caught parse_error only: 1e400 (out_of_range) escaped as an internal
+  // error (exit 1).
+  const std::string dir = test::temp_dir("h_eval_json");
+  const std::string bench = write_temp(dir, "b.json", R"({"format": "stmc-benchmark", "fps": 1e400})");
+  const std::string msg = test::error_message_of([&] { eval::Benchmark::load(bench); });
+  EXPECT_NE(msg.find("b.json: not valid JSON: byte"), std::string::npos) << msg;
+  EXPECT_EQ(test::error_code_of([&] { eval::Benchmark::load(bench); }), ErrorCode::kFormat);
+  write_temp(dir, "index.json", R"({"clips": [], "clips": []})");
+  EXPECT_NE(test::error_message_of([&] { eval::ClipIndex::load(dir); }).find("duplicate key"),
+            std::string::npos);
 }
 
 TEST(Hardening, Defect16DuplicateJsonKeysAreRejectedWithTheirPath) {

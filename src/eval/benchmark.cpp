@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
 #include "core/py_random.h"
 #include "stmc/error.h"
 
@@ -212,11 +213,13 @@ std::string golden_dir_for(const std::string& manifest_dir) {
 
 Benchmark Benchmark::load(const std::string& path) {
   json doc;
-  try {
-    doc = json::parse(core::read_file(path));
-  } catch (const json::parse_error& e) {
-    throw Error(ErrorCode::kFormat, path + ": not valid JSON: " + e.what());
-  }
+  if (const auto bad = core::parse_json_input(core::read_file(path), doc))
+    throw Error(ErrorCode::kFormat,
+                path + ": not valid JSON: " +
+                    (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
+                     : bad->path.empty()            ? ""
+                                                    : bad->path + ": ") +
+                    bad->message);
   if (doc.value("format", "") != "stmc-benchmark")
     throw_invalid(path +
                   ": not a benchmark manifest (field \"format\" must be "

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
 #include "io/safetensors.h"
 #include "stmc/error.h"
 #include "stmc/timeline.h"
@@ -44,11 +45,13 @@ std::string swap_left_right(const std::string& s) {
 ClipIndex ClipIndex::load(const std::string& dir) {
   const std::string path = dir + "/index.json";
   nlohmann::json doc;
-  try {
-    doc = nlohmann::json::parse(core::read_file(path));
-  } catch (const nlohmann::json::parse_error& e) {
-    throw Error(ErrorCode::kFormat, path + ": not valid JSON: " + e.what());
-  }
+  if (const auto bad = core::parse_json_input(core::read_file(path), doc))
+    throw Error(ErrorCode::kFormat,
+                path + ": not valid JSON: " +
+                    (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
+                     : bad->path.empty()            ? ""
+                                                    : bad->path + ": ") +
+                    bad->message);
   ClipIndex ix;
   ix.dir = dir;
   ix.n_rows = doc.value("n_frames", int64_t{0});
