@@ -113,7 +113,7 @@ int run_e2e(const stmc::model::ClipTextTower& tower, const std::string& bpe,
   const stmc::Motion m = engine.generate(timelines.front(), o, &stats);
   std::printf("generated %s: %d frames, %d %s steps, %.1f s end to end (texts through CLIP)\n",
               timeline.c_str(), m.n_frames, stats.steps,
-              o.sampler == stmc::SamplerKind::kDdpm ? "DDPM" : "DDIM", seconds_since(t0));
+              steps == 100 ? "DDPM" : "DDIM", seconds_since(t0));
   return 0;
 }
 

@@ -41,9 +41,22 @@ inline void add_guidance_option(CLI::App* sub, std::optional<double>& out) {
       ->check(CLI::Range(0.0, model::kMaxGuidance));
 }
 
+// --sampler and --switch-t, shared by generate, render, probe and eval run.
+inline void add_sampler_options(CLI::App* sub, std::string& sampler, int& switch_t) {
+  sub->add_option("--sampler", sampler,
+                  "ddpm (the reference), ddim, ddpm-textbook (DDPM with sigma = sqrt of the "
+                  "posterior variance) or hybrid (DDIM steps for t >= --switch-t, then ddpm); "
+                  "default: the model's (its \"sampling\" metadata), else ddpm");
+  sub->add_option("--switch-t", switch_t,
+                  "hybrid sampler: the step where DDPM takes over (default: the model's, else "
+                  "T/2)")
+      ->check(CLI::Range(1, 100000));
+}
+
 struct SamplingCliOptions {
   std::string mode;  // empty: stmc
-  std::string sampler = "ddpm";
+  std::string sampler;  // empty: the model's (its "sampling" metadata, else ddpm)
+  int switch_t = 0;     // hybrid's switch step; 0: the model's, else T / 2
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's (its "sampling" metadata, else 2.5)
   double overlap = -1;  // < 0: the timeline's own, else 0.5 s
@@ -56,9 +69,7 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   add_guidance_option(sub, o.guidance);
   sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
       ->check(CLI::Range(0, 100000));
-  sub->add_option("--sampler", o.sampler,
-                  "ddpm (the reference), ddim, or ddpm-textbook (DDPM with sigma = sqrt of the "
-                  "posterior variance)");
+  add_sampler_options(sub, o.sampler, o.switch_t);
 }
 
 #ifdef STMC_WITH_TORCH
@@ -70,10 +81,23 @@ inline std::string describe_guidance(const std::optional<double>& asked, const E
   return buf;
 }
 
+// "sampler S[ from t = N]" for a summary line, with " (the model's)" when none was asked for.
+inline std::string describe_sampler(const std::string& asked, int asked_switch,
+                                    const Engine& engine) {
+  const SamplerKind k = asked.empty() ? engine.default_sampler() : parse_sampler_kind(asked);
+  std::string s = "sampler " + sampler_kind_name(k);
+  if (k == SamplerKind::kHybrid)
+    s += " (DDIM to t = " + std::to_string(asked_switch > 0 ? asked_switch
+                                                            : engine.default_switch_t()) + ")";
+  if (asked.empty()) s += " (the model's)";
+  return s;
+}
+
 // Mode, sampler, overlap, guidance and steps into `g` (names checked by the engine's parsers).
 inline void apply_sampling(const SamplingCliOptions& o, GenerateOptions& g) {
   g.mode = parse_generation_mode(o.mode.empty() ? "stmc" : o.mode);
-  g.sampler = parse_sampler_kind(o.sampler);
+  if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
+  if (o.switch_t > 0) g.switch_t = o.switch_t;
   if (o.overlap >= 0) g.overlap_s = o.overlap;
   g.guidance = o.guidance;
   g.steps = o.steps;

@@ -1,12 +1,33 @@
-// `stmc convert`: the reference's released run folder (or a bare state dict) -> our model file.
-// The model code (strict check against the module) is in the libtorch part of the build.
+// `stmc convert`: the reference's released run folder (or a bare state dict) -> our model file;
+// or one of our model files -> a copy with other sampling defaults (--guidance, --sampler,
+// --switch-t). The model code (strict check against the module) is in the libtorch part of the
+// build.
 #if defined(STMC_WITH_TORCH)
 #include <cstdio>
+#include <filesystem>
+#include <optional>
 
 #include "command.h"
+#include "io/safetensors.h"
 #include "model/reference_converter.h"
+#include "stmc/engine.h"
 
 namespace {
+
+struct SamplingDefaults {
+  std::optional<double> guidance;
+  std::string sampler;
+  int switch_t = 0;
+};
+
+bool is_stmc_model_file(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path) || path.size() < 12 ||
+      path.compare(path.size() - 12, 12, ".safetensors") != 0)
+    return false;
+  const auto st = stmc::io::SafeTensors::load(path);
+  const auto f = st.metadata().find("format");
+  return f != st.metadata().end() && f->second == stmc::model::kModelFormat;
+}
 
 STMC_REGISTER_COMMAND(
     "convert", "Convert a reference MDM-SMPL run folder or checkpoint into an stmc model file",
@@ -34,8 +55,33 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--bpe", o->bpe,
                       "CLIP's bpe_simple_vocab_16e6.txt.gz (github.com/openai/CLIP; default: "
                       "beside the --clip file, else in its parent folder)");
-      return [o, out] {
-        const auto r = stmc::model::convert_reference(*o);
+      auto sd = std::make_shared<SamplingDefaults>();
+      sub->add_option_function<double>(
+             "--guidance", [sd](const double& w) { sd->guidance = w; },
+             "Store this classifier-free guidance weight as the model's default")
+          ->check(CLI::Range(0.0, stmc::model::kMaxGuidance));
+      sub->add_option("--sampler", sd->sampler,
+                      "Store this sampler (ddpm, ddim, ddpm-textbook, hybrid) as the model's "
+                      "default");
+      sub->add_option("--switch-t", sd->switch_t,
+                      "Store this hybrid switch step as the model's default")
+          ->check(CLI::Range(1, 100000));
+      return [o, out, sd] {
+        // An stmc model file is copied with new sampling defaults; anything else is converted.
+        stmc::model::ConvertResult r;
+        if (is_stmc_model_file(o->input)) {
+          r.model = stmc::model::ModelFile::load(o->input);
+          r.notes.push_back("input is an stmc model file: copied, with the sampling defaults "
+                            "given here");
+        } else {
+          r = stmc::model::convert_reference(*o);
+        }
+        if (sd->guidance) r.model.sampling.guidance = *sd->guidance;
+        if (!sd->sampler.empty()) {
+          stmc::parse_sampler_kind(sd->sampler);  // the name, checked
+          r.model.sampling.sampler = sd->sampler;
+        }
+        if (sd->switch_t > 0) r.model.sampling.switch_t = sd->switch_t;
         r.model.save(*out);
         for (const auto& n : r.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
         const auto& a = r.model.architecture;

@@ -34,7 +34,8 @@ struct RetrievalArgs {
 struct RunArgs {
   evalmodel::BenchmarkRunOptions opt;
   std::string methods = "stmc,sinc,sinc-lerp,onetext,singletrack";
-  std::string sampler = "ddpm";
+  std::string sampler;  // empty: the model's
+  int switch_t = 0;     // 0: the model's
   double overlap = -1;
 };
 
@@ -74,7 +75,8 @@ int run_run(RunArgs& a) {
   auto& o = a.opt;
   o.methods = split_list(a.methods);
   for (const auto& m : o.methods) parse_generation_mode(m);  // names checked before any work
-  o.sampler = parse_sampler_kind(a.sampler);
+  if (!a.sampler.empty()) o.sampler = parse_sampler_kind(a.sampler);
+  if (a.switch_t > 0) o.switch_t = a.switch_t;
   if (a.overlap >= 0) o.overlap_s = a.overlap;
   if (o.model.empty()) o.model = default_generator_model();
   if (o.evaluator.empty()) o.evaluator = evalmodel::default_evaluator_model();
@@ -151,7 +153,7 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--model", rn->opt.model, "generator model (default: the shipped one)");
   run->add_option("--evaluator", rn->opt.evaluator, "evaluator model (default: the shipped one)");
   run->add_option("--steps", rn->opt.steps, "sampler steps (DDIM; 0: the model's)");
-  run->add_option("--sampler", rn->sampler, "ddpm, ddim or ddpm-textbook")->capture_default_str();
+  app::add_sampler_options(run, rn->sampler, rn->switch_t);
   run->add_option("--overlap", rn->overlap, "transition overlap in seconds (default 0.5)");
   app::add_guidance_option(run, rn->opt.guidance);
   run->add_option("--limit", rn->opt.limit, "only the first N timelines (a quick look)");

@@ -57,8 +57,10 @@ int run_generate(const GenerateCliOptions& o) {
   const auto result = io::save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
-      "generated %d frames (%.2f s at %g fps), %s, %d steps, %s, in %.2f s -> %zu file(s)\n",
-      m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(), stats.steps,
+      "generated %d frames (%.2f s at %g fps), %s, %s, %d steps, %s, in %.2f s -> %zu "
+      "file(s)\n",
+      m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(),
+      app::describe_sampler(o.sampling.sampler, o.sampling.switch_t, engine).c_str(), stats.steps,
       app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s,
       o.outputs.size());
   return app::kExitOk;

@@ -38,7 +38,8 @@ struct ProbeCliOptions {
   std::string model;
   int seeds = 3;
   uint64_t seed = 1;
-  std::string sampler = "ddpm";
+  std::string sampler;  // empty: the model's
+  int switch_t = 0;     // 0: the model's
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's
   int threads = 1;
@@ -154,7 +155,8 @@ int run_probe(const ProbeCliOptions& o) {
     if (jobs.empty()) throw_invalid("--only matches no probe");
     Engine engine = Engine::load(model);
     GenerateOptions g;
-    g.sampler = parse_sampler_kind(o.sampler);
+    if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
+    if (o.switch_t > 0) g.switch_t = o.switch_t;
     g.steps = o.steps;
     g.seed = o.seed;
     g.guidance = o.guidance;
@@ -186,9 +188,10 @@ int run_probe(const ProbeCliOptions& o) {
         for (int k = 0; k < o.seeds; ++k)
           samples[idx[j]].push_back(motions[j * static_cast<size_t>(o.seeds) + k]);
     }
-    std::printf("model %s, %zu probes x %d samples, %s %d steps, %s, seed %llu, "
+    std::printf("model %s, %zu probes x %d samples, %s, %d steps, %s, seed %llu, "
                 "generated in %.1f s\n\n",
-                model.c_str(), jobs.size(), o.seeds, o.sampler.c_str(), steps,
+                model.c_str(), jobs.size(), o.seeds,
+                app::describe_sampler(o.sampler, o.switch_t, engine).c_str(), steps,
                 app::describe_guidance(o.guidance, engine).c_str(),
                 static_cast<unsigned long long>(o.seed), wall);
     std::vector<probe::CompositionProbe> comps;
@@ -256,7 +259,7 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--seeds", o->seeds, "Samples per probe (3); a probe passes on a majority")
           ->check(CLI::Range(1, 64));
       sub->add_option("--seed", o->seed, "Base random seed (1)");
-      sub->add_option("--sampler", o->sampler, "ddpm (default), ddim or ddpm-textbook");
+      app::add_sampler_options(sub, o->sampler, o->switch_t);
       sub->add_option("--steps", o->steps, "Denoising steps (DDIM)");
       app::add_guidance_option(sub, o->guidance);
       sub->add_option("--threads", o->threads, "CPU threads (1)")->check(CLI::Range(0, 256));

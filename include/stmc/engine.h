@@ -17,14 +17,16 @@ namespace stmc {
 
 enum class GenerationMode { kStmc, kSinc, kSincLerp, kOneText, kSingleTrack };
 // kDdpm: the reference's DDPM, whose noise scale is the posterior *variance* β̃_t (spec §4);
-// kDdpmTextbook: DDPM with σ_t = sqrt(β̃_t) (Ho et al. 2020); kDdim: DDIM (η = 0), any steps.
-enum class SamplerKind { kDdpm, kDdim, kDdpmTextbook };
-inline bool is_ddpm(SamplerKind k) {
-  return k == SamplerKind::kDdpm || k == SamplerKind::kDdpmTextbook;
-}
+// kDdpmTextbook: DDPM with σ_t = sqrt(β̃_t) (Ho et al. 2020); kDdim: DDIM (η = 0), any steps;
+// kHybrid: DDIM (η = 0) steps while t >= the switch step, then the reference's DDPM (all T
+// steps; docs/results.md, issue 18: early deterministic steps keep an arm prompt's pose that
+// DDPM's early re-noising lets the walking legs overrule).
+enum class SamplerKind { kDdpm, kDdim, kDdpmTextbook, kHybrid };
+// The samplers that run all T steps of the model (every one but DDIM).
+inline bool is_ddpm(SamplerKind k) { return k != SamplerKind::kDdim; }
 
 // "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim",
-// "ddpm-textbook". Throw Error(kInvalidInput) listing the accepted names.
+// "ddpm-textbook", "hybrid". Throw Error(kInvalidInput) listing the accepted names.
 GenerationMode parse_generation_mode(const std::string& name);
 SamplerKind parse_sampler_kind(const std::string& name);
 std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
@@ -47,8 +49,10 @@ struct GenerateOptions {
   GenerationMode mode = GenerationMode::kStmc;
   std::optional<double> overlap_s;  // unset: the timeline's own (JSON), else 0.5 s
   std::optional<double> guidance;   // CFG weight w; unset: the model's (Engine::default_guidance)
-  SamplerKind sampler = SamplerKind::kDdpm;
-  int steps = 0;                 // 0: the model's T; DDPM needs exactly T
+  std::optional<SamplerKind> sampler;  // unset: the model's (Engine::default_sampler)
+  // kHybrid: DDIM for t >= switch_t, DDPM below; unset: the model's (Engine::default_switch_t).
+  std::optional<int> switch_t;
+  int steps = 0;                 // 0: the model's T; DDPM and hybrid need exactly T
   uint64_t seed = 0;             // noise and SINC tie-breaks; same seed, same motion
   int threads = 0;               // intra-op threads; 0 keeps the current setting
   bool reference_noise = false;  // the golden Irwin–Hall generator (conformance) instead of N(0,1)
@@ -83,6 +87,11 @@ class Engine {
   // The CFG weight generate() uses when GenerateOptions::guidance is unset: the model file's
   // "sampling" metadata (docs/model-format.md), else the reference's 2.5.
   double default_guidance() const;
+  // The sampler generate() uses when GenerateOptions::sampler is unset: the model file's
+  // "sampling" metadata, else the reference's DDPM; and the hybrid sampler's switch step when
+  // GenerateOptions::switch_t is unset: the file's, else T / 2.
+  SamplerKind default_sampler() const;
+  int default_switch_t() const;
 
   // All timelines in one batch (padded to the longest), one Motion each. Everything (timelines,
   // options, texts) is validated before the first denoiser call.

@@ -34,7 +34,8 @@ SamplerKind parse_sampler_kind(const std::string& name) {
   if (name == "ddpm") return SamplerKind::kDdpm;
   if (name == "ddim") return SamplerKind::kDdim;
   if (name == "ddpm-textbook") return SamplerKind::kDdpmTextbook;
-  throw_invalid("unknown sampler '" + name + "' (expected ddpm, ddim or ddpm-textbook)");
+  if (name == "hybrid") return SamplerKind::kHybrid;
+  throw_invalid("unknown sampler '" + name + "' (expected ddpm, ddim, ddpm-textbook or hybrid)");
 }
 
 std::string sampler_kind_name(SamplerKind kind) {
@@ -42,6 +43,7 @@ std::string sampler_kind_name(SamplerKind kind) {
     case SamplerKind::kDdpm: return "ddpm";
     case SamplerKind::kDdim: return "ddim";
     case SamplerKind::kDdpmTextbook: return "ddpm-textbook";
+    case SamplerKind::kHybrid: return "hybrid";
   }
   return "?";
 }
@@ -128,6 +130,15 @@ double Engine::default_guidance() const {
   return impl_->file.default_guidance();
 }
 
+SamplerKind Engine::default_sampler() const {
+  const auto& s = impl_->file.sampling.sampler;
+  return s ? parse_sampler_kind(*s) : SamplerKind::kDdpm;
+}
+
+int Engine::default_switch_t() const {
+  return impl_->file.sampling.switch_t.value_or(timesteps() / 2);
+}
+
 std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
                                      const GenerateOptions& options, GenerateStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -135,10 +146,16 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   const double guidance = options.guidance.value_or(default_guidance());
   if (!std::isfinite(guidance)) throw_invalid("--guidance must be a finite number");
   const int T = impl_->schedule.timesteps();
-  if (is_ddpm(options.sampler) && options.steps != 0 && options.steps != T) {
-    throw_invalid("the DDPM sampler runs all " + std::to_string(T) +
-                  " steps of the model; use --sampler ddim for " + std::to_string(options.steps));
+  const SamplerKind sampler_kind = options.sampler.value_or(default_sampler());
+  if (is_ddpm(sampler_kind) && options.steps != 0 && options.steps != T) {
+    throw_invalid("the " + sampler_kind_name(sampler_kind) + " sampler runs all " +
+                  std::to_string(T) + " steps of the model; use --sampler ddim for " +
+                  std::to_string(options.steps));
   }
+  const int switch_t = options.switch_t.value_or(default_switch_t());
+  if (sampler_kind == SamplerKind::kHybrid && (switch_t < 1 || switch_t >= T))
+    throw_invalid("--switch-t must be in 1.." + std::to_string(T - 1) + " (got " +
+                  std::to_string(switch_t) + ")");
   if (options.steps < 0 || options.steps > T) {
     throw_invalid("--steps must be in 1.." + std::to_string(T));
   }
@@ -174,9 +191,9 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   so.mode = options.mode == GenerationMode::kSinc       ? sampler::SamplingMode::kSinc
             : options.mode == GenerationMode::kSincLerp ? sampler::SamplingMode::kSincLerp
                                                         : sampler::SamplingMode::kStmc;
-  so.solver = is_ddpm(options.sampler) ? sampler::Solver::kDdpm : sampler::Solver::kDdim;
-  if (options.sampler == SamplerKind::kDdpmTextbook)
-    so.noise_scale = sampler::NoiseScale::kTextbook;
+  so.solver = is_ddpm(sampler_kind) ? sampler::Solver::kDdpm : sampler::Solver::kDdim;
+  if (sampler_kind == SamplerKind::kDdpmTextbook) so.noise_scale = sampler::NoiseScale::kTextbook;
+  if (sampler_kind == SamplerKind::kHybrid) so.deterministic_from = switch_t;
   so.ddim_steps = options.steps;
   so.guidance = guidance;
   so.hooks.progress = options.progress;
@@ -229,7 +246,7 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
         seq.data_ptr<float>(), r.max_t[i], motion::smplrifke::kExtractJointsFirstAngle, fps()));
   }
   if (stats != nullptr) {
-    stats->steps = is_ddpm(options.sampler) || options.steps == 0 ? T : options.steps;
+    stats->steps = is_ddpm(sampler_kind) || options.steps == 0 ? T : options.steps;
     stats->forwards_per_step = r.batching.forwards;
     stats->padding_waste = r.batching.waste();
     stats->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

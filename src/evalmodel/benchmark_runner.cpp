@@ -84,9 +84,10 @@ std::string cache_signature(const BenchmarkRunOptions& o, const std::string& met
             {"model_bytes", static_cast<int64_t>(fs::file_size(o.model))},
             {"method", method},
             {"steps", o.steps},
-            {"sampler", sampler_kind_name(o.sampler)},
+            {"sampler", sampler_kind_name(*o.sampler)},
             {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
             {"guidance", *o.guidance}};  // resolved by run_benchmark before any signature
+  if (*o.sampler == SamplerKind::kHybrid) j["switch_t"] = *o.switch_t;
   return j.dump();
 }
 
@@ -168,6 +169,8 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   const Evaluator evaluator = Evaluator::load(o.evaluator);
   Engine engine = Engine::load(o.model);
   if (!o.guidance) o.guidance = engine.default_guidance();
+  if (!o.sampler) o.sampler = engine.default_sampler();
+  if (!o.switch_t) o.switch_t = engine.default_switch_t();
   const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
   const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
   eval::check_clip_rows(index, store, o.data_dir);
@@ -278,6 +281,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
         g.overlap_s = o.overlap_s;
         g.guidance = o.guidance;
         g.sampler = o.sampler;
+        g.switch_t = o.switch_t;
         g.steps = o.steps;
         g.seed = i;
         const auto t0 = std::chrono::steady_clock::now();
@@ -364,7 +368,8 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
               {"model", o.model},
               {"evaluator", o.evaluator},
               {"steps", o.steps},
-              {"sampler", sampler_kind_name(o.sampler)},
+              {"sampler", sampler_kind_name(*o.sampler)},
+              {"switch_t", *o.sampler == SamplerKind::kHybrid ? json(*o.switch_t) : json(nullptr)},
               {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
               {"guidance", *o.guidance},
               {"limit", o.limit},

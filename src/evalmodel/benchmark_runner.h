@@ -35,7 +35,8 @@ struct BenchmarkRunOptions {
   std::string out_dir;    // cache + results
   std::vector<std::string> methods = {"stmc", "sinc", "sinc-lerp", "onetext", "singletrack"};
   int steps = 0;
-  SamplerKind sampler = SamplerKind::kDdpm;
+  std::optional<SamplerKind> sampler;  // unset: the model's (Engine::default_sampler)
+  std::optional<int> switch_t;         // hybrid; unset: the model's (Engine::default_switch_t)
   std::optional<double> overlap_s;
   std::optional<double> guidance;  // unset: the model's (Engine::default_guidance)
   int limit = 0;  // first N timelines (0: all)

@@ -1,6 +1,7 @@
 #include "model/model_file.h"
 
 #include <cmath>
+#include <cstdint>
 
 #include "core/json_input.h"
 #include "stmc/error.h"
@@ -107,6 +108,20 @@ void ModelFile::validate(const std::string& label) const {
          "sampling.guidance must be a number in 0.." + std::to_string(static_cast<int>(kMaxGuidance)) +
              ", not " + std::to_string(*sampling.guidance));
   }
+  if (sampling.sampler) {
+    bool known = false;
+    std::string names;
+    for (const char* n : kSamplerNames) {
+      known = known || *sampling.sampler == n;
+      names += std::string(names.empty() ? "" : ", ") + n;
+    }
+    need(known, "sampling.sampler \"" + *sampling.sampler + "\" is not a sampler (" + names + ")");
+  }
+  if (sampling.switch_t) {
+    need(*sampling.switch_t >= 1 && *sampling.switch_t < diffusion.timesteps,
+         "sampling.switch_t must be in 1.." + std::to_string(diffusion.timesteps - 1) + ", not " +
+             std::to_string(*sampling.switch_t));
+  }
   need(text_encoder.dim == architecture.tx_dim,
        "text_encoder.dim (" + std::to_string(text_encoder.dim) +
            ") differs from architecture.tx_dim (" + std::to_string(architecture.tx_dim) + ")");
@@ -166,12 +181,23 @@ ModelFile ModelFile::parse(const io::SafeTensors& st, const std::string& label) 
     if (!sampling.is_object())
       throw_format(label + ": metadata \"sampling\" must be a JSON object");
     for (const auto& [key, value] : sampling.items()) {
-      if (key != "guidance")
+      if (key == "guidance") {
+        if (!value.is_number())
+          throw_format(label + ": sampling: field \"guidance\" must be a number");
+        m.sampling.guidance = value.get<double>();
+      } else if (key == "sampler") {
+        if (!value.is_string())
+          throw_format(label + ": sampling: field \"sampler\" must be a string");
+        m.sampling.sampler = value.get<std::string>();
+      } else if (key == "switch_t") {
+        if (!value.is_number_integer() || value.get<int64_t>() < INT32_MIN ||
+            value.get<int64_t>() > INT32_MAX)
+          throw_format(label + ": sampling: field \"switch_t\" must be an integer");
+        m.sampling.switch_t = static_cast<int>(value.get<int64_t>());
+      } else {
         throw_format(label + ": metadata \"sampling\" has the unknown field \"" + key +
-                     "\" (known: guidance)");
-      if (!value.is_number())
-        throw_format(label + ": sampling: field \"guidance\" must be a number");
-      m.sampling.guidance = value.get<double>();
+                     "\" (known: guidance, sampler, switch_t)");
+      }
     }
   }
   const auto texts = meta_json(st, "text_table", label, false);
@@ -221,8 +247,11 @@ io::SafeTensors ModelFile::to_safetensors() const {
                                       .dump());
   if (!source.empty()) st.set_metadata("source", source);
   if (clip) st.set_metadata("clip", clip->to_json().dump());
-  if (sampling.guidance)
-    st.set_metadata("sampling", nlohmann::json{{"guidance", *sampling.guidance}}.dump());
+  nlohmann::json sj = nlohmann::json::object();
+  if (sampling.guidance) sj["guidance"] = *sampling.guidance;
+  if (sampling.sampler) sj["sampler"] = *sampling.sampler;
+  if (sampling.switch_t) sj["switch_t"] = *sampling.switch_t;
+  if (!sj.empty()) st.set_metadata("sampling", sj.dump());
   if (text_table) {
     text_table->add_to(st, kTextTablePrefix);
     st.set_metadata("text_table", nlohmann::json(text_table->texts()).dump());

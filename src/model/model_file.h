@@ -65,9 +65,15 @@ inline constexpr double kMaxGuidance = 50.0;
 // How the model is meant to be sampled (optional metadata "sampling"): `guidance`, the
 // classifier-free guidance weight that generation uses when the caller gives none (chosen for
 // this model by evaluation; models/MODEL_CARD.md). Unset: kReferenceGuidance.
+// `sampler`: the sampler name generation uses when the caller gives none (one of
+// kSamplerNames: stmc::parse_sampler_kind reads them); `switch_t`: the hybrid sampler's switch
+// step (DDIM for t >= switch_t), in 1..diffusion.timesteps - 1.
 struct SamplingInfo {
   std::optional<double> guidance;
+  std::optional<std::string> sampler;
+  std::optional<int> switch_t;
 };
+inline constexpr const char* kSamplerNames[] = {"ddpm", "ddim", "ddpm-textbook", "hybrid"};
 
 struct ModelFile {
   MdmConfig architecture;

@@ -25,14 +25,24 @@ torch::Tensor draw_noise(NoiseSource& noise, const std::vector<int64_t>& shape) 
 
 torch::Tensor ddpm_sample(const NoiseSchedule& schedule, const std::vector<int64_t>& shape,
                           const X0Fn& x0_fn, NoiseSource& noise, NoiseScale scale,
-                          const LoopHooks& hooks) {
+                          const LoopHooks& hooks, int deterministic_from) {
   torch::NoGradGuard no_grad;
   const int n_steps = schedule.timesteps();
+  const std::vector<double>& ac = schedule.alphas_cumprod();
   torch::Tensor x = draw_noise(noise, shape);  // x_T
   torch::Tensor x0;
   for (int t = n_steps - 1, step = 0; t >= 0; --t, ++step) {
     check_cancel(hooks, step, n_steps);
     x0 = x0_fn(x, t);
+    if (t >= deterministic_from && t > 0) {
+      // DDIM (η = 0) from t to t−1: x_{t−1} = √ᾱ_{t−1}·x0 + √(1−ᾱ_{t−1})·ε̂, no draw.
+      const double b = std::sqrt(1.0 - ac[t - 1]) / std::sqrt(1.0 - ac[t]);
+      const double a = std::sqrt(ac[t - 1]) - b * std::sqrt(ac[t]);
+      x = static_cast<float>(a) * x0 + static_cast<float>(b) * x;
+      if (hooks.on_step) hooks.on_step(t, x);
+      if (hooks.progress) hooks.progress(step + 1, n_steps);
+      continue;
+    }
     // Constants are float64; cast to the state's dtype on use, as the reference's extract().
     const float c1 = static_cast<float>(schedule.posterior_mean_coef1()[t]);
     const float c2 = static_cast<float>(schedule.posterior_mean_coef2()[t]);

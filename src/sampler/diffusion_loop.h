@@ -38,7 +38,7 @@ enum class NoiseScale {
 // step (the reference returns xstart, not x_{−1}).
 torch::Tensor ddpm_sample(const NoiseSchedule& schedule, const std::vector<int64_t>& shape,
                           const X0Fn& x0_fn, NoiseSource& noise, NoiseScale scale,
-                          const LoopHooks& hooks = {});
+                          const LoopHooks& hooks = {}, int deterministic_from = 1 << 30);
 
 // DDIM timesteps for `steps` of T (1 <= steps <= T), ascending: "trailing" spacing
 // τ_j = round((j+1)·T/steps) − 1, j = 0..steps−1 (Lin et al. 2024, "Common diffusion noise

@@ -73,7 +73,8 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
   }
   torch::Tensor x0 =
       options.solver == Solver::kDdpm
-          ? ddpm_sample(schedule, shape, x0_fn, noise, options.noise_scale, options.hooks)
+          ? ddpm_sample(schedule, shape, x0_fn, noise, options.noise_scale, options.hooks,
+                        options.deterministic_from)
           : ddim_sample(schedule, shape, x0_fn, noise, ddim_steps, options.ddim_eta, options.hooks);
   if (sinc) {
     x0 = layout.combine(x0);  // hard cuts: each frame and body part has exactly one source

@@ -35,6 +35,7 @@ struct SamplerOptions {
   SamplingMode mode = SamplingMode::kStmc;
   Solver solver = Solver::kDdpm;
   NoiseScale noise_scale = NoiseScale::kReference;  // DDPM only
+  int deterministic_from = 1 << 30;                 // DDPM only: DDIM (η = 0) steps for t >= this
   int ddim_steps = 0;                               // 0: all T steps
   double ddim_eta = 0.0;
   double guidance = 2.5;  // w in u + w(c − u); 1 disables the uncond pass

@@ -164,7 +164,9 @@ ApiResponse Api::health() const {
        {{"path", config_.model_path},
         {"fps", config_.fps},
         {"timesteps", config_.timesteps},
-        {"guidance", config_.guidance}}},
+        {"guidance", config_.guidance},
+        {"sampler", sampler_kind_name(config_.sampler)},
+        {"switch_t", config_.sampler == SamplerKind::kHybrid ? Json(config_.switch_t) : Json()}}},
       {"queue", {{"pending", c.pending}, {"running", c.running}, {"capacity", c.capacity}}},
       {"limits",
        {{"max_body_bytes", config_.max_body_bytes},
@@ -250,10 +252,10 @@ ApiResponse Api::plan(const ApiRequest& r) const {
   check_keys(body, "body", {"timeline", "options", "overlap", "mode", "seed"});
   // Top-level overlap/mode/seed (the contract's shape) or the jobs' "options" object.
   Json options = body.contains("options") ? body["options"] : Json::object();
-  if (!options.is_object()) parse_generate_options(options, config_.timesteps, nullptr);  // 422
+  if (!options.is_object()) parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);  // 422
   for (const char* k : {"overlap", "mode", "seed"})
     if (body.contains(k)) options[k] = body[k];
-  const GenerateOptions g = parse_generate_options(options, config_.timesteps, nullptr);
+  const GenerateOptions g = parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);
   PreparedTimeline p = prepare(body);
   Plan plan = plan_for_options(p.timeline, g, true);
   plan.source = "timeline";
@@ -277,7 +279,8 @@ ApiResponse Api::submit(const ApiRequest& r) const {
   check_keys(body, "body", {"timeline", "options"});
   int total = 0;
   const GenerateOptions g = parse_generate_options(
-      body.contains("options") ? body["options"] : Json(), config_.timesteps, &total);
+      body.contains("options") ? body["options"] : Json(), config_.timesteps, &total,
+      config_.sampler);
   PreparedTimeline p = prepare(body);
   plan_for_options(p.timeline, g, false);  // every planning error before queuing
   JobRequest job;

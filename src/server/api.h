@@ -43,6 +43,8 @@ struct ApiConfig {
   double fps = kDefaultFps;
   int timesteps = 0;  // the model's T: the most denoising steps a job may ask for
   double guidance = 2.5;  // the model's default CFG weight (jobs without "guidance" use it)
+  SamplerKind sampler = SamplerKind::kDdpm;  // the model's default sampler (Engine::default_sampler)
+  int switch_t = 50;                         // and its hybrid switch step
   size_t max_body_bytes = kDefaultMaxBodyBytes;
   // The model's notes on a timeline's texts (Engine::text_warnings); may be empty.
   std::function<std::vector<std::string>(const Timeline&)> text_warnings;

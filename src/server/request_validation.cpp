@@ -221,7 +221,8 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
   return out;
 }
 
-GenerateOptions parse_generate_options(const Json& options, int timesteps, int* total_steps) {
+GenerateOptions parse_generate_options(const Json& options, int timesteps, int* total_steps,
+                                       SamplerKind model_sampler) {
   GenerateOptions g;
   if (options.is_null()) {
     if (total_steps) *total_steps = timesteps;
@@ -232,7 +233,8 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
                  "options", 0};
     throw ApiError(422, e.message, {e});
   }
-  check_keys(options, "options", {"mode", "overlap", "guidance", "sampler", "steps", "seed"});
+  check_keys(options, "options",
+             {"mode", "overlap", "guidance", "sampler", "switch_t", "steps", "seed"});
   try {
     if (options.contains("mode"))
       g.mode = parse_generation_mode(option_string(options["mode"], "mode"));
@@ -244,6 +246,12 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
       g.sampler = parse_sampler_kind(option_string(options["sampler"], "sampler"));
   } catch (const Error& e) {
     option_error("sampler", e.what());
+  }
+  if (options.contains("switch_t")) {
+    const Json& s = options["switch_t"];
+    if (!s.is_number_integer() || s.get<int64_t>() < 1 || s.get<int64_t>() >= timesteps)
+      option_error("switch_t", "must be an integer in 1.." + std::to_string(timesteps - 1));
+    g.switch_t = static_cast<int>(s.get<int64_t>());
   }
   if (options.contains("overlap") && !options["overlap"].is_null())
     g.overlap_s = option_number(options["overlap"], "overlap", 0.0, kMaxOverlapSeconds);
@@ -264,8 +272,9 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
       option_error("steps", std::to_string(n) + " is not in 0.." + std::to_string(timesteps) +
                                 " (the model's diffusion steps; 0 means all)");
     }
-    if (is_ddpm(g.sampler) && n != 0 && n != timesteps) {
-      option_error("steps", "the DDPM sampler runs all " + std::to_string(timesteps) +
+    if (is_ddpm(g.sampler.value_or(model_sampler)) && n != 0 && n != timesteps) {
+      option_error("steps", "the " + sampler_kind_name(g.sampler.value_or(model_sampler)) +
+                                " sampler runs all " + std::to_string(timesteps) +
                                 " steps of the model; use \"sampler\": \"ddim\" for " +
                                 std::to_string(n));
     }

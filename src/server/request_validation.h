@@ -80,10 +80,12 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
                                                  const BodyPartAutofill* autofill);
 
 // The generation options object of POST /api/jobs ({"mode", "overlap", "guidance", "sampler",
-// "steps", "seed"}; all optional). `timesteps`: the model's T. Sets *total_steps to the steps the
-// job will run. 422 with field "options.<key>" on a bad value.
+// "switch_t", "steps", "seed"}; all optional). `timesteps`: the model's T; `model_sampler`: the
+// sampler a job without "sampler" gets (Engine::default_sampler). Sets *total_steps to the steps
+// the job will run. 422 with field "options.<key>" on a bad value.
 GenerateOptions parse_generate_options(const nlohmann::json& options, int timesteps,
-                                       int* total_steps);
+                                       int* total_steps,
+                                       SamplerKind model_sampler = SamplerKind::kDdpm);
 
 // Validates the timeline and plans it as the engine will for `options` (mode, overlap, seed):
 // every error a job would hit before its first denoising step. 422 on failure.

@@ -38,6 +38,13 @@ Setter strings(std::vector<std::string>* out) {
   };
 }
 
+Setter text(std::string* out) {
+  return [out](const nlohmann::json& v, const std::string& field) {
+    if (!v.is_string()) throw_invalid(field + " must be a string");
+    *out = v.get<std::string>();
+  };
+}
+
 Setter boolean(bool* out) {
   return [out](const nlohmann::json& v, const std::string& field) {
     if (!v.is_boolean()) throw_invalid(field + " must be true or false");
@@ -142,6 +149,14 @@ void TrainConfig::validate(const std::string& where) const {
   need(sampling_guidance >= 0 && sampling_guidance <= model::kMaxGuidance, "sampling.guidance",
        "must be in 0.." + std::to_string(static_cast<int>(model::kMaxGuidance)) +
            " (0 = none: generation uses the reference's 2.5)");
+  if (!sampling_sampler.empty()) {
+    bool known = false;
+    for (const char* n : model::kSamplerNames) known = known || sampling_sampler == n;
+    need(known, "sampling.sampler", "\"" + sampling_sampler +
+                                        "\" is not one of ddpm, ddim, ddpm-textbook, hybrid");
+  }
+  need(sampling_switch_t >= 0 && sampling_switch_t < timesteps, "sampling.switch_t",
+       "must be in 1..diffusion steps - 1 (0 = none: T / 2)");
   need(val_timesteps >= 1 && val_timesteps <= timesteps, "val.timesteps",
        "must be in 1..diffusion steps");
   need(timesteps >= 1 && timesteps <= model.max_len, "train.timesteps",
@@ -197,6 +212,8 @@ nlohmann::json TrainConfig::to_json() const {
     j["data"]["mix_donor_actions"] = mix_donor_actions;
     j["data"]["mix_donor_share"] = mix_donor_share;
   }
+  if (!sampling_sampler.empty()) j["sampling"]["sampler"] = sampling_sampler;
+  if (sampling_switch_t != 0) j["sampling"]["switch_t"] = sampling_switch_t;
   return j;
 }
 
@@ -266,7 +283,11 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
                where);
   read_section(j, "val", {{"crops", number(&c.val_crops)}, {"timesteps", number(&c.val_timesteps)}},
                where);
-  read_section(j, "sampling", {{"guidance", number(&c.sampling_guidance)}}, where);
+  read_section(j, "sampling",
+               {{"guidance", number(&c.sampling_guidance)},
+                {"sampler", text(&c.sampling_sampler)},
+                {"switch_t", number(&c.sampling_switch_t)}},
+               where);
   c.validate(where);
   return c;
 }

@@ -96,6 +96,10 @@ struct TrainConfig {
   // metadata (docs/model-format.md) as the CFG weight generation uses when none is given.
   // 0 = none (generation then uses the reference's 2.5).
   double sampling_guidance = 0;
+  // The sampler and hybrid switch step generation uses when none is given ("" / 0: none, the
+  // engine's defaults: ddpm, T / 2).
+  std::string sampling_sampler;
+  int sampling_switch_t = 0;
 
   static model::MdmConfig default_model();
   void validate(const std::string& where) const;

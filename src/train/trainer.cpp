@@ -405,6 +405,8 @@ model::ModelFile Trainer::export_model(bool ema) const {
   f.text_encoder.dim = s.cfg.model.tx_dim;
   f.text_encoder.n_tokens = s.cfg.model.n_text_tokens;
   if (s.cfg.sampling_guidance > 0) f.sampling.guidance = s.cfg.sampling_guidance;
+  if (!s.cfg.sampling_sampler.empty()) f.sampling.sampler = s.cfg.sampling_sampler;
+  if (s.cfg.sampling_switch_t > 0) f.sampling.switch_t = s.cfg.sampling_switch_t;
   f.source = std::string("stmc train: ") + (ema ? "EMA" : "raw") + " weights at step " +
              std::to_string(s.step) + " on " + s.data.label + " (" + s.data.fingerprint() + ")";
   f.tensors = weights(ema);

@@ -77,7 +77,7 @@ TEST(Engine, SameSeedSameMotionEveryMode) {
 
 TEST(Engine, TextbookDdpmRunsAllStepsWithMoreNoise) {
   Engine engine = Engine::load(tiny_model_path());
-  for (const char* name : {"ddpm", "ddim", "ddpm-textbook"})
+  for (const char* name : {"ddpm", "ddim", "ddpm-textbook", "hybrid"})
     EXPECT_EQ(sampler_kind_name(parse_sampler_kind(name)), name);
   EXPECT_EQ(stmc::test::error_code_of([] { parse_sampler_kind("ddpm2"); }),
             ErrorCode::kInvalidInput);

@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <tuple>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -56,6 +60,19 @@ std::string guided_model_path() {
     model::ModelFile f = model::ModelFile::load(glove_model_path());
     f.sampling.guidance = 4.0;
     const std::string p = test::temp_dir("glove_model_guided") + "/guided.safetensors";
+    f.save(p);
+    return p;
+  }();
+  return path;
+}
+
+// The same model whose file names the hybrid sampler, switching at t = 5 of its 10 steps.
+std::string hybrid_model_path() {
+  static const std::string path = [] {
+    model::ModelFile f = model::ModelFile::load(glove_model_path());
+    f.sampling.sampler = "hybrid";
+    f.sampling.switch_t = 6;
+    const std::string p = test::temp_dir("glove_model_hybrid") + "/hybrid.safetensors";
     f.save(p);
     return p;
   }();
@@ -153,6 +170,62 @@ TEST(GloveTextEncoder, UnsetGuidanceIsTheModelFilesWeight) {
   ASSERT_TRUE(WIFEXITED(rc));
   EXPECT_EQ(WEXITSTATUS(rc), 2) << core::read_file(dir + "/bad.txt");
   EXPECT_NE(core::read_file(dir + "/bad.txt").find("--guidance"), std::string::npos);
+}
+
+TEST(GloveTextEncoder, UnsetSamplerIsTheModelFilesSampler) {
+  const Timeline tl = parse_timelines("walk forward # 0 # 2 # legs\n", "t.txt").at(0);
+  Engine plain = Engine::load(glove_model_path());
+  Engine hybrid = Engine::load(hybrid_model_path());
+  EXPECT_EQ(plain.default_sampler(), SamplerKind::kDdpm);
+  EXPECT_EQ(plain.default_switch_t(), 5);  // T / 2
+  EXPECT_EQ(hybrid.default_sampler(), SamplerKind::kHybrid);
+  EXPECT_EQ(hybrid.default_switch_t(), 6);
+  GenerateOptions unset;
+  unset.seed = 4;
+  GenerateOptions h6 = unset, h3 = unset, ddpm = unset;
+  h6.sampler = SamplerKind::kHybrid;
+  h6.switch_t = 6;
+  h3.sampler = SamplerKind::kHybrid;
+  h3.switch_t = 3;
+  ddpm.sampler = SamplerKind::kDdpm;
+  const Motion a = hybrid.generate(tl, unset);
+  EXPECT_EQ(a.joints, hybrid.generate(tl, h6).joints);
+  EXPECT_EQ(a.joints, plain.generate(tl, h6).joints);  // same weights: only the sampler differs
+  EXPECT_NE(a.joints, hybrid.generate(tl, h3).joints);
+  EXPECT_NE(a.joints, hybrid.generate(tl, ddpm).joints);
+  EXPECT_EQ(plain.generate(tl, unset).joints, plain.generate(tl, ddpm).joints);
+  GenerateOptions bad = h6;
+  bad.switch_t = 10;
+  EXPECT_NE(test::error_message_of([&] { hybrid.generate(tl, bad); }).find("--switch-t"),
+            std::string::npos);
+  // The command line says which sampler it used and whose it was; `convert` restamps a file.
+  const std::string dir = test::temp_dir("hybrid_cli");
+  core::write_file_atomic(dir + "/t.txt", "walk forward # 0 # 2 # legs\n");
+  const auto run = [&](const std::string& args) {
+    const std::string cmd = test::stmc_binary() + " " + args + " > " + dir + "/out.txt 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, core::read_file(dir + "/out.txt"));
+  };
+  const std::string gen = "generate " + dir + "/t.txt -o " + dir + "/m.json -q --model ";
+  auto [rc, out] = run(gen + hybrid_model_path());
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("sampler hybrid (DDIM to t = 6) (the model's)"), std::string::npos) << out;
+  std::tie(rc, out) = run(gen + hybrid_model_path() + " --sampler ddpm");
+  EXPECT_NE(out.find("sampler ddpm,"), std::string::npos) << out;
+  std::tie(rc, out) = run("convert " + glove_model_path() + " -o " + dir +
+                          "/restamped.safetensors --sampler hybrid --switch-t 6 --guidance 3");
+  ASSERT_EQ(rc, 0) << out;
+  const model::ModelFile r = model::ModelFile::load(dir + "/restamped.safetensors");
+  EXPECT_EQ(r.sampling.sampler.value_or(""), "hybrid");
+  EXPECT_EQ(r.sampling.switch_t.value_or(0), 6);
+  EXPECT_EQ(r.sampling.guidance.value_or(0), 3.0);
+  EXPECT_EQ(r.tensors.get("text_vocab.vectors").bytes,
+            model::ModelFile::load(glove_model_path()).tensors.get("text_vocab.vectors").bytes);
+  std::tie(rc, out) = run("convert " + glove_model_path() + " -o " + dir +
+                          "/bad.safetensors --sampler euler");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("unknown sampler 'euler'"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/bad.safetensors"));
 }
 
 TEST(ProbeCli, TableAndJsonForSelectedProbes) {

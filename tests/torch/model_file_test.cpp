@@ -205,6 +205,22 @@ TEST(ModelFile, SamplingGuidanceIsOptionalAndChecked) {
   EXPECT_NE(with(R"({"guidance": 3, "steps": 50})").find("unknown field \"steps\""),
             std::string::npos);
   EXPECT_NE(with(R"([3])").find("must be a JSON object"), std::string::npos);
+  EXPECT_NE(with(R"({"sampler": "euler"})").find("sampling.sampler \"euler\" is not a sampler"),
+            std::string::npos);
+  EXPECT_NE(with(R"({"sampler": 3})").find("\"sampler\" must be a string"), std::string::npos);
+  EXPECT_NE(with(R"({"sampler": "hybrid", "switch_t": 0})").find("sampling.switch_t must be in"),
+            std::string::npos);
+  EXPECT_NE(with(R"({"switch_t": 1.5})").find("\"switch_t\" must be an integer"),
+            std::string::npos);
+  // The sampler and its switch step round-trip.
+  ModelFile h = g;
+  h.sampling.sampler = "hybrid";
+  h.sampling.switch_t = 40;
+  h.save(path);
+  const ModelFile k = ModelFile::load(path);
+  EXPECT_EQ(k.sampling.sampler.value_or(""), "hybrid");
+  EXPECT_EQ(k.sampling.switch_t.value_or(0), 40);
+  EXPECT_EQ(k.sampling.guidance.value_or(0), 3.25);
   EXPECT_NE(with("{").find("metadata \"sampling\" is not valid JSON"), std::string::npos);
 }
 

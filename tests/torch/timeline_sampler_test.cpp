@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <map>
 
 #include "sampler_fixtures.h"
 #include "stmc/error.h"
@@ -303,6 +304,46 @@ TEST(DiffusionLoop, DdimEta1IsTextbookDdpm) {
   const auto ddpm_ref = run(Solver::kDdpm, NoiseScale::kReference, 0);
   EXPECT_LT(max_abs_diff(ddpm_textbook, ddim_eta1), 1e-5);
   EXPECT_GT(max_abs_diff(ddpm_textbook, ddpm_ref), 1e-3);
+}
+
+// The hybrid sampler (deterministic_from = s): DDIM (η = 0) steps for t >= s, the reference
+// DDPM below. s = T is DDPM exactly; s = 1 is DDIM over all T steps; in between, the states
+// follow DDIM's down to t = s and leave it after.
+TEST(DiffusionLoop, HybridIsDdimThenDdpm) {
+  const auto features = test::load_bp_features();
+  const std::vector<Plan> plans = {test::circle_arms_plan()};
+  const auto texts = test::constant_texts({0.7f, -0.3f, 0, 0}, 0.1f);
+  struct Run {
+    torch::Tensor x0;
+    std::map<int, torch::Tensor> states;  // x_{t-1} after step t
+    int draws = 0;
+  };
+  const auto run = [&](Solver solver, int deterministic_from) {
+    test::MixingDenoiser den;
+    SamplerOptions opt;
+    opt.solver = solver;
+    opt.deterministic_from = deterministic_from;
+    Run r;
+    opt.hooks.on_step = [&r](int t, const torch::Tensor& x) { r.states[t] = x.clone(); };
+    GaussianNoise noise(5);
+    r.x0 = sample_timelines(den, schedule(), plans, texts, features, noise, opt).x0;
+    r.draws = noise.draws();
+    return r;
+  };
+  const int T = schedule().timesteps();
+  const Run ddpm = run(Solver::kDdpm, 1 << 30);
+  const Run ddim = run(Solver::kDdim, 1 << 30);
+  const Run all_det = run(Solver::kDdpm, 1);
+  const Run never = run(Solver::kDdpm, T);
+  const Run half = run(Solver::kDdpm, 50);
+  EXPECT_EQ(max_abs_diff(never.x0, ddpm.x0), 0.0);
+  EXPECT_EQ(never.draws, T + 1);
+  EXPECT_LT(max_abs_diff(all_det.x0, ddim.x0), 1e-5);
+  EXPECT_EQ(half.draws, 1 + 50);  // x_T, then one draw per DDPM step (t = 49..0)
+  for (int t : {99, 75, 50}) EXPECT_LT(max_abs_diff(half.states.at(t), ddim.states.at(t)), 1e-5);
+  EXPECT_GT(max_abs_diff(half.states.at(49), ddim.states.at(49)), 1e-3);  // fresh noise
+  EXPECT_GT(max_abs_diff(half.x0, ddim.x0), 1e-3);
+  EXPECT_GT(max_abs_diff(half.x0, ddpm.x0), 1e-3);
 }
 
 TEST(TimelineSampler, RejectsInconsistentInputsBeforeWork) {

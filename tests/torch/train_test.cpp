@@ -559,6 +559,11 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
             std::string::npos);
   EXPECT_NE(err(R"({"sampling": {"steps": 5}})").find("\"steps\""), std::string::npos);
   EXPECT_EQ(err(R"({"sampling": {"guidance": 3}})"), "");
+  EXPECT_NE(err(R"({"sampling": {"sampler": "euler"}})").find("sampling.sampler"),
+            std::string::npos);
+  EXPECT_NE(err(R"({"sampling": {"switch_t": 100}})").find("sampling.switch_t"),
+            std::string::npos);
+  EXPECT_EQ(err(R"({"sampling": {"sampler": "hybrid", "switch_t": 50}})"), "");
   EXPECT_EQ(err(R"({})"), "");
   // Every shipped config loads (the phases of scripts/train_default_model.sh and the fine-tunes).
   int n_configs = 0;
@@ -821,11 +826,15 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   // trains no step, as the shipped model's last phase is re-exported).
   TrainConfig guided = cfg;
   guided.sampling_guidance = 3.0;
+  guided.sampling_sampler = "hybrid";
+  guided.sampling_switch_t = 40;
   const RunResult again = run_training(guided, ts, opt);
   EXPECT_EQ(again.steps, 6);
   EXPECT_EQ(again.trained, 0);
   const auto mg = stmc::model::ModelFile::load(dir + "/a/model.safetensors");
   EXPECT_EQ(mg.sampling.guidance.value_or(0), 3.0);
+  EXPECT_EQ(mg.sampling.sampler.value_or(""), "hybrid");
+  EXPECT_EQ(mg.sampling.switch_t.value_or(0), 40);
   EXPECT_EQ(mg.tensors.get("denoiser.to_skel_layer.bias").bytes,
             mf.tensors.get("denoiser.to_skel_layer.bias").bytes);
   const auto hist = nlohmann::json::parse(stmc::core::read_file(dir + "/a/history.json"));

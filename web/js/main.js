@@ -359,7 +359,8 @@ function overlapOption() {
 }
 
 function jobOptions() {
-  const o = {mode: $('opt-mode').value, sampler: $('opt-sampler').value};
+  const o = {mode: $('opt-mode').value};
+  if ($('opt-sampler').value !== '') o.sampler = $('opt-sampler').value;
   const num = (id) => ($(id).value === '' ? undefined : Number($(id).value));
   if (num('opt-overlap') !== undefined) o.overlap = num('opt-overlap');
   if (num('opt-guidance') !== undefined) o.guidance = num('opt-guidance');
