@@ -146,6 +146,11 @@ std::optional<JsonInputError> parse_json_input(std::string_view text, Json& out,
   return std::nullopt;
 }
 
+std::string describe(const JsonInputError& e) {
+  if (e.byte != std::string::npos) return "byte " + std::to_string(e.byte + 1) + ": " + e.message;
+  return e.path.empty() ? e.message : e.path + ": " + e.message;
+}
+
 std::string excerpt(std::string_view s, size_t max_bytes) {
   if (s.size() <= max_bytes) return std::string(s);
   size_t n = max_bytes;

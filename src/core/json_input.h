@@ -30,6 +30,9 @@ struct JsonInputError {
 std::optional<JsonInputError> parse_json_input(std::string_view text, nlohmann::json& out,
                                                int max_depth = kMaxJsonDepth);
 
+// Where and what, for a message: "byte N: what" (1-based), "path: what", or "what" at the top.
+std::string describe(const JsonInputError& e);
+
 // At most `max_bytes` of `s` for a message: longer text is cut (at a UTF-8 boundary) and ends
 // with "... (N bytes)".
 std::string excerpt(std::string_view s, size_t max_bytes = 80);

@@ -216,10 +216,7 @@ Benchmark Benchmark::load(const std::string& path) {
   if (const auto bad = core::parse_json_input(core::read_file(path), doc))
     throw Error(ErrorCode::kFormat,
                 path + ": not valid JSON: " +
-                    (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
-                     : bad->path.empty()            ? ""
-                                                    : bad->path + ": ") +
-                    bad->message);
+                    core::describe(*bad));
   if (doc.value("format", "") != "stmc-benchmark")
     throw_invalid(path +
                   ": not a benchmark manifest (field \"format\" must be "

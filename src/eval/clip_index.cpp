@@ -48,10 +48,7 @@ ClipIndex ClipIndex::load(const std::string& dir) {
   if (const auto bad = core::parse_json_input(core::read_file(path), doc))
     throw Error(ErrorCode::kFormat,
                 path + ": not valid JSON: " +
-                    (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
-                     : bad->path.empty()            ? ""
-                                                    : bad->path + ": ") +
-                    bad->message);
+                    core::describe(*bad));
   ClipIndex ix;
   ix.dir = dir;
   ix.n_rows = doc.value("n_frames", int64_t{0});

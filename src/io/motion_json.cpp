@@ -116,10 +116,7 @@ Motion parse_motion_json(const std::string& text, const std::string& label) {
   json j;
   if (const auto bad = core::parse_json_input(text, j)) {
     throw_format(label + ": not valid JSON: " +
-                 (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
-                  : bad->path.empty()            ? ""
-                                                 : bad->path + ": ") +
-                 bad->message);
+                 core::describe(*bad));
   }
   if (!j.is_object()) throw_format(label + ": a motion JSON file holds one object");
   const json& format = field(j, "format", label);

@@ -164,10 +164,7 @@ SafeTensors SafeTensors::parse(const std::string& bytes, const std::string& labe
   nlohmann::json header;
   if (const auto bad = core::parse_json_input(std::string_view(bytes).substr(8, n), header)) {
     throw_format(label + ": safetensors header is not valid JSON: " +
-                 (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
-                  : bad->path.empty()            ? ""
-                                                 : bad->path + ": ") +
-                 bad->message);
+                 core::describe(*bad));
   }
   if (!header.is_object()) throw_format(label + ": safetensors header is not a JSON object");
   const uint64_t data_start = 8 + n;

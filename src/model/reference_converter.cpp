@@ -55,10 +55,7 @@ nlohmann::json read_json_file(const std::string& path) {
   nlohmann::json j;
   if (const auto bad = core::parse_json_input(core::read_file(path, 16 << 20, "a JSON config"), j))
     throw_format(path + ": not valid JSON: " +
-                 (bad->byte != std::string::npos ? "byte " + std::to_string(bad->byte + 1) + ": "
-                  : bad->path.empty()            ? ""
-                                                 : bad->path + ": ") +
-                 bad->message);
+                 core::describe(*bad));
   return j;
 }
 
