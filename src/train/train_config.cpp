@@ -151,9 +151,12 @@ void TrainConfig::validate(const std::string& where) const {
            " (0 = none: generation uses the reference's 2.5)");
   if (!sampling_sampler.empty()) {
     bool known = false;
-    for (const char* n : model::kSamplerNames) known = known || sampling_sampler == n;
-    need(known, "sampling.sampler", "\"" + sampling_sampler +
-                                        "\" is not one of ddpm, ddim, ddpm-textbook, hybrid");
+    std::string names;
+    for (const char* n : model::kSamplerNames) {
+      known = known || sampling_sampler == n;
+      names += std::string(names.empty() ? "" : ", ") + n;
+    }
+    need(known, "sampling.sampler", "\"" + sampling_sampler + "\" is not one of " + names);
   }
   need(sampling_switch_t >= 0 && sampling_switch_t < timesteps, "sampling.switch_t",
        "must be in 1..diffusion steps - 1 (0 = none: T / 2)");

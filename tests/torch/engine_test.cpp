@@ -13,6 +13,7 @@
 #include "core/file_util.h"
 #include "engine/torch_runtime.h"
 #include "io/motion_files.h"
+#include "model/model_file.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "stmc/error.h"
@@ -77,7 +78,8 @@ TEST(Engine, SameSeedSameMotionEveryMode) {
 
 TEST(Engine, TextbookDdpmRunsAllStepsWithMoreNoise) {
   Engine engine = Engine::load(tiny_model_path());
-  for (const char* name : {"ddpm", "ddim", "ddpm-textbook", "hybrid"})
+  // The model file's list of sampler names (model_file.h) is the engine's.
+  for (const char* name : stmc::model::kSamplerNames)
     EXPECT_EQ(sampler_kind_name(parse_sampler_kind(name)), name);
   EXPECT_EQ(stmc::test::error_code_of([] { parse_sampler_kind("ddpm2"); }),
             ErrorCode::kInvalidInput);
