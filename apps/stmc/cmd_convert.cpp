@@ -20,13 +20,15 @@ struct SamplingDefaults {
   int switch_t = 0;
 };
 
-bool is_stmc_model_file(const std::string& path) {
+// The file, read once, when `path` is one of our model files (metadata "format").
+std::optional<stmc::io::SafeTensors> stmc_model_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(path) || path.size() < 12 ||
       path.compare(path.size() - 12, 12, ".safetensors") != 0)
-    return false;
-  const auto st = stmc::io::SafeTensors::load(path);
+    return std::nullopt;
+  auto st = stmc::io::SafeTensors::load(path);
   const auto f = st.metadata().find("format");
-  return f != st.metadata().end() && f->second == stmc::model::kModelFormat;
+  if (f == st.metadata().end() || f->second != stmc::model::kModelFormat) return std::nullopt;
+  return st;
 }
 
 STMC_REGISTER_COMMAND(
@@ -69,8 +71,8 @@ STMC_REGISTER_COMMAND(
       return [o, out, sd] {
         // An stmc model file is copied with new sampling defaults; anything else is converted.
         stmc::model::ConvertResult r;
-        if (is_stmc_model_file(o->input)) {
-          r.model = stmc::model::ModelFile::load(o->input);
+        if (const auto st = stmc_model_file(o->input)) {
+          r.model = stmc::model::ModelFile::parse(*st, o->input);
           r.notes.push_back("input is an stmc model file: copied, with the sampling defaults "
                             "given here");
         } else {
