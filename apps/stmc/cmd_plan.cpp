@@ -19,6 +19,7 @@ struct PlanArgs {
   bool sinc = false;
   int64_t seed = 1234;
   std::string tie_rule = "python";
+  double max_text_s = stmc::kMaxTextSeconds;  // 0: never cut a text (the reference)
 };
 
 int run_plan(const PlanArgs& a) {
@@ -36,7 +37,12 @@ int run_plan(const PlanArgs& a) {
     // --overlap wins; else the timeline's own "overlap" (JSON); else the reference default.
     const double overlap =
         a.overlap ? *a.overlap : timelines[i].overlap.value_or(kDefaultOverlapSeconds);
-    const PlanOptions opt = a.sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
+    PlanOptions opt = a.sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
+    // Texts longer than --max-text are cut into pieces, as `stmc generate` does.
+    if (a.max_text_s > 0) {
+      const double fps = timelines[i].fps;
+      opt.max_text_frames = max_text_frames(fps, overlap_frames(overlap, fps), 0, a.max_text_s);
+    }
     Plan p = build_plan(timelines[i], opt, *ties);
     p.id = static_cast<int>(i);
     p.source = a.file;
@@ -58,12 +64,20 @@ STMC_REGISTER_COMMAND(
       sub->add_flag("--sinc", a->sinc, "SINC mode: no extension, no transition crops");
       sub->add_option("--seed", a->seed,
                       "seed of the Python-compatible tie breaker (default 1234)");
+      sub->add_option("--max-text", a->max_text_s,
+                      "cut a text longer than this many seconds into overlapping pieces of the "
+                      "same text, as generate does (default 10, the models' training length; "
+                      "0: never, the reference's plan)");
       sub->add_option("--tie-rule", a->tie_rule, "python (random.shuffle, seeded) or lowest-index")
           ->check(CLI::IsMember({"python", "lowest-index"}));
       return [a] {
         if (a->overlap && !(*a->overlap >= 0.0 && *a->overlap <= stmc::kMaxOverlapSeconds)) {
           stmc::throw_invalid("--overlap " + std::to_string(*a->overlap) +
                               ": must be within [0, 5] seconds");
+        }
+        if (!(a->max_text_s >= 0.0 && a->max_text_s <= stmc::kMaxTimelineSeconds)) {
+          stmc::throw_invalid("--max-text " + std::to_string(a->max_text_s) +
+                              ": must be within [0, 600] seconds (0: never cut)");
         }
         return run_plan(*a);
       };

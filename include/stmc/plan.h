@@ -79,6 +79,14 @@ struct Plan {
   std::vector<int> lengths;              // per crop
   int n_uncond = 0;
 
+  // Long texts (PlanOptions::max_text_frames): a text interval longer than max_text_frames is
+  // cut into consecutive pieces of the same text, each at most max_text_frames long, and
+  // `original` lists the pieces. text_source[k] is the index (in the input, file order) of the
+  // interval that text k of `original` is a piece of. Both empty / 0 when nothing was cut, so
+  // a plan without long texts is exactly the reference's.
+  int max_text_frames = 0;
+  std::vector<int> text_source;
+
   bool tie = false;
   std::vector<TieSite> tie_sites;
   // Every outcome of the tie sites (cartesian product of their candidates, capped; see

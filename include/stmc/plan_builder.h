@@ -20,6 +20,11 @@ struct PlanOptions {
   bool uncond = true;                         // STMC: true; SINC: false
   bool enumerate_alternatives = true;         // fill Plan::alternatives for tie plans
   int max_alternatives = 64;                  // cap on the cartesian product of tie choices
+  // Long texts: a text interval longer than this many frames is denoised as consecutive pieces
+  // of the same text, each at most this long, stitched at each cut like an STMC transition (an
+  // unconditional crop over the l-frame overlap is subtracted; DiffCollage). 0: never (the
+  // reference, which denoises every text as one crop). See max_text_frames() below.
+  int max_text_frames = 0;
 
   static PlanOptions stmc(double overlap_s = kDefaultOverlapSeconds) {
     return {overlap_s, true, true};
@@ -62,6 +67,17 @@ std::unique_ptr<TieBreaker> make_tie_breaker(TieRule rule, int64_t seed = 1234);
 
 // l = int(fps * overlap_s); rejects a negative, non-finite or too large overlap.
 int overlap_frames(double overlap_s, double fps = kDefaultFps);
+
+// The longest text interval one crop denoises: the models' training length (their crops were
+// 2-10 s: the reference's HumanML3D filter, the shipped model's data.crop_max_s), so a text
+// longer than kMaxTextSeconds is cut into pieces (PlanOptions::max_text_frames).
+inline constexpr double kMaxTextSeconds = 10.0;
+// PlanOptions::max_text_frames for a model whose positional table holds `crop_capacity` motion
+// frames per crop (0: unbounded): int(fps * max_text_s), lowered so that a piece with its
+// overlap extension (l frames) fits the table. Throws Error(kInvalidInput) when not even one
+// frame fits, or max_text_s is not finite and positive.
+int max_text_frames(double fps, int overlap_frames, int crop_capacity = 0,
+                    double max_text_s = kMaxTextSeconds);
 
 // Validates the timeline (validate_timeline), then plans it. Throws Error(kInvalidInput) for
 // inputs the reference fails on (e.g. an interval boundary where no body part changes).

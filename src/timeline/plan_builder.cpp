@@ -44,10 +44,45 @@ std::vector<SubInterval> cut_unique_intervals(const std::vector<PlanText>& texts
   return subs;
 }
 
+// Long texts cut into pieces (PlanOptions::max_text_frames): the pieces in input order, the
+// input index of each, and the frames where a text was cut (not an input boundary).
+struct TextPieces {
+  std::vector<PlanText> texts;
+  std::vector<int> source;
+  std::set<int> cuts;
+  bool any_cut = false;
+};
+
+// A text of n > max frames becomes ceil(n / max) consecutive pieces whose lengths differ by at
+// most one frame; the others stay as they are.
+TextPieces cut_long_texts(const std::vector<PlanText>& texts, int max_frames) {
+  TextPieces out;
+  for (size_t i = 0; i < texts.size(); ++i) {
+    const PlanText& t = texts[i];
+    const long long n = t.end - t.start;
+    const long long k = max_frames > 0 && n > max_frames ? (n + max_frames - 1) / max_frames : 1;
+    for (long long j = 0; j < k; ++j) {
+      PlanText piece = t;
+      piece.start = t.start + static_cast<int>(j * n / k);
+      piece.end = t.start + static_cast<int>((j + 1) * n / k);
+      if (j > 0) out.cuts.insert(piece.start);
+      out.texts.push_back(std::move(piece));
+      out.source.push_back(static_cast<int>(i));
+    }
+    out.any_cut = out.any_cut || k > 1;
+  }
+  // A cut that is also an input boundary is an ordinary transition point.
+  for (const PlanText& t : texts) {
+    out.cuts.erase(t.start);
+    out.cuts.erase(t.end);
+  }
+  return out;
+}
+
 class Builder {
  public:
-  Builder(const std::vector<PlanText>& texts, const PlanOptions& options, const Timeline* origin)
-      : texts_(texts), options_(options), origin_(origin) {}
+  Builder(const TextPieces& pieces, const PlanOptions& options, const Timeline* origin)
+      : texts_(pieces.texts), pieces_(pieces), options_(options), origin_(origin) {}
 
   // `ties` is consulted where the reference shuffles, unless `forced` gives the base of each
   // tie site (alternatives enumeration, no randomness).
@@ -77,6 +112,10 @@ class Builder {
       plan.texts.resize(static_cast<size_t>(n_texts + plan.n_uncond));
     }
     for (const auto& s : plan.all_intervals) plan.lengths.push_back(s.length());
+    if (pieces_.any_cut) {
+      plan.max_text_frames = options_.max_text_frames;
+      plan.text_source = pieces_.source;
+    }
     plan.tie = !plan.tie_sites.empty();
     return plan;
   }
@@ -159,7 +198,8 @@ class Builder {
   }
 
   // get_transitions_info: one window per interior boundary x of the original texts, for the
-  // body parts whose text changes at x.
+  // body parts whose text changes at x. A cut of a long text where its text drives no body part
+  // (others hold them all there) needs no transition and gets none.
   void transitions(Plan& plan) {
     std::set<int> pts_set;
     for (const auto& t : texts_) {
@@ -172,6 +212,7 @@ class Builder {
     const int n_texts = static_cast<int>(texts_.size());
     for (size_t idx = 0; idx < pts.size(); ++idx) {
       const int x = pts[idx];
+      const int trans_index = n_texts + static_cast<int>(plan.trans_intervals.size());
       const FrameSpan window{std::max(x - plan.overlap_left, 0),
                              std::min(x + plan.overlap_right, plan.max_t)};
       bool any = false;
@@ -181,9 +222,10 @@ class Builder {
                                          [&](const BpSegment& s) { return s.span.start == x; });
         if (!changes) continue;
         any = true;
-        plan.bp_trans_info_lerp[bp].push_back(CropInfo{n_texts + static_cast<int>(idx), window,
-                                                       FrameSpan{0, window.end - window.start}});
+        plan.bp_trans_info_lerp[bp].push_back(
+            CropInfo{trans_index, window, FrameSpan{0, window.end - window.start}});
       }
+      if (!any && pieces_.cuts.count(x) != 0) continue;
       if (!any) no_change_error(plan, x);
       plan.trans_intervals.push_back(window);
     }
@@ -218,16 +260,20 @@ class Builder {
     return origin_ ? timeline::where_timeline(*origin_) : std::string();
   }
 
-  std::string where_text(size_t i) const {
+  // Messages name the input interval a text (or piece of a long text) comes from.
+  std::string where_text(size_t piece) const {
+    const size_t i = static_cast<size_t>(pieces_.source[piece]);
     if (origin_ && i < origin_->intervals.size()) return timeline::where(*origin_, i) + ": ";
     return prefix() + "text " + std::to_string(i) + ": ";
   }
 
-  double text_seconds(size_t i, bool start) const {
-    if (origin_ && i < origin_->intervals.size()) {
+  double text_seconds(size_t piece, bool start) const {
+    const size_t i = static_cast<size_t>(pieces_.source[piece]);
+    const int frame = start ? texts_[piece].start : texts_[piece].end;
+    if (origin_ && i < origin_->intervals.size() && pieces_.cuts.count(frame) == 0) {
       return start ? origin_->intervals[i].start : origin_->intervals[i].end;
     }
-    return (start ? texts_[i].start : texts_[i].end) / kDefaultFps;
+    return frame / (origin_ ? origin_->fps : kDefaultFps);
   }
 
   // The reference asserts in get_transitions_info: a boundary where no body part changes text.
@@ -273,6 +319,7 @@ class Builder {
   }
 
   const std::vector<PlanText>& texts_;
+  const TextPieces& pieces_;
   const PlanOptions& options_;
   const Timeline* origin_;
 };
@@ -307,6 +354,24 @@ int overlap_frames(double overlap_s, double fps) {
   return static_cast<int>(fps * overlap_s);  // int(fps * overlap_s), truncation like Python
 }
 
+int max_text_frames(double fps, int overlap_frames, int crop_capacity, double max_text_s) {
+  if (!(std::isfinite(max_text_s) && max_text_s > 0.0 && max_text_s <= kMaxTimelineSeconds)) {
+    throw_invalid("the longest text crop " + seconds_str(max_text_s) + " s is not in (0, " +
+                  seconds_str(kMaxTimelineSeconds) + "] seconds");
+  }
+  int frames = std::max(static_cast<int>(fps * max_text_s), 1);
+  if (crop_capacity > 0) {
+    const int room = crop_capacity - std::max(overlap_frames, 0);
+    if (room < 1) {
+      throw_invalid("the model's positional table holds " + std::to_string(crop_capacity) +
+                    " frames per crop, not even one frame with the " +
+                    std::to_string(overlap_frames) + "-frame overlap; use a smaller --overlap");
+    }
+    frames = std::min(frames, room);
+  }
+  return frames;
+}
+
 Plan build_plan_from_frames(const std::vector<PlanText>& texts, const PlanOptions& options,
                             TieBreaker& ties, const Timeline* origin) {
   if (texts.empty()) throw_invalid("the timeline has no intervals");
@@ -316,7 +381,9 @@ Plan build_plan_from_frames(const std::vector<PlanText>& texts, const PlanOption
                     ", " + std::to_string(texts[i].end) + ") are not 0 <= start <= end");
     }
   }
-  Builder builder(texts, options, origin);
+  if (options.max_text_frames < 0) throw_invalid("max_text_frames must be >= 0 (0: no limit)");
+  const TextPieces pieces = cut_long_texts(texts, options.max_text_frames);
+  Builder builder(pieces, options, origin);
   Plan plan = builder.build(&ties, nullptr);
   if (plan.tie && options.enumerate_alternatives) {
     for (auto& bases : tie_outcomes(plan.tie_sites, std::max(options.max_alternatives, 1))) {

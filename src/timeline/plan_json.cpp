@@ -68,6 +68,11 @@ OJson core_json(const Plan& p, OJson o) {
   o["texts"] = p.texts;
   o["lengths"] = p.lengths;
   o["n_uncond"] = p.n_uncond;
+  // Only where long texts were cut (not in the golden schema: the reference never cuts).
+  if (!p.text_source.empty()) {
+    o["max_text_frames"] = p.max_text_frames;
+    o["text_source"] = p.text_source;
+  }
   return o;
 }
 
@@ -185,6 +190,10 @@ Plan core_from_json(const Json& j) {
   }
   p.lengths = int_list(at(j, "lengths"), "lengths");
   p.n_uncond = get_int(at(j, "n_uncond"), "n_uncond");
+  if (j.contains("text_source")) {
+    p.max_text_frames = get_int(at(j, "max_text_frames"), "max_text_frames");
+    p.text_source = int_list(j["text_source"], "text_source", p.original.size());
+  }
   return p;
 }
 

@@ -2,7 +2,8 @@
 // overlap_frames, overlap_left, overlap_right, extend, uncond, max_t, original, extended,
 // original_bp_timeline, bp_timeline, bp_info, bp_trans_info, bp_trans_info_lerp,
 // trans_intervals, all_intervals, texts, lengths, n_uncond, tie, and for ties tie_sites and
-// alternatives. Body-part maps are keyed by name in BODY_PARTS_LST order.
+// alternatives. Body-part maps are keyed by name in BODY_PARTS_LST order. A plan whose long
+// texts were cut (PlanOptions::max_text_frames) also has max_text_frames and text_source.
 #pragma once
 
 #include <nlohmann/json.hpp>
