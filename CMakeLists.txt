@@ -92,5 +92,18 @@ if(STMC_FUZZ)
   # Coverage instrumentation for libFuzzer in the library itself (the harnesses link the
   # fuzzer runtime; other programs of this build get the sanitizers' weak coverage hooks).
   target_compile_options(stmc_core PRIVATE -fsanitize=fuzzer-no-link)
+  # What the harnesses and the readers' sanitized unit tests (scripts/fuzz.sh --ci) link: the
+  # core modules without data, probe and render, so the CI sanitizer pass compiles neither
+  # those nor the stmc program under ASan.
+  set(STMC_READER_SOURCES)
+  foreach(dir core timeline motion io text eval)
+    file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+    list(APPEND STMC_READER_SOURCES ${_srcs})
+  endforeach()
+  add_library(stmc_readers STATIC ${STMC_READER_SOURCES})
+  target_include_directories(stmc_readers PUBLIC include PRIVATE src)
+  target_link_libraries(stmc_readers PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB
+                        PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA PRIVATE PkgConfig::ICU)
+  target_compile_options(stmc_readers PRIVATE -fsanitize=fuzzer-no-link)
   add_subdirectory(fuzz)
 endif()

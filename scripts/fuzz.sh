@@ -7,7 +7,8 @@
 #   scripts/fuzz.sh --seconds 5 bvh npz # some harnesses for 5 s
 #   scripts/fuzz.sh --unit-tests        # every torch-free unit test under ASan + UBSan
 #   scripts/fuzz.sh --ci                # what scripts/test.sh runs: the readers' unit tests
-#                                       # (stmc_reader_tests) under ASan + UBSan, 4 s per harness
+#                                       # (stmc_reader_tests, torch-free, no stmc program) under
+#                                       # ASan + UBSan, then 4 s per harness
 #
 # Seeds: fuzz_make_seeds writes them from the project's own files (build-fuzz/seeds); what a
 # run finds is kept in build-fuzz/corpus/<harness>. A crash, leak, timeout or sanitizer report
@@ -55,7 +56,7 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:${UBSAN_OPTIONS:-}"
 export LSAN_OPTIONS="suppressions=$PWD/fuzz/lsan.supp:${LSAN_OPTIONS:-}"
 
 if [ "$unit" = 1 ]; then
-  cmake --build "$build" -j"$jobs" --target stmc stmc_reader_tests
+  cmake --build "$build" -j"$jobs" --target stmc_reader_tests
   echo "fuzz.sh: the readers' unit tests under ASan + UBSan"
   ctest --test-dir "$build" --output-on-failure -j"$jobs" -R '^sanitized\.'
 elif [ "$unit" = 2 ]; then

@@ -41,21 +41,22 @@ foreach(script ${STMC_SCRIPT_TESTS})
 endforeach()
 
 # The sanitizer build (STMC_FUZZ, scripts/fuzz.sh): the readers' unit tests once more in a binary
-# of their own, small enough to build and run under ASan + UBSan in CI (scripts/fuzz.sh --ci);
-# `scripts/fuzz.sh --unit-tests` runs every torch-free test (stmc_tests) instead.
+# of their own, small enough to build and run under ASan + UBSan in CI (scripts/fuzz.sh --ci).
+# It links stmc_readers (no data, probe, render) and has no stmc program to run: the CLI parts
+# of its tests skip (STMC_SKIP_WITHOUT_STMC_BINARY), and run in stmc_tests above.
+# `scripts/fuzz.sh --unit-tests` runs every torch-free test (stmc_tests, with the CLI) instead.
 if(STMC_FUZZ)
   set(STMC_READER_TEST_SOURCES)
   foreach(t hardening npz safetensors torch_checkpoint bvh_reader motion_json timeline_json
-          timeline_text plan_edge export_cli py_text)
+          timeline_text plan_edge plan_long_text export_cli py_text)
     list(APPEND STMC_READER_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cpp)
   endforeach()
   add_executable(stmc_reader_tests ${STMC_READER_TEST_SOURCES} test_support.cpp)
   target_include_directories(stmc_reader_tests PRIVATE ${CMAKE_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
-  target_link_libraries(stmc_reader_tests PRIVATE stmc_core GTest::gtest GTest::gtest_main)
+  target_link_libraries(stmc_reader_tests PRIVATE stmc_readers GTest::gtest GTest::gtest_main)
   target_compile_definitions(stmc_reader_tests PRIVATE
     STMC_DEFAULT_GOLDEN_DIR="${STMC_DEFAULT_GOLDEN}"
     STMC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
-    STMC_BINARY_PATH="$<TARGET_FILE:stmc>")
-  add_dependencies(stmc_reader_tests stmc)
+    STMC_BINARY_PATH="")
   gtest_discover_tests(stmc_reader_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX "sanitized.")
 endif()

@@ -83,6 +83,7 @@ TEST(MotionFiles, AFailedWriteRemovesTheOtherOutputs) {
 }
 
 TEST(ExportCli, ExitStatuses) {
+  STMC_SKIP_WITHOUT_STMC_BINARY();
   const std::string d = test::temp_dir("export_cli");
   ASSERT_EQ(test::run_stmc("export --demo walk --frames 30 -o " + d + "/w.bvh -o " + d + "/w.json"), 0);
   ASSERT_EQ(test::run_stmc("export -q " + d + "/w.json -o " + d + "/w.npz"), 0);

@@ -374,6 +374,7 @@ TEST(Hardening, Defect05BvhWithoutChannelsAndHugeFrameCountIsRejectedWithItsLine
                 .find("no channels"),
             std::string::npos);
   // The CLI: exit 2 naming the file and line.
+  STMC_SKIP_WITHOUT_STMC_BINARY();
   const std::string dir = test::temp_dir("h_bvh");
   const std::string in = write_temp(dir, "m06.bvh", bvh_without_channels("100000000"));
   const auto [rc, err] = stmc_stderr("export " + in + " -o " + dir + "/o.json", dir);
@@ -514,6 +515,7 @@ TEST(Hardening, Defect12MessagesQuoteBoundedExcerpts) {
   EXPECT_LT(test::error_message_of([&] { parse_timelines(key, "k.json"); }).size(), 600u);
   // Whatever the message, the CLI prints at most ~4 kB.
   EXPECT_LE(core::bounded_message(std::string(1 << 20, 'm')).size(), 4200u);
+  STMC_SKIP_WITHOUT_STMC_BINARY();
   const std::string dir = test::temp_dir("h_msg");
   const std::string in = write_temp(dir, "long.txt", line);
   const auto [rc, err] = stmc_stderr("plan " + in, dir);
@@ -626,6 +628,8 @@ TEST(Hardening, Defect14KilledWhileWritingOutputsLeavesNoFiles) {
 
 TEST(Hardening, Defect16MissingInputExitsTwoEverywhereAndAFolderIsNamedAsOne) {
   const std::string dir = test::temp_dir("h_missing");
+  EXPECT_EQ(test::error_code_of([&] { core::read_file(dir); }), ErrorCode::kInvalidInput);
+  STMC_SKIP_WITHOUT_STMC_BINARY();
   // (generate and convert, torch commands: tests/torch/hardening_server_test.cpp)
   for (const std::string& cmd :
        {"plan " + dir + "/none.txt", "export " + dir + "/none.json -o " + dir + "/o.json"}) {
@@ -636,7 +640,6 @@ TEST(Hardening, Defect16MissingInputExitsTwoEverywhereAndAFolderIsNamedAsOne) {
   const auto [rc, err] = stmc_stderr("plan " + dir, dir);
   EXPECT_EQ(rc, 2);
   EXPECT_NE(err.find("is a folder, not a file"), std::string::npos) << err;
-  EXPECT_EQ(test::error_code_of([&] { core::read_file(dir); }), ErrorCode::kInvalidInput);
 }
 
 TEST(Hardening, ReadFileLimitIsEnforced) {

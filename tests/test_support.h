@@ -12,7 +12,8 @@ namespace stmc::test {
 std::string golden_dir();
 // golden_dir() + "/" + rel.
 std::string golden_path(const std::string& rel);
-// The built `stmc` command (for CLI tests).
+// The built `stmc` command (for CLI tests); "" in the sanitizer build's stmc_reader_tests, which
+// builds no stmc binary (STMC_SKIP_WITHOUT_STMC_BINARY skips the CLI part of a test there).
 std::string stmc_binary();
 // The source tree root.
 std::string source_dir();
@@ -26,3 +27,9 @@ ErrorCode error_code_of(const std::function<void()>& f);
 std::string error_message_of(const std::function<void()>& f);
 
 }  // namespace stmc::test
+
+#define STMC_SKIP_WITHOUT_STMC_BINARY()                                           \
+  do {                                                                            \
+    if (::stmc::test::stmc_binary().empty())                                      \
+      GTEST_SKIP() << "no stmc binary in this build (the sanitizer unit tests)"; \
+  } while (0)
