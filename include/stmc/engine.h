@@ -92,6 +92,10 @@ class Engine {
   // GenerateOptions::switch_t is unset: the file's, else T / 2.
   SamplerKind default_sampler() const;
   int default_switch_t() const;
+  // Motion frames one crop can hold: the positional table less the time, text and register
+  // tokens. generate() cuts text intervals longer than kMaxTextSeconds (or than this, less the
+  // overlap) into overlapping pieces of the same text (PlanOptions::max_text_frames).
+  int crop_capacity() const;
 
   // All timelines in one batch (padded to the longest), one Motion each. Everything (timelines,
   // options, texts) is validated before the first denoiser call.

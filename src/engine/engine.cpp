@@ -139,6 +139,11 @@ int Engine::default_switch_t() const {
   return impl_->file.sampling.switch_t.value_or(timesteps() / 2);
 }
 
+int Engine::crop_capacity() const {
+  const model::MdmConfig& a = impl_->file.architecture;
+  return a.max_len - a.n_info_tokens();
+}
+
 std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
                                      const GenerateOptions& options, GenerateStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -173,6 +178,8 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
     const double overlap = options.overlap_s.value_or(tl0.overlap.value_or(kDefaultOverlapSeconds));
     PlanOptions po = sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
     po.enumerate_alternatives = false;
+    // Long texts: pieces that fit the model's training length and positional table.
+    po.max_text_frames = max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), crop_capacity());
     plans.push_back(build_plan(tl, po, ties));
   }
   // Text tokens per crop: the crop's text for cond, "" for uncond (and for transitions, both).

@@ -62,10 +62,16 @@ std::vector<ForwardGroup> group_rows(std::vector<BatchRow> rows, const GroupingO
   int i = 0, g = g_max;
   while (i < n) {
     const int j = cut[g][i];
-    ForwardGroup fg;
-    fg.rows.assign(rows.begin() + i, rows.begin() + j);
-    fg.padded_length = rows[i].length;
-    groups.push_back(std::move(fg));
+    // At most max_group_frames padded frames per forward (at least one row).
+    const int pad = rows[i].length;
+    const bool chunk = options.policy == GroupingPolicy::kByLength && options.max_group_frames > 0;
+    const int per = chunk ? std::max(1, options.max_group_frames / std::max(pad, 1)) : j - i;
+    for (int k = i; k < j; k += per) {
+      ForwardGroup fg;
+      fg.rows.assign(rows.begin() + k, rows.begin() + std::min(j, k + per));
+      fg.padded_length = rows[k].length;
+      groups.push_back(std::move(fg));
+    }
     i = j;
     --g;
   }

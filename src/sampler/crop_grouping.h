@@ -22,6 +22,11 @@ struct GroupingOptions {
   // A cut must save more than this many padded frames: one more forward has a fixed cost
   // (kernel launches, small GEMMs), worth roughly this many frames of work.
   int min_saving_frames = 16;
+  // kByLength: a group of more padded frames (rows x padded length) is run as several forwards
+  // of at most this many: long timelines (hundreds of crops) then cost linear time and bounded
+  // memory, where one huge batch made every step's activations fresh page-faulted allocations.
+  // Short timelines (an MTT step is ~2,300 frames) are one or two forwards, as before.
+  int max_group_frames = 16384;
 };
 
 // One pass of a crop: `crop` indexes the crop batch, `uncond` selects the text.

@@ -257,7 +257,7 @@ ApiResponse Api::plan(const ApiRequest& r) const {
     if (body.contains(k)) options[k] = body[k];
   const GenerateOptions g = parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);
   PreparedTimeline p = prepare(body);
-  Plan plan = plan_for_options(p.timeline, g, true);
+  Plan plan = plan_for_options(p.timeline, g, true, config_.crop_capacity);
   plan.source = "timeline";
   OJson bps = OJson::array();
   for (const auto& a : p.bodyparts) {
@@ -282,7 +282,7 @@ ApiResponse Api::submit(const ApiRequest& r) const {
       body.contains("options") ? body["options"] : Json(), config_.timesteps, &total,
       config_.sampler);
   PreparedTimeline p = prepare(body);
-  plan_for_options(p.timeline, g, false);  // every planning error before queuing
+  plan_for_options(p.timeline, g, false, config_.crop_capacity);  // every planning error before queuing
   JobRequest job;
   job.options = g;
   job.total_steps = total;

@@ -285,7 +285,7 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
 }
 
 Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
-                      bool enumerate_alternatives) {
+                      bool enumerate_alternatives, int crop_capacity) {
   // As Engine::generate: the baselines' derived timelines, SINC's plan options, and Python's
   // tie stream seeded with the job's seed.
   try {
@@ -298,6 +298,7 @@ Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
         options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
     PlanOptions po = sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
     po.enumerate_alternatives = enumerate_alternatives;
+    po.max_text_frames = max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), crop_capacity);
     PythonTieBreaker ties(static_cast<int64_t>(options.seed));
     // Validate the user's timeline first, so that messages name its intervals, not the
     // derived baseline's.

@@ -89,7 +89,9 @@ GenerateOptions parse_generate_options(const nlohmann::json& options, int timest
 
 // Validates the timeline and plans it as the engine will for `options` (mode, overlap, seed):
 // every error a job would hit before its first denoising step. 422 on failure.
+// `crop_capacity`: the model's (Engine::crop_capacity), which bounds the pieces of long texts;
+// 0: only the training length does.
 Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
-                      bool enumerate_alternatives);
+                      bool enumerate_alternatives, int crop_capacity = 0);
 
 }  // namespace stmc::server
