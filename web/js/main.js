@@ -298,6 +298,9 @@ function renderProblems() {
 let validateTimer = null;
 function scheduleValidate() {
   clearTimeout(validateTimer);
+  // A new edit makes any answer still in flight stale: bump the sequence now, not when the
+  // request goes out, or an older answer arriving inside the delay would clear `pending`.
+  ++app.validation.seq;
   app.validation.pending = true;
   validateTimer = setTimeout(validate, kValidateDelayMs);
 }
@@ -322,7 +325,7 @@ function placeErrors(errors, refs) {
 
 async function validate() {
   const v = app.validation;
-  const seq = ++v.seq;
+  const seq = v.seq;
   const {json, refs} = toTimelineJson(app.tl);
   if (json.tracks.length === 0) {
     Object.assign(v, {errorsById: new Map(), global: [], warnings: [], predicted: new Map(),
@@ -331,7 +334,7 @@ async function validate() {
     return;
   }
   const res = await api.plan(json, overlapOption(), $('opt-mode').value);
-  if (seq !== v.seq) return;  // an edit came in meanwhile; its request is in flight
+  if (seq !== v.seq) return;  // an edit came in meanwhile; its own check is scheduled
   v.pending = false;
   v.predicted = new Map();
   v.warnings = [];
