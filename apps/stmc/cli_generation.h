@@ -60,7 +60,19 @@ struct SamplingCliOptions {
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's (its "sampling" metadata, else 2.5)
   double overlap = -1;  // < 0: the timeline's own, else 0.5 s
+  bool no_cleanup = false;  // the motion as decoded: no one-skeleton fit, no foot clean-up
+  std::string skeleton;     // empty: fit (stmc/cleanup.h SkeletonSource)
 };
+
+// --no-cleanup and --skeleton (docs/cleanup.md).
+inline void add_cleanup_options(CLI::App* sub, bool& no_cleanup, std::string& skeleton) {
+  sub->add_flag("--no-cleanup", no_cleanup,
+                "Return the motion as decoded: no one-skeleton fit, no foot-contact clean-up");
+  sub->add_option("--skeleton", skeleton,
+                  "How the decoded joints and rotations become one skeleton: rotations (default; "
+                  "the decoded rotations, de-jittered) or fit (rotations fitted to the joints)")
+      ->check(CLI::IsMember({"fit", "rotations"}));
+}
 
 inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   sub->add_option("--mode", o.mode, "stmc (default), sinc, sinc-lerp, onetext or singletrack");
@@ -70,6 +82,7 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
       ->check(CLI::Range(0, 100000));
   add_sampler_options(sub, o.sampler, o.switch_t);
+  add_cleanup_options(sub, o.no_cleanup, o.skeleton);
 }
 
 #ifdef STMC_WITH_TORCH
@@ -101,6 +114,8 @@ inline void apply_sampling(const SamplingCliOptions& o, GenerateOptions& g) {
   if (o.overlap >= 0) g.overlap_s = o.overlap;
   g.guidance = o.guidance;
   g.steps = o.steps;
+  g.cleanup = !o.no_cleanup;
+  if (!o.skeleton.empty()) g.cleanup_options.skeleton = parse_skeleton_source(o.skeleton);
 }
 #endif
 

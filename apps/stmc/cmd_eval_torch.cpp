@@ -37,6 +37,7 @@ struct RunArgs {
   std::string sampler;  // empty: the model's
   int switch_t = 0;     // 0: the model's
   double overlap = -1;
+  std::string skeleton;  // empty: fit
 };
 
 void print_retrieval(const std::string& data, const std::string& evaluator_path,
@@ -78,6 +79,11 @@ int run_run(RunArgs& a) {
   if (!a.sampler.empty()) o.sampler = parse_sampler_kind(a.sampler);
   if (a.switch_t > 0) o.switch_t = a.switch_t;
   if (a.overlap >= 0) o.overlap_s = a.overlap;
+  if (!a.skeleton.empty()) {
+    o.cleanup_options.skeleton = parse_skeleton_source(a.skeleton);
+    if (!o.cleanup) o.cleanup_options.feet = false;  // the skeleton alone, measured apart
+    o.cleanup = true;
+  }
   if (o.model.empty()) o.model = default_generator_model();
   if (o.evaluator.empty()) o.evaluator = evalmodel::default_evaluator_model();
   if (o.out_dir.empty())
@@ -156,6 +162,13 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   app::add_sampler_options(run, rn->sampler, rn->switch_t);
   run->add_option("--overlap", rn->overlap, "transition overlap in seconds (default 0.5)");
   app::add_guidance_option(run, rn->opt.guidance);
+  run->add_flag("--cleanup", rn->opt.cleanup,
+                "Measure the motions after the clean-up that generate/serve/render apply "
+                "(one skeleton + foot contacts; docs/cleanup.md); default: as decoded");
+  run->add_option("--skeleton", rn->skeleton,
+                  "With --cleanup: rotations (default) or fit; alone: only the one-skeleton "
+                  "step, no foot clean-up")
+      ->check(CLI::IsMember({"fit", "rotations"}));
   run->add_option("--limit", rn->opt.limit, "only the first N timelines (a quick look)");
   run->add_option("--out", rn->opt.out_dir,
                   "cache and results folder (default eval_out/<benchmark>); rerun to resume");

@@ -13,6 +13,8 @@
 #include "cli_generation.h"
 #include "cli_timeline.h"
 #include "command.h"
+#include "core/file_util.h"
+#include "eval/motion_diagnostics.h"
 #include "io/motion_files.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
@@ -37,10 +39,18 @@ struct GenerateCliOptions {
   int threads = 1;
   int index = -1;
   bool quiet = false;
+  std::string report;  // --report FILE.json: the result's diagnostics
 };
 
 int run_generate(const GenerateCliOptions& o) {
   io::check_output_paths(o.outputs);
+  if (!o.report.empty()) {
+    if (core::file_extension(o.report) != "json")
+      throw_invalid("--report " + o.report + ": the report is JSON (give a .json path)");
+    std::vector<std::string> all = o.outputs;
+    all.push_back(o.report);
+    io::check_output_paths(all);  // its folder exists, and it is none of the outputs
+  }
   const std::string model = o.files.model.empty() ? default_generator_model() : o.files.model;
   GenerateOptions g;
   app::apply_sampling(o.sampling, g);
@@ -54,8 +64,23 @@ int run_generate(const GenerateCliOptions& o) {
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
   const Motion m = engine.generate(tl, g, &stats);
+  const eval::MotionDiagnostics diag =
+      eval::diagnose_motion(m, tl, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
   const auto result = io::save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  if (!o.report.empty()) {
+    nlohmann::json rep = {{"timeline", o.timeline},
+                          {"model", model},
+                          {"mode", o.sampling.mode},
+                          {"seed", o.seed},
+                          {"frames", m.n_frames},
+                          {"fps", m.fps},
+                          {"outputs", o.outputs},
+                          {"warnings", result.warnings},
+                          {"summary", eval::diagnostics_summary(diag)},
+                          {"diagnostics", eval::diagnostics_json(diag)}};
+    core::write_file_atomic(o.report, rep.dump(1) + "\n");
+  }
   std::printf(
       "generated %d frames (%.2f s at %g fps), %s, %s, %d steps, %s, in %.2f s -> %zu "
       "file(s)\n",
@@ -63,6 +88,7 @@ int run_generate(const GenerateCliOptions& o) {
       app::describe_sampler(o.sampling.sampler, o.sampling.switch_t, engine).c_str(), stats.steps,
       app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s,
       o.outputs.size());
+  std::printf("diagnostics: %s\n", eval::diagnostics_summary(diag).c_str());
   return app::kExitOk;
 }
 
@@ -80,6 +106,9 @@ STMC_REGISTER_COMMAND(
           ->check(CLI::Range(0, 256));
       sub->add_option("--index", o->index, "Which timeline of the file (0-based)");
       sub->add_flag("-q,--quiet", o->quiet, "No progress bar");
+      sub->add_option("--report", o->report,
+                      "Write the result's diagnostics (foot skating, floor penetration, seams, "
+                      "clean-up; docs/cleanup.md) to this .json file");
       return [o] { return run_generate(*o); };
     });
 

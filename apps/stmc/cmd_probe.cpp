@@ -40,6 +40,8 @@ struct ProbeCliOptions {
   uint64_t seed = 1;
   std::string sampler;  // empty: the model's
   int switch_t = 0;     // 0: the model's
+  bool cleanup = false;  // probes measure the model: the motions as decoded unless --cleanup
+  std::string skeleton;
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's
   int threads = 1;
@@ -161,6 +163,8 @@ int run_probe(const ProbeCliOptions& o) {
     g.seed = o.seed;
     g.guidance = o.guidance;
     g.threads = o.threads;
+    g.cleanup = o.cleanup;
+    if (!o.skeleton.empty()) g.cleanup_options.skeleton = parse_skeleton_source(o.skeleton);
     app::ProgressBar bar;
     std::fprintf(stderr, "probe: %zu probes x %d seeds with %s\n", jobs.size(), o.seeds,
                  model.c_str());
@@ -260,6 +264,11 @@ STMC_REGISTER_COMMAND(
           ->check(CLI::Range(1, 64));
       sub->add_option("--seed", o->seed, "Base random seed (1)");
       app::add_sampler_options(sub, o->sampler, o->switch_t);
+      sub->add_flag("--cleanup", o->cleanup,
+                    "Judge the motions after the clean-up generate applies (one skeleton, foot "
+                    "contacts; docs/cleanup.md); default: as decoded, to measure the model");
+      sub->add_option("--skeleton", o->skeleton, "With --cleanup: rotations (default) or fit")
+          ->check(CLI::IsMember({"fit", "rotations"}));
       sub->add_option("--steps", o->steps, "Denoising steps (DDIM)");
       app::add_guidance_option(sub, o->guidance);
       sub->add_option("--threads", o->threads, "CPU threads (1)")->check(CLI::Range(0, 256));

@@ -19,6 +19,7 @@
 #include "cli_generation.h"
 #include "command.h"
 #include "server/api.h"
+#include "server/generation_job.h"
 #include "server/http_server.h"
 #include "server/job_queue.h"
 #include "stmc/body_part_autofill.h"
@@ -38,6 +39,7 @@ struct ServeOptions {
   int queue = 8;
   int keep = 32;
   int threads = 0;
+  bool no_cleanup = false;
 };
 
 // The web app: --web, else web/ of the checkout (found like the shipped models: the working
@@ -102,12 +104,14 @@ int run_serve(const ServeOptions& o) {
 
   // The worker: the only user of engine.generate().
   const int threads = o.threads;
+  const bool no_cleanup = o.no_cleanup;
   server::JobQueue queue(
-      [&engine, threads](const server::JobRequest& job, const GenerateOptions& options,
+      [&engine, threads, no_cleanup](const server::JobRequest& job, const GenerateOptions& options,
                          std::vector<std::string>&) {
         GenerateOptions g = options;
         g.threads = threads;
-        return engine.generate(job.timeline, g);
+        if (no_cleanup) g.cleanup = false;
+        return server::run_generation_job(engine, job.timeline, g);
       },
       server::JobQueueLimits{o.queue, o.keep});
   server::Api api(config, queue);
@@ -167,6 +171,9 @@ STMC_REGISTER_COMMAND(
           ->check(CLI::Range(1, 10000));
       sub->add_option("--keep", o->keep, "Finished jobs kept in memory, oldest evicted (32)")
           ->check(CLI::Range(1, 10000));
+      sub->add_flag("--no-cleanup", o->no_cleanup,
+                    "Every job returns its motion as decoded (no one-skeleton fit, no foot "
+                    "clean-up), whatever its \"cleanup\" option says");
       sub->add_option("--threads", o->threads, "CPU threads for the model (0: libtorch's default)")
           ->check(CLI::Range(0, 256));
       return [o] { return run_serve(*o); };

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "stmc/cleanup.h"
 #include "stmc/motion.h"
 #include "stmc/timeline.h"
 
@@ -60,6 +61,10 @@ struct GenerateOptions {
   const std::atomic<bool>* cancel = nullptr;  // set it to stop: Error(kCancelled)
   // Called at every step for every crop (and the combine) when set; slows sampling down.
   std::function<void(const CropPrediction&)> on_prediction;
+  // After sampling: one skeleton and held foot contacts (stmc/cleanup.h, docs/cleanup.md).
+  // false returns the motion as decoded from the features, as the reference does.
+  bool cleanup = true;
+  CleanupOptions cleanup_options;
 };
 
 struct GenerateStats {
@@ -67,6 +72,7 @@ struct GenerateStats {
   int forwards_per_step = 0;
   double padding_waste = 0;  // padded frames / frames processed by the denoiser
   double wall_s = 0;
+  std::vector<CleanupReport> cleanup;  // one per motion when GenerateOptions::cleanup is set
 };
 
 class Engine {

@@ -252,7 +252,12 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
     out.push_back(motion::smplrifke::decode_motion(
         seq.data_ptr<float>(), r.max_t[i], motion::smplrifke::kExtractJointsFirstAngle, fps()));
   }
+  // The clean-up (docs/cleanup.md): one skeleton and held foot contacts, after sampling.
+  std::vector<CleanupReport> cleanup;
+  if (options.cleanup)
+    for (Motion& m : out) cleanup.push_back(clean_motion(m, options.cleanup_options));
   if (stats != nullptr) {
+    stats->cleanup = std::move(cleanup);
     stats->steps = is_ddpm(sampler_kind) || options.steps == 0 ? T : options.steps;
     stats->forwards_per_step = r.batching.forwards;
     stats->padding_waste = r.batching.waste();

@@ -57,10 +57,14 @@ eval::JointsView view(const MotionData& d) {
 
 // Accumulates the realism metrics over motions (means over points / motions).
 struct RealismSums {
-  double trans = 0, jerk = 0, skate = 0, sliding = 0;
-  int n_trans = 0, n_jerk = 0, n_skate = 0;
+  double trans = 0, jerk = 0, skate = 0, sliding = 0, penetration = 0;
+  int n_trans = 0, n_jerk = 0, n_skate = 0, n_motions = 0;
   void add(const MotionData& d, const std::vector<int>& points, double fps) {
     const eval::JointsView v = view(d);
+    double lowest = 0;  // the floor is z = 0 (each training clip's lowest joint)
+    for (size_t i = 2; i < d.joints.size(); i += 3) lowest = std::min(lowest, d.joints[i]);
+    penetration += -100 * lowest;
+    ++n_motions;
     for (int p : points) {
       trans += eval::transition_distance_at(v, p);
       ++n_trans;
@@ -76,6 +80,7 @@ struct RealismSums {
     r->seam_jerk = n_jerk ? jerk / n_jerk : nan;
     r->skate_cm_s = n_skate ? skate / n_skate : nan;
     r->sliding_ratio = n_skate ? sliding / n_skate : nan;
+    r->penetration_cm = n_motions ? penetration / n_motions : nan;
   }
 };
 
@@ -139,14 +144,14 @@ json num(double v) {
 
 std::string format_markdown(const std::vector<MethodRow>& rows, const std::string& title) {
   std::string s = "**" + title + "**\n\n";
-  s += "| method | R@1 | R@3 | M2T | M2M | FID+ | Trans (cm) | Skate (cm/s) | Seam jerk (m/s³) "
-       "| timelines | s / timeline |\n";
-  s += "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  s += "| method | R@1 | R@3 | M2T | M2M | FID+ | Trans (cm) | Skate (cm/s) | Floor pen. (cm) "
+       "| Seam jerk (m/s³) | timelines | s / timeline |\n";
+  s += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const MethodRow& r : rows) {
     s += "| " + r.method + " | " + fmt(r.semantic.r1, "%.1f") + " | " + fmt(r.semantic.r3, "%.1f") +
          " | " + fmt(r.semantic.m2t, "%.3f") + " | " + fmt(r.semantic.m2m, "%.3f") + " | " +
          fmt(r.fid, "%.3f") + " | " + fmt(r.trans_cm, "%.2f") + " | " + fmt(r.skate_cm_s, "%.1f") +
-         " | " + fmt(r.seam_jerk, "%.0f") + " | " + std::to_string(r.timelines) + " | " +
+         " | " + fmt(r.penetration_cm, "%.2f") + " | " + fmt(r.seam_jerk, "%.0f") + " | " + std::to_string(r.timelines) + " | " +
          (r.method == "ground truth" ? std::string("–") : fmt(r.seconds_per_timeline, "%.2f")) +
          " |\n";
   }
@@ -154,7 +159,12 @@ std::string format_markdown(const std::vector<MethodRow>& rows, const std::strin
 }
 
 std::string results_stem(const BenchmarkRunOptions& o) {
-  return o.limit > 0 ? "results-limit" + std::to_string(o.limit) : "results";
+  std::string stem = o.limit > 0 ? "results-limit" + std::to_string(o.limit) : "results";
+  if (o.cleanup)
+    stem += o.cleanup_options.feet ? "-cleanup" : "-skeleton";
+  if (o.cleanup && o.cleanup_options.skeleton != SkeletonSource::kRotations)
+    stem += "-" + skeleton_source_name(o.cleanup_options.skeleton);
+  return stem;
 }
 
 BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
@@ -284,6 +294,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
         g.switch_t = o.switch_t;
         g.steps = o.steps;
         g.seed = i;
+        g.cleanup = false;  // cached as decoded; cleaned below when asked for
         const auto t0 = std::chrono::steady_clock::now();
         m = engine.generate(tl, g);
         secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -292,6 +303,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
       }
       a.seconds += secs;
       ++done;
+      if (o.cleanup) clean_motion(*m, o.cleanup_options);
       const MotionData d = from_motion(*m);
       const std::vector<PlanText> texts = timeline_frame_texts(tl);
       std::vector<std::vector<float>> wins;
@@ -358,6 +370,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
                   {"skate_cm_s", num(r.skate_cm_s)},
                   {"sliding_ratio", num(r.sliding_ratio)},
                   {"seam_jerk", num(r.seam_jerk)},
+                  {"penetration_cm", num(r.penetration_cm)},
                   {"crops", r.semantic.count},
                   {"uncovered_crops", r.uncovered_crops},
                   {"timelines", r.timelines},
@@ -373,6 +386,10 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
               {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
               {"guidance", *o.guidance},
               {"limit", o.limit},
+              {"cleanup", o.cleanup ? json{{"feet", o.cleanup_options.feet},
+                                           {"skeleton", skeleton_source_name(
+                                                            o.cleanup_options.skeleton)}}
+                                    : json(nullptr)},
               {"atomic_texts", atomic},
               {"rows", jr}};
   res.json = doc.dump(1) + "\n";

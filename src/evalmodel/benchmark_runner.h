@@ -40,6 +40,10 @@ struct BenchmarkRunOptions {
   std::optional<double> overlap_s;
   std::optional<double> guidance;  // unset: the model's (Engine::default_guidance)
   int limit = 0;  // first N timelines (0: all)
+  // Measure the motions after clean_motion (stmc/cleanup.h). The cache always holds the motions
+  // as decoded, so a run with and one without share the generations.
+  bool cleanup = false;
+  CleanupOptions cleanup_options;
   int threads = 1;
   // done, total, what: called before each generation and once at the end.
   std::function<void(int, int, const std::string&)> progress;
@@ -53,6 +57,7 @@ struct MethodRow {
   double skate_cm_s = 0;
   double sliding_ratio = 0;
   double seam_jerk = 0;
+  double penetration_cm = 0;  // mean over motions of the deepest joint below the floor (z = 0)
   int timelines = 0;
   int uncovered_crops = 0;
   double seconds_per_timeline = 0;  // generation wall time (measured when generated, cached)

@@ -61,6 +61,7 @@ Json job_json(const JobSnapshot& s) {
     j["frames"] = s.motion->n_frames;
     j["fps"] = s.motion->fps;
     j["formats"] = {"json", "bvh", "glb", "npz"};
+    j["diagnostics"] = s.diagnostics.empty() ? Json() : Json::parse(s.diagnostics);
   }
   return j;
 }

@@ -16,6 +16,7 @@ struct JobQueue::Job {
   std::string error;
   std::vector<std::string> notes;
   std::shared_ptr<const Motion> motion;
+  std::string diagnostics;
   std::atomic<bool> cancel{false};
 };
 
@@ -78,6 +79,7 @@ JobSnapshot JobQueue::snapshot_locked(const Job& job) const {
   s.error = job.error;
   s.notes = job.notes;
   s.motion = job.motion;
+  s.diagnostics = job.diagnostics;
   return s;
 }
 
@@ -162,11 +164,14 @@ void JobQueue::worker_loop() {
     };
     std::vector<std::string> notes;
     std::shared_ptr<const Motion> motion;
+    std::string diagnostics;
     JobStatus status = JobStatus::kDone;
     std::string error;
     // The runner's failures become the job's status; nothing escapes the worker thread.
     try {
-      motion = std::make_shared<const Motion>(runner_(job->request, options, notes));
+      JobResult r = runner_(job->request, options, notes);
+      motion = std::make_shared<const Motion>(std::move(r.motion));
+      diagnostics = std::move(r.diagnostics);
     } catch (const Error& e) {
       status = e.code() == ErrorCode::kCancelled ? JobStatus::kCancelled : JobStatus::kFailed;
       error = e.code() == ErrorCode::kCancelled ? "cancelled" : e.what();
@@ -182,6 +187,7 @@ void JobQueue::worker_loop() {
     job->status = status;
     job->error = error;
     job->motion = std::move(motion);
+    job->diagnostics = std::move(diagnostics);
     job->request = JobRequest();  // the timeline is no longer needed
     running_.reset();
     finish_locked(job);

@@ -44,13 +44,24 @@ struct JobSnapshot {
   std::string error;  // kFailed: why
   std::vector<std::string> notes;
   std::shared_ptr<const Motion> motion;  // kDone
+  std::string diagnostics;               // kDone: the result's diagnostics (JSON), or empty
+};
+
+// What a runner returns: the motion and, optionally, its diagnostics as a JSON object
+// (eval/motion_diagnostics.h). A Motion converts, for runners without diagnostics.
+struct JobResult {
+  JobResult(Motion m) : motion(std::move(m)) {}  // NOLINT: implicit on purpose
+  JobResult(Motion m, std::string d) : motion(std::move(m)), diagnostics(std::move(d)) {}
+  Motion motion;
+  std::string diagnostics;
 };
 
 // Runs one job on the worker thread and returns its motion; throws on failure (stmc::Error
 // kCancelled when `options.cancel` was set). `options` is the request's with progress and cancel
 // filled in; the runner may append notes (e.g. the model's text warnings).
-using JobRunner = std::function<Motion(const JobRequest& request, const GenerateOptions& options,
-                                       std::vector<std::string>& notes)>;
+using JobRunner = std::function<JobResult(const JobRequest& request,
+                                          const GenerateOptions& options,
+                                          std::vector<std::string>& notes)>;
 
 struct JobQueueLimits {
   int capacity = 8;       // jobs waiting (not counting the running one); more: rejected

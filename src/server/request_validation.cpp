@@ -234,7 +234,13 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
     throw ApiError(422, e.message, {e});
   }
   check_keys(options, "options",
-             {"mode", "overlap", "guidance", "sampler", "switch_t", "steps", "seed"});
+             {"mode", "overlap", "guidance", "sampler", "switch_t", "steps", "seed", "cleanup"});
+  if (options.contains("cleanup")) {
+    if (!options["cleanup"].is_boolean())
+      option_error("cleanup", "must be true (the default: one skeleton, foot contacts held; "
+                              "docs/cleanup.md) or false (the motion as decoded)");
+    g.cleanup = options["cleanup"].get<bool>();
+  }
   try {
     if (options.contains("mode"))
       g.mode = parse_generation_mode(option_string(options["mode"], "mode"));

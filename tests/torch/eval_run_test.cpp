@@ -249,6 +249,15 @@ TEST(BenchmarkRunner, TableJsonAndResume) {
   EXPECT_EQ(json::parse(core::read_file(out + "/results-limit1.json")).at("limit").get<int>(), 1);
   EXPECT_EQ(json::parse(core::read_file(out + "/results.json")).at("limit").get<int>(), 0);
   EXPECT_TRUE(std::filesystem::exists(out + "/results-limit1.md"));
+  // --cleanup measures the cleaned motions from the same cache, in tables of their own.
+  o2.cleanup = true;
+  const evalmodel::BenchmarkRunResult r5 = evalmodel::run_benchmark(o2);
+  EXPECT_EQ(r5.rows[1].generated, 0) << "the cache holds the motions as decoded";
+  const json c = json::parse(core::read_file(out + "/results-limit1-cleanup.json"));
+  EXPECT_TRUE(c.at("cleanup").at("feet").get<bool>());
+  EXPECT_EQ(c.at("cleanup").at("skeleton"), "rotations");
+  EXPECT_TRUE(c.at("rows")[1].contains("penetration_cm"));
+  EXPECT_TRUE(json::parse(core::read_file(out + "/results-limit1.json")).at("cleanup").is_null());
 }
 
 TEST(BenchmarkRunner, RejectsBadInputBeforeWork) {

@@ -23,6 +23,7 @@
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "server/api.h"
+#include "server/generation_job.h"
 #include "server/http_server.h"
 #include "server/job_queue.h"
 #include "stmc/body_part_autofill.h"
@@ -88,7 +89,7 @@ class ServerFixture : public ::testing::Test {
               cv_.wait_for(l, std::chrono::milliseconds(2));
             }
           }
-          return engine_->generate(job.timeline, o);
+          return server::run_generation_job(*engine_, job.timeline, o);
         },
         server::JobQueueLimits{3, 32});
     server::ApiConfig config;
@@ -378,6 +379,40 @@ TEST_F(ServerFixture, JobRunsAndEveryResultFormatParses) {
 
   r = client().Get(("/api/jobs/" + id + "/result?format=fbx").c_str());
   EXPECT_EQ(r->status, 400);
+}
+
+TEST_F(ServerFixture, JobStatusCarriesDiagnosticsAndCleanupCanBeTurnedOff) {
+  const std::string id = submit(kTimelineJson, R"({"seed": 1, "sampler": "ddim", "steps": 3})");
+  const Json s = wait_done(id);
+  ASSERT_EQ(s["status"], "done") << s.dump();
+  const Json& d = s["diagnostics"];
+  ASSERT_TRUE(d.is_object()) << s.dump();
+  for (const char* k : {"foot_skating_cm_s", "floor_penetration_cm", "floating_cm",
+                        "bone_length_variation_cm", "seams", "prompts", "cleanup"})
+    EXPECT_TRUE(d.contains(k)) << k << " missing: " << d.dump();
+  EXPECT_TRUE(d["cleanup"]["one_skeleton"].get<bool>());
+  EXPECT_TRUE(d["cleanup"]["feet"].get<bool>());
+  EXPECT_TRUE(d["cleanup"]["contact_spans"].is_array());
+  EXPECT_EQ(d["prompts"].size(), 2u);
+  EXPECT_EQ(d["seams"].size(), 2u) << d["seams"].dump();  // the boundaries at 1 s and 2 s
+
+  const std::string raw = submit(kTimelineJson,
+                                 R"({"seed": 1, "sampler": "ddim", "steps": 3, "cleanup": false})");
+  const Json r = wait_done(raw);
+  ASSERT_EQ(r["status"], "done") << r.dump();
+  EXPECT_TRUE(r["diagnostics"]["cleanup"].is_null());
+  auto a = client().Get(("/api/jobs/" + id + "/result").c_str());
+  auto b = client().Get(("/api/jobs/" + raw + "/result").c_str());
+  ASSERT_TRUE(a && b);
+  EXPECT_NE(Json::parse(a->body)["joints"], Json::parse(b->body)["joints"]);
+
+  auto bad = client().Post("/api/jobs",
+                           std::string("{\"timeline\": ") + kTimelineJson +
+                               ", \"options\": {\"cleanup\": \"yes\"}}",
+                           "application/json");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 422) << bad->body;
+  EXPECT_NE(bad->body.find("cleanup"), std::string::npos) << bad->body;
 }
 
 TEST_F(ServerFixture, ErrorStatuses) {
