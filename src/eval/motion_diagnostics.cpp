@@ -116,8 +116,9 @@ MotionDiagnostics diagnose_motion(const Motion& m, const Timeline& timeline,
 
 std::string diagnostics_summary(const MotionDiagnostics& d) {
   std::string s = "skating " + fmt(d.skating_cm_s, "%.1f") + " cm/s, floor penetration " +
-                  fmt(d.penetration_cm, "%.1f") + " cm, floating " + fmt(d.floating_cm, "%.1f") +
-                  " cm";
+                  fmt(d.penetration_cm, "%.1f") + " cm, " +
+                  (d.standing_frames > 0 ? "floating " + fmt(d.floating_cm, "%.1f") + " cm"
+                                         : std::string("never standing still"));
   const SeamDiagnostic* worst = nullptr;
   for (const SeamDiagnostic& sd : d.seams)
     if (worst == nullptr || sd.peak_jerk > worst->peak_jerk) worst = &sd;
