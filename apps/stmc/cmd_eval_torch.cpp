@@ -15,6 +15,7 @@
 #include "evalmodel/benchmark_runner.h"
 #include "evalmodel/evaluator_retrieval.h"
 #include "evalmodel/evaluator_training.h"
+#include "evalmodel/prompt_scores.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 
@@ -146,6 +147,18 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
       ->check(CLI::ExistingFile);
   retr->add_option("--evaluator", ra->evaluator, "evaluator model (default: the shipped one)");
 
+  struct CalibrateArgs {
+    std::string data, evaluator, out;
+  };
+  auto ca = std::make_shared<CalibrateArgs>();
+  CLI::App* cal = eval->add_subcommand(
+      "calibrate",
+      "The evaluator's scores of the dataset's test clips, for the prompt percentiles of "
+      "generate's diagnostics (docs/cleanup.md)");
+  cal->add_option("--data", ca->data, "dataset folder")->required()->check(CLI::ExistingDirectory);
+  cal->add_option("--evaluator", ca->evaluator, "evaluator model (default: the shipped one)");
+  cal->add_option("-o,--out", ca->out, "calibration file to write (.safetensors)")->required();
+
   auto rn = std::make_shared<RunArgs>();
   CLI::App* run = eval->add_subcommand(
       "run", "Generate a benchmark with each method and print the paper-style table");
@@ -174,8 +187,14 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
                   "cache and results folder (default eval_out/<benchmark>); rerun to resume");
   run->add_option("--threads", rn->opt.threads, "libtorch threads")->capture_default_str();
 
-  return [ta, train, ra, retr, rn, run]() -> int {
+  return [ta, train, ra, retr, rn, run, ca, cal]() -> int {
     if (train->parsed()) return run_train(*ta);
+    if (cal->parsed()) {
+      const std::string ev = ca->evaluator.empty() ? evalmodel::default_evaluator_model() : ca->evaluator;
+      const int n = evalmodel::write_calibration(ca->data, ev, ca->out);
+      std::printf("calibrated %s on %d test captions -> %s\n", ev.c_str(), n, ca->out.c_str());
+      return kExitOk;
+    }
     if (retr->parsed()) {
       print_retrieval(ra->data,
                       ra->evaluator.empty() ? evalmodel::default_evaluator_model() : ra->evaluator,

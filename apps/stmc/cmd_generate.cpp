@@ -15,6 +15,8 @@
 #include "command.h"
 #include "core/file_util.h"
 #include "eval/motion_diagnostics.h"
+#include "evalmodel/evaluator.h"
+#include "evalmodel/prompt_scores.h"
 #include "io/motion_files.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
@@ -64,8 +66,17 @@ int run_generate(const GenerateCliOptions& o) {
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
   const Motion m = engine.generate(tl, g, &stats);
-  const eval::MotionDiagnostics diag =
+  eval::MotionDiagnostics diag =
       eval::diagnose_motion(m, tl, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
+  // Each prompt's evaluator score as a percentile (docs/cleanup.md), when the shipped evaluator
+  // and its calibration are at hand.
+  if (const std::string cal = evalmodel::default_calibration_path(); !cal.empty()) {
+    try {
+      evalmodel::PromptScorer::load(evalmodel::default_evaluator_model(), cal).score(m, tl, diag);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "warning: no prompt scores: %s\n", e.what());
+    }
+  }
   const auto result = io::save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (!o.report.empty()) {

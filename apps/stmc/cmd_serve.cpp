@@ -19,6 +19,7 @@
 #include "cli_generation.h"
 #include "command.h"
 #include "server/api.h"
+#include "evalmodel/evaluator.h"
 #include "server/generation_job.h"
 #include "server/http_server.h"
 #include "server/job_queue.h"
@@ -103,15 +104,26 @@ int run_serve(const ServeOptions& o) {
   }
 
   // The worker: the only user of engine.generate().
+  // The prompts' evaluator percentiles in the jobs' diagnostics, when the shipped evaluator and
+  // its calibration are at hand.
+  std::optional<evalmodel::PromptScorer> scorer;
+  if (const std::string cal = evalmodel::default_calibration_path(); !cal.empty()) {
+    try {
+      scorer = evalmodel::PromptScorer::load(evalmodel::default_evaluator_model(), cal);
+    } catch (const Error& e) {
+      std::fprintf(stderr, "warning: no prompt scores in the diagnostics: %s\n", e.what());
+    }
+  }
+  const evalmodel::PromptScorer* scorer_ptr = scorer ? &*scorer : nullptr;
   const int threads = o.threads;
   const bool no_cleanup = o.no_cleanup;
   server::JobQueue queue(
-      [&engine, threads, no_cleanup](const server::JobRequest& job, const GenerateOptions& options,
+      [&engine, threads, no_cleanup, scorer_ptr](const server::JobRequest& job, const GenerateOptions& options,
                          std::vector<std::string>&) {
         GenerateOptions g = options;
         g.threads = threads;
         if (no_cleanup) g.cleanup = false;
-        return server::run_generation_job(engine, job.timeline, g);
+        return server::run_generation_job(engine, job.timeline, g, scorer_ptr);
       },
       server::JobQueueLimits{o.queue, o.keep});
   server::Api api(config, queue);

@@ -7,11 +7,13 @@
 namespace stmc::server {
 
 JobResult run_generation_job(Engine& engine, const Timeline& timeline,
-                             const GenerateOptions& options) {
+                             const GenerateOptions& options,
+                             const evalmodel::PromptScorer* scorer) {
   GenerateStats stats;
   Motion m = engine.generate(timeline, options, &stats);
-  const eval::MotionDiagnostics d =
+  eval::MotionDiagnostics d =
       eval::diagnose_motion(m, timeline, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
+  if (scorer != nullptr) scorer->score(m, timeline, d);
   std::string diagnostics = eval::diagnostics_json(d).dump();
   return JobResult(std::move(m), std::move(diagnostics));
 }

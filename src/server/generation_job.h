@@ -3,12 +3,15 @@
 // job's status ("diagnostics", docs/api.md).
 #pragma once
 
+#include "evalmodel/prompt_scores.h"
 #include "server/job_queue.h"
 #include "stmc/engine.h"
 
 namespace stmc::server {
 
+// `scorer`: fills the prompts' evaluator percentiles when given (evalmodel/prompt_scores.h).
 JobResult run_generation_job(Engine& engine, const Timeline& timeline,
-                             const GenerateOptions& options);
+                             const GenerateOptions& options,
+                             const evalmodel::PromptScorer* scorer = nullptr);
 
 }  // namespace stmc::server

@@ -251,6 +251,13 @@ async function run(page) {
         `(progress seen: ${[...seen].join(', ') || 'none (too fast)'}): ` +
         `${await page.textContent('#progress-label')}`);
 
+  // The result's diagnostics: its seams marked on the ruler (walking | running at 6 s, the wave's
+  // ends at 3 and 5 s), the feet's skating in the status line.
+  const seamMarks = await page.locator('.tl-ruler .tl-seam').count();
+  check(seamMarks === 3, `the result's seams are marked on the ruler (${seamMarks})`);
+  check(/feet slide \d/.test(await page.textContent('#progress-label')),
+        'the status line gives the foot skating of the result');
+
   // The viewer draws the skeleton, and it moves while playing; so does the playhead.
   await page.waitForTimeout(300);
   const px1 = await skeletonPixels(page);

@@ -13,6 +13,7 @@
 #include "evalmodel/evaluator.h"
 #include "evalmodel/evaluator_file.h"
 #include "evalmodel/evaluator_retrieval.h"
+#include "evalmodel/prompt_scores.h"
 #include "io/safetensors.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -323,3 +324,33 @@ TEST(Evaluator, RetrievalRejectsAWindowOutsideTheClip) {
 }
 
 }  // namespace
+
+TEST(PromptScorer, CalibrationAndPercentiles) {
+  const Fixture& f = fixture();
+  const std::string cal = test::temp_dir("prompt_scorer") + "/cal.safetensors";
+  EXPECT_EQ(evalmodel::write_calibration(f.data, f.evaluator, cal), 3);  // 3 test clips, 1 caption
+  const evalmodel::PromptScorer scorer = evalmodel::PromptScorer::load(f.evaluator, cal);
+  const Timeline tl = parse_timelines("walk in a circle # 0 # 2 # legs\nwave the right hand # 1 # 3 # right arm\n", "t").front();
+  const Motion m = motion::make_synthetic_motion("walk", 60);
+  eval::MotionDiagnostics d = eval::diagnose_motion(m, tl, nullptr);
+  ASSERT_EQ(d.prompts.size(), 2u);
+  EXPECT_TRUE(std::isnan(d.prompts[0].score));  // nothing scored yet
+  scorer.score(m, tl, d);
+  for (const auto& p : d.prompts) {
+    EXPECT_TRUE(std::isfinite(p.score));
+    EXPECT_GE(p.score, -1.0);
+    EXPECT_LE(p.score, 1.0);
+    EXPECT_EQ(p.reference_clips, 3);  // fewer captions than kReferenceClips: all of them
+    // The percentile is the share of the three calibration scores below the prompt's.
+    EXPECT_TRUE(p.percentile == 0 || std::abs(p.percentile - 100.0 / 3) < 1e-9 ||
+                std::abs(p.percentile - 200.0 / 3) < 1e-9 || p.percentile == 100)
+        << p.percentile;
+  }
+  // A calibration of another evaluator (here: the generator file's size) is refused.
+  const std::string msg =
+      test::error_message_of([&] { evalmodel::PromptScorer::load(f.model, cal); });
+  EXPECT_FALSE(msg.empty());
+  const std::string msg2 =
+      test::error_message_of([&] { evalmodel::PromptScorer::load(f.evaluator, f.model); });
+  EXPECT_NE(msg2.find("not an evaluator calibration"), std::string::npos) << msg2;
+}

@@ -96,6 +96,8 @@ const view = new TimelineView($('timeline'), {
 });
 
 function annotate() {
+  // The last result's marks, while the timeline is the one it was made from.
+  const quality = app.result && !app.result.stale ? app.result.quality : null;
   const conflicts = findConflicts(app.tl, app.validation.predicted);
   const same = findTrackOverlaps(app.tl);
   const ann = new Map();
@@ -104,10 +106,13 @@ function annotate() {
       ann.set(s.id, {errors: app.validation.errorsById.get(s.id) || [],
                      conflicts: conflicts.get(s.id) || [],
                      predicted: app.validation.predicted.get(s.id) || [],
-                     sameTrack: same.get(s.id) || null});
+                     sameTrack: same.get(s.id) || null,
+                     quality: quality ? quality.byId.get(s.id) || null : null});
     }
   }
   view.annotations = ann;
+  view.seams = quality ? quality.seams : [];
+  view.weakJerk = quality ? quality.weakJerk : null;
   return ann;
 }
 
@@ -467,10 +472,13 @@ async function loadResult(job, status) {
     finishJob(`bad motion: ${e.message}`, 'error');
     return;
   }
-  app.result = {id: job.id, offset: span(job.snapshot).start, duration: viewer.duration,
-                stale: false};
+  const offset = span(job.snapshot).start;
+  app.result = {id: job.id, offset, duration: viewer.duration, stale: false,
+                quality: qualityMarks(status.diagnostics, job.refs, offset)};
   const notes = (status.notes || []).join(' · ');
-  finishJob(`done: ${viewer.nFrames} frames${notes ? ` · ${notes}` : ''}`, 'done', 1);
+  finishJob(`done: ${viewer.nFrames} frames${app.result.quality.summary}${notes ? ` · ${notes}` : ''}`,
+            'done', 1);
+  renderAll();
   $('viewer-hint').style.display = 'none';
   for (const fmt of ['bvh', 'glb', 'npz', 'json']) {
     const a = $(`dl-${fmt}`);
@@ -484,6 +492,33 @@ async function loadResult(job, status) {
   if ($('chk-mesh').checked) loadMesh();
   app.playback.t = 0;
   setPlaying(true);
+}
+
+// The job's diagnostics (docs/cleanup.md) as marks: each prompt's evaluator score by strip id
+// (the diagnostics list the prompts in the order of the JSON sent, track by track), the seams
+// at their times on the editor's clock.
+function qualityMarks(d, refs, offset) {
+  const byId = new Map();
+  const seams = [];
+  if (!d) return {byId, seams, summary: ''};
+  const next = new Map();
+  for (const p of d.prompts || []) {
+    const k = next.get(p.track) || 0;
+    next.set(p.track, k + 1);
+    const id = refs[p.track]?.[k];
+    if (id) byId.set(id, p);
+  }
+  for (const sm of d.seams || []) {
+    seams.push({t: offset + sm.time_s, weak: !!sm.weak, jerk: sm.peak_jerk,
+                trans: sm.transition_cm});
+  }
+  const weakSeams = seams.filter((x) => x.weak).length;
+  const weakPrompts = [...byId.values()].filter((p) => p.weak).length;
+  let summary = '';
+  if (Number.isFinite(d.foot_skating_cm_s)) summary += ` · feet slide ${d.foot_skating_cm_s.toFixed(1)} cm/s`;
+  if (weakSeams) summary += ` · ${weakSeams} rough seam${weakSeams > 1 ? 's' : ''}`;
+  if (weakPrompts) summary += ` · ${weakPrompts} weak prompt${weakPrompts > 1 ? 's' : ''}`;
+  return {byId, seams, summary, weakJerk: d.weak_seam_jerk, weakPercentile: d.weak_prompt_percentile};
 }
 
 async function loadMesh() {

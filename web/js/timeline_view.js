@@ -103,6 +103,15 @@ export class TimelineView {
       if (major) tick.textContent = formatTick(t, step);
       ruler.appendChild(tick);
     }
+    // The last result's seams (diagnostics): a mark at each, red where the seam is rough.
+    for (const sm of this.seams || []) {
+      const m = el('div', sm.weak ? 'tl-seam weak' : 'tl-seam');
+      m.style.left = `${this.x(sm.t)}px`;
+      m.title = `seam at ${sm.t.toFixed(2)} s: peak jerk ${Math.round(sm.jerk)} m/s³` +
+          (this.weakJerk ? ` (rough above ${this.weakJerk})` : '') +
+          (Number.isFinite(sm.trans) ? `, transition ${sm.trans.toFixed(2)} cm` : '');
+      ruler.appendChild(m);
+    }
     ruler.addEventListener('pointerdown', (e) => {
       this.drag = {mode: 'scrub', lane: ruler};
       this.hooks.onScrub(Math.max(0, this.tAt(e.clientX, ruler)));
@@ -185,6 +194,7 @@ export class TimelineView {
     if (a.errors && a.errors.length) div.classList.add('has-error');
     if ((a.conflicts && a.conflicts.length) || a.sameTrack) div.classList.add('has-conflict');
     if (!s.text.trim()) div.classList.add('no-text');
+    if (a.quality && a.quality.weak) div.classList.add('weak-prompt');
 
     const body = el('div', 'strip-body');
     const text = el('div', 'strip-text');
@@ -214,6 +224,12 @@ export class TimelineView {
                 `${c.predicted ? ' (predicted parts)' : ''}`);
     }
     if (a.sameTrack) msgs.push(`overlaps "${a.sameTrack.text}" on the same track`);
+    const q = a.quality;
+    const scored = q && Number.isFinite(q.percentile);
+    if (scored && q.weak) {
+      msgs.push(`weak: the evaluator scores it at percentile ${Math.round(q.percentile)} of ` +
+                `${q.reference_clips} ground-truth clips of similar texts`);
+    }
     if (msgs.length) {
       const badge = el('div', a.errors && a.errors.length ? 'strip-msg error' : 'strip-msg');
       badge.textContent = msgs[0] + (msgs.length > 1 ? ` (+${msgs.length - 1})` : '');
@@ -221,7 +237,9 @@ export class TimelineView {
     }
     div.title = [`${s.text || '(no text)'}`, `${s.start} – ${s.end} s`,
                  `body parts: ${s.bodyparts.join(', ') || 'predicted from the text'}`,
-                 ...msgs, 'Drag to move, drag the edges to resize, Delete to remove']
+                 ...msgs,
+                 ...(scored && !q.weak ? [`evaluator score: percentile ${Math.round(q.percentile)}`] : []),
+                 'Drag to move, drag the edges to resize, Delete to remove']
         .join('\n');
 
     div.addEventListener('pointerdown', (e) => {
