@@ -73,7 +73,7 @@ int run_generate(const GenerateCliOptions& o) {
   if (const std::string cal = evalmodel::default_calibration_path(); !cal.empty()) {
     try {
       evalmodel::PromptScorer::load(evalmodel::default_evaluator_model(), cal).score(m, tl, diag);
-    } catch (const Error& e) {
+    } catch (const std::exception& e) {
       std::fprintf(stderr, "warning: no prompt scores: %s\n", e.what());
     }
   }

@@ -114,20 +114,33 @@ void PromptScorer::score(const Motion& m, const Timeline& tl, eval::MotionDiagno
   const std::vector<PlanText> texts = timeline_frame_texts(tl);
   if (texts.empty() || m.n_frames < 1) return;
   const std::vector<double> f = motion::smplrifke::encode(m);
+  // A prompt longer than kMaxScoredFrames (the evaluator's clips are at most 10 s) is scored
+  // as the mean over consecutive windows of at most that length.
   std::vector<std::vector<float>> windows;
+  std::vector<int> first_window(texts.size() + 1, 0);
   std::vector<std::string> prompt_texts;
-  for (const PlanText& t : texts) {
-    const int a = std::clamp(t.start, 0, m.n_frames - 1);
-    const int b = std::clamp(t.end, a + 1, m.n_frames);
-    windows.emplace_back(f.begin() + static_cast<long>(a) * 205, f.begin() + static_cast<long>(b) * 205);
-    prompt_texts.push_back(t.text);
+  for (size_t i = 0; i < texts.size(); ++i) {
+    const int a = std::clamp(texts[i].start, 0, m.n_frames - 1);
+    const int b = std::clamp(texts[i].end, a + 1, m.n_frames);
+    const int pieces = (b - a + kMaxScoredFrames - 1) / kMaxScoredFrames;
+    for (int k = 0; k < pieces; ++k) {
+      const int wa = a + static_cast<int>(static_cast<int64_t>(b - a) * k / pieces);
+      const int wb = a + static_cast<int>(static_cast<int64_t>(b - a) * (k + 1) / pieces);
+      windows.emplace_back(f.begin() + static_cast<long>(wa) * 205,
+                           f.begin() + static_cast<long>(wb) * 205);
+    }
+    first_window[i + 1] = static_cast<int>(windows.size());
+    prompt_texts.push_back(texts[i].text);
   }
   const Impl& im = *impl_;
   const eval::Embeddings me = im.evaluator.embed_motions(windows);
   const eval::Embeddings te = im.evaluator.embed_texts(prompt_texts);
   const int n_ref = static_cast<int>(im.scores.size());
   for (size_t i = 0; i < texts.size() && i < d.prompts.size(); ++i) {
-    const double score = eval::cosine(te.row(i), me.row(i), im.dim);
+    double score = 0;
+    for (int w = first_window[i]; w < first_window[i + 1]; ++w)
+      score += eval::cosine(te.row(i), me.row(w), im.dim);
+    score /= std::max(1, first_window[i + 1] - first_window[i]);
     // The most similar calibration captions (cosine of the text embeddings).
     std::vector<std::pair<double, int>> sim(n_ref);
     for (int r = 0; r < n_ref; ++r) {

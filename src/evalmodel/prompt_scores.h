@@ -18,6 +18,7 @@ namespace stmc::evalmodel {
 inline constexpr const char* kCalibrationKind = "evaluator-calibration";
 inline constexpr const char* kShippedCalibration = "models/evaluator-calibration.safetensors";
 inline constexpr int kReferenceClips = 50;
+inline constexpr int kMaxScoredFrames = 200;  // 10 s at 20 fps: longer prompts, several windows
 
 // Writes the calibration of `evaluator_path` from the test clips of the dataset in `data_dir`
 // (atomically); returns the number of captions.

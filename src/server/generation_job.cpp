@@ -13,7 +13,13 @@ JobResult run_generation_job(Engine& engine, const Timeline& timeline,
   Motion m = engine.generate(timeline, options, &stats);
   eval::MotionDiagnostics d =
       eval::diagnose_motion(m, timeline, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
-  if (scorer != nullptr) scorer->score(m, timeline, d);
+  // The scores are extras: a failure to score leaves them null, never fails the job.
+  if (scorer != nullptr) {
+    try {
+      scorer->score(m, timeline, d);
+    } catch (const std::exception&) {
+    }
+  }
   std::string diagnostics = eval::diagnostics_json(d).dump();
   return JobResult(std::move(m), std::move(diagnostics));
 }

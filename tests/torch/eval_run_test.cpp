@@ -346,6 +346,12 @@ TEST(PromptScorer, CalibrationAndPercentiles) {
                 std::abs(p.percentile - 200.0 / 3) < 1e-9 || p.percentile == 100)
         << p.percentile;
   }
+  // A prompt longer than the evaluator's clips (here 30 s) is scored over 10 s windows.
+  const Timeline long_tl = parse_timelines("walk in a circle # 0 # 30 # legs\n", "t").front();
+  const Motion long_m = motion::make_synthetic_motion("walk", 600);
+  eval::MotionDiagnostics dl = eval::diagnose_motion(long_m, long_tl, nullptr);
+  scorer.score(long_m, long_tl, dl);
+  EXPECT_TRUE(std::isfinite(dl.prompts[0].score));
   // A calibration of another evaluator (here: the generator file's size) is refused.
   const std::string msg =
       test::error_message_of([&] { evalmodel::PromptScorer::load(f.model, cal); });
