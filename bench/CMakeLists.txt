@@ -1,13 +1,18 @@
 # Benchmarks (not tests): built with the libtorch part, run by hand (see docs/performance.md).
+# Not part of the default build (set-up and CI do not need them): `cmake --build build --target
+# benchmarks` builds them all.
+add_custom_target(benchmarks)
 file(GLOB STMC_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 foreach(src ${STMC_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
-  add_executable(${name} ${src})
+  add_executable(${name} EXCLUDE_FROM_ALL ${src})
+  add_dependencies(benchmarks ${name})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/src)
   target_link_libraries(${name} PRIVATE stmc_torch)
 endforeach()
 
 # Diagnostics run by hand (docs/results.md): per-step crop predictions.
-add_executable(compose_trace compose_trace.cpp)
+add_executable(compose_trace EXCLUDE_FROM_ALL compose_trace.cpp)
+add_dependencies(benchmarks compose_trace)
 target_include_directories(compose_trace PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(compose_trace PRIVATE stmc_torch)

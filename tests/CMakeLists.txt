@@ -48,7 +48,7 @@ endforeach()
 if(STMC_FUZZ)
   set(STMC_READER_TEST_SOURCES)
   foreach(t hardening npz safetensors torch_checkpoint bvh_reader motion_json timeline_json
-          timeline_text plan_edge plan_long_text export_cli py_text)
+          timeline_text plan_edge plan_long_text export_cli py_text cleanup)
     list(APPEND STMC_READER_TEST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/${t}_test.cpp)
   endforeach()
   add_executable(stmc_reader_tests ${STMC_READER_TEST_SOURCES} test_support.cpp)
