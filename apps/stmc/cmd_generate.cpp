@@ -77,9 +77,8 @@ int run_generate(const GenerateCliOptions& o) {
       std::fprintf(stderr, "warning: no prompt scores: %s\n", e.what());
     }
   }
-  const auto result = io::save_motion_files(m, o.outputs);
-  for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  if (!o.report.empty()) {
+  // The report goes in the same all-or-nothing group as the motion files.
+  const auto report = [&](const io::MotionWriteResult& written) {
     nlohmann::json rep = {{"timeline", o.timeline},
                           {"model", model},
                           {"mode", o.sampling.mode},
@@ -87,11 +86,13 @@ int run_generate(const GenerateCliOptions& o) {
                           {"frames", m.n_frames},
                           {"fps", m.fps},
                           {"outputs", o.outputs},
-                          {"warnings", result.warnings},
+                          {"warnings", written.warnings},
                           {"summary", eval::diagnostics_summary(diag)},
                           {"diagnostics", eval::diagnostics_json(diag)}};
-    core::write_file_atomic(o.report, rep.dump(1) + "\n");
-  }
+    return rep.dump(1) + "\n";
+  };
+  const auto result = io::save_motion_files(m, o.outputs, o.report, report);
+  for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
       "generated %d frames (%.2f s at %g fps), %s, %s, %d steps, %s, in %.2f s -> %zu "
       "file(s)\n",

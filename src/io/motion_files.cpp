@@ -93,13 +93,24 @@ void check_output_paths(const std::vector<std::string>& paths) {
 }
 
 MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths) {
+  return save_motion_files(motion, paths, "", nullptr);
+}
+
+MotionWriteResult save_motion_files(
+    const Motion& motion, const std::vector<std::string>& paths, const std::string& extra_path,
+    const std::function<std::string(const MotionWriteResult&)>& extra) {
   check_output_paths(paths);
   MotionWriteResult result;
   std::vector<std::string> data;
   for (const auto& p : paths) data.push_back(serialize(motion, p, result));
+  std::vector<std::string> all = paths;
+  if (!extra_path.empty() && extra) {
+    all.push_back(extra_path);
+    data.push_back(extra(result));
+  }
   // Every file staged (unnamed, flushed) before the first is renamed into place: killed
   // before that, no output and no temporary is left; a failed rename removes the others.
-  core::write_files_atomic(paths, data);
+  core::write_files_atomic(all, data);
   return result;
 }
 

@@ -4,6 +4,7 @@
 //   write: .bvh, .glb (glTF binary), .npz, .json
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,12 @@ struct MotionWriteResult {
 // call leaves no output; an output that existed before and was already replaced is removed
 // too). Killed (kill -9) while staging, it leaves neither outputs nor temporary files.
 MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths);
+// The same, with one more file written in the same all-or-nothing group: `extra_path` with the
+// bytes `extra` makes from the writers' result (e.g. generate's --report, which lists their
+// warnings). `extra_path` must not be one of `paths`.
+MotionWriteResult save_motion_files(
+    const Motion& motion, const std::vector<std::string>& paths, const std::string& extra_path,
+    const std::function<std::string(const MotionWriteResult&)>& extra);
 
 // The bytes of one format in memory ("bvh", "glb", "npz" or "json", as the extensions), for the
 // server; `label` names the output in warnings. Error(kInvalidInput) for an unknown format.
