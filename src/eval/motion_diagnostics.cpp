@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "eval/motion_metrics.h"
+#include "motion/rest_pose.h"
 
 namespace stmc::eval {
 
@@ -22,25 +23,6 @@ double hspeed(const Motion& m, int t, int j) {
   const double* a = &m.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3];
   const double* b = &m.joints[(static_cast<size_t>(t - 1) * kNumJoints + j) * 3];
   return std::hypot(a[0] - b[0], a[1] - b[1]) * m.fps;
-}
-
-double bone_length_range_cm(const Motion& m) {
-  double worst = 0;
-  static constexpr int kParents[kNumJoints] = {-1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8,
-                                               9, 9, 9, 12, 13, 14, 16, 17, 18, 19, 20, 21};
-  for (int j = 1; j < kNumJoints; ++j) {
-    double lo = INFINITY, hi = 0;
-    for (int t = 0; t < m.n_frames; ++t) {
-      const double* a = &m.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3];
-      const double* b = &m.joints[(static_cast<size_t>(t) * kNumJoints + kParents[j]) * 3];
-      const double len = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                                   (a[2] - b[2]) * (a[2] - b[2]));
-      lo = std::min(lo, len);
-      hi = std::max(hi, len);
-    }
-    if (m.n_frames > 0) worst = std::max(worst, hi - lo);
-  }
-  return 100 * worst;
 }
 
 nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
@@ -63,14 +45,11 @@ MotionDiagnostics diagnose_motion(const Motion& m, const Timeline& timeline,
   const FootSkating s = foot_skating(v, m.fps);
   d.skating_cm_s = s.speed_cm_s;
   d.sliding_ratio = s.contact_pairs > 0 ? s.sliding_ratio : nan;
-  double depth_sum = 0, float_sum = 0;
-  for (int t = 0; t < m.n_frames; ++t) {
-    double lo = INFINITY;
-    for (int j = 0; j < kNumJoints; ++j) lo = std::min(lo, z_at(m, t, j));
-    const double depth = std::max(0.0, -lo);
-    d.penetration_cm = std::max(d.penetration_cm, 100 * depth);
-    depth_sum += 100 * depth;
-    if (t == 0) continue;
+  const FloorPenetration pen = floor_penetration(v);
+  d.penetration_cm = pen.deepest_cm;
+  d.penetration_mean_cm = pen.mean_cm;
+  double float_sum = 0;
+  for (int t = 1; t < m.n_frames; ++t) {
     bool standing = hspeed(m, t, 0) < kStandingSpeed;
     double foot_lo = INFINITY;
     for (int j : kFeet) {
@@ -82,12 +61,12 @@ MotionDiagnostics diagnose_motion(const Motion& m, const Timeline& timeline,
       ++d.standing_frames;
     }
   }
-  d.penetration_mean_cm = m.n_frames > 0 ? depth_sum / m.n_frames : 0;
   d.floating_cm = d.standing_frames > 0 ? float_sum / d.standing_frames : nan;
   d.cleaned = cleanup != nullptr;
   if (cleanup != nullptr) d.cleanup = *cleanup;
   d.bone_length_variation_cm =
-      cleanup != nullptr ? cleanup->bone_length_variation_cm : bone_length_range_cm(m);
+      cleanup != nullptr ? cleanup->bone_length_variation_cm
+                        : 100 * motion::max_bone_length_range(m.joints, m.n_frames);
 
   const std::vector<PlanText> texts = timeline_frame_texts(timeline);
   std::vector<std::pair<int, int>> iv;

@@ -102,6 +102,21 @@ FootSkating foot_skating(const JointsView& v, double fps, double contact_height,
   return out;
 }
 
+FloorPenetration floor_penetration(const JointsView& v, double floor_z) {
+  FloorPenetration out;
+  if (v.n_frames < 1) return out;
+  double sum = 0;
+  for (int t = 0; t < v.n_frames; ++t) {
+    double lo = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < v.n_joints; ++j) lo = std::min(lo, v.at(t, j)[2]);
+    const double depth = 100 * std::max(0.0, floor_z - lo);
+    out.deepest_cm = std::max(out.deepest_cm, depth);
+    sum += depth;
+  }
+  out.mean_cm = sum / v.n_frames;
+  return out;
+}
+
 double seam_peak_jerk(const JointsView& v, const std::vector<int>& points, double fps, int window) {
   check_view(v, "seam jerk");
   if (points.empty() || v.n_frames < 4) return std::numeric_limits<double>::quiet_NaN();

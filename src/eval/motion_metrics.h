@@ -48,6 +48,14 @@ struct FootSkating {
 FootSkating foot_skating(const JointsView& joints, double fps, double contact_height = 0.05,
                          double slide_speed = 0.1);
 
+// Floor penetration (cm) against the floor z = `floor_z`: per frame the depth of the lowest of
+// all `n_joints` joints below it (0 when above); the deepest over frames and the mean over frames.
+struct FloorPenetration {
+  double deepest_cm = 0;
+  double mean_cm = 0;
+};
+FloorPenetration floor_penetration(const JointsView& joints, double floor_z = 0.0);
+
 // Peak jerk around seams (m/s³): the jerk of joint j at frame t is the third difference
 // (J[t] − 3J[t−1] + 3J[t−2] − J[t−3])·fps³ of its world position; per frame the mean over the
 // 22 joints of its norm; per point p the maximum over frames t in [p − window, p + window + 2]

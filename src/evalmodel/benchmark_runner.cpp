@@ -61,9 +61,7 @@ struct RealismSums {
   int n_trans = 0, n_jerk = 0, n_skate = 0, n_motions = 0;
   void add(const MotionData& d, const std::vector<int>& points, double fps) {
     const eval::JointsView v = view(d);
-    double lowest = 0;  // the floor is z = 0 (each training clip's lowest joint)
-    for (size_t i = 2; i < d.joints.size(); i += 3) lowest = std::min(lowest, d.joints[i]);
-    penetration += -100 * lowest;
+    penetration += eval::floor_penetration(v).deepest_cm;  // the floor is z = 0
     ++n_motions;
     for (int p : points) {
       trans += eval::transition_distance_at(v, p);

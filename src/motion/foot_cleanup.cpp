@@ -50,21 +50,6 @@ Vec3 joint_at(const std::vector<double>& joints, int t, int j) {
   return {p[0], p[1], p[2]};
 }
 
-double bone_length_range_m(const Motion& m) {
-  double worst = 0;
-  for (int j = 1; j < kNumJoints; ++j) {
-    const int par = motion::kSmplParents[j];
-    double lo = INFINITY, hi = 0;
-    for (int t = 0; t < m.n_frames; ++t) {
-      const double len = motion::norm(joint_at(m.joints, t, j) - joint_at(m.joints, t, par));
-      lo = std::min(lo, len);
-      hi = std::max(hi, len);
-    }
-    worst = std::max(worst, hi - lo);
-  }
-  return worst;
-}
-
 // `smoothing` w: each joint's local rotation (kRotations) becomes the normalised quaternion
 // w q[t-1] + (1 - 2w) q[t] + w q[t+1] (hemispheres aligned; ends repeat), w = 0.25 the binomial
 // [1 2 1] / 4 filter: it removes the decoded rotations' frame-to-frame jitter and keeps a
@@ -160,6 +145,13 @@ double quantile(std::vector<double> v, double p) {
   return v[k];
 }
 
+// Horizontal speed (m/s) of a path at frame t: central difference, one-sided at the ends.
+double horizontal_speed(const std::vector<Vec3>& p, int t, double fps) {
+  const int n = static_cast<int>(p.size());
+  const int a = std::max(0, t - 1), b = std::min(n - 1, t + 1);
+  return std::hypot(p[b][0] - p[a][0], p[b][1] - p[a][1]) * fps / std::max(1, b - a);
+}
+
 struct Run {
   int begin = 0, end = 0;  // [begin, end) frames
   Vec3 anchor{};
@@ -187,9 +179,7 @@ std::vector<Run> detect_runs(const std::vector<Vec3>& p, double fps, double ref,
   for (int t = 0; t <= n; ++t) {
     bool keep = false;
     if (t < n) {
-      const int a = std::max(0, t - 1), b = std::min(n - 1, t + 1);
-      const double speed =
-          std::hypot(p[b][0] - p[a][0], p[b][1] - p[a][1]) * fps / std::max(1, b - a);
+      const double speed = horizontal_speed(p, t, fps);
       const double h = p[t][2] - ref;
       keep = in ? (h < o.release_height && speed < o.release_speed)
                 : (h < o.contact_height && speed < o.contact_speed);
@@ -380,6 +370,12 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
   const std::vector<double> dz_up_only = dz;
   std::vector<double> joints = positions();
 
+  // How far each leg reaches (hip to ankle), at its straightest.
+  std::array<double, 2> reach{};
+  for (int s = 0; s < 2; ++s)
+    reach[s] =
+        kReachFactor * (motion::norm(b.offsets[kKnee[s]]) + motion::norm(b.offsets[kAnkle[s]]));
+
   // 2. Contacts of each heel and toe; the ankle and toe targets.
   const double drop = std::max(0.0, -b.offsets[kToe[0]][2]);  // ankle above toe, rest pose
   std::array<std::vector<Vec3>, 2> ankle_target, toe_target;
@@ -402,11 +398,9 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
         std::clamp(quantile(hz, 0.1), o.floor_z, o.floor_z + 0.04 + drop);
     // Only frames where the leg reaches the hold: the ankle's target (the heel's anchor, or the
     // ankle moved with the toe to the toe's anchor) within the leg's reach of the hip.
-    const double reach =
-        kReachFactor * (motion::norm(b.offsets[kKnee[s]]) + motion::norm(b.offsets[kAnkle[s]]));
     const double foot_len = motion::norm(b.offsets[kToe[s]]);
     auto reachable = [&](const Vec3& ankle, int t) {
-      return motion::norm(ankle - joint_at(joints, t, kHip[s])) <= reach;
+      return motion::norm(ankle - joint_at(joints, t, kHip[s])) <= reach[s];
     };
     const auto heel_runs = keep_frames(detect_runs(heel, fps, heel_ref, o), o, [&](const Run& r, int t) {
       return reachable(r.anchor, t);
@@ -430,6 +424,7 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
       if (motion::norm(dir) > 0.5 && fixed[2] >= o.floor_z) tr.anchor = fixed;
     }
     rep.contacts += static_cast<int>(heel_runs.size() + toe_runs.size());
+    std::vector<char> contact(n, 0);
     for (const std::vector<Run>* runs : {&heel_runs, static_cast<const std::vector<Run>*>(&toe_runs)})
       for (const Run& r : *runs) {
         ContactSpan c;
@@ -438,6 +433,7 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
         c.end = r.end;
         for (int k = 0; k < 3; ++k) c.anchor[k] = r.anchor[k];
         rep.spans.push_back(c);
+        std::fill(contact.begin() + r.begin, contact.begin() + r.end, 1);
       }
     const Hold hh = hold_of(heel_runs, heel, blend), th = hold_of(toe_runs, toe, blend);
     ankle_target[s].resize(n);
@@ -447,10 +443,6 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     heel_weight[s].assign(n, 0.0);
     toe_refs[s] = toe_ref;
     int in_contact = 0;
-    std::vector<char> contact(n, 0);
-    for (const std::vector<Run>* runs : {&heel_runs, static_cast<const std::vector<Run>*>(&toe_runs)})
-      for (const Run& r : *runs)
-        for (int t = r.begin; t < r.end; ++t) contact[t] = 1;
     for (int t = 0; t < n; ++t) {
       in_contact += contact[t];
       if (hh.w[t] <= 0 && th.w[t] <= 0) continue;
@@ -481,16 +473,14 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
   // 3. Lower the root where a held foot is out of the leg's reach.
   std::vector<double> down(n, 0.0);
   for (int s = 0; s < 2; ++s) {
-    const double reach =
-        kReachFactor * (motion::norm(b.offsets[kKnee[s]]) + motion::norm(b.offsets[kAnkle[s]]));
+    const double r = reach[s];
     for (int t = 0; t < n; ++t) {
       if (!held[s][t]) continue;
       const Vec3 d = ankle_target[s][t] - joint_at(joints, t, kHip[s]);
-      if (motion::norm(d) <= reach) continue;
+      if (motion::norm(d) <= r) continue;
       const double xy = std::hypot(d[0], d[1]);
-      if (xy >= reach) continue;  // too far sideways: lowering cannot help, IK stretches
-      down[t] = std::min(o.max_root_drop,
-                         std::max(down[t], -d[2] - std::sqrt(reach * reach - xy * xy)));
+      if (xy >= r) continue;  // too far sideways: lowering cannot help, IK stretches
+      down[t] = std::min(o.max_root_drop, std::max(down[t], -d[2] - std::sqrt(r * r - xy * xy)));
     }
   }
   if (o.max_root_drop > 0 && *std::max_element(down.begin(), down.end()) > 0) {
@@ -502,14 +492,28 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
   }
   for (int t = 0; t < n; ++t) rep.max_root_shift_cm = std::max(rep.max_root_shift_cm, 100 * std::abs(dz[t]));
 
+  // Where joint j of a free foot is now: decoded, moved with the root since step 2 (<= 0).
+  auto free_joint = [&](int t, int j) {
+    return joint_at(joints, t, j) + Vec3{0, 0, dz[t] - dz_up_only[t]};
+  };
+  // Raises foot s at frame t by `lift` m; a free foot becomes held where it is now.
+  auto lift_foot = [&](int s, int t, double lift) {
+    if (!held[s][t]) {
+      ankle_target[s][t] = free_joint(t, kAnkle[s]);
+      toe_target[s][t] = free_joint(t, kToe[s]);
+      held[s][t] = 1;
+    }
+    ankle_target[s][t][2] += lift;
+    toe_target[s][t][2] += lift;
+  };
+
   // 3b. No foot below the floor: where an ankle or toe would end under it (a free foot after
   // the root went down, a held one whose blend dips), the foot is lifted, smoothly over time.
   for (int s = 0; s < 2; ++s) {
     std::vector<double> lift_need(n, 0.0);
     for (int t = 0; t < n; ++t) {
-      const double shift = dz[t] - dz_up_only[t];  // the root's move after step 2 (<= 0)
-      const double za = held[s][t] ? ankle_target[s][t][2] : joint_at(joints, t, kAnkle[s])[2] + shift;
-      const double zt = held[s][t] ? toe_target[s][t][2] : joint_at(joints, t, kToe[s])[2] + shift;
+      const double za = held[s][t] ? ankle_target[s][t][2] : free_joint(t, kAnkle[s])[2];
+      const double zt = held[s][t] ? toe_target[s][t][2] : free_joint(t, kToe[s])[2];
       // Under a held heel a low toe is pitched up about the ankle instead (step 4).
       const bool toe_pitches = held[s][t] && heel_weight[s][t] >= 1;
       lift_need[t] = std::max(0.0, o.floor_z - (toe_pitches ? za : std::min(za, zt)));
@@ -519,14 +523,7 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     for (int t = 0; t < n; ++t) {
       // A fully held foot stays on its anchors (on the floor; a low toe is pitched up).
       if (lift[t] <= 0 || hold_weight[s][t] >= 1) continue;
-      if (!held[s][t]) {
-        const double shift = dz[t] - dz_up_only[t];
-        ankle_target[s][t] = joint_at(joints, t, kAnkle[s]) + Vec3{0, 0, shift};
-        toe_target[s][t] = joint_at(joints, t, kToe[s]) + Vec3{0, 0, shift};
-        held[s][t] = 1;
-      }
-      ankle_target[s][t][2] += lift[t];
-      toe_target[s][t][2] += lift[t];
+      lift_foot(s, t, lift[t]);
     }
   }
 
@@ -538,30 +535,19 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     for (int s = 0; s < 2; ++s) {
       std::vector<Vec3> path(n);
       for (int t = 0; t < n; ++t)
-        path[t] = held[s][t] ? toe_target[s][t]
-                             : joint_at(joints, t, kToe[s]) + Vec3{0, 0, dz[t] - dz_up_only[t]};
+        path[t] = held[s][t] ? toe_target[s][t] : free_joint(t, kToe[s]);
       const double clear = toe_refs[s] + o.contact_height + 0.01;
       std::vector<double> need(n, 0.0);
       for (int t = 0; t < n; ++t) {
         if (hold_weight[s][t] >= 1) continue;
-        const int a = std::max(0, t - 1), c = std::min(n - 1, t + 1);
-        const double speed =
-            std::hypot(path[c][0] - path[a][0], path[c][1] - path[a][1]) * fps / std::max(1, c - a);
-        if (speed > o.release_speed) need[t] = std::max(0.0, clear - path[t][2]);
+        if (horizontal_speed(path, t, fps) > o.release_speed)
+          need[t] = std::max(0.0, clear - path[t][2]);
       }
       if (*std::max_element(need.begin(), need.end()) <= 0) continue;
       const auto env = envelope(need, std::max(1, blend / 2));
       for (int t = 0; t < n; ++t) {
-        const double lift = hold_weight[s][t] < 1 ? env[t] : 0.0;
-        if (lift <= 0) continue;
-        if (!held[s][t]) {
-          const double shift = dz[t] - dz_up_only[t];
-          ankle_target[s][t] = joint_at(joints, t, kAnkle[s]) + Vec3{0, 0, shift};
-          toe_target[s][t] = joint_at(joints, t, kToe[s]) + Vec3{0, 0, shift};
-          held[s][t] = 1;
-        }
-        ankle_target[s][t][2] += lift;
-        toe_target[s][t][2] += lift;
+        if (hold_weight[s][t] >= 1 || env[t] <= 0) continue;
+        lift_foot(s, t, env[t]);
         rep.lifted_frames += 1;
       }
     }
@@ -573,9 +559,7 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     for (int s = 0; s < 2; ++s) {
       if (!held[s][t]) continue;
       FrameRotations& g = b.globals[t];
-      const double reach = kReachFactor * (motion::norm(b.offsets[kKnee[s]]) +
-                                           motion::norm(b.offsets[kAnkle[s]]));
-      const Vec3 a = solve_leg(g, b.offsets, pelvis, s, ankle_target[s][t], reach);
+      const Vec3 a = solve_leg(g, b.offsets, pelvis, s, ankle_target[s][t], reach[s]);
       // The foot's direction as planned from the ankle's target (where the IK fell short, the
       // foot keeps that direction rather than tipping towards the toe's target), pitched up
       // where the toe would end below the floor.
@@ -621,7 +605,7 @@ CleanupReport clean_motion(Motion& motion, const CleanupOptions& options) {
     throw_invalid("clean-up options: need 0 <= contact_height <= release_height, 0 <= "
                   "contact_speed <= release_speed, blend_s >= 0, a finite floor_z, "
                   "rotation_smoothing in [0, 0.5], max_hold_shift >= 0 and max_root_drop >= 0");
-  rep.bone_length_variation_cm = 100 * bone_length_range_m(motion);
+  rep.bone_length_variation_cm = 100 * motion::max_bone_length_range(motion.joints, motion.n_frames);
   Body body = one_skeleton(motion, options.skeleton, options.rotation_smoothing);
   rep.one_skeleton = true;
   const auto fk = motion::skeleton_positions(body.globals, body.trans, body.offsets);

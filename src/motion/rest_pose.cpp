@@ -100,4 +100,23 @@ std::array<double, kNumJoints> median_bone_lengths(const std::vector<double>& jo
   return out;
 }
 
+double max_bone_length_range(const std::vector<double>& joints, int n_frames) {
+  if (n_frames < 0 || joints.size() != static_cast<size_t>(n_frames) * kNumJoints * 3)
+    throw_invalid("max_bone_length_range: joints must be [T, 24, 3]");
+  double worst = 0;
+  for (int j = 1; j < kNumJoints; ++j) {
+    const int p = kSmplParents[j];
+    double lo = INFINITY, hi = 0;
+    for (int t = 0; t < n_frames; ++t) {
+      const double* f = &joints[static_cast<size_t>(t) * kNumJoints * 3];
+      const double len =
+          norm(Vec3{f[3 * j] - f[3 * p], f[3 * j + 1] - f[3 * p + 1], f[3 * j + 2] - f[3 * p + 2]});
+      lo = std::min(lo, len);
+      hi = std::max(hi, len);
+    }
+    if (n_frames > 0) worst = std::max(worst, hi - lo);
+  }
+  return worst;
+}
+
 }  // namespace stmc::motion

@@ -34,4 +34,8 @@ std::vector<double> rest_joints_from_lengths(const std::array<double, kNumJoints
 // the rest skeleton always has a usable direction. joints: [T, 24, 3].
 std::array<double, kNumJoints> median_bone_lengths(const std::vector<double>& joints, int n_frames);
 
+// The largest range (max - min over frames) of a bone's length, over the bones j = 1..23 (m);
+// 0 for a rigid skeleton. joints: [T, 24, 3].
+double max_bone_length_range(const std::vector<double>& joints, int n_frames);
+
 }  // namespace stmc::motion
