@@ -34,12 +34,16 @@ pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavut
 
 # The torch-free core: one static library, one folder per module (see docs/architecture.md).
 # Sources are collected per module folder so adding a file needs no CMake edit.
-set(STMC_CORE_DIRS core timeline motion io data text probe render eval)
-set(STMC_CORE_SOURCES)
-foreach(dir ${STMC_CORE_DIRS})
-  file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
-  list(APPEND STMC_CORE_SOURCES ${_srcs})
-endforeach()
+# stmc_module_sources(VAR dir...): the .cpp files of src/<dir>/ for each dir, into VAR.
+function(stmc_module_sources var)
+  set(_all)
+  foreach(dir ${ARGN})
+    file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
+    list(APPEND _all ${_srcs})
+  endforeach()
+  set(${var} ${_all} PARENT_SCOPE)
+endfunction()
+stmc_module_sources(STMC_CORE_SOURCES core timeline motion io data text probe render eval)
 add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
 target_include_directories(stmc_core PUBLIC include PRIVATE src)
 target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA)
@@ -57,11 +61,7 @@ if(STMC_WITH_TORCH)
   # Debian: libcpp-httplib-dev (`stmc serve`). Debian builds it as a shared library with
   # OpenSSL/zlib/brotli; its pkg-config file carries the matching defines.
   pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-  set(STMC_TORCH_SOURCES)
-  foreach(dir model sampler engine train server evalmodel)
-    file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
-    list(APPEND STMC_TORCH_SOURCES ${_srcs})
-  endforeach()
+  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train server evalmodel)
   add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
   target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES} PkgConfig::HTTPLIB)
@@ -95,11 +95,7 @@ if(STMC_FUZZ)
   # What the harnesses and the readers' sanitized unit tests (scripts/fuzz.sh --ci) link: the
   # core modules without data, probe and render, so the CI sanitizer pass compiles neither
   # those nor the stmc program under ASan.
-  set(STMC_READER_SOURCES)
-  foreach(dir core timeline motion io text eval)
-    file(GLOB _srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cpp)
-    list(APPEND STMC_READER_SOURCES ${_srcs})
-  endforeach()
+  stmc_module_sources(STMC_READER_SOURCES core timeline motion io text eval)
   add_library(stmc_readers STATIC ${STMC_READER_SOURCES})
   target_include_directories(stmc_readers PUBLIC include PRIVATE src)
   target_link_libraries(stmc_readers PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB

@@ -15,7 +15,6 @@
 #include "command.h"
 #include "core/file_util.h"
 #include "eval/motion_diagnostics.h"
-#include "evalmodel/evaluator.h"
 #include "evalmodel/prompt_scores.h"
 #include "io/motion_files.h"
 #include "progress_bar.h"
@@ -70,13 +69,15 @@ int run_generate(const GenerateCliOptions& o) {
       eval::diagnose_motion(m, tl, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
   // Each prompt's evaluator score as a percentile (docs/cleanup.md), when the shipped evaluator
   // and its calibration are at hand.
-  if (const std::string cal = evalmodel::default_calibration_path(); !cal.empty()) {
+  std::string problem;
+  if (const auto scorer = evalmodel::load_shipped_prompt_scorer(&problem)) {
     try {
-      evalmodel::PromptScorer::load(evalmodel::default_evaluator_model(), cal).score(m, tl, diag);
+      scorer->score(m, tl, diag);
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "warning: no prompt scores: %s\n", e.what());
+      problem = e.what();
     }
   }
+  if (!problem.empty()) std::fprintf(stderr, "warning: no prompt scores: %s\n", problem.c_str());
   // The report goes in the same all-or-nothing group as the motion files.
   const auto report = [&](const io::MotionWriteResult& written) {
     nlohmann::json rep = {{"timeline", o.timeline},

@@ -19,7 +19,6 @@
 #include "cli_generation.h"
 #include "command.h"
 #include "server/api.h"
-#include "evalmodel/evaluator.h"
 #include "server/generation_job.h"
 #include "server/http_server.h"
 #include "server/job_queue.h"
@@ -106,14 +105,11 @@ int run_serve(const ServeOptions& o) {
   // The worker: the only user of engine.generate().
   // The prompts' evaluator percentiles in the jobs' diagnostics, when the shipped evaluator and
   // its calibration are at hand.
-  std::optional<evalmodel::PromptScorer> scorer;
-  if (const std::string cal = evalmodel::default_calibration_path(); !cal.empty()) {
-    try {
-      scorer = evalmodel::PromptScorer::load(evalmodel::default_evaluator_model(), cal);
-    } catch (const Error& e) {
-      std::fprintf(stderr, "warning: no prompt scores in the diagnostics: %s\n", e.what());
-    }
-  }
+  std::string problem;
+  const std::optional<evalmodel::PromptScorer> scorer =
+      evalmodel::load_shipped_prompt_scorer(&problem);
+  if (!problem.empty())
+    std::fprintf(stderr, "warning: no prompt scores in the diagnostics: %s\n", problem.c_str());
   const evalmodel::PromptScorer* scorer_ptr = scorer ? &*scorer : nullptr;
   const int threads = o.threads;
   const bool no_cleanup = o.no_cleanup;

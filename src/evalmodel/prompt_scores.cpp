@@ -168,4 +168,16 @@ std::string default_calibration_path() {
   }
 }
 
+std::optional<PromptScorer> load_shipped_prompt_scorer(std::string* problem) {
+  if (problem != nullptr) problem->clear();
+  const std::string cal = default_calibration_path();
+  if (cal.empty()) return std::nullopt;
+  try {
+    return PromptScorer::load(default_evaluator_model(), cal);
+  } catch (const std::exception& e) {
+    if (problem != nullptr) *problem = e.what();
+    return std::nullopt;
+  }
+}
+
 }  // namespace stmc::evalmodel

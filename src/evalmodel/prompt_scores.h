@@ -6,6 +6,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,5 +48,10 @@ class PromptScorer {
 // The shipped scorer's files (env STMC_EVALUATOR / STMC_CALIBRATION, else beside the shipped
 // models); empty strings when not found.
 std::string default_calibration_path();
+
+// The shipped scorer (default_evaluator_model() + default_calibration_path()), or nullopt when
+// there is no calibration or it does not load; `problem` then says why (empty when there is
+// simply none).
+std::optional<PromptScorer> load_shipped_prompt_scorer(std::string* problem);
 
 }  // namespace stmc::evalmodel

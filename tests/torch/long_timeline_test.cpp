@@ -17,6 +17,7 @@
 #include "stmc/error.h"
 #include "stmc/plan_builder.h"
 #include "test_support.h"
+#include "tiny_model.h"
 
 using namespace stmc;
 using Json = nlohmann::json;
@@ -30,22 +31,7 @@ const std::vector<std::string> kTexts = {"", "walk in a circle", "wave the right
                                          "walk in a circle and then wave the right hand"};
 
 std::string short_table_model() {
-  static const std::string path = [] {
-    model::MdmConfig c;
-    c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48, c.n_text_tokens = 1;
-    c.max_len = kMaxLen;
-    auto m = model::MdmModel::random(c, 5);
-    model::ModelFile f = m->to_model_file();
-    f.diffusion.timesteps = 4;
-    std::vector<float> emb;
-    for (size_t i = 0; i < kTexts.size(); ++i) {
-      for (int d = 0; d < c.tx_dim; ++d) emb.push_back(std::sin(0.1f * d + i));
-    }
-    f.text_table = model::TextTable(kTexts, emb, 1, c.tx_dim, {}, "tiny");
-    const std::string p = test::temp_dir("long_model") + "/tiny.stmc.safetensors";
-    f.save(p);
-    return p;
-  }();
+  static const std::string path = test::make_tiny_model(kTexts, "long_model", kMaxLen, 4, 5);
   return path;
 }
 

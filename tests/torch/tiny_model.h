@@ -13,12 +13,15 @@
 
 namespace stmc::test {
 
-inline std::string make_tiny_model(const std::vector<std::string>& texts, const std::string& dir) {
+// `max_len` 0 keeps MdmConfig's positional table; `timesteps` and `seed` as the random weights.
+inline std::string make_tiny_model(const std::vector<std::string>& texts, const std::string& dir,
+                                   int max_len = 0, int timesteps = 10, int seed = 3) {
   model::MdmConfig c;
   c.latent_dim = 32, c.num_layers = 1, c.num_heads = 4, c.ff_size = 48, c.n_text_tokens = 1;
-  auto m = model::MdmModel::random(c, 3);
+  if (max_len > 0) c.max_len = max_len;
+  auto m = model::MdmModel::random(c, seed);
   model::ModelFile f = m->to_model_file();
-  f.diffusion.timesteps = 10;
+  f.diffusion.timesteps = timesteps;
   std::vector<float> emb;
   for (size_t i = 0; i < texts.size(); ++i) {
     for (int d = 0; d < c.tx_dim; ++d) emb.push_back(std::sin(0.1f * d + i));
