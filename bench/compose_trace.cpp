@@ -1,6 +1,6 @@
 // Diagnostic (issue 18): how each crop's x0 prediction moves the arms over the denoising steps.
 //   compose_trace MODEL TIMELINE START_FRAME END_FRAME [--mode stmc|sinc] [--sampler ddpm|ddim]
-//                 [--seed N] [--guidance W]
+//                 [--seed N] [--guidance W] [--context shared|own]
 // For every step t and every crop (and STMC's combine, crop -1), over the crop's frames inside
 // [START_FRAME, END_FRAME): the share of frames whose wrist is above its shoulder and the mean
 // wrist − shoulder height (m), left and right, as TSV on stdout. Features are the model's raw
@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--mode") o.mode = stmc::parse_generation_mode(v);
     else if (k == "--sampler") o.sampler = stmc::parse_sampler_kind(v);
+    else if (k == "--context") o.context = stmc::parse_crop_context(v);
     else if (k == "--seed") o.seed = std::strtoull(v.c_str(), nullptr, 10);
     else if (k == "--guidance") o.guidance = std::atof(v.c_str());
     else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }

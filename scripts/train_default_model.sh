@@ -83,9 +83,11 @@ for p in "${PHASES[@]}"; do
   [ "$to" -lt "$total" ] || break
 done
 [ "$first" -ge 0 ] || [ "$(step)" -ge "$total" ] || { echo "not finished (step $(step) of $total): run me again"; exit 1; }
-ship() {  # RUN: its EMA model file into models/, atomically
-  cp "$1/model.safetensors" models/stmc-small.safetensors.tmp
-  mv models/stmc-small.safetensors.tmp models/stmc-small.safetensors
+ship() {  # RUN: its EMA model file into models/, atomically, with the shipped sampling defaults
+  # (DDIM, own crop context: models/MODEL_CARD.md "Sampler", docs/composition.md)
+  "$stmc" convert "$1/model.safetensors" -o models/stmc-small.safetensors.tmp.safetensors \
+    --sampler ddim --context own
+  mv models/stmc-small.safetensors.tmp.safetensors models/stmc-small.safetensors
   echo "trained: models/stmc-small.safetensors (history: $1/history.json)"
 }
 [ $base_only = 0 ] || { ship "$run"; exit 0; }

@@ -41,8 +41,14 @@ inline void add_guidance_option(CLI::App* sub, std::optional<double>& out) {
       ->check(CLI::Range(0.0, model::kMaxGuidance));
 }
 
-// --sampler and --switch-t, shared by generate, render, probe and eval run.
-inline void add_sampler_options(CLI::App* sub, std::string& sampler, int& switch_t) {
+// --sampler, --switch-t and --context, shared by generate, render, probe and eval run.
+inline void add_sampler_options(CLI::App* sub, std::string& sampler, int& switch_t,
+                                std::string& context) {
+  sub->add_option("--context", context,
+                  "What a prompt's crop sees of the body parts it does not drive (STMC modes): "
+                  "shared (the composed timeline, as the reference) or own (its own state, as "
+                  "SINC; docs/composition.md); default: the model's, else shared")
+      ->check(CLI::IsMember({"shared", "own"}));
   sub->add_option("--sampler", sampler,
                   "ddpm (the reference), ddim, ddpm-textbook (DDPM with sigma = sqrt of the "
                   "posterior variance) or hybrid (DDIM steps for t >= --switch-t, then ddpm); "
@@ -57,6 +63,7 @@ struct SamplingCliOptions {
   std::string mode;  // empty: stmc
   std::string sampler;  // empty: the model's (its "sampling" metadata, else ddpm)
   int switch_t = 0;     // hybrid's switch step; 0: the model's, else T / 2
+  std::string context;  // empty: the model's (else shared)
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's (its "sampling" metadata, else 2.5)
   double overlap = -1;  // < 0: the timeline's own, else 0.5 s
@@ -81,7 +88,7 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   add_guidance_option(sub, o.guidance);
   sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
       ->check(CLI::Range(0, 100000));
-  add_sampler_options(sub, o.sampler, o.switch_t);
+  add_sampler_options(sub, o.sampler, o.switch_t, o.context);
   add_cleanup_options(sub, o.no_cleanup, o.skeleton);
 }
 
@@ -106,11 +113,18 @@ inline std::string describe_sampler(const std::string& asked, int asked_switch,
   return s;
 }
 
+// "context C" for a summary line, with " (the model's)" when none was asked for.
+inline std::string describe_context(const std::string& asked, const Engine& engine) {
+  return "context " + (asked.empty() ? crop_context_name(engine.default_context()) : asked) +
+         (asked.empty() ? " (the model's)" : "");
+}
+
 // Mode, sampler, overlap, guidance and steps into `g` (names checked by the engine's parsers).
 inline void apply_sampling(const SamplingCliOptions& o, GenerateOptions& g) {
   g.mode = parse_generation_mode(o.mode.empty() ? "stmc" : o.mode);
   if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
   if (o.switch_t > 0) g.switch_t = o.switch_t;
+  if (!o.context.empty()) g.context = parse_crop_context(o.context);
   if (o.overlap >= 0) g.overlap_s = o.overlap;
   g.guidance = o.guidance;
   g.steps = o.steps;

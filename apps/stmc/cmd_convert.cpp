@@ -1,6 +1,6 @@
 // `stmc convert`: the reference's released run folder (or a bare state dict) -> our model file;
 // or one of our model files -> a copy with other sampling defaults (--guidance, --sampler,
-// --switch-t). The model code (strict check against the module) is in the libtorch part of the
+// --switch-t, --context). The model code (strict check against the module) is in the libtorch part of the
 // build.
 #if defined(STMC_WITH_TORCH)
 #include <cstdio>
@@ -18,6 +18,7 @@ struct SamplingDefaults {
   std::optional<double> guidance;
   std::string sampler;
   int switch_t = 0;
+  std::string context;
 };
 
 // The file, read once, when `path` is one of our model files (metadata "format").
@@ -68,6 +69,9 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--switch-t", sd->switch_t,
                       "Store this hybrid switch step as the model's default")
           ->check(CLI::Range(1, 100000));
+      sub->add_option("--context", sd->context,
+                      "Store this crop context (shared, own) as the model's default")
+          ->check(CLI::IsMember({"shared", "own"}));
       return [o, out, sd] {
         // An stmc model file is copied with new sampling defaults; anything else is converted.
         stmc::model::ConvertResult r;
@@ -84,6 +88,7 @@ STMC_REGISTER_COMMAND(
           r.model.sampling.sampler = sd->sampler;
         }
         if (sd->switch_t > 0) r.model.sampling.switch_t = sd->switch_t;
+        if (!sd->context.empty()) r.model.sampling.context = sd->context;
         r.model.save(*out);
         for (const auto& n : r.notes) std::fprintf(stderr, "note: %s\n", n.c_str());
         const auto& a = r.model.architecture;

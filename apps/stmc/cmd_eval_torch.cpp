@@ -37,6 +37,7 @@ struct RunArgs {
   std::string methods = "stmc,sinc,sinc-lerp,onetext,singletrack";
   std::string sampler;  // empty: the model's
   int switch_t = 0;     // 0: the model's
+  std::string context;  // empty: the model's
   double overlap = -1;
   std::string skeleton;  // empty: fit
 };
@@ -79,6 +80,7 @@ int run_run(RunArgs& a) {
   for (const auto& m : o.methods) parse_generation_mode(m);  // names checked before any work
   if (!a.sampler.empty()) o.sampler = parse_sampler_kind(a.sampler);
   if (a.switch_t > 0) o.switch_t = a.switch_t;
+  if (!a.context.empty()) o.context = parse_crop_context(a.context);
   if (a.overlap >= 0) o.overlap_s = a.overlap;
   if (!a.skeleton.empty()) {
     o.cleanup_options.skeleton = parse_skeleton_source(a.skeleton);
@@ -172,7 +174,7 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--model", rn->opt.model, "generator model (default: the shipped one)");
   run->add_option("--evaluator", rn->opt.evaluator, "evaluator model (default: the shipped one)");
   run->add_option("--steps", rn->opt.steps, "sampler steps (DDIM; 0: the model's)");
-  app::add_sampler_options(run, rn->sampler, rn->switch_t);
+  app::add_sampler_options(run, rn->sampler, rn->switch_t, rn->context);
   run->add_option("--overlap", rn->overlap, "transition overlap in seconds (default 0.5)");
   app::add_guidance_option(run, rn->opt.guidance);
   run->add_flag("--cleanup", rn->opt.cleanup,

@@ -95,10 +95,11 @@ int run_generate(const GenerateCliOptions& o) {
   const auto result = io::save_motion_files(m, o.outputs, o.report, report);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
-      "generated %d frames (%.2f s at %g fps), %s, %s, %d steps, %s, in %.2f s -> %zu "
+      "generated %d frames (%.2f s at %g fps), %s, %s, %s, %d steps, %s, in %.2f s -> %zu "
       "file(s)\n",
       m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(),
-      app::describe_sampler(o.sampling.sampler, o.sampling.switch_t, engine).c_str(), stats.steps,
+      app::describe_sampler(o.sampling.sampler, o.sampling.switch_t, engine).c_str(),
+      app::describe_context(o.sampling.context, engine).c_str(), stats.steps,
       app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s,
       o.outputs.size());
   std::printf("diagnostics: %s\n", eval::diagnostics_summary(diag).c_str());

@@ -40,6 +40,7 @@ struct ProbeCliOptions {
   uint64_t seed = 1;
   std::string sampler;  // empty: the model's
   int switch_t = 0;     // 0: the model's
+  std::string context;  // empty: the model's
   bool cleanup = false;  // probes measure the model: the motions as decoded unless --cleanup
   std::string skeleton;
   int steps = 0;
@@ -159,6 +160,7 @@ int run_probe(const ProbeCliOptions& o) {
     GenerateOptions g;
     if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
     if (o.switch_t > 0) g.switch_t = o.switch_t;
+    if (!o.context.empty()) g.context = parse_crop_context(o.context);
     g.steps = o.steps;
     g.seed = o.seed;
     g.guidance = o.guidance;
@@ -192,10 +194,11 @@ int run_probe(const ProbeCliOptions& o) {
         for (int k = 0; k < o.seeds; ++k)
           samples[idx[j]].push_back(motions[j * static_cast<size_t>(o.seeds) + k]);
     }
-    std::printf("model %s, %zu probes x %d samples, %s, %d steps, %s, seed %llu, "
+    std::printf("model %s, %zu probes x %d samples, %s, %s, %d steps, %s, seed %llu, "
                 "generated in %.1f s\n\n",
                 model.c_str(), jobs.size(), o.seeds,
-                app::describe_sampler(o.sampler, o.switch_t, engine).c_str(), steps,
+                app::describe_sampler(o.sampler, o.switch_t, engine).c_str(),
+                app::describe_context(o.context, engine).c_str(), steps,
                 app::describe_guidance(o.guidance, engine).c_str(),
                 static_cast<unsigned long long>(o.seed), wall);
     std::vector<probe::CompositionProbe> comps;
@@ -263,7 +266,7 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--seeds", o->seeds, "Samples per probe (3); a probe passes on a majority")
           ->check(CLI::Range(1, 64));
       sub->add_option("--seed", o->seed, "Base random seed (1)");
-      app::add_sampler_options(sub, o->sampler, o->switch_t);
+      app::add_sampler_options(sub, o->sampler, o->switch_t, o->context);
       sub->add_flag("--cleanup", o->cleanup,
                     "Judge the motions after the clean-up generate applies (one skeleton, foot "
                     "contacts; docs/cleanup.md); default: as decoded, to measure the model");

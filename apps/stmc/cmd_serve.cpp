@@ -88,6 +88,7 @@ int run_serve(const ServeOptions& o) {
   config.guidance = engine.default_guidance();
   config.sampler = engine.default_sampler();
   config.switch_t = engine.default_switch_t();
+  config.context = engine.default_context();
   config.crop_capacity = engine.crop_capacity();
   // text_warnings only reads the model's vocabulary: safe beside the worker's generate().
   config.text_warnings = [&engine](const Timeline& tl) { return engine.text_warnings(tl); };

@@ -26,11 +26,22 @@ enum class SamplerKind { kDdpm, kDdim, kDdpmTextbook, kHybrid };
 // The samplers that run all T steps of the model (every one but DDIM).
 inline bool is_ddpm(SamplerKind k) { return k != SamplerKind::kDdim; }
 
+// What each prompt's crop sees of the body parts it does not drive, in the STMC modes
+// (docs/composition.md). kShared: the composed timeline, as the reference; a crop sees the
+// other prompts' body parts and adapts to them. kOwn: a state of its own, denoised with its own
+// predictions as SINC does, so that an arm prompt over a leg prompt keeps the arm action the
+// model knows for its text; the parts it drives stay shared, and transitions are stitched as
+// with kShared. The SINC modes always use their own crops.
+enum class CropContext { kShared, kOwn };
+
 // "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim",
-// "ddpm-textbook", "hybrid". Throw Error(kInvalidInput) listing the accepted names.
+// "ddpm-textbook", "hybrid"; "shared", "own". Throw Error(kInvalidInput) listing the accepted
+// names.
 GenerationMode parse_generation_mode(const std::string& name);
 SamplerKind parse_sampler_kind(const std::string& name);
 std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
+CropContext parse_crop_context(const std::string& name);
+std::string crop_context_name(CropContext context);
 
 // Diagnostics: one denoiser prediction at diffusion step t (T−1 first), unnormalized features
 // [n_frames, n_features] row-major. `crop` indexes the timeline's plan crops (all_intervals: the
@@ -53,6 +64,7 @@ struct GenerateOptions {
   std::optional<SamplerKind> sampler;  // unset: the model's (Engine::default_sampler)
   // kHybrid: DDIM for t >= switch_t, DDPM below; unset: the model's (Engine::default_switch_t).
   std::optional<int> switch_t;
+  std::optional<CropContext> context;  // unset: the model's (Engine::default_context)
   int steps = 0;                 // 0: the model's T; DDPM and hybrid need exactly T
   uint64_t seed = 0;             // noise and SINC tie-breaks; same seed, same motion
   int threads = 0;               // intra-op threads; 0 keeps the current setting
@@ -98,6 +110,9 @@ class Engine {
   // GenerateOptions::switch_t is unset: the file's, else T / 2.
   SamplerKind default_sampler() const;
   int default_switch_t() const;
+  // The crop context generate() uses when GenerateOptions::context is unset: the model file's
+  // "sampling" metadata, else kShared (the reference).
+  CropContext default_context() const;
   // Motion frames one crop can hold: the positional table less the time, text and register
   // tokens. generate() cuts text intervals longer than kMaxTextSeconds (or than this, less the
   // overlap) into overlapping pieces of the same text (PlanOptions::max_text_frames).

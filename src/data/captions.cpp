@@ -7,6 +7,7 @@
 
 #include "data/caption_catalogue.h"
 #include "stmc/error.h"
+#include "text/side_mirror.h"
 
 namespace stmc::data {
 namespace {
@@ -257,28 +258,7 @@ std::vector<Caption> make_captions(const ClipLabel& label, uint64_t seed, int n)
 
 Caption mirror_caption(const Caption& c) {
   Caption m;
-  std::string word;
-  auto flush = [&] {
-    if (word == "left")
-      word = "right";
-    else if (word == "right")
-      word = "left";
-    else if (word == "clockwise")
-      word = "counterclockwise";
-    else if (word == "counterclockwise")
-      word = "clockwise";
-    m.text += word;
-    word.clear();
-  };
-  for (char ch : c.text) {
-    if (std::isalpha(static_cast<unsigned char>(ch))) {
-      word += ch;
-    } else {
-      flush();
-      m.text += ch;
-    }
-  }
-  flush();
+  m.text = text::mirror_side_words(c.text);
   const BodyPartSet l = body_part_bit(BodyPart::kLeftArm), r = body_part_bit(BodyPart::kRightArm);
   m.parts = static_cast<BodyPartSet>((c.parts & ~(l | r)) | ((c.parts & l) ? r : 0) |
                                      ((c.parts & r) ? l : 0));

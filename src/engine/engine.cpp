@@ -48,6 +48,16 @@ std::string sampler_kind_name(SamplerKind kind) {
   return "?";
 }
 
+CropContext parse_crop_context(const std::string& name) {
+  if (name == "shared") return CropContext::kShared;
+  if (name == "own") return CropContext::kOwn;
+  throw_invalid("unknown crop context '" + name + "' (expected shared or own)");
+}
+
+std::string crop_context_name(CropContext context) {
+  return context == CropContext::kOwn ? "own" : "shared";
+}
+
 struct Engine::Impl {
   model::ModelFile file;
   std::unique_ptr<model::MdmModel> model;
@@ -139,6 +149,11 @@ int Engine::default_switch_t() const {
   return impl_->file.sampling.switch_t.value_or(timesteps() / 2);
 }
 
+CropContext Engine::default_context() const {
+  const auto& c = impl_->file.sampling.context;
+  return c ? parse_crop_context(*c) : CropContext::kShared;
+}
+
 int Engine::crop_capacity() const {
   const model::MdmConfig& a = impl_->file.architecture;
   return a.max_len - a.n_info_tokens();
@@ -201,6 +216,9 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   so.solver = is_ddpm(sampler_kind) ? sampler::Solver::kDdpm : sampler::Solver::kDdim;
   if (sampler_kind == SamplerKind::kDdpmTextbook) so.noise_scale = sampler::NoiseScale::kTextbook;
   if (sampler_kind == SamplerKind::kHybrid) so.deterministic_from = switch_t;
+  so.context = options.context.value_or(default_context()) == CropContext::kOwn
+                   ? sampler::CropContext::kOwn
+                   : sampler::CropContext::kShared;
   so.ddim_steps = options.steps;
   so.guidance = guidance;
   so.hooks.progress = options.progress;

@@ -91,6 +91,9 @@ std::string cache_signature(const BenchmarkRunOptions& o, const std::string& met
             {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
             {"guidance", *o.guidance}};  // resolved by run_benchmark before any signature
   if (*o.sampler == SamplerKind::kHybrid) j["switch_t"] = *o.switch_t;
+  // Only the non-reference context is named, so that earlier caches stay valid.
+  if (*o.context != CropContext::kShared && method != "sinc" && method != "sinc-lerp")
+    j["context"] = crop_context_name(*o.context);
   return j.dump();
 }
 
@@ -179,6 +182,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   if (!o.guidance) o.guidance = engine.default_guidance();
   if (!o.sampler) o.sampler = engine.default_sampler();
   if (!o.switch_t) o.switch_t = engine.default_switch_t();
+  if (!o.context) o.context = engine.default_context();
   const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
   const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
   eval::check_clip_rows(index, store, o.data_dir);
@@ -290,6 +294,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
         g.guidance = o.guidance;
         g.sampler = o.sampler;
         g.switch_t = o.switch_t;
+        g.context = o.context;
         g.steps = o.steps;
         g.seed = i;
         g.cleanup = false;  // cached as decoded; cleaned below when asked for
@@ -381,6 +386,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
               {"steps", o.steps},
               {"sampler", sampler_kind_name(*o.sampler)},
               {"switch_t", *o.sampler == SamplerKind::kHybrid ? json(*o.switch_t) : json(nullptr)},
+              {"context", crop_context_name(*o.context)},
               {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
               {"guidance", *o.guidance},
               {"limit", o.limit},

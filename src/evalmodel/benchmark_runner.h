@@ -37,6 +37,7 @@ struct BenchmarkRunOptions {
   int steps = 0;
   std::optional<SamplerKind> sampler;  // unset: the model's (Engine::default_sampler)
   std::optional<int> switch_t;         // hybrid; unset: the model's (Engine::default_switch_t)
+  std::optional<CropContext> context;  // unset: the model's (Engine::default_context)
   std::optional<double> overlap_s;
   std::optional<double> guidance;  // unset: the model's (Engine::default_guidance)
   int limit = 0;  // first N timelines (0: all)

@@ -117,6 +117,11 @@ void ModelFile::validate(const std::string& label) const {
     }
     need(known, "sampling.sampler \"" + *sampling.sampler + "\" is not a sampler (" + names + ")");
   }
+  if (sampling.context) {
+    bool known = false;
+    for (const char* n : kCropContextNames) known = known || *sampling.context == n;
+    need(known, "sampling.context \"" + *sampling.context + "\" is not a crop context (shared, own)");
+  }
   if (sampling.switch_t) {
     need(*sampling.switch_t >= 1 && *sampling.switch_t < diffusion.timesteps,
          "sampling.switch_t must be in 1.." + std::to_string(diffusion.timesteps - 1) + ", not " +
@@ -194,9 +199,13 @@ ModelFile ModelFile::parse(const io::SafeTensors& st, const std::string& label) 
             value.get<int64_t>() > INT32_MAX)
           throw_format(label + ": sampling: field \"switch_t\" must be an integer");
         m.sampling.switch_t = static_cast<int>(value.get<int64_t>());
+      } else if (key == "context") {
+        if (!value.is_string())
+          throw_format(label + ": sampling: field \"context\" must be a string");
+        m.sampling.context = value.get<std::string>();
       } else {
         throw_format(label + ": metadata \"sampling\" has the unknown field \"" + key +
-                     "\" (known: guidance, sampler, switch_t)");
+                     "\" (known: guidance, sampler, switch_t, context)");
       }
     }
   }
@@ -251,6 +260,7 @@ io::SafeTensors ModelFile::to_safetensors() const {
   if (sampling.guidance) sj["guidance"] = *sampling.guidance;
   if (sampling.sampler) sj["sampler"] = *sampling.sampler;
   if (sampling.switch_t) sj["switch_t"] = *sampling.switch_t;
+  if (sampling.context) sj["context"] = *sampling.context;
   if (!sj.empty()) st.set_metadata("sampling", sj.dump());
   if (text_table) {
     text_table->add_to(st, kTextTablePrefix);

@@ -67,13 +67,16 @@ inline constexpr double kMaxGuidance = 50.0;
 // this model by evaluation; models/MODEL_CARD.md). Unset: kReferenceGuidance.
 // `sampler`: the sampler name generation uses when the caller gives none (one of
 // kSamplerNames: stmc::parse_sampler_kind reads them); `switch_t`: the hybrid sampler's switch
-// step (DDIM for t >= switch_t), in 1..diffusion.timesteps - 1.
+// step (DDIM for t >= switch_t), in 1..diffusion.timesteps - 1; `context`: the crop context
+// (one of kCropContextNames: stmc::parse_crop_context reads them).
 struct SamplingInfo {
   std::optional<double> guidance;
   std::optional<std::string> sampler;
   std::optional<int> switch_t;
+  std::optional<std::string> context;
 };
 inline constexpr const char* kSamplerNames[] = {"ddpm", "ddim", "ddpm-textbook", "hybrid"};
+inline constexpr const char* kCropContextNames[] = {"shared", "own"};
 
 struct ModelFile {
   MdmConfig architecture;

@@ -91,6 +91,7 @@ CropLayout::CropLayout(const std::vector<Plan>& plans, const BodyPartFeatures& f
 
   // Net weights [N, Lmax, F] from the signed entries.
   std::vector<float> w(static_cast<size_t>(n) * l_max * n_features, 0.0f);
+  std::vector<uint8_t> driven(w.size(), 0);  // touched by an entry, whatever the net sign
   for (int i = 0; i < n_seq_; ++i) {
     const Plan& p = plans[i];
     for (int bp = 0; bp < kNumBodyParts; ++bp) {
@@ -115,8 +116,11 @@ CropLayout::CropLayout(const std::vector<Plan>& plans, const BodyPartFeatures& f
           }
           const int c = offsets_[i] + ci.index;
           for (int j = ci.crop.start; j < ci.crop.end; ++j) {
-            float* row = &w[(static_cast<size_t>(c) * l_max + j) * n_features];
-            for (int f : features[bp]) row[f] += sign;
+            const size_t at = (static_cast<size_t>(c) * l_max + j) * n_features;
+            for (int f : features[bp]) {
+              w[at + f] += sign;
+              driven[at + f] = 1;
+            }
           }
         }
       }
@@ -146,6 +150,9 @@ CropLayout::CropLayout(const std::vector<Plan>& plans, const BodyPartFeatures& f
       }
     }
   }
+  driven_ = torch::tensor(std::vector<int64_t>(driven.begin(), driven.end()), torch::kInt64)
+                .to(torch::kBool)
+                .view({n, l_max, n_features});
   comb_src_ = to_i64(comb_src);
   comb_dst_ = to_i64(comb_dst);
   comb_w_ = torch::tensor(comb_w, torch::kFloat32)

@@ -40,6 +40,9 @@ class CropLayout {
   // Per crop: a transition crop (index >= number of texts), conditioned on "" in both passes.
   const std::vector<bool>& is_transition() const { return is_transition_; }
 
+  // [N, Lmax, F] bool: the (frame, feature) places of each crop that an entry of the combine
+  // reads (the body parts the crop drives there, or a transition subtracts).
+  const torch::Tensor& driven() const { return driven_; }
   // x [n_seq, n_frames, F] -> crops [N, Lmax, F], zero beyond each crop's length.
   torch::Tensor crop(const torch::Tensor& x) const;
   // crops [N, Lmax, F] -> x0 [n_seq, n_frames, F]: Σ bp_info − Σ bp_trans_info; frames that no
@@ -61,6 +64,7 @@ class CropLayout {
   std::vector<bool> is_transition_;
   torch::Tensor crop_src_;    // [N * Lmax] int64: row of x.view(n_seq * n_frames, F)
   torch::Tensor crop_valid_;  // [N, Lmax] bool
+  torch::Tensor driven_;      // [N, Lmax, F] bool
   torch::Tensor comb_src_;    // [R] int64: row of crops.view(N * Lmax, F)
   torch::Tensor comb_dst_;    // [R] int64: row of x0.view(n_seq * n_frames, F)
   torch::Tensor comb_w_;      // [R, F] float32: net sign of each (row, feature)

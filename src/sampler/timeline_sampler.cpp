@@ -63,6 +63,26 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       if (options.on_x0) options.on_x0(t, crops_x0, combined);
       return combined;
     };
+    if (options.context == CropContext::kOwn) {
+      // One flat state: the timeline [S, T, F], then every crop's own state [N, Lmax, F]; the
+      // loops update both with the same rule (x0 of the own state: the crop's own prediction).
+      const int64_t n_tl = static_cast<int64_t>(layout.n_seq()) * layout.n_frames() * n_features;
+      const int64_t n_cr =
+          static_cast<int64_t>(layout.n_crops()) * layout.max_crop_length() * n_features;
+      const std::vector<int64_t> tl_shape = shape;
+      const std::vector<int64_t> cr_shape = {layout.n_crops(), layout.max_crop_length(),
+                                             n_features};
+      shape = {n_tl + n_cr};
+      x0_fn = [&, n_tl, n_cr, tl_shape, cr_shape](const torch::Tensor& state, int t) {
+        const torch::Tensor own = state.narrow(0, n_tl, n_cr).view(cr_shape);
+        const torch::Tensor crops =
+            torch::where(layout.driven(), layout.crop(state.narrow(0, 0, n_tl).view(tl_shape)), own);
+        const torch::Tensor crops_x0 = guided(crops, t);    // [N, Lmax, F]
+        torch::Tensor combined = layout.combine(crops_x0);  // [S, T, F]
+        if (options.on_x0) options.on_x0(t, crops_x0, combined);
+        return torch::cat({combined.reshape({-1}), crops_x0.reshape({-1})});
+      };
+    }
   } else {
     shape = {layout.n_crops(), layout.max_crop_length(), n_features};
     x0_fn = [&](const torch::Tensor& x, int t) {
@@ -76,6 +96,9 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
           ? ddpm_sample(schedule, shape, x0_fn, noise, options.noise_scale, options.hooks,
                         options.deterministic_from)
           : ddim_sample(schedule, shape, x0_fn, noise, ddim_steps, options.ddim_eta, options.hooks);
+  if (x0.dim() == 1)  // own context: the timeline part of the flat state
+    x0 = x0.narrow(0, 0, static_cast<int64_t>(layout.n_seq()) * layout.n_frames() * n_features)
+             .view({layout.n_seq(), layout.n_frames(), n_features});
   if (sinc) {
     x0 = layout.combine(x0);  // hard cuts: each frame and body part has exactly one source
     if (options.mode == SamplingMode::kSincLerp) x0 = layout.lerp_transitions(x0);

@@ -27,6 +27,13 @@ enum class SamplingMode {
 };
 enum class Solver { kDdpm, kDdim };
 
+// What a crop sees of the body parts it does not drive (STMC mode; docs/composition.md).
+enum class CropContext {
+  kShared,  // the timeline's x_t, as the reference: every crop sees the whole composed body
+  kOwn,     // a state of its own, denoised with the crop's own predictions as in SINC; the
+            // places it drives (CropLayout::driven) stay the timeline's, stitched as usual
+};
+
 // "stmc", "sinc", "sinc-lerp" (also "sinc_lerp"); throws Error(kInvalidInput) otherwise.
 SamplingMode parse_sampling_mode(const std::string& name);
 const char* sampling_mode_name(SamplingMode mode);
@@ -41,6 +48,7 @@ struct SamplerOptions {
   double guidance = 2.5;  // w in u + w(c − u); 1 disables the uncond pass
   GroupingOptions grouping;
   LoopHooks hooks;
+  CropContext context = CropContext::kShared;
   // Diagnostics: at every step t, the CFG x0 prediction of every crop [N, Lmax, F] and, in STMC
   // mode, their combine [S, T, F] (undefined in the SINC modes), both normalized.
   std::function<void(int t, const torch::Tensor& crops_x0, const torch::Tensor& combined_x0)>

@@ -45,6 +45,7 @@ struct ApiConfig {
   double guidance = 2.5;  // the model's default CFG weight (jobs without "guidance" use it)
   SamplerKind sampler = SamplerKind::kDdpm;  // the model's default sampler (Engine::default_sampler)
   int switch_t = 50;                         // and its hybrid switch step
+  CropContext context = CropContext::kShared;  // the model's crop context (Engine::default_context)
   int crop_capacity = 0;  // frames per crop the model holds (Engine::crop_capacity); 0: unbounded
   size_t max_body_bytes = kDefaultMaxBodyBytes;
   // The model's notes on a timeline's texts (Engine::text_warnings); may be empty.

@@ -234,7 +234,8 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
     throw ApiError(422, e.message, {e});
   }
   check_keys(options, "options",
-             {"mode", "overlap", "guidance", "sampler", "switch_t", "steps", "seed", "cleanup"});
+             {"mode", "overlap", "guidance", "sampler", "switch_t", "context", "steps", "seed",
+              "cleanup"});
   if (options.contains("cleanup")) {
     if (!options["cleanup"].is_boolean())
       option_error("cleanup", "must be true (the default: one skeleton, foot contacts held; "
@@ -252,6 +253,12 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
       g.sampler = parse_sampler_kind(option_string(options["sampler"], "sampler"));
   } catch (const Error& e) {
     option_error("sampler", e.what());
+  }
+  try {
+    if (options.contains("context"))
+      g.context = parse_crop_context(option_string(options["context"], "context"));
+  } catch (const Error& e) {
+    option_error("context", e.what());
   }
   if (options.contains("switch_t")) {
     const Json& s = options["switch_t"];

@@ -80,7 +80,7 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
                                                  const BodyPartAutofill* autofill);
 
 // The generation options object of POST /api/jobs ({"mode", "overlap", "guidance", "sampler",
-// "switch_t", "steps", "seed"}; all optional). `timesteps`: the model's T; `model_sampler`: the
+// "switch_t", "context", "steps", "seed", "cleanup"}; all optional). `timesteps`: the model's T; `model_sampler`: the
 // sampler a job without "sampler" gets (Engine::default_sampler). Sets *total_steps to the steps
 // the job will run. 422 with field "options.<key>" on a bad value.
 GenerateOptions parse_generate_options(const nlohmann::json& options, int timesteps,

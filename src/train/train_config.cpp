@@ -158,6 +158,11 @@ void TrainConfig::validate(const std::string& where) const {
     }
     need(known, "sampling.sampler", "\"" + sampling_sampler + "\" is not one of " + names);
   }
+  if (!sampling_context.empty()) {
+    bool known = false;
+    for (const char* n : model::kCropContextNames) known = known || sampling_context == n;
+    need(known, "sampling.context", "\"" + sampling_context + "\" is not one of shared, own");
+  }
   need(sampling_switch_t >= 0 && sampling_switch_t < timesteps, "sampling.switch_t",
        "must be in 1..diffusion steps - 1 (0 = none: T / 2)");
   need(val_timesteps >= 1 && val_timesteps <= timesteps, "val.timesteps",
@@ -217,6 +222,7 @@ nlohmann::json TrainConfig::to_json() const {
   }
   if (!sampling_sampler.empty()) j["sampling"]["sampler"] = sampling_sampler;
   if (sampling_switch_t != 0) j["sampling"]["switch_t"] = sampling_switch_t;
+  if (!sampling_context.empty()) j["sampling"]["context"] = sampling_context;
   return j;
 }
 
@@ -289,7 +295,8 @@ TrainConfig TrainConfig::from_json(const nlohmann::json& j, const std::string& w
   read_section(j, "sampling",
                {{"guidance", number(&c.sampling_guidance)},
                 {"sampler", text(&c.sampling_sampler)},
-                {"switch_t", number(&c.sampling_switch_t)}},
+                {"switch_t", number(&c.sampling_switch_t)},
+                {"context", text(&c.sampling_context)}},
                where);
   c.validate(where);
   return c;

@@ -100,6 +100,7 @@ struct TrainConfig {
   // engine's defaults: ddpm, T / 2).
   std::string sampling_sampler;
   int sampling_switch_t = 0;
+  std::string sampling_context;  // empty: none (generation uses shared)
 
   static model::MdmConfig default_model();
   void validate(const std::string& where) const;

@@ -407,6 +407,7 @@ model::ModelFile Trainer::export_model(bool ema) const {
   if (s.cfg.sampling_guidance > 0) f.sampling.guidance = s.cfg.sampling_guidance;
   if (!s.cfg.sampling_sampler.empty()) f.sampling.sampler = s.cfg.sampling_sampler;
   if (s.cfg.sampling_switch_t > 0) f.sampling.switch_t = s.cfg.sampling_switch_t;
+  if (!s.cfg.sampling_context.empty()) f.sampling.context = s.cfg.sampling_context;
   f.source = std::string("stmc train: ") + (ema ? "EMA" : "raw") + " weights at step " +
              std::to_string(s.step) + " on " + s.data.label + " (" + s.data.fingerprint() + ")";
   f.tensors = weights(ema);

@@ -16,8 +16,9 @@ tl=$golden/timelines/walking_forward_wave_right_arm.txt
 "$stmc" generate "$tl" -o b.bvh -q --seed 3 > gen2.txt
 cmp a.bvh b.bvh
 grep -q "generated 140 frames" gen1.txt
-# The shipped file names its sampler and guidance (models/MODEL_CARD.md), and they are used.
-grep -q "sampler ddim (the model's), 100 steps, guidance 3.5 (the model's)" gen1.txt || {
+# The shipped file names its sampler, crop context and guidance (models/MODEL_CARD.md), and
+# they are used.
+grep -q "sampler ddim (the model's), context own (the model's), 100 steps, guidance 3.5 (the model's)" gen1.txt || {
   cat gen1.txt; exit 1; }
 head -1 a.bvh | grep -q HIERARCHY
 # No body parts on the second interval: predicted, and said so on stderr.

@@ -79,7 +79,73 @@ std::string hybrid_model_path() {
   return path;
 }
 
+// The same model whose file names the own crop context.
+std::string own_context_model_path() {
+  static const std::string path = [] {
+    model::ModelFile f = model::ModelFile::load(glove_model_path());
+    f.sampling.context = "own";
+    const std::string p = test::temp_dir("glove_model_own") + "/own.safetensors";
+    f.save(p);
+    return p;
+  }();
+  return path;
+}
+
 }  // namespace
+
+// The crop context: the model file's when none is asked for; own changes an arm-over-legs
+// composition and leaves a one-prompt timeline (one crop driving every part) unchanged under
+// DDIM; the command line names it; convert stamps it; a bad name is refused.
+TEST(GloveTextEncoder, UnsetContextIsTheModelFilesContext) {
+  Engine plain = Engine::load(glove_model_path());
+  Engine own = Engine::load(own_context_model_path());
+  EXPECT_EQ(plain.default_context(), CropContext::kShared);
+  EXPECT_EQ(own.default_context(), CropContext::kOwn);
+  const Timeline two =
+      parse_timelines("walk forward # 0 # 3 # legs\nraise the left arm # 1 # 2 # left arm\n", "t.txt")
+          .at(0);
+  GenerateOptions unset;
+  unset.seed = 3;
+  unset.sampler = SamplerKind::kDdim;
+  GenerateOptions shared = unset, mine = unset;
+  shared.context = CropContext::kShared;
+  mine.context = CropContext::kOwn;
+  const Motion a = own.generate(two, unset);
+  EXPECT_EQ(a.joints, own.generate(two, mine).joints);
+  EXPECT_EQ(a.joints, plain.generate(two, mine).joints);  // same weights
+  EXPECT_NE(a.joints, own.generate(two, shared).joints);
+  EXPECT_EQ(plain.generate(two, unset).joints, plain.generate(two, shared).joints);
+  // SINC has no shared state: the context does not change it.
+  GenerateOptions sinc_shared = shared, sinc_own = mine;
+  sinc_shared.mode = sinc_own.mode = GenerationMode::kSinc;
+  EXPECT_EQ(plain.generate(two, sinc_shared).joints, plain.generate(two, sinc_own).joints);
+  EXPECT_EQ(parse_crop_context("own"), CropContext::kOwn);
+  EXPECT_EQ(crop_context_name(CropContext::kShared), "shared");
+  EXPECT_NE(test::error_message_of([] { parse_crop_context("mine"); }).find("shared or own"),
+            std::string::npos);
+
+  const std::string dir = test::temp_dir("own_context_cli");
+  core::write_file_atomic(dir + "/t.txt", "walk forward # 0 # 2 # legs\n");
+  const auto run = [&](const std::string& args) {
+    const std::string cmd = test::stmc_binary() + " " + args + " > " + dir + "/out.txt 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return std::make_pair(WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, core::read_file(dir + "/out.txt"));
+  };
+  const std::string gen = "generate " + dir + "/t.txt -o " + dir + "/m.json -q --model ";
+  auto [rc, out] = run(gen + own_context_model_path());
+  EXPECT_EQ(rc, 0) << out;
+  EXPECT_NE(out.find("context own (the model's)"), std::string::npos) << out;
+  std::tie(rc, out) = run(gen + own_context_model_path() + " --context shared");
+  EXPECT_NE(out.find("context shared,"), std::string::npos) << out;
+  std::tie(rc, out) = run(gen + glove_model_path() + " --context sideways");
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("--context"), std::string::npos) << out;
+  std::tie(rc, out) = run("convert " + glove_model_path() + " -o " + dir +
+                          "/stamped.safetensors --context own");
+  ASSERT_EQ(rc, 0) << out;
+  EXPECT_EQ(model::ModelFile::load(dir + "/stamped.safetensors").sampling.context.value_or(""),
+            "own");
+}
 
 TEST(GloveTextEncoder, WordsPaddedMaskedUnknownAndEmpty) {
   const model::GloveTextEncoder enc(vocab(), kTokens);

@@ -212,14 +212,19 @@ TEST(ModelFile, SamplingGuidanceIsOptionalAndChecked) {
             std::string::npos);
   EXPECT_NE(with(R"({"switch_t": 1.5})").find("\"switch_t\" must be an integer"),
             std::string::npos);
-  // The sampler and its switch step round-trip.
+  EXPECT_NE(with(R"({"context": "mine"})").find("sampling.context \"mine\" is not a crop context"),
+            std::string::npos);
+  EXPECT_NE(with(R"({"context": 1})").find("\"context\" must be a string"), std::string::npos);
+  // The sampler, its switch step and the crop context round-trip.
   ModelFile h = g;
   h.sampling.sampler = "hybrid";
   h.sampling.switch_t = 40;
+  h.sampling.context = "own";
   h.save(path);
   const ModelFile k = ModelFile::load(path);
   EXPECT_EQ(k.sampling.sampler.value_or(""), "hybrid");
   EXPECT_EQ(k.sampling.switch_t.value_or(0), 40);
+  EXPECT_EQ(k.sampling.context.value_or(""), "own");
   EXPECT_EQ(k.sampling.guidance.value_or(0), 3.25);
   EXPECT_NE(with("{").find("metadata \"sampling\" is not valid JSON"), std::string::npos);
 }

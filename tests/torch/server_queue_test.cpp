@@ -330,6 +330,10 @@ TEST(ServerValidation, GenerateOptions) {
   EXPECT_EQ(field_of(R"({"seed":-1})"), "options.seed");
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":100})"), "options.switch_t");
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":0})"), "options.switch_t");
+  EXPECT_EQ(field_of(R"({"context":"mine"})"), "options.context");
+  EXPECT_EQ(field_of(R"({"context":true})"), "options.context");
+  EXPECT_EQ(parse_generate_options(Json::parse(R"({"context":"own"})"), 100, &total).context,
+            CropContext::kOwn);
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","steps":20})"), "options.steps");  // all 100
   g = parse_generate_options(Json::parse(R"({"sampler":"hybrid","switch_t":30})"), 100, &total);
   EXPECT_EQ(g.sampler, SamplerKind::kHybrid);

@@ -373,3 +373,55 @@ TEST(TimelineSampler, RejectsInconsistentInputsBeforeWork) {
   EXPECT_EQ(parse_sampling_mode("sinc_lerp"), SamplingMode::kSincLerp);
   EXPECT_THROW(parse_sampling_mode("diffcollage"), Error);
 }
+
+// Own context: a crop reads the places it does not drive from its own state. With a pointwise
+// denoiser (each output value depends only on the same input value and the text), the raise
+// crop's legs and the walk crop's arms under the raise then never see the other prompt's text;
+// with the shared context (the reference) they do.
+TEST(TimelineSampler, OwnContextKeepsTheOtherPromptsOutOfAcropsUndrivenParts) {
+  const auto features = test::load_bp_features();
+  const int legs_f = features[static_cast<int>(BodyPart::kLegs)].front();
+  const int arm_f = features[static_cast<int>(BodyPart::kLeftArm)].front();
+  struct Pointwise : Denoiser {
+    int legs_f = 0, arm_f = 0;
+    std::vector<float> raise_legs, walk_arm;  // per call: raise crop frame 20, walk frame 60
+    torch::Tensor forward(const DenoiserInput& in) override {
+      for (int64_t b = 0; b < in.x.size(0); ++b) {
+        const int k = static_cast<int>(in.tx[b][0][1].item<float>());
+        if (k == 1 && in.x.size(1) > 20) raise_legs.push_back(in.x[b][20][legs_f].item<float>());
+        if (k == 0 && in.x.size(1) > 60) walk_arm.push_back(in.x[b][60][arm_f].item<float>());
+      }
+      const torch::Tensor text = in.tx.select(1, 0).narrow(1, 0, 1).unsqueeze(1);  // [B, 1, 1]
+      return 0.5 * in.x + 0.2 * text;
+    }
+    int n_features() const override { return kFeatures; }
+  };
+  auto run = [&](CropContext context, float walk, float raise) {
+    Pointwise den;
+    den.legs_f = legs_f;
+    den.arm_f = arm_f;
+    SamplerOptions opt;
+    opt.solver = Solver::kDdim;
+    opt.ddim_steps = 10;
+    opt.context = context;
+    test::RecordingNoise noise(false);
+    const auto r = sample_timelines(den, schedule(), {test::circle_arms_plan()},
+                                    indexed_texts({walk, raise, 0, 0}, 0), features, noise, opt);
+    EXPECT_EQ(r.x0.sizes(), (std::vector<int64_t>{1, 160, kFeatures}));
+    EXPECT_EQ(noise.draws(), 1);
+    return std::make_pair(den.raise_legs, den.walk_arm);
+  };
+  // Each crop's undriven input under another text of the *other* prompt.
+  const auto own = run(CropContext::kOwn, 1.0f, 2.0f);
+  const auto own_walk5 = run(CropContext::kOwn, 5.0f, 2.0f);
+  const auto own_raise7 = run(CropContext::kOwn, 1.0f, 7.0f);
+  ASSERT_EQ(own.first.size(), 20u);  // cond + uncond pass of the raise crop, 10 steps
+  EXPECT_EQ(own.first, own_walk5.first) << "the walk's text reached the raise crop's legs";
+  EXPECT_EQ(own.second, own_raise7.second) << "the raise's text reached the walk crop's arms";
+  EXPECT_NE(own.first, own_raise7.first);  // its own text does reach them
+  const auto shared = run(CropContext::kShared, 1.0f, 2.0f);
+  EXPECT_NE(shared.first, run(CropContext::kShared, 5.0f, 2.0f).first);
+  EXPECT_NE(shared.second, run(CropContext::kShared, 1.0f, 7.0f).second);
+  // The own state is a noise draw of its own (the same draw, one larger shape).
+  EXPECT_NE(own.first[0], shared.first[0]);
+}

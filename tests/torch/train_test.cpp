@@ -564,6 +564,9 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
   EXPECT_NE(err(R"({"sampling": {"switch_t": 100}})").find("sampling.switch_t"),
             std::string::npos);
   EXPECT_EQ(err(R"({"sampling": {"sampler": "hybrid", "switch_t": 50}})"), "");
+  EXPECT_NE(err(R"({"sampling": {"context": "mine"}})").find("sampling.context"),
+            std::string::npos);
+  EXPECT_EQ(err(R"({"sampling": {"context": "own"}})"), "");
   EXPECT_EQ(err(R"({})"), "");
   // Every shipped config loads (the phases of scripts/train_default_model.sh and the fine-tunes).
   int n_configs = 0;
@@ -828,6 +831,7 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   guided.sampling_guidance = 3.0;
   guided.sampling_sampler = "hybrid";
   guided.sampling_switch_t = 40;
+  guided.sampling_context = "own";
   const RunResult again = run_training(guided, ts, opt);
   EXPECT_EQ(again.steps, 6);
   EXPECT_EQ(again.trained, 0);
@@ -835,6 +839,7 @@ TEST(Trainer, RunLoopResumesAndExportsTheEmaModel) {
   EXPECT_EQ(mg.sampling.guidance.value_or(0), 3.0);
   EXPECT_EQ(mg.sampling.sampler.value_or(""), "hybrid");
   EXPECT_EQ(mg.sampling.switch_t.value_or(0), 40);
+  EXPECT_EQ(mg.sampling.context.value_or(""), "own");
   EXPECT_EQ(mg.tensors.get("denoiser.to_skel_layer.bias").bytes,
             mf.tensors.get("denoiser.to_skel_layer.bias").bytes);
   const auto hist = nlohmann::json::parse(stmc::core::read_file(dir + "/a/history.json"));
