@@ -4,6 +4,7 @@
 // or nothing once sampling is done. Progress on stderr, a one-line summary on stdout.
 #ifdef STMC_WITH_TORCH
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -40,8 +41,49 @@ struct GenerateCliOptions {
   int threads = 1;
   int index = -1;
   bool quiet = false;
-  std::string report;  // --report FILE.json: the result's diagnostics
+  std::string report;      // --report FILE.json: the result's diagnostics
+  std::string edit;        // --edit BASE: the motion to edit (docs/editing.md)
+  std::string regenerate;  // --regenerate WINDOWS
+  double edit_margin = 0.5;
 };
+
+// The constraints' outcome as JSON (the report) and as one line (stdout).
+nlohmann::json constraints_json(const ConstraintReport& c) {
+  nlohmann::json spans = nlohmann::json::array();
+  for (const FrameSpan& s : c.regenerated) spans.push_back({s.start, s.end});
+  return {{"regenerated_frames", spans},
+          {"closure_m", c.closure_m},
+          {"closure_heading_rad", c.closure_heading_rad},
+          {"keyframe_error_m", c.keyframe_error_m},
+          {"waypoint_error_m", c.waypoint_error_m}};
+}
+
+std::string constraints_line(const ConstraintReport& c) {
+  std::string out;
+  char buf[96];
+  const auto worst = [](const std::vector<double>& v) {
+    double w = 0;
+    for (double x : v) w = std::max(w, x);
+    return w;
+  };
+  if (!c.regenerated.empty()) {
+    std::snprintf(buf, sizeof buf, "%zu window(s) regenerated, root closure <= %.1f cm / %.1f deg",
+                  c.regenerated.size(), 100 * worst(c.closure_m),
+                  worst(c.closure_heading_rad) * 57.29577951308232);
+    out += buf;
+  }
+  if (!c.keyframe_error_m.empty()) {
+    std::snprintf(buf, sizeof buf, "%s%zu keyframe(s), error <= %.1f cm", out.empty() ? "" : "; ",
+                  c.keyframe_error_m.size(), 100 * worst(c.keyframe_error_m));
+    out += buf;
+  }
+  if (!c.waypoint_error_m.empty()) {
+    std::snprintf(buf, sizeof buf, "%s%zu waypoint(s), error <= %.1f cm", out.empty() ? "" : "; ",
+                  c.waypoint_error_m.size(), 100 * worst(c.waypoint_error_m));
+    out += buf;
+  }
+  return out;
+}
 
 int run_generate(const GenerateCliOptions& o) {
   io::check_output_paths(o.outputs);
@@ -59,6 +101,13 @@ int run_generate(const GenerateCliOptions& o) {
   g.threads = o.threads;
   Timeline tl = app::pick_timeline(o.timeline, o.index);
   app::fill_body_parts(tl, o.files.bodyparts_model);
+  if (!o.edit.empty()) {
+    g.edit_base = std::make_shared<const Motion>(io::load_motion_file(o.edit));
+    g.regenerate = parse_edit_windows(o.regenerate, tl);
+    g.edit_margin_s = o.edit_margin;
+  } else if (!o.regenerate.empty()) {
+    throw_invalid("--regenerate needs --edit BASE (the motion to edit)");
+  }
   Engine engine = Engine::load(model, o.files.text_table);
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
   app::ProgressBar bar;
@@ -90,18 +139,24 @@ int run_generate(const GenerateCliOptions& o) {
                           {"warnings", written.warnings},
                           {"summary", eval::diagnostics_summary(diag)},
                           {"diagnostics", eval::diagnostics_json(diag)}};
+    if (!stats.constraints.empty() && (tl.has_constraints() || g.edit_base))
+      rep["constraints"] = constraints_json(stats.constraints.front());
     return rep.dump(1) + "\n";
   };
-  const auto result = io::save_motion_files(m, o.outputs, o.report, report);
+  // An edit is written on its base's skeleton: its kept frames come out as the base's.
+  const auto result = io::save_motion_files(m, o.outputs, o.report, report, g.edit_base.get());
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
       "generated %d frames (%.2f s at %g fps), %s, %s, %d steps, %s, in %.2f s -> %zu "
       "file(s)\n",
       m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(),
       app::describe_sampler(o.sampling.sampler, o.sampling.switch_t, engine).c_str(), stats.steps,
-      app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s,
-      o.outputs.size());
+      app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s, o.outputs.size());
   std::printf("diagnostics: %s\n", eval::diagnostics_summary(diag).c_str());
+  if (!stats.constraints.empty()) {
+    const std::string line = constraints_line(stats.constraints.front());
+    if (!line.empty()) std::printf("constraints: %s\n", line.c_str());
+  }
   return app::kExitOk;
 }
 
@@ -122,6 +177,16 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--report", o->report,
                       "Write the result's diagnostics (foot skating, floor penetration, seams, "
                       "clean-up; docs/cleanup.md) to this .json file");
+      sub->add_option("--edit", o->edit,
+                      "Edit this motion (.npz/.json/.bvh written by stmc): keep it outside the "
+                      "--regenerate windows, exactly (docs/editing.md)");
+      sub->add_option("--regenerate", o->regenerate,
+                      "With --edit: what to regenerate, comma separated: START-END seconds "
+                      "(2.5-4.0) or TRACK:INTERVAL indices (1:0)");
+      sub->add_option("--edit-margin", o->edit_margin,
+                      "With --edit: seconds inside each window over which the base's hold fades "
+                      "(0.5)")
+          ->check(CLI::Range(0.0, 10.0));
       return [o] { return run_generate(*o); };
     });
 

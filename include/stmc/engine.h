@@ -24,7 +24,9 @@ enum class GenerationMode { kStmc, kSinc, kSincLerp, kOneText, kSingleTrack };
 // DDPM's early re-noising lets the walking legs overrule).
 enum class SamplerKind { kDdpm, kDdim, kDdpmTextbook, kHybrid };
 // The samplers that run all T steps of the model (every one but DDIM).
-inline bool is_ddpm(SamplerKind k) { return k != SamplerKind::kDdim; }
+inline bool is_ddpm(SamplerKind k) {
+  return k != SamplerKind::kDdim;
+}
 
 // "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim",
 // "ddpm-textbook", "hybrid". Throw Error(kInvalidInput) listing the accepted names.
@@ -46,6 +48,19 @@ struct CropPrediction {
   const float* x0 = nullptr;
 };
 
+enum class WaypointMethod { kProjection, kGradient };
+
+// A time range of the timeline to regenerate (seconds, like the intervals), [start, end).
+struct EditWindow {
+  double start = 0.0;
+  double end = 0.0;
+};
+
+// "2.5-4.0,6-7" (seconds) and/or "track:interval" (0-based: that interval's time range), comma
+// separated. Error(kInvalidInput) naming `field` and the bad item.
+std::vector<EditWindow> parse_edit_windows(const std::string& spec, const Timeline& timeline,
+                                           const std::string& field = "--regenerate");
+
 struct GenerateOptions {
   GenerationMode mode = GenerationMode::kStmc;
   std::optional<double> overlap_s;  // unset: the timeline's own (JSON), else 0.5 s
@@ -65,6 +80,36 @@ struct GenerateOptions {
   // false returns the motion as decoded from the features, as the reference does.
   bool cleanup = true;
   CleanupOptions cleanup_options;
+
+  // Editing (docs/editing.md), one timeline only: the base motion (a result of stmc at the
+  // model's fps) is kept outside `regenerate`, exactly (poses, trans, joints); inside, the
+  // frames are generated in agreement with it (inpainting at every step, the base noised to
+  // the step outside the windows). Frames beyond the base's end are regenerated too.
+  std::shared_ptr<const Motion> edit_base;
+  std::vector<EditWindow> regenerate;
+  double edit_margin_s = 0.5;  // inside each window: the base's hold ramps from 1 to 0
+  // Root waypoints (Timeline::waypoints), applied to the predicted x0 at every denoising step:
+  // kProjection (default) puts the decoded root on the waypoints exactly (closed form);
+  // kGradient takes `waypoint_steps` gradient steps on the waypoint loss through the
+  // differentiable root decoder (libtorch autograd). docs/editing.md compares them.
+  WaypointMethod waypoint_method = WaypointMethod::kProjection;
+  int waypoint_steps = 8;
+  // Pose keyframes (Timeline::keyframes): the pose is imputed at its frame and, fading out,
+  // over this long on each side (so the motion leads into it); exact at the frame itself.
+  double keyframe_spread_s = 0.5;
+  // Loops (Timeline::loop): the wrap crop's frames on each side of the seam.
+  double loop_seconds = 1.0;
+};
+
+// What editing and the constraints did (docs/editing.md).
+struct ConstraintReport {
+  std::vector<FrameSpan> regenerated;  // frame spans regenerated (merged, sorted)
+  // Per regenerated span that ends before the motion: how far the span's own root path missed
+  // the base's next frame (spread over the span's velocities; motion/motion_edit.h).
+  std::vector<double> closure_m, closure_heading_rad;
+  // Per keyframe: the largest distance (m) of a constrained joint from the pose, root-relative
+  // in the heading frame, before the clean-up; per waypoint: the pelvis' distance (m).
+  std::vector<double> keyframe_error_m, waypoint_error_m;
 };
 
 struct GenerateStats {
@@ -72,7 +117,8 @@ struct GenerateStats {
   int forwards_per_step = 0;
   double padding_waste = 0;  // padded frames / frames processed by the denoiser
   double wall_s = 0;
-  std::vector<CleanupReport> cleanup;  // one per motion when GenerateOptions::cleanup is set
+  std::vector<CleanupReport> cleanup;         // one per motion when GenerateOptions::cleanup is set
+  std::vector<ConstraintReport> constraints;  // one per motion
 };
 
 class Engine {

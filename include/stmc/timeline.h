@@ -38,6 +38,28 @@ struct TimelineInterval {
   std::string location;
 };
 
+// Constraints of a timeline (JSON "constraints", docs/timeline-format.md; docs/editing.md).
+// Times are seconds on the timeline, like the intervals'.
+struct PoseKeyframe {
+  double time = 0.0;
+  BodyPartSet bodyparts = 0;  // the parts that take the pose; 0 = the whole body
+  // The pose: frame `frame` of the motion file `motion` (a path, resolved against the timeline
+  // file's folder when read from a file), or `rotations`: [22 x 3] SMPL axis-angle (rad),
+  // joint 0 the global orientation (its heading is ignored), posed on the default skeleton.
+  std::string motion;
+  int frame = 0;
+  std::vector<double> rotations;
+  std::string location;  // for messages, e.g. "walk.json: constraints.keyframes[0]"
+};
+struct RootWaypoint {
+  double time = 0.0;
+  double x = 0.0, y = 0.0;        // m: the pelvis on the ground plane (Z-up, the motion's frame)
+  std::optional<double> heading;  // rad, the representation's heading (π: facing +Y, the start)
+  std::string location;
+};
+inline constexpr double kMaxWaypointSpeed = 10.0;       // m/s between consecutive waypoints
+inline constexpr int kMaxConstraintsPerTimeline = 256;  // keyframes, and waypoints, each
+
 struct Timeline {
   std::string name;    // optional (JSON "name"; empty for text files)
   std::string source;  // label of the file it was read from, for messages and plans
@@ -47,8 +69,12 @@ struct Timeline {
   std::optional<double> overlap;            // seconds, when the file sets it (JSON only)
   std::vector<std::string> track_names;     // optional names; may be shorter than the track count
   std::vector<TimelineInterval> intervals;  // file order
+  bool loop = false;                        // JSON "loop": the end joins the start
+  std::vector<PoseKeyframe> keyframes;      // JSON "constraints.keyframes"
+  std::vector<RootWaypoint> waypoints;      // JSON "constraints.waypoints", in time order
 
   int n_tracks() const;
+  bool has_constraints() const { return loop || !keyframes.empty() || !waypoints.empty(); }
 };
 
 enum class TimelineFormat { kAuto, kText, kJson };

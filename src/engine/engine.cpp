@@ -7,16 +7,19 @@
 #include <cmath>
 
 #include "core/malloc_tuning.h"
+#include "engine/constraints.h"
 #include "engine/torch_runtime.h"
 #include "model/clip_text_encoder.h"
 #include "model/glove_text_encoder.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "model/text_encoder.h"
+#include "motion/motion_edit.h"
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "stmc/error.h"
 #include "stmc/plan_builder.h"
+#include "timeline/timeline_messages.h"
 
 namespace stmc {
 
@@ -40,10 +43,14 @@ SamplerKind parse_sampler_kind(const std::string& name) {
 
 std::string sampler_kind_name(SamplerKind kind) {
   switch (kind) {
-    case SamplerKind::kDdpm: return "ddpm";
-    case SamplerKind::kDdim: return "ddim";
-    case SamplerKind::kDdpmTextbook: return "ddpm-textbook";
-    case SamplerKind::kHybrid: return "hybrid";
+    case SamplerKind::kDdpm:
+      return "ddpm";
+    case SamplerKind::kDdim:
+      return "ddim";
+    case SamplerKind::kDdpmTextbook:
+      return "ddpm-textbook";
+    case SamplerKind::kHybrid:
+      return "hybrid";
   }
   return "?";
 }
@@ -94,10 +101,10 @@ std::vector<std::string> Engine::text_warnings(const Timeline& timeline) const {
     for (const auto& iv : timeline.intervals) {
       const int cut = clip->truncated_tokens(iv.text);
       if (cut > 0)
-        out.push_back((iv.location.empty() ? "'" + iv.text + "'"
-                                           : iv.location + ": '" + iv.text + "'") +
-                      ": " + std::to_string(cut) +
-                      " BPE token(s) beyond CLIP's 77-token context are ignored");
+        out.push_back(
+            (iv.location.empty() ? "'" + iv.text + "'" : iv.location + ": '" + iv.text + "'") +
+            ": " + std::to_string(cut) +
+            " BPE token(s) beyond CLIP's 77-token context are ignored");
     }
     return out;
   }
@@ -182,6 +189,22 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
     po.max_text_frames = max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), crop_capacity());
     plans.push_back(build_plan(tl, po, ties));
   }
+  // Editing and constraints (docs/editing.md), checked before any model work too.
+  const bool edit = options.edit_base != nullptr;
+  if (edit && timelines.size() != 1) throw_invalid("--edit: edit one timeline at a time");
+  if (!edit && !options.regenerate.empty())
+    throw_invalid("--regenerate needs --edit BASE (the motion to edit)");
+  std::vector<engine::ResolvedConstraints> constraints;
+  bool any_constraint = false;
+  for (size_t i = 0; i < timelines.size(); ++i) {
+    constraints.push_back(
+        engine::resolve_constraints(timelines[i], plans[i].max_t, fps(), options, edit && i == 0));
+    any_constraint = any_constraint || constraints.back().any();
+    if (sinc && (constraints.back().loop || !constraints.back().waypoints.empty()))
+      throw_invalid(timeline::where_timeline(timelines[i]) +
+                    "loops and waypoints need mode stmc, onetext " + "or singletrack (not " +
+                    (options.mode == GenerationMode::kSinc ? "sinc" : "sinc-lerp") + ")");
+  }
   // Text tokens per crop: the crop's text for cond, "" for uncond (and for transitions, both).
   std::vector<std::string> texts;
   for (const Plan& p : plans) texts.insert(texts.end(), p.texts.begin(), p.texts.end());
@@ -241,23 +264,107 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
   std::unique_ptr<sampler::NoiseSource> noise = sampler::make_noise_source(
       options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian,
       options.seed);
+  // Inpainting draws from a stream of its own, so the sampler's draws are unchanged.
+  sampler::GaussianNoise impute_noise(options.seed ^ 0x5EED0ED17ull);
+  // Normalizer constants of the root features, for the waypoint guidance.
+  const int64_t n_feat = impl_->model->n_features();
+  const torch::Tensor norm_mean = impl_->model->unnormalize_motion(torch::zeros({n_feat}));
+  const torch::Tensor norm_scale =
+      impl_->model->unnormalize_motion(torch::ones({n_feat})) - norm_mean;
+  if (any_constraint) {
+    int n_frames = 0;
+    for (const Plan& p : plans) n_frames = std::max(n_frames, p.max_t);
+    const int64_t S = static_cast<int64_t>(plans.size());
+    torch::Tensor known = torch::zeros({S, n_frames, n_feat});
+    torch::Tensor weight = torch::zeros({S, n_frames, n_feat});
+    bool any_known = false;
+    for (int64_t i = 0; i < S; ++i) {
+      const engine::ResolvedConstraints& rc = constraints[i];
+      if (rc.base != nullptr) {
+        const int nb = rc.base->n_frames;
+        const torch::Tensor bf = torch::from_blob(const_cast<double*>(rc.base_feats.data()),
+                                                  {nb, n_feat}, torch::kFloat64)
+                                     .to(torch::kFloat32);
+        known[i].narrow(0, 0, nb).copy_(impl_->model->normalize_motion(bf));
+        const torch::Tensor hold =
+            torch::from_blob(const_cast<float*>(rc.hold.data()), {rc.max_t, 1}, torch::kFloat32);
+        weight[i].narrow(0, 0, rc.max_t).copy_(hold.expand({rc.max_t, n_feat}));
+        any_known = true;
+      }
+      for (const engine::ResolvedKeyframe& k : rc.keyframes) {
+        const torch::Tensor v = impl_->model->normalize_motion(
+            torch::tensor(k.values, torch::kFloat64).to(torch::kFloat32));
+        const torch::Tensor idx =
+            torch::tensor(std::vector<int64_t>(k.features.begin(), k.features.end()));
+        // Held at the frame and, fading, over the frames around it: the model does not take up
+        // a pose that only one frame of x_t shows (its neighbours pop around it).
+        const int spread = static_cast<int>(std::lround(options.keyframe_spread_s * fps()));
+        for (int d = -spread; d <= spread; ++d) {
+          const int f = k.frame + d;
+          if (f < 0 || f >= rc.max_t) continue;
+          const float w = 1.0f - static_cast<float>(std::abs(d)) / static_cast<float>(spread + 1);
+          const torch::Tensor cur = weight[i][f].index_select(0, idx);
+          const torch::Tensor take = cur < w;  // a nearer keyframe, or the base, wins
+          known[i][f].index_copy_(
+              0, idx, torch::where(take, v.index_select(0, idx), known[i][f].index_select(0, idx)));
+          weight[i][f].index_copy_(0, idx, torch::where(take, torch::full_like(cur, w), cur));
+        }
+        any_known = true;
+      }
+    }
+    if (any_known) {
+      so.imputation.known = known;
+      so.imputation.weight = weight;
+      so.imputation.noise = &impute_noise;
+    }
+    for (const auto& rc : constraints) so.loop.push_back(rc.loop);
+    so.loop_frames = std::max(1, static_cast<int>(std::lround(options.loop_seconds * fps())));
+    bool any_waypoint = false;
+    for (const auto& rc : constraints) any_waypoint = any_waypoint || !rc.waypoints.empty();
+    if (any_waypoint) {
+      so.guide_x0 = [&](int, const torch::Tensor& x0) {
+        if (options.waypoint_method == WaypointMethod::kGradient)
+          return engine::guide_waypoints(x0, constraints, norm_mean, norm_scale,
+                                         options.waypoint_steps);
+        return engine::project_waypoints(x0, constraints, norm_mean, norm_scale, 1.0);
+      };
+    }
+  }
   const sampler::SampleResult r =
       sampler::sample_timelines(*impl_->model, impl_->schedule, plans, crop_texts,
                                 sampler::smplrifke_body_part_features(), *noise, so);
 
   const torch::Tensor x = impl_->model->unnormalize_motion(r.x0).contiguous();  // [S, T, F]
   std::vector<Motion> out;
+  std::vector<ConstraintReport> reports(plans.size());
+  std::vector<Motion> kept;  // per motion: the spliced motion whose kept frames are restored
   for (size_t i = 0; i < plans.size(); ++i) {
     const torch::Tensor seq = x[static_cast<int64_t>(i)].narrow(0, 0, r.max_t[i]).contiguous();
-    out.push_back(motion::smplrifke::decode_motion(
-        seq.data_ptr<float>(), r.max_t[i], motion::smplrifke::kExtractJointsFirstAngle, fps()));
+    if (!constraints[i].any()) {
+      out.push_back(motion::smplrifke::decode_motion(
+          seq.data_ptr<float>(), r.max_t[i], motion::smplrifke::kExtractJointsFirstAngle, fps()));
+      continue;
+    }
+    out.push_back(
+        engine::finish_constrained(seq.data_ptr<float>(), constraints[i], fps(), &reports[i]));
+    if (constraints[i].base != nullptr) {
+      kept.resize(plans.size());
+      kept[i] = out.back();
+    }
   }
-  // The clean-up (docs/cleanup.md): one skeleton and held foot contacts, after sampling.
+  // The clean-up (docs/cleanup.md): one skeleton and held foot contacts, after sampling. An
+  // edit's kept frames are put back afterwards: they are the base's, byte for byte.
   std::vector<CleanupReport> cleanup;
   if (options.cleanup)
     for (Motion& m : out) cleanup.push_back(clean_motion(m, options.cleanup_options));
+  for (size_t i = 0; i < plans.size(); ++i) {
+    if (i < kept.size() && kept[i].n_frames > 0)
+      engine::restore_kept_frames(out[i], kept[i], constraints[i].spans);
+    if (constraints[i].any()) engine::measure_constraints(out[i], constraints[i], &reports[i]);
+  }
   if (stats != nullptr) {
     stats->cleanup = std::move(cleanup);
+    stats->constraints = std::move(reports);
     stats->steps = is_ddpm(sampler_kind) || options.steps == 0 ? T : options.steps;
     stats->forwards_per_step = r.batching.forwards;
     stats->padding_waste = r.batching.waste();

@@ -111,8 +111,8 @@ Vec3 zup_from_bvh(const Vec3& v) {
   return {v[0], -v[2], v[1]};
 }
 
-std::string write_bvh(const Motion& motion, BvhWriteReport* report) {
-  const motion::FittedSkeleton fit = motion::fit_skeleton(motion);
+std::string write_bvh(const Motion& motion, BvhWriteReport* report, const Motion* bones_from) {
+  const motion::FittedSkeleton fit = motion::fit_skeleton(motion, bones_from);
   const auto& offsets = fit.offsets;
   const auto& globals = fit.globals;
 

@@ -44,7 +44,9 @@ struct BvhWriteReport {
 };
 
 // Throws Error(kInvalidInput) when the motion does not validate.
-std::string write_bvh(const Motion& motion, BvhWriteReport* report = nullptr);
+// `bones_from`: the motion whose bone lengths the skeleton takes (default: `motion`'s own).
+std::string write_bvh(const Motion& motion, BvhWriteReport* report = nullptr,
+                      const Motion* bones_from = nullptr);
 // Atomic file write.
 void save_bvh(const std::string& path, const Motion& motion, BvhWriteReport* report = nullptr);
 

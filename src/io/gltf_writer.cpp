@@ -128,8 +128,8 @@ void append_u32(std::string& s, uint32_t v) {
 
 }  // namespace
 
-std::string write_glb(const Motion& motion, GltfWriteReport* report) {
-  const motion::FittedSkeleton fit = motion::fit_skeleton(motion);
+std::string write_glb(const Motion& motion, GltfWriteReport* report, const Motion* bones_from) {
+  const motion::FittedSkeleton fit = motion::fit_skeleton(motion, bones_from);
   if (report != nullptr) report->max_joint_error_m = fit.max_joint_error_m;
   const int n_frames = motion.n_frames;
   const Vec3 pelvis0{motion.trans[0], motion.trans[1], motion.trans[2]};

@@ -29,7 +29,9 @@ struct GltfWriteReport {
 };
 
 // The .glb bytes. Throws Error(kInvalidInput) when the motion does not validate.
-std::string write_glb(const Motion& motion, GltfWriteReport* report = nullptr);
+// `bones_from`: the motion whose bone lengths the skeleton takes (default: `motion`'s own).
+std::string write_glb(const Motion& motion, GltfWriteReport* report = nullptr,
+                      const Motion* bones_from = nullptr);
 // Atomic file write.
 void save_glb(const std::string& path, const Motion& motion, GltfWriteReport* report = nullptr);
 

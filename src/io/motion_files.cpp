@@ -31,17 +31,18 @@ void warn_fixed_skeleton_error(const char* format, double max_error_m, const std
   result.warnings.emplace_back(buf);
 }
 
-std::string serialize(const Motion& m, const std::string& path, MotionWriteResult& result) {
+std::string serialize(const Motion& m, const std::string& path, MotionWriteResult& result,
+                      const Motion* bones_from = nullptr) {
   const std::string ext = core::file_extension(path);
   if (ext == "bvh") {
     BvhWriteReport report;
-    std::string text = write_bvh(m, &report);
+    std::string text = write_bvh(m, &report, bones_from);
     warn_fixed_skeleton_error("BVH", report.max_joint_error_m, path, result);
     return text;
   }
   if (ext == "glb") {
     GltfWriteReport report;
-    std::string bytes = write_glb(m, &report);
+    std::string bytes = write_glb(m, &report, bones_from);
     warn_fixed_skeleton_error("glTF", report.max_joint_error_m, path, result);
     return bytes;
   }
@@ -53,13 +54,15 @@ std::string serialize(const Motion& m, const std::string& path, MotionWriteResul
 }  // namespace
 
 std::string serialize_motion(const Motion& motion, const std::string& format,
-                             const std::string& label, MotionWriteResult* result) {
+                             const std::string& label, MotionWriteResult* result,
+                             const Motion* bones_from) {
   if (format != "bvh" && format != "glb" && format != "npz" && format != "json")
     throw_invalid("unknown motion format '" + format + "' (expected bvh, glb, npz or json)");
   MotionWriteResult local;
   MotionWriteResult& r = result != nullptr ? *result : local;
   // serialize() picks the writer from the extension and names `label` in its warnings.
-  return serialize(motion, label.empty() ? "motion." + format : label + "." + format, r);
+  return serialize(motion, label.empty() ? "motion." + format : label + "." + format, r,
+                   bones_from);
 }
 
 Motion load_motion_file(const std::string& path) {
@@ -98,11 +101,11 @@ MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std:
 
 MotionWriteResult save_motion_files(
     const Motion& motion, const std::vector<std::string>& paths, const std::string& extra_path,
-    const std::function<std::string(const MotionWriteResult&)>& extra) {
+    const std::function<std::string(const MotionWriteResult&)>& extra, const Motion* bones_from) {
   check_output_paths(paths);
   MotionWriteResult result;
   std::vector<std::string> data;
-  for (const auto& p : paths) data.push_back(serialize(motion, p, result));
+  for (const auto& p : paths) data.push_back(serialize(motion, p, result, bones_from));
   std::vector<std::string> all = paths;
   if (!extra_path.empty() && extra) {
     all.push_back(extra_path);

@@ -32,14 +32,18 @@ struct MotionWriteResult {
 MotionWriteResult save_motion_files(const Motion& motion, const std::vector<std::string>& paths);
 // The same, with one more file written in the same all-or-nothing group: `extra_path` with the
 // bytes `extra` makes from the writers' result (e.g. generate's --report, which lists their
-// warnings). `extra_path` must not be one of `paths`.
+// warnings). `extra_path` must not be one of `paths`. `bones_from`: the fixed-skeleton formats
+// (BVH, glTF) take their bone lengths from this motion instead (an edit on its base's skeleton:
+// the kept frames are then written exactly as the base's; docs/editing.md).
 MotionWriteResult save_motion_files(
     const Motion& motion, const std::vector<std::string>& paths, const std::string& extra_path,
-    const std::function<std::string(const MotionWriteResult&)>& extra);
+    const std::function<std::string(const MotionWriteResult&)>& extra,
+    const Motion* bones_from = nullptr);
 
 // The bytes of one format in memory ("bvh", "glb", "npz" or "json", as the extensions), for the
 // server; `label` names the output in warnings. Error(kInvalidInput) for an unknown format.
 std::string serialize_motion(const Motion& motion, const std::string& format,
-                             const std::string& label, MotionWriteResult* result);
+                             const std::string& label, MotionWriteResult* result,
+                             const Motion* bones_from = nullptr);
 
 }  // namespace stmc::io

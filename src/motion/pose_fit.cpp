@@ -149,10 +149,12 @@ std::vector<double> skeleton_positions(const std::vector<FrameRotations>& global
   return out;
 }
 
-FittedSkeleton fit_skeleton(const Motion& motion) {
+FittedSkeleton fit_skeleton(const Motion& motion, const Motion* bones_from) {
   motion.validate();
+  const Motion& bones = bones_from != nullptr ? *bones_from : motion;
+  if (bones_from != nullptr) bones_from->validate();
   FittedSkeleton s;
-  s.offsets = rest_offsets(median_bone_lengths(motion.joints, motion.n_frames));
+  s.offsets = rest_offsets(median_bone_lengths(bones.joints, bones.n_frames));
   s.globals = fit_global_rotations(motion, s.offsets);
   const auto fk = skeleton_positions(s.globals, motion.trans, s.offsets);
   for (size_t i = 0; i + 2 < fk.size(); i += 3) {

@@ -59,7 +59,9 @@ struct FittedSkeleton {
   double max_joint_error_m = 0;
 };
 
-// Validates the motion (Error(kInvalidInput)) and fits the skeleton.
-FittedSkeleton fit_skeleton(const Motion& motion);
+// Validates the motion (Error(kInvalidInput)) and fits the skeleton. `bones_from` (optional):
+// take the bone lengths from this motion's joints instead (an edit exported on its base's
+// skeleton, so that its kept frames are written as the base's; docs/editing.md).
+FittedSkeleton fit_skeleton(const Motion& motion, const Motion* bones_from = nullptr);
 
 }  // namespace stmc::motion

@@ -33,6 +33,7 @@ torch::Tensor ddpm_sample(const NoiseSchedule& schedule, const std::vector<int64
   torch::Tensor x0;
   for (int t = n_steps - 1, step = 0; t >= 0; --t, ++step) {
     check_cancel(hooks, step, n_steps);
+    if (hooks.impute) x = hooks.impute(t, x);
     x0 = x0_fn(x, t);
     if (t >= deterministic_from && t > 0) {
       // DDIM (η = 0) from t to t−1: x_{t−1} = √ᾱ_{t−1}·x0 + √(1−ᾱ_{t−1})·ε̂, no draw.
@@ -90,6 +91,7 @@ torch::Tensor ddim_sample(const NoiseSchedule& schedule, const std::vector<int64
     // b = √(1−ᾱ_prev−σ²)/√(1−ᾱ_t), a = √ᾱ_prev − b·√ᾱ_t.
     const double b = std::sqrt(std::max(0.0, 1.0 - a_prev - sigma * sigma)) / std::sqrt(1.0 - a_t);
     const double a = std::sqrt(a_prev) - b * std::sqrt(a_t);
+    if (hooks.impute) x = hooks.impute(t, x);
     x0 = x0_fn(x, t);
     x = static_cast<float>(a) * x0 + static_cast<float>(b) * x;  // [shape]
     if (sigma > 0.0) x = x + static_cast<float>(sigma) * draw_noise(noise, shape);

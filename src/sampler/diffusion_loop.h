@@ -25,6 +25,9 @@ struct LoopHooks {
   const std::atomic<bool>* cancel = nullptr;
   // After each step at diffusion step t, with the new state x_{t-1} (golden `xt_after_tS`).
   std::function<void(int t, const torch::Tensor& x)> on_step;
+  // Before each step at diffusion step t: the state to denoise instead of x_t (inpainting puts
+  // the known frames, noised to t, in place; docs/editing.md). Unset: x_t as it is.
+  std::function<torch::Tensor(int t, const torch::Tensor& x)> impute;
 };
 
 enum class NoiseScale {

@@ -1,6 +1,8 @@
 #include "sampler/timeline_sampler.h"
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
 
 #include "stmc/error.h"
 
@@ -24,6 +26,58 @@ const char* sampling_mode_name(SamplingMode mode) {
   }
   return "?";
 }
+
+namespace {
+
+// The wrap crops of looped timelines: per looped timeline the rows [m − h, m) then [0, h) of the
+// flattened state, and each row's blend weight (largest at the seam).
+struct LoopCrops {
+  std::vector<int> lengths;  // 2h per looped timeline
+  torch::Tensor src;         // [n_loop * Lmax] int64 rows of x.view(S * T, F)
+  torch::Tensor dst;         // [R] int64 rows written (valid ones only)
+  torch::Tensor dst_pos;     // [R] int64 rows of the flattened wrap batch
+  torch::Tensor weight;      // [R, 1] float32
+  int l_max = 0;
+};
+
+LoopCrops make_loop_crops(const std::vector<bool>& loop, const std::vector<int>& max_t,
+                          int n_frames, int loop_frames) {
+  LoopCrops c;
+  std::vector<std::pair<int, int>> seqs;  // (seq, h)
+  for (size_t i = 0; i < loop.size(); ++i) {
+    if (!loop[i]) continue;
+    const int h = std::max(1, std::min(loop_frames, max_t[i] / 2));
+    seqs.emplace_back(static_cast<int>(i), h);
+    c.lengths.push_back(2 * h);
+    c.l_max = std::max(c.l_max, 2 * h);
+  }
+  std::vector<int64_t> src, dst, pos;
+  std::vector<float> w;
+  for (size_t k = 0; k < seqs.size(); ++k) {
+    const auto [seq, h] = seqs[k];
+    const int m = max_t[seq];
+    for (int p = 0; p < c.l_max; ++p) {
+      if (p >= 2 * h) {
+        src.push_back(0);  // padding, masked by the crop length
+        continue;
+      }
+      const int frame = p < h ? m - h + p : p - h;
+      const int64_t row = static_cast<int64_t>(seq) * n_frames + frame;
+      src.push_back(row);
+      dst.push_back(row);
+      pos.push_back(static_cast<int64_t>(k) * c.l_max + p);
+      const int d = p < h ? h - 1 - p : p - h;  // frames from the seam
+      w.push_back(static_cast<float>(h - d) / static_cast<float>(h + 1));
+    }
+  }
+  c.src = torch::tensor(src, torch::kInt64);
+  c.dst = torch::tensor(dst, torch::kInt64);
+  c.dst_pos = torch::tensor(pos, torch::kInt64);
+  c.weight = torch::tensor(w, torch::kFloat32).unsqueeze(1);
+  return c;
+}
+
+}  // namespace
 
 SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
                               const std::vector<Plan>& plans, const CropTexts& texts,
@@ -51,15 +105,65 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
   int ddim_steps = options.ddim_steps == 0 ? schedule.timesteps() : options.ddim_steps;
   if (options.solver == Solver::kDdim) ddim_timesteps(schedule.timesteps(), ddim_steps);  // check
 
+  bool any_loop = false;
+  for (bool l : options.loop) any_loop = any_loop || l;
+  if (sinc && (any_loop || options.guide_x0)) {
+    throw_invalid(std::string(sampling_mode_name(options.mode)) +
+                  " mode: loops and root waypoints need the STMC sampler (mode stmc, onetext or "
+                  "singletrack)");
+  }
+  if (!options.loop.empty() && options.loop.size() != plans.size())
+    throw_invalid("sampler: loop must have one entry per timeline");
+  if (any_loop && options.loop_frames < 1) throw_invalid("sampler: loop_frames must be >= 1");
+  const Imputation& imp = options.imputation;
+  const std::vector<int64_t> seq_shape = {layout.n_seq(), layout.n_frames(), n_features};
+  if (imp.defined()) {
+    if (imp.known.sizes() != seq_shape || imp.weight.sizes() != seq_shape)
+      throw_invalid("inpainting: known values and weights must be [" +
+                    std::to_string(layout.n_seq()) + ", " + std::to_string(layout.n_frames()) +
+                    ", " + std::to_string(n_features) + "]");
+    if (imp.noise == nullptr) throw_invalid("inpainting: no noise source");
+  }
+  // The wrap crops of looped timelines: the empty text in both passes, one forward.
+  LoopCrops loops;
+  std::unique_ptr<GuidedDenoiser> wrap;
+  if (any_loop) {
+    loops = make_loop_crops(options.loop, layout.max_t(), layout.n_frames(), options.loop_frames);
+    const int64_t n_loop = static_cast<int64_t>(loops.lengths.size());
+    CropTexts wt;
+    const torch::Tensor row = torch::zeros({n_loop}, torch::kInt64);
+    wt.tx = crop_texts.tx_uncond.defined() ? crop_texts.tx_uncond.index_select(0, row)
+                                           : crop_texts.tx.index_select(0, row);
+    wt.tx_mask = crop_texts.tx_uncond.defined() ? crop_texts.tx_uncond_mask.index_select(0, row)
+                                                : crop_texts.tx_mask.index_select(0, row);
+    wt.tx_uncond = wt.tx;
+    wt.tx_uncond_mask = wt.tx_mask;
+    wt.cond_is_uncond.assign(static_cast<size_t>(n_loop), true);
+    wrap = std::make_unique<GuidedDenoiser>(denoiser, wt, loops.lengths, options.guidance,
+                                            options.grouping);
+  }
+
   // STMC: one x_t per timeline [S, T, F]; x0 = combine(CFG(crop(x_t))) (stmc_forward).
   // SINC: one x_t per crop [N, Lmax, F]; x0 = CFG(x_t) (p_sample on the crops).
   std::vector<int64_t> shape;
   X0Fn x0_fn;
   if (!sinc) {
-    shape = {layout.n_seq(), layout.n_frames(), n_features};
+    shape = seq_shape;
     x0_fn = [&](const torch::Tensor& x, int t) {
       const torch::Tensor crops_x0 = guided(layout.crop(x), t);  // [N, Lmax, F]
       torch::Tensor combined = layout.combine(crops_x0);         // [S, T, F]
+      if (wrap) {
+        const int64_t f = n_features;
+        const int64_t n_loop = static_cast<int64_t>(loops.lengths.size());
+        const torch::Tensor xf = x.reshape({-1, f});
+        const torch::Tensor wx = xf.index_select(0, loops.src).view({n_loop, loops.l_max, f});
+        const torch::Tensor wx0 = (*wrap)(wx, t).reshape({-1, f}).index_select(0, loops.dst_pos);
+        torch::Tensor flat = combined.reshape({-1, f}).clone();
+        const torch::Tensor cur = flat.index_select(0, loops.dst);
+        flat.index_copy_(0, loops.dst, cur + loops.weight * (wx0 - cur));
+        combined = flat.view(combined.sizes());
+      }
+      if (options.guide_x0) combined = options.guide_x0(t, combined);
       if (options.on_x0) options.on_x0(t, crops_x0, combined);
       return combined;
     };
@@ -71,15 +175,29 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       return crops_x0;
     };
   }
+  LoopHooks hooks = options.hooks;
+  torch::Tensor known, weight;  // in the state's layout: [S, T, F] or, SINC, [N, Lmax, F]
+  if (imp.defined()) {
+    known = sinc ? layout.crop(imp.known) : imp.known.to(torch::kFloat32);
+    weight = sinc ? layout.crop(imp.weight) : imp.weight.to(torch::kFloat32);
+    const std::vector<double>& ac = schedule.alphas_cumprod();
+    hooks.impute = [&, shape](int t, const torch::Tensor& x) {
+      const torch::Tensor noisy = static_cast<float>(std::sqrt(ac[t])) * known +
+                                  static_cast<float>(std::sqrt(1.0 - ac[t])) *
+                                      draw_noise(*imp.noise, shape);  // q(x_t | known)
+      return x + weight * (noisy - x);
+    };
+  }
   torch::Tensor x0 =
       options.solver == Solver::kDdpm
-          ? ddpm_sample(schedule, shape, x0_fn, noise, options.noise_scale, options.hooks,
+          ? ddpm_sample(schedule, shape, x0_fn, noise, options.noise_scale, hooks,
                         options.deterministic_from)
-          : ddim_sample(schedule, shape, x0_fn, noise, ddim_steps, options.ddim_eta, options.hooks);
+          : ddim_sample(schedule, shape, x0_fn, noise, ddim_steps, options.ddim_eta, hooks);
   if (sinc) {
     x0 = layout.combine(x0);  // hard cuts: each frame and body part has exactly one source
     if (options.mode == SamplingMode::kSincLerp) x0 = layout.lerp_transitions(x0);
   }
+  if (imp.defined()) x0 = torch::lerp(x0, imp.known.to(torch::kFloat32), imp.weight);
   SampleResult result;
   result.x0 = x0;  // [S, T, F]
   result.max_t = layout.max_t();

@@ -31,6 +31,17 @@ enum class Solver { kDdpm, kDdim };
 SamplingMode parse_sampling_mode(const std::string& name);
 const char* sampling_mode_name(SamplingMode mode);
 
+// Inpainting (docs/editing.md): known values in the normalized feature space of the timelines
+// [S, T, F] and how strongly each (frame, feature) is held to them, in [0, 1]. At every step
+// x_t <- x_t + w·(q(x_t | known) − x_t), q drawn from `noise` (its own stream, so the sampler's
+// draws are those of a run without imputation), and the result x0 <- lerp(x0, known, w).
+struct Imputation {
+  torch::Tensor known;   // [S, T, F] float32, normalized
+  torch::Tensor weight;  // [S, T, F] float32 in [0, 1]; 0 = free
+  NoiseSource* noise = nullptr;
+  bool defined() const { return known.defined(); }
+};
+
 struct SamplerOptions {
   SamplingMode mode = SamplingMode::kStmc;
   Solver solver = Solver::kDdpm;
@@ -43,8 +54,17 @@ struct SamplerOptions {
   LoopHooks hooks;
   // Diagnostics: at every step t, the CFG x0 prediction of every crop [N, Lmax, F] and, in STMC
   // mode, their combine [S, T, F] (undefined in the SINC modes), both normalized.
-  std::function<void(int t, const torch::Tensor& crops_x0, const torch::Tensor& combined_x0)>
-      on_x0;
+  std::function<void(int t, const torch::Tensor& crops_x0, const torch::Tensor& combined_x0)> on_x0;
+  Imputation imputation;
+  // STMC mode only: at every step t, the combined x0 [S, T, F] (normalized) -> a guided x0 of the
+  // same shape (root waypoints; docs/editing.md). Called before the step's update.
+  std::function<torch::Tensor(int t, const torch::Tensor& x0)> guide_x0;
+  // STMC mode only, per timeline (empty: none): the end joins the start. A wrap crop over the
+  // last and the first `loop_frames` frames (fewer for short timelines) is denoised with the
+  // empty text, as a transition, and blended into the combine with a weight that peaks at the
+  // seam.
+  std::vector<bool> loop;
+  int loop_frames = 20;
 };
 
 struct SampleResult {

@@ -185,6 +185,25 @@ void validate_timeline(const Timeline& tl) {
                   seconds_str(min_start) + " to " + seconds_str(max_end) + " s); at most " +
                   seconds_str(kMaxTimelineSeconds) + " s are allowed");
   }
+  // Constraints (docs/editing.md): inside the timeline; waypoints in time order.
+  const auto check_time = [&](const std::string& loc, const char* what, double t) {
+    const std::string at = (loc.empty() ? head + what : loc) + ": ";
+    if (!std::isfinite(t) || t < min_start || t > max_end)
+      throw_invalid(at + "time " + seconds_str(t) + " s is outside the timeline (" +
+                    seconds_str(min_start) + " to " + seconds_str(max_end) + " s)");
+  };
+  for (const PoseKeyframe& k : tl.keyframes) {
+    check_time(k.location, "keyframe", k.time);
+    if (k.bodyparts & ~kAllBodyParts) throw_invalid(k.location + ": invalid body-part set");
+  }
+  for (size_t i = 0; i < tl.waypoints.size(); ++i) {
+    const RootWaypoint& w = tl.waypoints[i];
+    check_time(w.location, "waypoint", w.time);
+    if (i > 0 && !(w.time > tl.waypoints[i - 1].time))
+      throw_invalid((w.location.empty() ? head + "waypoint" : w.location) + ": time " +
+                    seconds_str(w.time) + " s is not after the previous waypoint's (" +
+                    seconds_str(tl.waypoints[i - 1].time) + " s); list them in time order");
+  }
 
   // Time gaps, in frames as the reference sees them: a sub-interval with no active text makes
   // sinc_heuristic index an empty list (IndexError in the reference).

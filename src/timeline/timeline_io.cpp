@@ -1,5 +1,6 @@
 // Format detection and file access for timelines.
 #include <cstddef>
+#include <filesystem>
 
 #include "core/file_util.h"
 #include "core/py_text.h"
@@ -37,7 +38,14 @@ std::vector<Timeline> read_timelines_file(const std::string& path, TimelineForma
     if (ext == "json") format = TimelineFormat::kJson;
     if (ext == "txt") format = TimelineFormat::kText;
   }
-  return parse_timelines(content, path, format);
+  std::vector<Timeline> out = parse_timelines(content, path, format);
+  // Keyframe motion files are named relative to the timeline file's folder.
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  for (Timeline& tl : out)
+    for (PoseKeyframe& k : tl.keyframes)
+      if (!k.motion.empty() && std::filesystem::path(k.motion).is_relative() && !dir.empty())
+        k.motion = (dir / k.motion).string();
+  return out;
 }
 
 void write_timelines_file(const std::string& path, const std::vector<Timeline>& timelines,

@@ -8,6 +8,7 @@
 #include "core/json_input.h"
 #include "core/py_text.h"
 #include "stmc/error.h"
+#include "stmc/motion.h"
 #include "timeline/timeline_messages.h"
 #include "timeline/timeline_text_format.h"
 
@@ -16,6 +17,7 @@ namespace stmc::timeline {
 namespace {
 
 using Json = nlohmann::json;
+constexpr double kPi = 3.14159265358979323846;
 
 const char* type_name(const Json& j) {
   switch (j.type()) {
@@ -83,7 +85,7 @@ class Reader {
     const std::string pre = base.empty() ? std::string() : base + ".";
     if (!j.is_object())
       fail(base, std::string("a timeline must be an object, not ") + type_name(j));
-    check_keys(j, base, {"name", "fps", "overlap", "tracks"});
+    check_keys(j, base, {"name", "fps", "overlap", "tracks", "loop", "constraints"});
     Timeline tl;
     tl.source = label_;
     if (j.contains("name")) tl.name = string(j["name"], pre + "name");
@@ -125,10 +127,115 @@ class Reader {
     }
     while (!tl.track_names.empty() && tl.track_names.back().empty()) tl.track_names.pop_back();
     apply_order(tl, order, pre);
+    if (j.contains("loop")) {
+      if (!j["loop"].is_boolean())
+        fail(pre + "loop", std::string("must be true or false, not ") + type_name(j["loop"]));
+      tl.loop = j["loop"].get<bool>();
+    }
+    if (j.contains("constraints")) constraints(j["constraints"], pre + "constraints", tl);
     return tl;
   }
 
  private:
+  // "constraints": {"keyframes": [...], "waypoints": [...]} (docs/timeline-format.md).
+  void constraints(const Json& j, const std::string& cp, Timeline& tl) const {
+    if (!j.is_object()) fail(cp, std::string("must be an object, not ") + type_name(j));
+    check_keys(j, cp, {"keyframes", "waypoints"});
+    const auto list = [&](const char* key) -> const Json* {
+      if (!j.contains(key)) return nullptr;
+      const Json& a = j[key];
+      if (!a.is_array()) fail(cp + "." + key, std::string("must be an array, not ") + type_name(a));
+      if (a.size() > static_cast<size_t>(kMaxConstraintsPerTimeline))
+        fail(cp + "." + key,
+             "more than " + std::to_string(kMaxConstraintsPerTimeline) + " entries");
+      return &a;
+    };
+    if (const Json* ks = list("keyframes")) {
+      for (size_t k = 0; k < ks->size(); ++k)
+        tl.keyframes.push_back(keyframe((*ks)[k], cp + ".keyframes[" + std::to_string(k) + "]"));
+    }
+    if (const Json* ws = list("waypoints")) {
+      for (size_t k = 0; k < ws->size(); ++k)
+        tl.waypoints.push_back(waypoint((*ws)[k], cp + ".waypoints[" + std::to_string(k) + "]"));
+    }
+  }
+
+  PoseKeyframe keyframe(const Json& j, const std::string& kp) const {
+    if (!j.is_object()) fail(kp, std::string("a keyframe must be an object, not ") + type_name(j));
+    check_keys(j, kp, {"time", "bodyparts", "motion", "frame", "rotations"});
+    PoseKeyframe k;
+    k.location = label_ + ": " + kp;
+    k.time = number(require(j, "time", kp), kp + ".time", "time");
+    if (j.contains("bodyparts")) k.bodyparts = bodyparts(j["bodyparts"], kp + ".bodyparts");
+    const bool has_motion = j.contains("motion"), has_rot = j.contains("rotations");
+    if (has_motion == has_rot)
+      fail(kp,
+           "give the pose either as \"motion\" (a motion file, with \"frame\") or as "
+           "\"rotations\" ([22][3] axis-angle), not both or neither");
+    if (has_motion) {
+      k.motion = string(j["motion"], kp + ".motion");
+      if (k.motion.empty()) fail(kp + ".motion", "the motion file path is empty");
+      if (j.contains("frame")) {
+        const Json& f = j["frame"];
+        if (!f.is_number_integer() || f.get<int64_t>() < 0 || f.get<int64_t>() > kMaxMotionFrames)
+          fail(kp + ".frame", "must be a non-negative integer (0-based frame of the motion file)");
+        k.frame = static_cast<int>(f.get<int64_t>());
+      }
+    } else {
+      if (j.contains("frame")) fail(kp + ".frame", "\"frame\" goes with \"motion\"");
+      const Json& r = j["rotations"];
+      if (!r.is_array() || r.size() != static_cast<size_t>(kNumBodyJoints))
+        fail(kp + ".rotations", "must be 22 [x, y, z] axis-angle rotations (rad), SMPL order");
+      for (size_t b = 0; b < r.size(); ++b) {
+        const std::string rp = kp + ".rotations[" + std::to_string(b) + "]";
+        if (!r[b].is_array() || r[b].size() != 3) fail(rp, "must be [x, y, z] (rad)");
+        for (size_t c = 0; c < 3; ++c) {
+          const double v = number(r[b][c], rp + "[" + std::to_string(c) + "]", "an angle");
+          if (std::fabs(v) > 100.0) fail(rp, "an axis-angle component is beyond 100 rad");
+          k.rotations.push_back(v);
+        }
+      }
+    }
+    return k;
+  }
+
+  RootWaypoint waypoint(const Json& j, const std::string& wp) const {
+    if (!j.is_object()) fail(wp, std::string("a waypoint must be an object, not ") + type_name(j));
+    check_keys(j, wp, {"time", "x", "y", "heading"});
+    RootWaypoint w;
+    w.location = label_ + ": " + wp;
+    w.time = number(require(j, "time", wp), wp + ".time", "time");
+    for (const auto& [key, dst] : {std::pair{"x", &w.x}, std::pair{"y", &w.y}}) {
+      const Json& v = require(j, key, wp);
+      if (!v.is_number())
+        fail(wp + "." + key, std::string("must be a number of metres, not ") + type_name(v));
+      *dst = v.get<double>();
+      if (!std::isfinite(*dst) || std::fabs(*dst) > kMaxMotionCoordinate)
+        fail(wp + "." + key, "must be a finite number of metres");
+    }
+    if (j.contains("heading")) {
+      const Json& h = j["heading"];
+      if (!h.is_number() || !std::isfinite(h.get<double>()) || std::fabs(h.get<double>()) > 1e4)
+        fail(wp + ".heading", "must be a number of degrees (0: facing +Y, counter-clockwise)");
+      w.heading = kPi + h.get<double>() * kPi / 180.0;
+    }
+    return w;
+  }
+
+  BodyPartSet bodyparts(const Json& bps, const std::string& path) const {
+    if (!bps.is_array())
+      fail(path, std::string("must be an array of names, not ") + type_name(bps));
+    BodyPartSet out = 0;
+    for (size_t b = 0; b < bps.size(); ++b) {
+      const std::string bp_path = path + "[" + std::to_string(b) + "]";
+      const std::string name = string(bps[b], bp_path);
+      const auto bp = body_part_from_name(name);
+      if (!bp) fail(bp_path, unknown_body_part_message(name));
+      out |= body_part_bit(*bp);
+    }
+    return out;
+  }
+
   TimelineInterval interval(const Json& j, const std::string& ip, int track,
                             std::vector<int>* order) const {
     if (!j.is_object()) fail(ip, std::string("an interval must be an object, not ") + type_name(j));
@@ -289,6 +396,38 @@ std::string write_timelines_json(const std::vector<Timeline>& timelines) {
       tracks.push_back(std::move(track));
     }
     j["tracks"] = std::move(tracks);
+    if (tl.loop) j["loop"] = true;
+    if (!tl.keyframes.empty() || !tl.waypoints.empty()) {
+      OJson c = OJson::object();
+      if (!tl.keyframes.empty()) {
+        c["keyframes"] = OJson::array();
+        for (const PoseKeyframe& k : tl.keyframes) {
+          OJson o = OJson::object();
+          o["time"] = k.time;
+          if (k.bodyparts != 0) o["bodyparts"] = body_part_names(k.bodyparts);
+          if (!k.motion.empty()) {
+            o["motion"] = k.motion;
+            o["frame"] = k.frame;
+          } else {
+            OJson r = OJson::array();
+            for (size_t b = 0; b + 2 < k.rotations.size(); b += 3)
+              r.push_back({k.rotations[b], k.rotations[b + 1], k.rotations[b + 2]});
+            o["rotations"] = std::move(r);
+          }
+          c["keyframes"].push_back(std::move(o));
+        }
+      }
+      if (!tl.waypoints.empty()) {
+        c["waypoints"] = OJson::array();
+        for (const RootWaypoint& w : tl.waypoints) {
+          OJson o = {{"time", w.time}, {"x", w.x}, {"y", w.y}};
+          if (w.heading)
+            o["heading"] = (*w.heading - 3.14159265358979323846) * 180.0 / 3.14159265358979323846;
+          c["waypoints"].push_back(std::move(o));
+        }
+      }
+      j["constraints"] = std::move(c);
+    }
     return j;
   };
   OJson doc;

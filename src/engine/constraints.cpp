@@ -1,0 +1,422 @@
+#include "engine/constraints.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "io/motion_files.h"
+#include "motion/body_part_features.h"
+#include "motion/kinematics.h"
+#include "motion/motion_edit.h"
+#include "motion/rest_pose.h"
+#include "motion/smplrifke.h"
+#include "stmc/error.h"
+
+namespace stmc {
+
+namespace {
+
+std::string num_str(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// A non-negative decimal number of seconds, all of `s`.
+bool parse_seconds(const std::string& s, double* out) {
+  if (s.empty()) return false;
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end != s.c_str() + s.size() || !std::isfinite(v)) return false;
+  *out = v;
+  return true;
+}
+
+bool parse_index(const std::string& s, int* out) {
+  if (s.empty() || s.size() > 6 || !std::all_of(s.begin(), s.end(), ::isdigit)) return false;
+  *out = std::atoi(s.c_str());
+  return true;
+}
+
+}  // namespace
+
+std::vector<EditWindow> parse_edit_windows(const std::string& spec, const Timeline& timeline,
+                                           const std::string& field) {
+  std::vector<EditWindow> out;
+  size_t pos = 0;
+  int item = 0;
+  while (pos <= spec.size()) {
+    size_t comma = spec.find(',', pos);
+    if (comma == std::string::npos) comma = spec.size();
+    std::string tok = spec.substr(pos, comma - pos);
+    tok.erase(0, tok.find_first_not_of(" \t"));
+    tok.erase(tok.find_last_not_of(" \t") + 1);
+    const std::string at = field + " item " + std::to_string(item + 1) + " '" + tok + "': ";
+    const size_t colon = tok.find(':');
+    const size_t dash = tok.find('-', 1);
+    if (colon != std::string::npos) {
+      int track = 0, k = 0;
+      if (!parse_index(tok.substr(0, colon), &track) || !parse_index(tok.substr(colon + 1), &k))
+        throw_invalid(at + "expected TRACK:INTERVAL, two 0-based indices, e.g. 1:0");
+      std::vector<const TimelineInterval*> on_track;
+      for (const auto& iv : timeline.intervals)
+        if (iv.track == track) on_track.push_back(&iv);
+      if (on_track.empty())
+        throw_invalid(at + "the timeline has no track " + std::to_string(track) + " (tracks 0.." +
+                      std::to_string(std::max(timeline.n_tracks(), 1) - 1) + ")");
+      std::stable_sort(on_track.begin(), on_track.end(),
+                       [](const auto* a, const auto* b) { return a->start < b->start; });
+      if (k >= static_cast<int>(on_track.size()))
+        throw_invalid(at + "track " + std::to_string(track) + " has " +
+                      std::to_string(on_track.size()) + " interval(s) (0-based, in time order)");
+      out.push_back({on_track[k]->start, on_track[k]->end});
+    } else if (dash != std::string::npos) {
+      EditWindow w;
+      if (!parse_seconds(tok.substr(0, dash), &w.start) ||
+          !parse_seconds(tok.substr(dash + 1), &w.end))
+        throw_invalid(at + "expected START-END in seconds, e.g. 2.5-4.0");
+      if (!(w.start < w.end)) throw_invalid(at + "the start must be before the end");
+      out.push_back(w);
+    } else {
+      throw_invalid(at + "expected START-END (seconds, e.g. 2.5-4.0) or TRACK:INTERVAL (e.g. 1:0)");
+    }
+    pos = comma + 1;
+    ++item;
+  }
+  return out;
+}
+
+namespace engine {
+
+namespace rifke = motion::smplrifke;
+
+std::vector<double> pose_features_of_frame(const Motion& motion, int frame) {
+  const std::vector<double> f = rifke::encode(motion);
+  return std::vector<double>(f.begin() + static_cast<ptrdiff_t>(frame) * rifke::kNumFeats,
+                             f.begin() + static_cast<ptrdiff_t>(frame + 1) * rifke::kNumFeats);
+}
+
+std::vector<double> pose_features_of_rotations(const std::vector<double>& rotations) {
+  Motion m;
+  m.n_frames = 2;
+  m.poses.reserve(2 * rotations.size());
+  for (int t = 0; t < 2; ++t) m.poses.insert(m.poses.end(), rotations.begin(), rotations.end());
+  m.trans.assign(6, 0.0);
+  const std::vector<double> rest = motion::rest_joints_from_lengths(motion::default_bone_lengths());
+  m.joints = motion::forward_kinematics(m.poses, m.trans, rest, 2);
+  return pose_features_of_frame(m, 0);
+}
+
+double pose_feature_error(const double* a, const double* b, const std::vector<int>& joints) {
+  double worst = 0;
+  for (int j : joints) {
+    const double* pa = a + rifke::kLocalJoints + 3 * (j - 1);
+    const double* pb = b + rifke::kLocalJoints + 3 * (j - 1);
+    worst = std::max(worst, std::hypot(pa[0] - pb[0], pa[1] - pb[1], pa[2] - pb[2]));
+  }
+  return worst;
+}
+
+ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fps,
+                                        const GenerateOptions& o, bool edit) {
+  ResolvedConstraints rc;
+  rc.max_t = max_t;
+  rc.loop = tl.loop;
+  rc.start_heading = rifke::kExtractJointsFirstAngle;
+  double t0 = 0;
+  for (size_t i = 0; i < tl.intervals.size(); ++i)
+    t0 = i == 0 ? tl.intervals[i].start : std::min(t0, tl.intervals[i].start);
+  const double duration = max_t / fps;
+  const auto frame_of = [&](double seconds) { return seconds_to_frame(seconds - t0, fps); };
+
+  if (edit) {
+    const Motion& base = *o.edit_base;
+    base.validate();
+    if (std::abs(base.fps - fps) > 1e-9)
+      throw_invalid("--edit: the base motion is at " + num_str(base.fps) + " fps; the model's is " +
+                    num_str(fps) + " (edit a motion stmc generated)");
+    if (base.n_frames < rifke::kMinEncodeFrames)
+      throw_invalid("--edit: the base motion has " + std::to_string(base.n_frames) +
+                    " frame(s); at least 2 are needed");
+    if (base.n_frames > max_t)
+      throw_invalid("--edit: the base motion has " + std::to_string(base.n_frames) +
+                    " frames but the timeline only " + std::to_string(max_t) + " (" +
+                    num_str(duration) + " s); edit it with a timeline at least as long");
+    if (!(o.edit_margin_s >= 0.0 && o.edit_margin_s <= 10.0))
+      throw_invalid("--edit-margin must be in [0, 10] seconds (got " + num_str(o.edit_margin_s) +
+                    ")");
+    if (o.regenerate.empty() && base.n_frames == max_t)
+      throw_invalid(
+          "--regenerate: no window to regenerate (give times like 2.5-4.0 or "
+          "TRACK:INTERVAL indices)");
+    std::vector<FrameSpan> spans;
+    for (size_t k = 0; k < o.regenerate.size(); ++k) {
+      const EditWindow& w = o.regenerate[k];
+      const std::string at = "--regenerate window " + std::to_string(k + 1) + " (" +
+                             num_str(w.start) + "-" + num_str(w.end) + " s): ";
+      if (!std::isfinite(w.start) || !std::isfinite(w.end) || !(w.start < w.end))
+        throw_invalid(at + "the start must be a finite time before the end");
+      const int s = std::max(0, static_cast<int>(std::floor((w.start - t0) * fps + 1e-9)));
+      const int e = std::min(max_t, static_cast<int>(std::ceil((w.end - t0) * fps - 1e-9)));
+      if (s >= e)
+        throw_invalid(at + "outside the timeline (" + num_str(t0) + " to " +
+                      num_str(t0 + duration) + " s)");
+      spans.push_back({s, e});
+    }
+    if (base.n_frames < max_t) spans.push_back({base.n_frames, max_t});
+    std::sort(spans.begin(), spans.end(),
+              [](const FrameSpan& a, const FrameSpan& b) { return a.start < b.start; });
+    for (const FrameSpan& s : spans) {
+      if (!rc.spans.empty() && s.start <= rc.spans.back().end)
+        rc.spans.back().end = std::max(rc.spans.back().end, s.end);
+      else
+        rc.spans.push_back(s);
+    }
+    rc.base = &base;
+    rc.base_feats = rifke::encode(base);
+    // The hold: 1 on kept frames; inside a span it falls linearly to 0 over the margin from
+    // each side that borders kept frames (no ramp at the motion's ends).
+    const int m = static_cast<int>(std::lround(o.edit_margin_s * fps));
+    rc.hold.assign(static_cast<size_t>(max_t), 1.0f);
+    for (const FrameSpan& s : rc.spans) {
+      for (int t = s.start; t < s.end; ++t) {
+        int d = 1 << 30;
+        if (s.start > 0) d = std::min(d, t - s.start + 1);
+        if (s.end < max_t) d = std::min(d, s.end - t);
+        rc.hold[t] = d <= m ? static_cast<float>(1.0 - static_cast<double>(d) / (m + 1)) : 0.0f;
+      }
+    }
+    rc.start_heading = motion::motion_heading(base, 0);
+    rc.start_pos[0] = base.joints[0];
+    rc.start_pos[1] = base.joints[1];
+  }
+  const auto inside_spans = [&](int f) {
+    for (const FrameSpan& s : rc.spans)
+      if (f >= s.start && f < s.end) return true;
+    return false;
+  };
+
+  for (const PoseKeyframe& k : tl.keyframes) {
+    const std::string at = (k.location.empty() ? std::string("keyframe") : k.location) + ": ";
+    ResolvedKeyframe r;
+    r.location = k.location;
+    r.frame = frame_of(k.time);
+    if (!std::isfinite(k.time) || r.frame < 0 || r.frame >= max_t)
+      throw_invalid(at + "time " + num_str(k.time) + " s is outside the timeline (" + num_str(t0) +
+                    " to " + num_str(t0 + duration) + " s)");
+    if (edit && !inside_spans(r.frame))
+      throw_invalid(at + "time " + num_str(k.time) +
+                    " s is outside the regenerated windows (the base motion is kept there)");
+    if (!k.motion.empty()) {
+      const Motion src = io::load_motion_file(k.motion);
+      if (src.n_frames < 2 || k.frame < 0 || k.frame >= src.n_frames)
+        throw_invalid(at + "frame " + std::to_string(k.frame) + " is not a frame of " + k.motion +
+                      " (" + std::to_string(src.n_frames) + " frames; it needs at least 2)");
+      r.values = pose_features_of_frame(src, k.frame);
+    } else if (k.rotations.size() == static_cast<size_t>(kNumBodyJoints) * 3) {
+      r.values = pose_features_of_rotations(k.rotations);
+    } else {
+      throw_invalid(at + "give the pose as \"motion\" (+ \"frame\") or as \"rotations\" [22][3]");
+    }
+    const BodyPartSet parts = k.bodyparts == 0 ? kAllBodyParts : k.bodyparts;
+    for (int f : motion::body_part_set_feature_indices(parts))
+      if (f > rifke::kVelHeading) r.features.push_back(f);  // pose features: not the root's
+    for (int j = 1; j < kNumJoints; ++j)
+      if (parts & body_part_bit(motion::joint_body_parts()[j])) r.joints.push_back(j);
+    for (const ResolvedKeyframe& other : rc.keyframes)
+      if (other.frame == r.frame)
+        throw_invalid(at + "another keyframe (" + other.location + ") is at the same frame " +
+                      std::to_string(r.frame) + "; merge them or move one");
+    rc.keyframes.push_back(std::move(r));
+  }
+
+  double prev_t = t0, prev_x = rc.start_pos[0], prev_y = rc.start_pos[1];
+  std::string prev = "the start";
+  for (const RootWaypoint& w : tl.waypoints) {
+    const std::string at = (w.location.empty() ? std::string("waypoint") : w.location) + ": ";
+    ResolvedWaypoint r;
+    r.location = w.location;
+    r.frame = frame_of(w.time);
+    r.x = w.x, r.y = w.y, r.heading = w.heading;
+    if (!std::isfinite(w.time) || r.frame < 1 || r.frame >= max_t)
+      throw_invalid(at + "time " + num_str(w.time) + " s must be after the first frame and " +
+                    "inside the timeline (" + num_str(t0) + " to " + num_str(t0 + duration) +
+                    " s)");
+    if (edit && !inside_spans(r.frame))
+      throw_invalid(at + "time " + num_str(w.time) +
+                    " s is outside the regenerated windows (the base motion is kept there)");
+    if (!rc.waypoints.empty() && r.frame <= rc.waypoints.back().frame)
+      throw_invalid(at + "waypoints must be in time order, one per frame (" + prev +
+                    " is at the same or a later frame)");
+    const double dt = w.time - prev_t;
+    const double speed = std::hypot(w.x - prev_x, w.y - prev_y) / std::max(dt, 1e-9);
+    if (speed > kMaxWaypointSpeed)
+      throw_invalid(at + "reaching it from " + prev + " takes " + num_str(speed) +
+                    " m/s; at most " + num_str(kMaxWaypointSpeed) +
+                    " m/s is allowed (move it closer or later)");
+    prev_t = w.time, prev_x = w.x, prev_y = w.y;
+    prev = w.location.empty() ? "the previous waypoint" : w.location;
+    rc.waypoints.push_back(r);
+  }
+  if (o.waypoint_steps < 0 || o.waypoint_steps > 100)
+    throw_invalid("waypoint_steps must be in 0..100");
+  if (tl.loop && !(o.loop_seconds > 0.0 && o.loop_seconds <= 10.0))
+    throw_invalid("loop_seconds must be in (0, 10]");
+  return rc;
+}
+
+torch::Tensor guide_waypoints(const torch::Tensor& x0,
+                              const std::vector<ResolvedConstraints>& constraints,
+                              const torch::Tensor& mean, const torch::Tensor& scale, int steps) {
+  torch::Tensor out = x0;
+  bool cloned = false;
+  const torch::Tensor m = mean.narrow(0, rifke::kVelXY, 3);    // [3]
+  const torch::Tensor sc = scale.narrow(0, rifke::kVelXY, 3);  // [3]
+  for (size_t i = 0; i < constraints.size(); ++i) {
+    const ResolvedConstraints& rc = constraints[i];
+    if (rc.waypoints.empty()) continue;
+    const int64_t T = rc.max_t;
+    torch::Tensor v =
+        (x0[static_cast<int64_t>(i)].narrow(0, 0, T).narrow(1, rifke::kVelXY, 3) * sc + m)
+            .detach()
+            .to(torch::kFloat64);  // [T, 3]: vx, vy (heading frame), dθ
+    torch::AutoGradMode grad_mode(true);
+    for (int k = 0; k < steps; ++k) {
+      v.requires_grad_(true);
+      const torch::Tensor vx = v.select(1, 0), vy = v.select(1, 1), dth = v.select(1, 2);
+      // θ_t = θ_0 + Σ_{s<t} dθ_s; p_t = p_0 + Σ_{s<t} Rz(θ_s) v_s (the decoder, spec §6).
+      const torch::Tensor zero = torch::zeros({1}, v.options());
+      const torch::Tensor th =
+          rc.start_heading + torch::cat({zero, torch::cumsum(dth, 0).narrow(0, 0, T - 1)});
+      // The position loss moves the XY velocities only: through the heading its gradient has
+      // the lever arm of the whole path behind it, and steps on it would swing the path about.
+      const torch::Tensor c = torch::cos(th.detach()), s = torch::sin(th.detach());
+      const torch::Tensor wx = c * vx - s * vy, wy = s * vx + c * vy;
+      const torch::Tensor px =
+          rc.start_pos[0] + torch::cat({zero, torch::cumsum(wx, 0).narrow(0, 0, T - 1)});
+      const torch::Tensor py =
+          rc.start_pos[1] + torch::cat({zero, torch::cumsum(wy, 0).narrow(0, 0, T - 1)});
+      torch::Tensor loss = torch::zeros({}, v.options());
+      for (const ResolvedWaypoint& w : rc.waypoints) {
+        const double inv = 1.0 / (2.0 * w.frame);
+        loss = loss + inv * ((px[w.frame] - w.x).square() + (py[w.frame] - w.y).square());
+        if (w.heading) {
+          const torch::Tensor d = th[w.frame] - *w.heading;
+          loss = loss + inv * torch::atan2(torch::sin(d), torch::cos(d)).square();
+        }
+      }
+      const torch::Tensor g = torch::autograd::grad({loss}, {v})[0];
+      v = (v - 0.5 * g).detach();
+    }
+    if (!cloned) out = x0.clone(), cloned = true;
+    out[static_cast<int64_t>(i)]
+        .narrow(0, 0, T)
+        .narrow(1, rifke::kVelXY, 3)
+        .copy_(((v.to(torch::kFloat32) - m) / sc));
+  }
+  return out;
+}
+
+torch::Tensor project_waypoints(const torch::Tensor& x0,
+                                const std::vector<ResolvedConstraints>& constraints,
+                                const torch::Tensor& mean, const torch::Tensor& scale,
+                                double strength) {
+  torch::Tensor out = x0;
+  bool cloned = false;
+  const size_t F = rifke::kNumFeats;
+  for (size_t i = 0; i < constraints.size(); ++i) {
+    const ResolvedConstraints& rc = constraints[i];
+    if (rc.waypoints.empty()) continue;
+    const int64_t T = rc.max_t;
+    const torch::Tensor m = mean.narrow(0, rifke::kVelXY, 3);
+    const torch::Tensor sc = scale.narrow(0, rifke::kVelXY, 3);
+    const torch::Tensor v0 =
+        (x0[static_cast<int64_t>(i)].narrow(0, 0, T).narrow(1, rifke::kVelXY, 3) * sc + m)
+            .to(torch::kFloat64)
+            .contiguous();  // [T, 3]
+    std::vector<double> f(static_cast<size_t>(T) * F, 0.0);
+    const double* pv = v0.data_ptr<double>();
+    for (int64_t t = 0; t < T; ++t)
+      for (int c = 0; c < 3; ++c) f[t * F + rifke::kVelXY + c] = pv[t * 3 + c];
+    // Segment by segment, from the start (or the last waypoint) to the next waypoint.
+    int start = 0;
+    double th = rc.start_heading, pos[2] = {rc.start_pos[0], rc.start_pos[1]};
+    for (const ResolvedWaypoint& w : rc.waypoints) {
+      const std::vector<double> path = motion::integrate_root_path(f, start, w.frame, th, pos);
+      const double* end = &path[path.size() - 3];
+      const double target_th =
+          w.heading ? end[0] + strength * std::remainder(*w.heading - end[0], 2 * 3.14159265358979)
+                    : end[0];
+      const double target[2] = {end[1] + strength * (w.x - end[1]),
+                                end[2] + strength * (w.y - end[2])};
+      motion::close_root_span(f, start, w.frame, th, pos, target_th, target);
+      th = target_th, pos[0] = target[0], pos[1] = target[1], start = w.frame;
+    }
+    torch::Tensor v = torch::empty({T, 3}, torch::kFloat64);
+    double* pw = v.data_ptr<double>();
+    for (int64_t t = 0; t < T; ++t)
+      for (int c = 0; c < 3; ++c) pw[t * 3 + c] = f[t * F + rifke::kVelXY + c];
+    if (!cloned) out = x0.clone(), cloned = true;
+    out[static_cast<int64_t>(i)]
+        .narrow(0, 0, T)
+        .narrow(1, rifke::kVelXY, 3)
+        .copy_((v.to(torch::kFloat32) - m) / sc);
+  }
+  return out;
+}
+
+Motion finish_constrained(const float* feats, const ResolvedConstraints& rc, double fps,
+                          ConstraintReport* report) {
+  const size_t F = rifke::kNumFeats;
+  std::vector<double> f(feats, feats + static_cast<size_t>(rc.max_t) * F);
+  for (const ResolvedKeyframe& k : rc.keyframes)
+    for (int idx : k.features) f[k.frame * F + idx] = k.values[idx];
+  if (rc.base == nullptr)
+    return rifke::decode_motion(f.data(), rc.max_t, rifke::kExtractJointsFirstAngle, fps);
+  // Kept frames: the base's features exactly (the margin's blend is the sampler's).
+  std::vector<char> edited(static_cast<size_t>(rc.max_t), 0);
+  for (const FrameSpan& s : rc.spans)
+    for (int t = s.start; t < s.end; ++t) edited[t] = 1;
+  for (int t = 0; t < rc.base->n_frames; ++t)
+    if (!edited[t]) std::copy_n(&rc.base_feats[t * F], F, &f[t * F]);
+  std::vector<motion::RootClosure> closures;
+  Motion m = motion::splice_edit(*rc.base, std::move(f), rc.max_t, rc.spans, &closures);
+  report->regenerated = rc.spans;
+  for (const auto& c : closures) {
+    report->closure_m.push_back(c.position_m);
+    report->closure_heading_rad.push_back(c.heading_rad);
+  }
+  return m;
+}
+
+void restore_kept_frames(Motion& motion, const Motion& from, const std::vector<FrameSpan>& spans) {
+  std::vector<char> edited(static_cast<size_t>(motion.n_frames), 0);
+  for (const FrameSpan& s : spans)
+    for (int t = s.start; t < s.end; ++t) edited[t] = 1;
+  for (int t = 0; t < motion.n_frames; ++t) {
+    if (edited[t]) continue;
+    const size_t p = static_cast<size_t>(t) * kNumBodyJoints * 3;
+    const size_t j = static_cast<size_t>(t) * kNumJoints * 3;
+    std::copy_n(&from.poses[p], kNumBodyJoints * 3, &motion.poses[p]);
+    std::copy_n(&from.trans[t * 3ull], 3, &motion.trans[t * 3ull]);
+    std::copy_n(&from.joints[j], kNumJoints * 3, &motion.joints[j]);
+  }
+}
+
+void measure_constraints(const Motion& motion, const ResolvedConstraints& rc,
+                         ConstraintReport* report) {
+  report->keyframe_error_m.clear();
+  report->waypoint_error_m.clear();
+  if (!rc.keyframes.empty() && motion.n_frames >= rifke::kMinEncodeFrames) {
+    const std::vector<double> f = rifke::encode(motion);
+    for (const ResolvedKeyframe& k : rc.keyframes)
+      report->keyframe_error_m.push_back(pose_feature_error(
+          &f[static_cast<size_t>(k.frame) * rifke::kNumFeats], k.values.data(), k.joints));
+  }
+  for (const ResolvedWaypoint& w : rc.waypoints)
+    report->waypoint_error_m.push_back(
+        std::hypot(motion.trans[w.frame * 3ull] - w.x, motion.trans[w.frame * 3ull + 1] - w.y));
+}
+
+}  // namespace engine
+}  // namespace stmc
