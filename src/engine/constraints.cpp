@@ -258,6 +258,30 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
     prev = w.location.empty() ? "the previous waypoint" : w.location;
     rc.waypoints.push_back(r);
   }
+  // An edit's windows end where the base goes on: their ends are waypoints too (the base's
+  // pelvis and heading), so the model walks the window to where the base continues and the
+  // closure (motion::splice_edit) is left with little to do. The STMC sampler only (x0 guidance).
+  const bool sinc = o.mode == GenerationMode::kSinc || o.mode == GenerationMode::kSincLerp;
+  if (edit && !sinc) {
+    std::vector<ResolvedWaypoint> all = rc.waypoints;
+    for (const FrameSpan& s : rc.spans) {
+      for (const int f : {s.start, s.end}) {
+        if (f <= 0 || f >= rc.max_t || f >= rc.base->n_frames) continue;
+        if (std::any_of(all.begin(), all.end(), [f](const auto& w) { return w.frame == f; }))
+          continue;
+        ResolvedWaypoint a;
+        a.frame = f;
+        a.x = rc.base->joints[static_cast<size_t>(f) * kNumJoints * 3];
+        a.y = rc.base->joints[static_cast<size_t>(f) * kNumJoints * 3 + 1];
+        a.heading = motion::motion_heading(*rc.base, f);
+        a.anchor = true;
+        all.push_back(a);
+      }
+    }
+    std::stable_sort(all.begin(), all.end(),
+                     [](const auto& a, const auto& b) { return a.frame < b.frame; });
+    rc.waypoints = std::move(all);
+  }
   if (o.waypoint_steps < 0 || o.waypoint_steps > 100)
     throw_invalid("waypoint_steps must be in 0..100");
   if (tl.loop && !(o.loop_seconds > 0.0 && o.loop_seconds <= 10.0))
@@ -414,8 +438,9 @@ void measure_constraints(const Motion& motion, const ResolvedConstraints& rc,
           &f[static_cast<size_t>(k.frame) * rifke::kNumFeats], k.values.data(), k.joints));
   }
   for (const ResolvedWaypoint& w : rc.waypoints)
-    report->waypoint_error_m.push_back(
-        std::hypot(motion.trans[w.frame * 3ull] - w.x, motion.trans[w.frame * 3ull + 1] - w.y));
+    if (!w.anchor)
+      report->waypoint_error_m.push_back(
+          std::hypot(motion.trans[w.frame * 3ull] - w.x, motion.trans[w.frame * 3ull + 1] - w.y));
 }
 
 }  // namespace engine

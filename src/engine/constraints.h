@@ -29,6 +29,7 @@ struct ResolvedWaypoint {
   double x = 0, y = 0;
   std::optional<double> heading;
   std::string location;
+  bool anchor = false;  // an edit window's end: the base's root there (not reported)
 };
 
 struct ResolvedConstraints {

@@ -1,5 +1,6 @@
 #include "io/bvh_writer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <vector>
@@ -127,6 +128,33 @@ std::string write_bvh(const Motion& motion, BvhWriteReport* report, const Motion
 
   const Mat3& c = axes();
   const Mat3 ct = motion::transpose(c);
+  const auto euler_of = [&](const motion::FrameRotations& g, int j, const Vec3& prev) {
+    const int par = motion::kSmplParents[j];
+    const Mat3 local = par < 0 ? g[j] : motion::transpose(g[par]) * g[j];
+    return continuous_euler(motion::matrix_to_euler(kEulerOrder, c * local * ct), prev);
+  };
+  // An edit exported with its base (bones_from): frames that are the base's take the base's
+  // own Euler chain, so their lines are the base's even where the edited frames before them
+  // led the continuity to another, equivalent, solution.
+  std::vector<std::array<Vec3, kNumBodyJoints>> base_euler;
+  std::vector<char> is_base(static_cast<size_t>(motion.n_frames), 0);
+  if (bones_from != nullptr) {
+    const Motion& b = *bones_from;
+    const auto base_globals = motion::fit_global_rotations(b, offsets);
+    std::array<Vec3, kNumBodyJoints> p{};
+    for (int t = 0; t < b.n_frames; ++t) {
+      std::array<Vec3, kNumBodyJoints> e{};
+      for (int j : w.order) e[j] = euler_of(base_globals[t], j, t == 0 ? Vec3{0, 0, 0} : p[j]);
+      base_euler.push_back(e);
+      p = e;
+      if (t >= motion.n_frames) continue;
+      const auto same = [t](const std::vector<double>& x, const std::vector<double>& y, size_t n) {
+        return std::equal(x.begin() + t * n, x.begin() + (t + 1) * n, y.begin() + t * n);
+      };
+      is_base[t] = same(motion.poses, b.poses, kNumBodyJoints * 3) &&
+                   same(motion.trans, b.trans, 3) && same(motion.joints, b.joints, kNumJoints * 3);
+    }
+  }
   std::array<Vec3, kNumBodyJoints> prev{};
   for (int t = 0; t < motion.n_frames; ++t) {
     const auto& g = globals[t];
@@ -138,10 +166,8 @@ std::string write_bvh(const Motion& motion, BvhWriteReport* report, const Motion
       append_fmt(s, "%.6f", root[k]);
     }
     for (int j : w.order) {
-      const int par = motion::kSmplParents[j];
-      const Mat3 local = par < 0 ? g[j] : motion::transpose(g[par]) * g[j];
-      Vec3 e = motion::matrix_to_euler(kEulerOrder, c * local * ct);
-      e = t == 0 ? continuous_euler(e, Vec3{0, 0, 0}) : continuous_euler(e, prev[j]);
+      const Vec3 e =
+          is_base[t] ? base_euler[t][j] : euler_of(g, j, t == 0 ? Vec3{0, 0, 0} : prev[j]);
       prev[j] = e;
       for (int k = 0; k < 3; ++k) {
         s += ' ';
