@@ -5,7 +5,7 @@
 #include "server/http_request.h"
 #include "server/request_validation.h"
 
-// request_validation.cpp reads mode and sampler names through the engine library, which this
+// request_validation.cpp reads mode, sampler and context names through the engine library, which this
 // torch-free build lacks; the harness never calls the option parser that uses them.
 namespace stmc {
 SamplerKind parse_sampler_kind(const std::string&) {
@@ -16,6 +16,9 @@ std::string sampler_kind_name(SamplerKind) {
 }
 GenerationMode parse_generation_mode(const std::string&) {
   throw Error(ErrorCode::kUnsupported, "no generation modes in the fuzz build");
+}
+CropContext parse_crop_context(const std::string&) {
+  throw Error(ErrorCode::kUnsupported, "no crop contexts in the fuzz build");
 }
 }  // namespace stmc
 
