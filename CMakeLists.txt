@@ -43,7 +43,7 @@ function(stmc_module_sources var)
   endforeach()
   set(${var} ${_all} PARENT_SCOPE)
 endfunction()
-stmc_module_sources(STMC_CORE_SOURCES core timeline motion io data text probe render eval)
+stmc_module_sources(STMC_CORE_SOURCES core timeline generation motion io data text probe render eval)
 add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
 target_include_directories(stmc_core PUBLIC include PRIVATE src)
 target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA)
@@ -95,7 +95,7 @@ if(STMC_FUZZ)
   # What the harnesses and the readers' sanitized unit tests (scripts/fuzz.sh --ci) link: the
   # core modules without data, probe and render, so the CI sanitizer pass compiles neither
   # those nor the stmc program under ASan.
-  stmc_module_sources(STMC_READER_SOURCES core timeline motion io text eval)
+  stmc_module_sources(STMC_READER_SOURCES core timeline generation motion io text eval)
   add_library(stmc_readers STATIC ${STMC_READER_SOURCES})
   target_include_directories(stmc_readers PUBLIC include PRIVATE src)
   target_link_libraries(stmc_readers PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB

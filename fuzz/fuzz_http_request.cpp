@@ -5,20 +5,6 @@
 #include "server/http_request.h"
 #include "server/request_validation.h"
 
-// request_validation.cpp reads mode and sampler names through the engine library, which this
-// torch-free build lacks; the harness never calls the option parser that uses them.
-namespace stmc {
-SamplerKind parse_sampler_kind(const std::string&) {
-  throw Error(ErrorCode::kUnsupported, "no sampler names in the fuzz build");
-}
-std::string sampler_kind_name(SamplerKind) {
-  return "?";
-}
-GenerationMode parse_generation_mode(const std::string&) {
-  throw Error(ErrorCode::kUnsupported, "no generation modes in the fuzz build");
-}
-}  // namespace stmc
-
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   using namespace stmc::server;
   const std::string s = stmc::fuzz::input(data, size);

@@ -7,11 +7,7 @@
 #include <optional>
 #include <string>
 
-#include "model/model_file.h"  // kMaxGuidance (torch-free)
-
-#ifdef STMC_WITH_TORCH
 #include "stmc/engine.h"
-#endif
 
 namespace stmc::app {
 
@@ -32,34 +28,34 @@ inline void add_model_options(CLI::App* sub, ModelCliOptions& o) {
                   "shipped models/bodyparts.safetensors)");
 }
 
+// The values of the sampling flags are checked by the engine (validate_generate_options) once the
+// model is loaded, with the same reasons as the HTTP API's; main() puts the flag before them.
+
 // --guidance W into `out` (left unset when not given: the model's own weight is used).
 inline void add_guidance_option(CLI::App* sub, std::optional<double>& out) {
-  sub->add_option_function<double>(
-         "--guidance", [&out](const double& w) { out = w; },
-         "Classifier-free guidance weight (default: the model's, from its file; 2.5 if it names "
-         "none)")
-      ->check(CLI::Range(0.0, model::kMaxGuidance));
+  sub->add_option("--guidance", out,
+                  "Classifier-free guidance weight (default: the model's, from its file; 2.5 if "
+                  "it names none)");
 }
 
 // --sampler and --switch-t, shared by generate, render, probe and eval run.
-inline void add_sampler_options(CLI::App* sub, std::string& sampler, int& switch_t) {
+inline void add_sampler_options(CLI::App* sub, std::string& sampler, std::optional<int>& switch_t) {
   sub->add_option("--sampler", sampler,
                   "ddpm (the reference), ddim, ddpm-textbook (DDPM with sigma = sqrt of the "
                   "posterior variance) or hybrid (DDIM steps for t >= --switch-t, then ddpm); "
                   "default: the model's (its \"sampling\" metadata), else ddpm");
   sub->add_option("--switch-t", switch_t,
                   "hybrid sampler: the step where DDPM takes over (default: the model's, else "
-                  "T/2)")
-      ->check(CLI::Range(1, 100000));
+                  "T/2)");
 }
 
 struct SamplingCliOptions {
   std::string mode;  // empty: stmc
   std::string sampler;  // empty: the model's (its "sampling" metadata, else ddpm)
-  int switch_t = 0;     // hybrid's switch step; 0: the model's, else T / 2
+  std::optional<int> switch_t;  // hybrid's switch step; unset: the model's, else T / 2
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's (its "sampling" metadata, else 2.5)
-  double overlap = -1;  // < 0: the timeline's own, else 0.5 s
+  std::optional<double> overlap;   // unset: the timeline's own, else 0.5 s
   bool no_cleanup = false;  // the motion as decoded: no one-skeleton fit, no foot clean-up
   std::string skeleton;     // empty: fit (stmc/cleanup.h SkeletonSource)
 };
@@ -79,13 +75,11 @@ inline void add_sampling_options(CLI::App* sub, SamplingCliOptions& o) {
   sub->add_option("--overlap", o.overlap,
                   "Transition overlap in seconds (default: the timeline's, else 0.5)");
   add_guidance_option(sub, o.guidance);
-  sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)")
-      ->check(CLI::Range(0, 100000));
+  sub->add_option("--steps", o.steps, "Denoising steps (DDIM; DDPM runs all of them)");
   add_sampler_options(sub, o.sampler, o.switch_t);
   add_cleanup_options(sub, o.no_cleanup, o.skeleton);
 }
 
-#ifdef STMC_WITH_TORCH
 // "guidance W" for a summary line, with " (the model's)" when none was asked for.
 inline std::string describe_guidance(const std::optional<double>& asked, const Engine& engine) {
   char buf[64];
@@ -95,13 +89,12 @@ inline std::string describe_guidance(const std::optional<double>& asked, const E
 }
 
 // "sampler S[ from t = N]" for a summary line, with " (the model's)" when none was asked for.
-inline std::string describe_sampler(const std::string& asked, int asked_switch,
-                                    const Engine& engine) {
+inline std::string describe_sampler(const std::string& asked,
+                                    const std::optional<int>& asked_switch, const Engine& engine) {
   const SamplerKind k = asked.empty() ? engine.default_sampler() : parse_sampler_kind(asked);
   std::string s = "sampler " + sampler_kind_name(k);
   if (k == SamplerKind::kHybrid)
-    s += " (DDIM to t = " + std::to_string(asked_switch > 0 ? asked_switch
-                                                            : engine.default_switch_t()) + ")";
+    s += " (DDIM to t = " + std::to_string(asked_switch.value_or(engine.default_switch_t())) + ")";
   if (asked.empty()) s += " (the model's)";
   return s;
 }
@@ -110,13 +103,12 @@ inline std::string describe_sampler(const std::string& asked, int asked_switch,
 inline void apply_sampling(const SamplingCliOptions& o, GenerateOptions& g) {
   g.mode = parse_generation_mode(o.mode.empty() ? "stmc" : o.mode);
   if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
-  if (o.switch_t > 0) g.switch_t = o.switch_t;
-  if (o.overlap >= 0) g.overlap_s = o.overlap;
+  g.switch_t = o.switch_t;
+  g.overlap_s = o.overlap;
   g.guidance = o.guidance;
   g.steps = o.steps;
   g.cleanup = !o.no_cleanup;
   if (!o.skeleton.empty()) g.cleanup_options.skeleton = parse_skeleton_source(o.skeleton);
 }
-#endif
 
 }  // namespace stmc::app

@@ -61,7 +61,7 @@ STMC_REGISTER_COMMAND(
       sub->add_option_function<double>(
              "--guidance", [sd](const double& w) { sd->guidance = w; },
              "Store this classifier-free guidance weight as the model's default")
-          ->check(CLI::Range(0.0, stmc::model::kMaxGuidance));
+          ->check(CLI::Range(0.0, stmc::kMaxGuidance));
       sub->add_option("--sampler", sd->sampler,
                       "Store this sampler (ddpm, ddim, ddpm-textbook, hybrid) as the model's "
                       "default");

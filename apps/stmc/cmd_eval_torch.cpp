@@ -36,8 +36,8 @@ struct RunArgs {
   evalmodel::BenchmarkRunOptions opt;
   std::string methods = "stmc,sinc,sinc-lerp,onetext,singletrack";
   std::string sampler;  // empty: the model's
-  int switch_t = 0;     // 0: the model's
-  double overlap = -1;
+  std::optional<int> switch_t;    // unset: the model's
+  std::optional<double> overlap;  // unset: the timeline's, else 0.5 s
   std::string skeleton;  // empty: fit
 };
 
@@ -78,8 +78,8 @@ int run_run(RunArgs& a) {
   o.methods = split_list(a.methods);
   for (const auto& m : o.methods) parse_generation_mode(m);  // names checked before any work
   if (!a.sampler.empty()) o.sampler = parse_sampler_kind(a.sampler);
-  if (a.switch_t > 0) o.switch_t = a.switch_t;
-  if (a.overlap >= 0) o.overlap_s = a.overlap;
+  o.switch_t = a.switch_t;
+  o.overlap_s = a.overlap;
   if (!a.skeleton.empty()) {
     o.cleanup_options.skeleton = parse_skeleton_source(a.skeleton);
     if (!o.cleanup) o.cleanup_options.feet = false;  // the skeleton alone, measured apart

@@ -61,10 +61,11 @@ int run_generate(const GenerateCliOptions& o) {
   app::fill_body_parts(tl, o.files.bodyparts_model);
   Engine engine = Engine::load(model, o.files.text_table);
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  const Plan plan = engine.plan(tl, g);  // the options and the timeline, before any step
   app::ProgressBar bar;
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
-  const Motion m = engine.generate(tl, g, &stats);
+  const Motion m = engine.sample(plan, g, &stats);
   eval::MotionDiagnostics diag =
       eval::diagnose_motion(m, tl, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
   // Each prompt's evaluator score as a percentile (docs/cleanup.md), when the shipped evaluator

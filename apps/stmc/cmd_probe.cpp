@@ -39,7 +39,7 @@ struct ProbeCliOptions {
   int seeds = 3;
   uint64_t seed = 1;
   std::string sampler;  // empty: the model's
-  int switch_t = 0;     // 0: the model's
+  std::optional<int> switch_t;  // unset: the model's
   bool cleanup = false;  // probes measure the model: the motions as decoded unless --cleanup
   std::string skeleton;
   int steps = 0;
@@ -158,7 +158,7 @@ int run_probe(const ProbeCliOptions& o) {
     Engine engine = Engine::load(model);
     GenerateOptions g;
     if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
-    if (o.switch_t > 0) g.switch_t = o.switch_t;
+    g.switch_t = o.switch_t;
     g.steps = o.steps;
     g.seed = o.seed;
     g.guidance = o.guidance;

@@ -18,6 +18,7 @@
 
 #include "cli_generation.h"
 #include "command.h"
+#include "evalmodel/prompt_scores.h"
 #include "server/api.h"
 #include "server/generation_job.h"
 #include "server/http_server.h"
@@ -83,12 +84,7 @@ int run_serve(const ServeOptions& o) {
 
   server::ApiConfig config;
   config.model_path = model_path;
-  config.fps = engine.fps();
-  config.timesteps = engine.timesteps();
-  config.guidance = engine.default_guidance();
-  config.sampler = engine.default_sampler();
-  config.switch_t = engine.default_switch_t();
-  config.crop_capacity = engine.crop_capacity();
+  config.limits = engine.limits();
   // text_warnings only reads the model's vocabulary: safe beside the worker's generate().
   config.text_warnings = [&engine](const Timeline& tl) { return engine.text_warnings(tl); };
   std::optional<BodyPartAutofill> autofill;
@@ -110,16 +106,21 @@ int run_serve(const ServeOptions& o) {
       evalmodel::load_shipped_prompt_scorer(&problem);
   if (!problem.empty())
     std::fprintf(stderr, "warning: no prompt scores in the diagnostics: %s\n", problem.c_str());
-  const evalmodel::PromptScorer* scorer_ptr = scorer ? &*scorer : nullptr;
+  server::PromptScoring score;
+  if (scorer)
+    score = [&scorer](const Motion& m, const Timeline& tl, eval::MotionDiagnostics& d) {
+      scorer->score(m, tl, d);
+    };
   const int threads = o.threads;
   const bool no_cleanup = o.no_cleanup;
   server::JobQueue queue(
-      [&engine, threads, no_cleanup, scorer_ptr](const server::JobRequest& job, const GenerateOptions& options,
-                         std::vector<std::string>&) {
+      [&engine, threads, no_cleanup, &score](const server::JobRequest& job,
+                                             const GenerateOptions& options,
+                                             std::vector<std::string>&) {
         GenerateOptions g = options;
         g.threads = threads;
         if (no_cleanup) g.cleanup = false;
-        return server::run_generation_job(engine, job.timeline, g, scorer_ptr);
+        return server::run_generation_job(engine, job, g, score);
       },
       server::JobQueueLimits{o.queue, o.keep});
   server::Api api(config, queue);

@@ -3,16 +3,24 @@
 #include <cstdio>
 #include <exception>
 #include <memory>
+#include <string>
 
 #include "command.h"
 #include "core/json_input.h"
 #include "core/malloc_tuning.h"
+#include "stmc/engine.h"
 #include "stmc/error.h"
 
 namespace stmc::app {
 std::vector<Command>& command_registry() {
   static std::vector<Command> registry;
   return registry;
+}
+// A generation option's flag: "switch_t" -> "--switch-t" (the engine names options as the API).
+std::string option_flag(const std::string& field) {
+  std::string flag = "--" + field;
+  std::replace(flag.begin(), flag.end(), '_', '-');
+  return flag;
 }
 }  // namespace stmc::app
 
@@ -43,6 +51,11 @@ int main(int argc, char** argv) {
   }
   try {
     return action ? action() : kExitBadInput;
+  } catch (const stmc::OptionError& e) {
+    // The engine's reason after the command line's name of the option.
+    const std::string message = option_flag(e.field()) + ": " + e.reason();
+    std::fprintf(stderr, "error: %s\n", stmc::core::bounded_message(message).c_str());
+    return kExitBadInput;
   } catch (const stmc::Error& e) {
     // Bounded: no input can make the message large (it quotes excerpts; this is the backstop).
     std::fprintf(stderr, "error: %s\n", stmc::core::bounded_message(e.what()).c_str());

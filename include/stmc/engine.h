@@ -11,7 +11,9 @@
 #include <vector>
 
 #include "stmc/cleanup.h"
+#include "stmc/error.h"
 #include "stmc/motion.h"
+#include "stmc/plan.h"
 #include "stmc/timeline.h"
 
 namespace stmc {
@@ -26,8 +28,28 @@ enum class SamplerKind { kDdpm, kDdim, kDdpmTextbook, kHybrid };
 // The samplers that run all T steps of the model (every one but DDIM).
 inline bool is_ddpm(SamplerKind k) { return k != SamplerKind::kDdim; }
 
+// A generation option rejected with a reason. `field` names the option as the HTTP API does
+// ("mode", "overlap", "guidance", "sampler", "switch_t", "steps"; the CLI's flag is the same
+// with '-' for '_'), `reason` says what is wrong with it ("60 is not in [0, 50]"), and what() is
+// "field: reason". Each caller puts its own name for the option before the same reason:
+// `stmc generate` says "--switch-t: ...", the server "options.switch_t: ...".
+class OptionError : public Error {
+ public:
+  OptionError(const std::string& field, const std::string& reason)
+      : Error(ErrorCode::kInvalidInput, field + ": " + reason), field_(field), reason_(reason) {}
+  const std::string& field() const { return field_; }
+  const std::string& reason() const { return reason_; }
+
+ private:
+  std::string field_;
+  std::string reason_;
+};
+
+// The largest classifier-free guidance weight a request or a model file may ask for.
+inline constexpr double kMaxGuidance = 50.0;
+
 // "stmc", "sinc", "sinc-lerp" (or "sinc_lerp"), "onetext", "singletrack"; "ddpm", "ddim",
-// "ddpm-textbook", "hybrid". Throw Error(kInvalidInput) listing the accepted names.
+// "ddpm-textbook", "hybrid". Throw OptionError ("mode" / "sampler") listing the accepted names.
 GenerationMode parse_generation_mode(const std::string& name);
 SamplerKind parse_sampler_kind(const std::string& name);
 std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
@@ -67,6 +89,38 @@ struct GenerateOptions {
   CleanupOptions cleanup_options;
 };
 
+// What a model allows a request and what it assumes when an option is unset: all that checking
+// and planning a request needs (validate_generate_options, plan_generation). Engine::limits()
+// gives the loaded model's; the server keeps a copy for its request threads, because its worker
+// thread owns the Engine.
+struct GenerationLimits {
+  int timesteps = 0;  // T: DDPM and hybrid run all of them; DDIM at most that many
+  SamplerKind default_sampler = SamplerKind::kDdpm;  // for an unset GenerateOptions::sampler
+  int default_switch_t = 0;                          // for an unset switch_t (hybrid)
+  double default_guidance = 2.5;                     // for an unset guidance
+  // Motion frames one crop can hold (the positional table less the time, text and register
+  // tokens); 0: no bound but kMaxTextSeconds. Bounds the pieces of long texts.
+  int crop_capacity = 0;
+  double fps = kDefaultFps;
+};
+
+// Checks every option against a model's limits before any work: overlap in
+// [0, kMaxOverlapSeconds], guidance in [0, kMaxGuidance], switch_t in 1..T-1, steps in 0..T, and
+// exactly T steps (or 0) for the samplers that run every step. Throws OptionError.
+void validate_generate_options(const GenerateOptions& options, const GenerationLimits& limits);
+// The denoising steps a valid request runs: T for the DDPM samplers, else steps (0: T).
+int generation_steps(const GenerateOptions& options, const GenerationLimits& limits);
+// The plans a request samples, one per timeline: validate_generate_options, then each timeline
+// validated as written (messages name its intervals), turned into the mode's timeline (onetext,
+// singletrack) and planned with the mode's plan options (SINC: no extension, no transitions),
+// the overlap (the options', else the timeline's, else 0.5 s), long texts cut into pieces that
+// fit `limits.crop_capacity`, and ties broken by Python's stream seeded with options.seed (one
+// stream across the timelines). Error(kInvalidInput) for a timeline that cannot be planned.
+// `enumerate_alternatives`: also list every outcome of the tie sites (Plan::alternatives).
+std::vector<Plan> plan_generation(const std::vector<Timeline>& timelines,
+                                  const GenerateOptions& options, const GenerationLimits& limits,
+                                  bool enumerate_alternatives = false);
+
 struct GenerateStats {
   int steps = 0;
   int forwards_per_step = 0;
@@ -102,13 +156,28 @@ class Engine {
   // tokens. generate() cuts text intervals longer than kMaxTextSeconds (or than this, less the
   // overlap) into overlapping pieces of the same text (PlanOptions::max_text_frames).
   int crop_capacity() const;
+  // All of the above that checking and planning a request needs.
+  GenerationLimits limits() const;
 
-  // All timelines in one batch (padded to the longest), one Motion each. Everything (timelines,
-  // options, texts) is validated before the first denoiser call.
+  // validate_generate_options with this model's limits: throws OptionError.
+  void validate(const GenerateOptions& options) const;
+  // plan_generation with this model's limits: what generate() samples.
+  std::vector<Plan> plan(const std::vector<Timeline>& timelines,
+                         const GenerateOptions& options) const;
+  Plan plan(const Timeline& timeline, const GenerateOptions& options) const;
+
+  // All timelines in one batch (padded to the longest), one Motion each: sample(plan(...)).
+  // Everything (timelines, options, texts) is validated before the first denoiser call.
   std::vector<Motion> generate(const std::vector<Timeline>& timelines,
                                const GenerateOptions& options, GenerateStats* stats = nullptr);
   Motion generate(const Timeline& timeline, const GenerateOptions& options,
                   GenerateStats* stats = nullptr);
+  // Samples plans that plan() made with the same options (mode, overlap, seed), for a caller
+  // that plans ahead, as the server does when a job is submitted. The options are validated
+  // again; a plan of another mode is rejected.
+  std::vector<Motion> sample(const std::vector<Plan>& plans, const GenerateOptions& options,
+                             GenerateStats* stats = nullptr);
+  Motion sample(const Plan& plan, const GenerateOptions& options, GenerateStats* stats = nullptr);
 
  private:
   struct Impl;

@@ -4,7 +4,6 @@
 #include <torch/torch.h>
 
 #include <chrono>
-#include <cmath>
 
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
@@ -16,37 +15,8 @@
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "stmc/error.h"
-#include "stmc/plan_builder.h"
 
 namespace stmc {
-
-GenerationMode parse_generation_mode(const std::string& name) {
-  if (name == "stmc") return GenerationMode::kStmc;
-  if (name == "sinc") return GenerationMode::kSinc;
-  if (name == "sinc-lerp" || name == "sinc_lerp") return GenerationMode::kSincLerp;
-  if (name == "onetext") return GenerationMode::kOneText;
-  if (name == "singletrack") return GenerationMode::kSingleTrack;
-  throw_invalid("unknown mode '" + name +
-                "' (expected stmc, sinc, sinc-lerp, onetext or singletrack)");
-}
-
-SamplerKind parse_sampler_kind(const std::string& name) {
-  if (name == "ddpm") return SamplerKind::kDdpm;
-  if (name == "ddim") return SamplerKind::kDdim;
-  if (name == "ddpm-textbook") return SamplerKind::kDdpmTextbook;
-  if (name == "hybrid") return SamplerKind::kHybrid;
-  throw_invalid("unknown sampler '" + name + "' (expected ddpm, ddim, ddpm-textbook or hybrid)");
-}
-
-std::string sampler_kind_name(SamplerKind kind) {
-  switch (kind) {
-    case SamplerKind::kDdpm: return "ddpm";
-    case SamplerKind::kDdim: return "ddim";
-    case SamplerKind::kDdpmTextbook: return "ddpm-textbook";
-    case SamplerKind::kHybrid: return "hybrid";
-  }
-  return "?";
-}
 
 struct Engine::Impl {
   model::ModelFile file;
@@ -144,44 +114,68 @@ int Engine::crop_capacity() const {
   return a.max_len - a.n_info_tokens();
 }
 
+GenerationLimits Engine::limits() const {
+  GenerationLimits l;
+  l.timesteps = timesteps();
+  l.default_sampler = default_sampler();
+  l.default_switch_t = default_switch_t();
+  l.default_guidance = default_guidance();
+  l.crop_capacity = crop_capacity();
+  l.fps = fps();
+  return l;
+}
+
+void Engine::validate(const GenerateOptions& options) const {
+  validate_generate_options(options, limits());
+}
+
+std::vector<Plan> Engine::plan(const std::vector<Timeline>& timelines,
+                               const GenerateOptions& options) const {
+  return plan_generation(timelines, options, limits());
+}
+
+Plan Engine::plan(const Timeline& timeline, const GenerateOptions& options) const {
+  return plan(std::vector<Timeline>{timeline}, options).front();
+}
+
 std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
                                      const GenerateOptions& options, GenerateStats* stats) {
   const auto t0 = std::chrono::steady_clock::now();
-  if (timelines.empty()) throw_invalid("no timeline to generate");
-  const double guidance = options.guidance.value_or(default_guidance());
-  if (!std::isfinite(guidance)) throw_invalid("--guidance must be a finite number");
-  const int T = impl_->schedule.timesteps();
-  const SamplerKind sampler_kind = options.sampler.value_or(default_sampler());
-  if (is_ddpm(sampler_kind) && options.steps != 0 && options.steps != T) {
-    throw_invalid("the " + sampler_kind_name(sampler_kind) + " sampler runs all " +
-                  std::to_string(T) + " steps of the model; use --sampler ddim for " +
-                  std::to_string(options.steps));
-  }
-  const int switch_t = options.switch_t.value_or(default_switch_t());
-  if (sampler_kind == SamplerKind::kHybrid && (switch_t < 1 || switch_t >= T))
-    throw_invalid("--switch-t must be in 1.." + std::to_string(T - 1) + " (got " +
-                  std::to_string(switch_t) + ")");
-  if (options.steps < 0 || options.steps > T) {
-    throw_invalid("--steps must be in 1.." + std::to_string(T));
-  }
-  if (options.threads > 0) engine::configure_torch_threads(options.threads);
+  const std::vector<Plan> plans = plan(timelines, options);
+  std::vector<Motion> out = sample(plans, options, stats);
+  if (stats != nullptr)  // planning included
+    stats->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
 
+Motion Engine::generate(const Timeline& timeline, const GenerateOptions& options,
+                        GenerateStats* stats) {
+  return generate(std::vector<Timeline>{timeline}, options, stats).front();
+}
+
+Motion Engine::sample(const Plan& plan, const GenerateOptions& options, GenerateStats* stats) {
+  return sample(std::vector<Plan>{plan}, options, stats).front();
+}
+
+std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const GenerateOptions& options,
+                                   GenerateStats* stats) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const GenerationLimits lim = limits();
+  validate_generate_options(options, lim);
+  if (plans.empty()) throw_invalid("no plan to sample");
   const bool sinc =
       options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
-  // Plans (validated here, before any model work). Ties: Python's stream seeded with the seed.
-  PythonTieBreaker ties(static_cast<int64_t>(options.seed));
-  std::vector<Plan> plans;
-  for (const Timeline& tl0 : timelines) {
-    Timeline tl = options.mode == GenerationMode::kOneText       ? make_onetext(tl0)
-                  : options.mode == GenerationMode::kSingleTrack ? make_singletrack(tl0)
-                                                                 : tl0;
-    const double overlap = options.overlap_s.value_or(tl0.overlap.value_or(kDefaultOverlapSeconds));
-    PlanOptions po = sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
-    po.enumerate_alternatives = false;
-    // Long texts: pieces that fit the model's training length and positional table.
-    po.max_text_frames = max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), crop_capacity());
-    plans.push_back(build_plan(tl, po, ties));
+  for (const Plan& p : plans) {
+    if (p.all_intervals.empty()) throw_invalid("a plan without crops (make plans with plan())");
+    if (p.extend == sinc || p.uncond == sinc)
+      throw_invalid(std::string("a plan made for ") + (sinc ? "STMC" : "SINC") +
+                    " cannot be sampled in this mode; plan with the same options");
   }
+  const SamplerKind sampler_kind = options.sampler.value_or(lim.default_sampler);
+  const int switch_t = options.switch_t.value_or(lim.default_switch_t);
+  const double guidance = options.guidance.value_or(lim.default_guidance);
+  if (options.threads > 0) engine::configure_torch_threads(options.threads);
+
   // Text tokens per crop: the crop's text for cond, "" for uncond (and for transitions, both).
   std::vector<std::string> texts;
   for (const Plan& p : plans) texts.insert(texts.end(), p.texts.begin(), p.texts.end());
@@ -258,17 +252,12 @@ std::vector<Motion> Engine::generate(const std::vector<Timeline>& timelines,
     for (Motion& m : out) cleanup.push_back(clean_motion(m, options.cleanup_options));
   if (stats != nullptr) {
     stats->cleanup = std::move(cleanup);
-    stats->steps = is_ddpm(sampler_kind) || options.steps == 0 ? T : options.steps;
+    stats->steps = generation_steps(options, lim);
     stats->forwards_per_step = r.batching.forwards;
     stats->padding_waste = r.batching.waste();
     stats->wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
   return out;
-}
-
-Motion Engine::generate(const Timeline& timeline, const GenerateOptions& options,
-                        GenerateStats* stats) {
-  return generate(std::vector<Timeline>{timeline}, options, stats).front();
 }
 
 }  // namespace stmc

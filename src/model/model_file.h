@@ -16,6 +16,7 @@
 #include "model/clip_weights.h"
 #include "model/mdm_config.h"
 #include "model/text_table.h"
+#include "stmc/engine.h"  // kMaxGuidance
 
 namespace stmc::model {
 
@@ -60,7 +61,6 @@ struct TextEncoderInfo {
 // The CFG weight the reference samples with (spec §3), used when neither the caller nor the
 // model file names one.
 inline constexpr double kReferenceGuidance = 2.5;
-inline constexpr double kMaxGuidance = 50.0;
 
 // How the model is meant to be sampled (optional metadata "sampling"): `guidance`, the
 // classifier-free guidance weight that generation uses when the caller gives none (chosen for

@@ -158,16 +158,18 @@ ApiResponse Api::route(const ApiRequest& r) const {
 
 ApiResponse Api::health() const {
   const JobQueueCounts c = queue_.counts();
+  const GenerationLimits& lim = config_.limits;
   Json j = {
       {"status", "ok"},
       {"version", config_.version},
       {"model",
        {{"path", config_.model_path},
-        {"fps", config_.fps},
-        {"timesteps", config_.timesteps},
-        {"guidance", config_.guidance},
-        {"sampler", sampler_kind_name(config_.sampler)},
-        {"switch_t", config_.sampler == SamplerKind::kHybrid ? Json(config_.switch_t) : Json()}}},
+        {"fps", lim.fps},
+        {"timesteps", lim.timesteps},
+        {"guidance", lim.default_guidance},
+        {"sampler", sampler_kind_name(lim.default_sampler)},
+        {"switch_t",
+         lim.default_sampler == SamplerKind::kHybrid ? Json(lim.default_switch_t) : Json()}}},
       {"queue", {{"pending", c.pending}, {"running", c.running}, {"capacity", c.capacity}}},
       {"limits",
        {{"max_body_bytes", config_.max_body_bytes},
@@ -175,7 +177,8 @@ ApiResponse Api::health() const {
         {"max_prompts", kMaxPromptsPerTimeline},
         {"max_text_bytes", kMaxTextBytes},
         {"max_overlap_s", kMaxOverlapSeconds},
-        {"max_steps", config_.timesteps},
+        {"max_guidance", kMaxGuidance},
+        {"max_steps", lim.timesteps},
         {"kept_results", queue_.limits().max_finished}}},
       {"bodyparts_autofill", config_.autofill != nullptr}};
   return json_response(200, j);
@@ -253,12 +256,12 @@ ApiResponse Api::plan(const ApiRequest& r) const {
   check_keys(body, "body", {"timeline", "options", "overlap", "mode", "seed"});
   // Top-level overlap/mode/seed (the contract's shape) or the jobs' "options" object.
   Json options = body.contains("options") ? body["options"] : Json::object();
-  if (!options.is_object()) parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);  // 422
+  if (!options.is_object()) parse_generate_options(options, config_.limits, nullptr);  // 422
   for (const char* k : {"overlap", "mode", "seed"})
     if (body.contains(k)) options[k] = body[k];
-  const GenerateOptions g = parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);
+  const GenerateOptions g = parse_generate_options(options, config_.limits, nullptr);
   PreparedTimeline p = prepare(body);
-  Plan plan = plan_for_options(p.timeline, g, true, config_.crop_capacity);
+  Plan plan = plan_for_options(p.timeline, g, true, config_.limits);
   plan.source = "timeline";
   OJson bps = OJson::array();
   for (const auto& a : p.bodyparts) {
@@ -280,11 +283,11 @@ ApiResponse Api::submit(const ApiRequest& r) const {
   check_keys(body, "body", {"timeline", "options"});
   int total = 0;
   const GenerateOptions g = parse_generate_options(
-      body.contains("options") ? body["options"] : Json(), config_.timesteps, &total,
-      config_.sampler);
+      body.contains("options") ? body["options"] : Json(), config_.limits, &total);
   PreparedTimeline p = prepare(body);
-  plan_for_options(p.timeline, g, false, config_.crop_capacity);  // every planning error before queuing
   JobRequest job;
+  // Every planning error before queuing; the worker samples this plan (Engine::sample).
+  job.plan = plan_for_options(p.timeline, g, false, config_.limits);
   job.options = g;
   job.total_steps = total;
   for (const auto& a : p.bodyparts)

@@ -40,12 +40,9 @@ inline constexpr size_t kDefaultMaxBodyBytes = 1 << 20;
 struct ApiConfig {
   std::string version = "0.1.0";
   std::string model_path;
-  double fps = kDefaultFps;
-  int timesteps = 0;  // the model's T: the most denoising steps a job may ask for
-  double guidance = 2.5;  // the model's default CFG weight (jobs without "guidance" use it)
-  SamplerKind sampler = SamplerKind::kDdpm;  // the model's default sampler (Engine::default_sampler)
-  int switch_t = 50;                         // and its hybrid switch step
-  int crop_capacity = 0;  // frames per crop the model holds (Engine::crop_capacity); 0: unbounded
+  // The model's (Engine::limits): what a job may ask for, and what it gets when it asks for
+  // nothing. The engine's rules check requests against them.
+  GenerationLimits limits;
   size_t max_body_bytes = kDefaultMaxBodyBytes;
   // The model's notes on a timeline's texts (Engine::text_warnings); may be empty.
   std::function<std::vector<std::string>(const Timeline&)> text_warnings;

@@ -2,21 +2,18 @@
 
 #include <utility>
 
-#include "eval/motion_diagnostics.h"
-
 namespace stmc::server {
 
-JobResult run_generation_job(Engine& engine, const Timeline& timeline,
-                             const GenerateOptions& options,
-                             const evalmodel::PromptScorer* scorer) {
+JobResult run_generation_job(Engine& engine, const JobRequest& job, const GenerateOptions& options,
+                             const PromptScoring& score) {
   GenerateStats stats;
-  Motion m = engine.generate(timeline, options, &stats);
-  eval::MotionDiagnostics d =
-      eval::diagnose_motion(m, timeline, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
+  Motion m = engine.sample(job.plan, options, &stats);
+  eval::MotionDiagnostics d = eval::diagnose_motion(
+      m, job.timeline, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
   // The scores are extras: a failure to score leaves them null, never fails the job.
-  if (scorer != nullptr) {
+  if (score) {
     try {
-      scorer->score(m, timeline, d);
+      score(m, job.timeline, d);
     } catch (const std::exception&) {
     }
   }

@@ -31,6 +31,7 @@ const char* job_status_name(JobStatus status);
 // A validated request: what the worker needs to generate.
 struct JobRequest {
   Timeline timeline;
+  Plan plan;                       // the timeline's plan for `options` (Engine::plan)
   GenerateOptions options;         // progress and cancel are set by the queue
   std::vector<std::string> notes;  // body-part autofill and text warnings, for the user
   int total_steps = 0;             // denoising steps it will run (progress before it starts)

@@ -1,11 +1,9 @@
 #include "server/request_validation.h"
 
-#include <cmath>
 #include <limits>
 #include <regex>
 
 #include "core/json_input.h"
-#include "stmc/plan_builder.h"
 
 namespace stmc::server {
 
@@ -66,15 +64,19 @@ const char* json_type(const Json& j) {
   throw ApiError(422, e.message, {e});
 }
 
-double option_number(const Json& j, const std::string& key, double lo, double hi) {
+double option_number(const Json& j, const std::string& key) {
   if (!j.is_number()) option_error(key, std::string("must be a number, not ") + json_type(j));
-  const double v = j.get<double>();
-  if (!std::isfinite(v) || v < lo || v > hi) {
-    char buf[96];
-    std::snprintf(buf, sizeof buf, "%g is not in [%g, %g]", v, lo, hi);
-    option_error(key, buf);
-  }
-  return v;
+  return j.get<double>();
+}
+
+int option_int(const Json& j, const std::string& key) {
+  if (!j.is_number_integer()) option_error(key, "must be an integer");
+  const bool fits = j.is_number_unsigned()
+                        ? j.get<uint64_t>() <= uint64_t{std::numeric_limits<int>::max()}
+                        : j.get<int64_t>() >= std::numeric_limits<int>::min() &&
+                              j.get<int64_t>() <= std::numeric_limits<int>::max();
+  if (!fits) option_error(key, j.dump() + " is far out of range");
+  return j.get<int>();
 }
 
 std::string option_string(const Json& j, const std::string& key) {
@@ -221,11 +223,11 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
   return out;
 }
 
-GenerateOptions parse_generate_options(const Json& options, int timesteps, int* total_steps,
-                                       SamplerKind model_sampler) {
+GenerateOptions parse_generate_options(const Json& options, const GenerationLimits& limits,
+                                       int* total_steps) {
   GenerateOptions g;
   if (options.is_null()) {
-    if (total_steps) *total_steps = timesteps;
+    if (total_steps) *total_steps = generation_steps(g, limits);
     return g;
   }
   if (!options.is_object()) {
@@ -235,81 +237,45 @@ GenerateOptions parse_generate_options(const Json& options, int timesteps, int* 
   }
   check_keys(options, "options",
              {"mode", "overlap", "guidance", "sampler", "switch_t", "steps", "seed", "cleanup"});
-  if (options.contains("cleanup")) {
-    if (!options["cleanup"].is_boolean())
-      option_error("cleanup", "must be true (the default: one skeleton, foot contacts held; "
-                              "docs/cleanup.md) or false (the motion as decoded)");
-    g.cleanup = options["cleanup"].get<bool>();
-  }
+  // The JSON types here; the values' rules are the engine's (validate_generate_options), whose
+  // reasons follow the key: "options.steps: 7 is not in 0..10 (...)".
   try {
+    if (options.contains("cleanup")) {
+      if (!options["cleanup"].is_boolean())
+        option_error("cleanup",
+                     "must be true (the default: one skeleton, foot contacts held; "
+                     "docs/cleanup.md) or false (the motion as decoded)");
+      g.cleanup = options["cleanup"].get<bool>();
+    }
     if (options.contains("mode"))
       g.mode = parse_generation_mode(option_string(options["mode"], "mode"));
-  } catch (const Error& e) {
-    option_error("mode", e.what());
-  }
-  try {
     if (options.contains("sampler"))
       g.sampler = parse_sampler_kind(option_string(options["sampler"], "sampler"));
-  } catch (const Error& e) {
-    option_error("sampler", e.what());
-  }
-  if (options.contains("switch_t")) {
-    const Json& s = options["switch_t"];
-    if (!s.is_number_integer() || s.get<int64_t>() < 1 || s.get<int64_t>() >= timesteps)
-      option_error("switch_t", "must be an integer in 1.." + std::to_string(timesteps - 1));
-    g.switch_t = static_cast<int>(s.get<int64_t>());
-  }
-  if (options.contains("overlap") && !options["overlap"].is_null())
-    g.overlap_s = option_number(options["overlap"], "overlap", 0.0, kMaxOverlapSeconds);
-  if (options.contains("guidance"))
-    g.guidance = option_number(options["guidance"], "guidance", 0, 50);
-  if (options.contains("seed")) {
-    const Json& s = options["seed"];
-    if (!s.is_number_integer() ||
-        (s.is_number_integer() && !s.is_number_unsigned() && s.get<int64_t>() < 0))
-      option_error("seed", "must be a non-negative integer");
-    g.seed = s.get<uint64_t>();
-  }
-  if (options.contains("steps")) {
-    const Json& s = options["steps"];
-    if (!s.is_number_integer()) option_error("steps", "must be an integer");
-    const int64_t n = s.get<int64_t>();
-    if (n < 0 || n > timesteps) {
-      option_error("steps", std::to_string(n) + " is not in 0.." + std::to_string(timesteps) +
-                                " (the model's diffusion steps; 0 means all)");
+    if (options.contains("switch_t")) g.switch_t = option_int(options["switch_t"], "switch_t");
+    if (options.contains("overlap") && !options["overlap"].is_null())
+      g.overlap_s = option_number(options["overlap"], "overlap");
+    if (options.contains("guidance")) g.guidance = option_number(options["guidance"], "guidance");
+    if (options.contains("seed")) {
+      const Json& s = options["seed"];
+      if (!s.is_number_integer() || (!s.is_number_unsigned() && s.get<int64_t>() < 0))
+        option_error("seed", "must be a non-negative integer");
+      g.seed = s.get<uint64_t>();
     }
-    if (is_ddpm(g.sampler.value_or(model_sampler)) && n != 0 && n != timesteps) {
-      option_error("steps", "the " + sampler_kind_name(g.sampler.value_or(model_sampler)) +
-                                " sampler runs all " + std::to_string(timesteps) +
-                                " steps of the model; use \"sampler\": \"ddim\" for " +
-                                std::to_string(n));
-    }
-    g.steps = static_cast<int>(n);
+    if (options.contains("steps")) g.steps = option_int(options["steps"], "steps");
+    validate_generate_options(g, limits);
+  } catch (const OptionError& e) {
+    option_error(e.field(), e.reason());
   }
-  if (total_steps) *total_steps = g.steps == 0 ? timesteps : g.steps;
+  if (total_steps) *total_steps = generation_steps(g, limits);
   return g;
 }
 
 Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
-                      bool enumerate_alternatives, int crop_capacity) {
-  // As Engine::generate: the baselines' derived timelines, SINC's plan options, and Python's
-  // tie stream seeded with the job's seed.
+                      bool enumerate_alternatives, const GenerationLimits& limits) {
   try {
-    const Timeline tl = options.mode == GenerationMode::kOneText       ? make_onetext(timeline)
-                        : options.mode == GenerationMode::kSingleTrack ? make_singletrack(timeline)
-                                                                       : timeline;
-    const double overlap =
-        options.overlap_s.value_or(timeline.overlap.value_or(kDefaultOverlapSeconds));
-    const bool sinc =
-        options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
-    PlanOptions po = sinc ? PlanOptions::sinc(overlap) : PlanOptions::stmc(overlap);
-    po.enumerate_alternatives = enumerate_alternatives;
-    po.max_text_frames = max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), crop_capacity);
-    PythonTieBreaker ties(static_cast<int64_t>(options.seed));
-    // Validate the user's timeline first, so that messages name its intervals, not the
-    // derived baseline's.
-    validate_timeline(timeline);
-    return build_plan(tl, po, ties);
+    return plan_generation({timeline}, options, limits, enumerate_alternatives).front();
+  } catch (const OptionError& e) {
+    option_error(e.field(), e.reason());
   } catch (const Error& e) {
     throw validation_error(e.what());
   }

@@ -80,18 +80,15 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
                                                  const BodyPartAutofill* autofill);
 
 // The generation options object of POST /api/jobs ({"mode", "overlap", "guidance", "sampler",
-// "switch_t", "steps", "seed"}; all optional). `timesteps`: the model's T; `model_sampler`: the
-// sampler a job without "sampler" gets (Engine::default_sampler). Sets *total_steps to the steps
-// the job will run. 422 with field "options.<key>" on a bad value.
-GenerateOptions parse_generate_options(const nlohmann::json& options, int timesteps,
-                                       int* total_steps,
-                                       SamplerKind model_sampler = SamplerKind::kDdpm);
+// "switch_t", "steps", "seed", "cleanup"}; all optional), checked against the model's limits by
+// the engine's rules (validate_generate_options). Sets *total_steps to the steps the job will run.
+// 422 with field "options.<key>" on a bad value.
+GenerateOptions parse_generate_options(const nlohmann::json& options,
+                                       const GenerationLimits& limits, int* total_steps);
 
-// Validates the timeline and plans it as the engine will for `options` (mode, overlap, seed):
-// every error a job would hit before its first denoising step. 422 on failure.
-// `crop_capacity`: the model's (Engine::crop_capacity), which bounds the pieces of long texts;
-// 0: only the training length does.
+// The plan the engine will sample for `options` (plan_generation): every error a job would hit
+// before its first denoising step, as a 422 that locates it.
 Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
-                      bool enumerate_alternatives, int crop_capacity = 0);
+                      bool enumerate_alternatives, const GenerationLimits& limits = {});
 
 }  // namespace stmc::server

@@ -6,6 +6,7 @@
 
 #include "core/file_util.h"
 #include "model/model_file.h"
+#include "stmc/engine.h"
 #include "stmc/error.h"
 
 namespace stmc::train {
@@ -146,8 +147,8 @@ void TrainConfig::validate(const std::string& where) const {
   need(balance_max_repeat >= 1 && balance_max_repeat <= 1000, "data.balance_max_repeat",
        "must be in 1..1000");
   need(val_crops >= 1, "val.crops", "must be >= 1");
-  need(sampling_guidance >= 0 && sampling_guidance <= model::kMaxGuidance, "sampling.guidance",
-       "must be in 0.." + std::to_string(static_cast<int>(model::kMaxGuidance)) +
+  need(sampling_guidance >= 0 && sampling_guidance <= kMaxGuidance, "sampling.guidance",
+       "must be in 0.." + std::to_string(static_cast<int>(kMaxGuidance)) +
            " (0 = none: generation uses the reference's 2.5)");
   if (!sampling_sampler.empty()) {
     bool known = false;

@@ -116,3 +116,18 @@ test('same-track overlaps of imported JSON are found; active strips at a time', 
   assert.deepEqual(activeStrips(tl, 3).map((s) => s.text), ['b']);
   assert.deepEqual(activeStrips(tl, 4).map((s) => s.text), []);
 });
+
+test('the option inputs take their limits from /api/health, not from the page', async () => {
+  const {applyLimits} = await import('../../web/js/limits.js');
+  const inputs = {'opt-guidance': {}, 'opt-steps': {}, 'opt-overlap': {}, 'strip-end': {}};
+  applyLimits({max_guidance: 50, max_steps: 100, max_overlap_s: 5, max_duration_s: 600},
+              (id) => inputs[id]);
+  assert.equal(inputs['opt-guidance'].max, '50');
+  assert.equal(inputs['opt-steps'].max, '100');
+  assert.equal(inputs['opt-overlap'].max, '5');
+  assert.equal(inputs['strip-end'].max, '600');
+  const later = {};
+  applyLimits({max_steps: 10}, (id) => (id === 'opt-steps' ? later : undefined));
+  assert.equal(later.max, '10');
+  applyLimits(undefined, () => { throw new Error('no lookup without limits'); });
+});

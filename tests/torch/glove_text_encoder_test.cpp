@@ -196,7 +196,7 @@ TEST(GloveTextEncoder, UnsetSamplerIsTheModelFilesSampler) {
   EXPECT_EQ(plain.generate(tl, unset).joints, plain.generate(tl, ddpm).joints);
   GenerateOptions bad = h6;
   bad.switch_t = 10;
-  EXPECT_NE(test::error_message_of([&] { hybrid.generate(tl, bad); }).find("--switch-t"),
+  EXPECT_NE(test::error_message_of([&] { hybrid.generate(tl, bad); }).find("switch_t"),
             std::string::npos);
   // The command line says which sampler it used and whose it was; `convert` restamps a file.
   const std::string dir = test::temp_dir("hybrid_cli");

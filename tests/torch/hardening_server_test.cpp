@@ -147,7 +147,7 @@ class HardeningServer : public ::testing::Test {
         server::JobQueueLimits{4, 8});
     server::ApiConfig config;
     config.max_body_bytes = 64 * 1024;
-    config.timesteps = 100;
+    config.limits.timesteps = 100;
     api_ = std::make_unique<server::Api>(config, *queue_);
     web_ = test::temp_dir("hardening_web");
     std::ofstream(web_ + "/index.html") << "<!doctype html><title>editor</title>\n";

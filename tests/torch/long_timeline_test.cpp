@@ -111,9 +111,7 @@ TEST(LongTimeline, ServerAcceptsAndCompletesALongJob) {
       server::JobQueueLimits{2, 8});
   server::ApiConfig config;
   config.model_path = short_table_model();
-  config.fps = engine.fps();
-  config.timesteps = engine.timesteps();
-  config.crop_capacity = engine.crop_capacity();
+  config.limits = engine.limits();
   server::Api api(config, queue);
   const std::string timeline = R"({"tracks": [{"intervals": [
       {"text": "walk in a circle", "start": 0, "end": 12, "bodyparts": ["legs"]}]}]})";

@@ -89,14 +89,12 @@ class ServerFixture : public ::testing::Test {
               cv_.wait_for(l, std::chrono::milliseconds(2));
             }
           }
-          return server::run_generation_job(*engine_, job.timeline, o);
+          return server::run_generation_job(*engine_, job, o);
         },
         server::JobQueueLimits{3, 32});
     server::ApiConfig config;
     config.model_path = tiny_model_path();
-    config.fps = engine_->fps();
-    config.timesteps = engine_->timesteps();
-    config.guidance = engine_->default_guidance();
+    config.limits = engine_->limits();
     config.max_body_bytes = 64 * 1024;
     config.autofill = autofill_.get();
     config.text_warnings = [this](const Timeline& tl) { return engine_->text_warnings(tl); };

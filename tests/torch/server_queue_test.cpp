@@ -48,6 +48,15 @@ Motion fake_motion(int frames) {
   return m;
 }
 
+// A model of T diffusion steps whose default sampler is `sampler`.
+GenerationLimits limits_of(int T, SamplerKind sampler = SamplerKind::kDdpm) {
+  GenerationLimits l;
+  l.timesteps = T;
+  l.default_sampler = sampler;
+  l.default_switch_t = T / 2;
+  return l;
+}
+
 JobRequest request_named(const std::string& name) {
   JobRequest r;
   r.timeline.name = name;
@@ -299,12 +308,12 @@ TEST(ServerValidation, IntervalRefOfTextTimelines) {
 
 TEST(ServerValidation, GenerateOptions) {
   int total = 0;
-  GenerateOptions g = parse_generate_options(Json(), 100, &total);
+  GenerateOptions g = parse_generate_options(Json(), limits_of(100), &total);
   EXPECT_EQ(total, 100);
   EXPECT_EQ(g.mode, GenerationMode::kStmc);
   g = parse_generate_options(Json::parse(R"({"mode":"sinc-lerp","sampler":"ddim","steps":25,
       "overlap":0.25,"guidance":3,"seed":7})"),
-                             100, &total);
+                             limits_of(100), &total);
   EXPECT_EQ(g.mode, GenerationMode::kSincLerp);
   EXPECT_EQ(g.sampler, SamplerKind::kDdim);
   EXPECT_EQ(total, 25);
@@ -313,7 +322,7 @@ TEST(ServerValidation, GenerateOptions) {
   EXPECT_EQ(g.seed, 7u);
   const auto field_of = [](const char* json) {
     try {
-      parse_generate_options(Json::parse(json), 100, nullptr);
+      parse_generate_options(Json::parse(json), limits_of(100), nullptr);
     } catch (const ApiError& e) {
       EXPECT_EQ(e.status(), 422);
       return e.errors().at(0).field;
@@ -331,12 +340,12 @@ TEST(ServerValidation, GenerateOptions) {
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":100})"), "options.switch_t");
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":0})"), "options.switch_t");
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","steps":20})"), "options.steps");  // all 100
-  g = parse_generate_options(Json::parse(R"({"sampler":"hybrid","switch_t":30})"), 100, &total);
+  g = parse_generate_options(Json::parse(R"({"sampler":"hybrid","switch_t":30})"), limits_of(100), &total);
   EXPECT_EQ(g.sampler, SamplerKind::kHybrid);
   EXPECT_EQ(g.switch_t.value_or(-1), 30);
   EXPECT_EQ(total, 100);
   // No "sampler": the model's; with a DDIM model, fewer steps are accepted.
-  g = parse_generate_options(Json::parse(R"({"steps":20})"), 100, &total, SamplerKind::kDdim);
+  g = parse_generate_options(Json::parse(R"({"steps":20})"), limits_of(100, SamplerKind::kDdim), &total);
   EXPECT_FALSE(g.sampler);
   EXPECT_EQ(total, 20);
   EXPECT_EQ(field_of(R"({"sede":1})"), "sede");  // typos are named

@@ -3,6 +3,7 @@
 // playback, downloads and import/export. See docs/web.md.
 import {api, errorList} from './api.js';
 import {EXAMPLES} from './examples.js';
+import {applyLimits} from './limits.js';
 import {
   BODY_PARTS, activeStrips, cloneTimeline, createTimeline, createTrack, findConflicts,
   findStrip, findTrackOverlaps, fromTimelineJson, removeStrip, resizeStrip, roundTime, span,
@@ -180,6 +181,7 @@ function renderInspector() {
       </div>
       <ul class="strip-problems" id="strip-problems"></ul>
       <button id="btn-delete-strip" class="danger" title="Remove this prompt (Delete)">Delete prompt</button>`;
+    applyLimits(app.health && app.health.limits, $);
     const text = $('strip-text');
     text.addEventListener('input', () => {
       strip.text = text.value.replace(/[\r\n]+/g, ' ');
@@ -785,6 +787,7 @@ async function checkHealth() {
       (res.data.limits ? `\nlimits: ${res.data.limits.max_duration_s} s, ` +
                          `${res.data.limits.max_prompts} prompts per timeline` : '');
   if (m && typeof m.guidance === 'number') $('opt-guidance').placeholder = `model: ${m.guidance}`;
+  applyLimits(res.data.limits, $);
   if (!m) {
     $('btn-generate').disabled = true;
     $('btn-generate').title = 'The server has no model: start it with --model FILE';

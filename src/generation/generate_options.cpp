@@ -1,0 +1,87 @@
+// The rules of a generation request's options (include/stmc/engine.h), torch-free, so that the
+// engine, the CLI and the server check a request in one place: the names of the modes and
+// samplers, and every option's range for a model.
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "stmc/engine.h"
+
+namespace stmc {
+
+namespace {
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+// "V is not in [LO, HI]" unless V is a finite number in the interval.
+void check_range(const char* field, double v, double lo, double hi) {
+  if (!std::isfinite(v) || v < lo || v > hi)
+    throw OptionError(field, number(v) + " is not in [" + number(lo) + ", " + number(hi) + "]");
+}
+
+}  // namespace
+
+GenerationMode parse_generation_mode(const std::string& name) {
+  if (name == "stmc") return GenerationMode::kStmc;
+  if (name == "sinc") return GenerationMode::kSinc;
+  if (name == "sinc-lerp" || name == "sinc_lerp") return GenerationMode::kSincLerp;
+  if (name == "onetext") return GenerationMode::kOneText;
+  if (name == "singletrack") return GenerationMode::kSingleTrack;
+  throw OptionError("mode", "unknown mode '" + name +
+                                "' (expected stmc, sinc, sinc-lerp, onetext or singletrack)");
+}
+
+SamplerKind parse_sampler_kind(const std::string& name) {
+  if (name == "ddpm") return SamplerKind::kDdpm;
+  if (name == "ddim") return SamplerKind::kDdim;
+  if (name == "ddpm-textbook") return SamplerKind::kDdpmTextbook;
+  if (name == "hybrid") return SamplerKind::kHybrid;
+  throw OptionError(
+      "sampler", "unknown sampler '" + name + "' (expected ddpm, ddim, ddpm-textbook or hybrid)");
+}
+
+std::string sampler_kind_name(SamplerKind kind) {
+  switch (kind) {
+    case SamplerKind::kDdpm:
+      return "ddpm";
+    case SamplerKind::kDdim:
+      return "ddim";
+    case SamplerKind::kDdpmTextbook:
+      return "ddpm-textbook";
+    case SamplerKind::kHybrid:
+      return "hybrid";
+  }
+  return "?";
+}
+
+void validate_generate_options(const GenerateOptions& o, const GenerationLimits& limits) {
+  const int T = limits.timesteps;
+  const SamplerKind sampler = o.sampler.value_or(limits.default_sampler);
+  if (o.switch_t && (*o.switch_t < 1 || *o.switch_t >= T))
+    throw OptionError("switch_t",
+                      std::to_string(*o.switch_t) + " is not in 1.." + std::to_string(T - 1));
+  if (!o.switch_t && sampler == SamplerKind::kHybrid &&
+      (limits.default_switch_t < 1 || limits.default_switch_t >= T))
+    throw OptionError("switch_t", "the model's " + std::to_string(limits.default_switch_t) +
+                                      " is not in 1.." + std::to_string(T - 1) + "; give one");
+  if (o.overlap_s) check_range("overlap", *o.overlap_s, 0.0, kMaxOverlapSeconds);
+  if (o.guidance) check_range("guidance", *o.guidance, 0.0, kMaxGuidance);
+  if (o.steps < 0 || o.steps > T)
+    throw OptionError("steps", std::to_string(o.steps) + " is not in 0.." + std::to_string(T) +
+                                   " (the model's diffusion steps; 0 means all)");
+  if (is_ddpm(sampler) && o.steps != 0 && o.steps != T)
+    throw OptionError("steps", "the " + sampler_kind_name(sampler) + " sampler runs all " +
+                                   std::to_string(T) + " steps of the model; " +
+                                   std::to_string(o.steps) + " steps need the ddim sampler");
+}
+
+int generation_steps(const GenerateOptions& o, const GenerationLimits& limits) {
+  const SamplerKind sampler = o.sampler.value_or(limits.default_sampler);
+  return is_ddpm(sampler) || o.steps == 0 ? limits.timesteps : o.steps;
+}
+
+}  // namespace stmc
