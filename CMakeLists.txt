@@ -32,8 +32,12 @@ find_package(GIF 5 REQUIRED)                                         # Debian: l
 pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil libswscale)
                                           # Debian: libavcodec-dev libavformat-dev libswscale-dev
 
-# The torch-free core: one static library, one folder per module (see docs/architecture.md).
-# Sources are collected per module folder so adding a file needs no CMake edit.
+# One static library per layer (docs/architecture.md), each from its module folders; sources are
+# collected per folder so adding a file needs no CMake edit.
+#   stmc_core    the torch-free modules
+#   stmc_render  src/render: pictures and video; cairo, giflib and FFmpeg are its alone
+#   stmc_torch   the libtorch modules: model, sampler, engine, training, the evaluator network
+#   stmc_server  src/server: torch-free; it reaches the engine through include/stmc/engine.h only
 # stmc_module_sources(VAR dir...): the .cpp files of src/<dir>/ for each dir, into VAR.
 function(stmc_module_sources var)
   set(_all)
@@ -43,37 +47,59 @@ function(stmc_module_sources var)
   endforeach()
   set(${var} ${_all} PARENT_SCOPE)
 endfunction()
-stmc_module_sources(STMC_CORE_SOURCES core timeline generation motion io data text probe render eval)
+stmc_module_sources(STMC_CORE_SOURCES core timeline generation motion io data text probe eval)
 add_library(stmc_core STATIC ${STMC_CORE_SOURCES})
 target_include_directories(stmc_core PUBLIC include PRIVATE src)
 target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB PkgConfig::LIBZIP Threads::Threads LibLZMA::LibLZMA)
-# Only src/render includes these headers; programs that link stmc_core get the libraries.
-target_link_libraries(stmc_core PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FFMPEG)
 # src/text/clip_tokenizer.cpp: Unicode categories, lowercasing and case folding (CLIP's BPE).
 pkg_check_modules(ICU REQUIRED IMPORTED_TARGET icu-uc)              # Debian: libicu-dev
 target_link_libraries(stmc_core PRIVATE PkgConfig::ICU)
 
-# The libtorch part (model, sampler, engine): its own library so that the core builds and tests
-# fast without it. Only these folders may include <torch/torch.h>.
+stmc_module_sources(STMC_RENDER_SOURCES render)
+add_library(stmc_render STATIC ${STMC_RENDER_SOURCES})
+target_include_directories(stmc_render PUBLIC include PRIVATE src)
+target_link_libraries(stmc_render PUBLIC stmc_core PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FFMPEG)
+
+# The libtorch part: its own library so that the core builds and tests fast without it. Only its
+# folders may include <torch/torch.h> (scripts/check_includes.py).
 option(STMC_WITH_TORCH "Build the libtorch model, sampler and engine" ON)
 if(STMC_WITH_TORCH)
   find_package(Torch REQUIRED)              # Debian: libtorch-dev (1.13, CPU)
-  # Debian: libcpp-httplib-dev (`stmc serve`). Debian builds it as a shared library with
-  # OpenSSL/zlib/brotli; its pkg-config file carries the matching defines.
-  pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
-  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train server evalmodel)
+  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train evalmodel)
   add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
-  target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES} PkgConfig::HTTPLIB)
+  target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})
   target_compile_definitions(stmc_torch PUBLIC STMC_WITH_TORCH=1)
+endif()
+
+# The HTTP API and its socket server are torch-free and compile without libtorch's headers. Its
+# worker calls Engine::sample, so a program that links it links the engine after it (the link
+# only: none of libtorch's include paths or flags reach the server).
+stmc_module_sources(STMC_SERVER_SOURCES server)
+add_library(stmc_server STATIC ${STMC_SERVER_SOURCES})
+target_include_directories(stmc_server PUBLIC include PRIVATE src)
+target_link_libraries(stmc_server PUBLIC stmc_core)
+if(STMC_WITH_TORCH)
+  target_link_libraries(stmc_server INTERFACE $<LINK_ONLY:stmc_torch>)
 endif()
 
 file(GLOB STMC_APP_SOURCES CONFIGURE_DEPENDS apps/stmc/*.cpp)
 add_executable(stmc ${STMC_APP_SOURCES})
 target_include_directories(stmc PRIVATE src)
-target_link_libraries(stmc PRIVATE stmc_core CLI11::CLI11)
+target_link_libraries(stmc PRIVATE stmc_server stmc_render stmc_core CLI11::CLI11)
 if(STMC_WITH_TORCH)
   target_link_libraries(stmc PRIVATE stmc_torch)
+endif()
+
+# The public API for a program that embeds stmc.cpp: include/ alone on its include path, and the
+# libraries to link, without their usage requirements (no src/, no libtorch headers or flags).
+# examples/generate_minimal (run by the tests) is the proof that the public headers are enough.
+if(STMC_WITH_TORCH)
+  add_library(stmc_public INTERFACE)
+  target_include_directories(stmc_public INTERFACE include)
+  target_link_libraries(stmc_public INTERFACE $<LINK_ONLY:stmc_torch>)
+  add_executable(generate_minimal examples/generate_minimal.cpp)
+  target_link_libraries(generate_minimal PRIVATE stmc_public)
 endif()
 
 option(STMC_BUILD_BENCH "Build the benchmarks (bench/, need libtorch)" ON)

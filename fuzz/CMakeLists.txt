@@ -8,7 +8,7 @@ set(STMC_FUZZ_HARNESSES timeline_text timeline_json bvh motion_json npz safetens
 foreach(h ${STMC_FUZZ_HARNESSES})
   set(_srcs ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${h}.cpp)
   if(h STREQUAL "http_request")
-    # The server's request side is torch-free code in the torch library's folder.
+    # The server's request side (torch-free), compiled here against the readers library.
     list(APPEND _srcs ${CMAKE_SOURCE_DIR}/src/server/http_request.cpp
          ${CMAKE_SOURCE_DIR}/src/server/request_validation.cpp)
   endif()

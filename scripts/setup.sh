@@ -15,7 +15,7 @@ pkgs=(
   liblzma-dev          # .xz decompression: the GloVe word vectors (../shared/text/*.txt.xz)
   libicu-dev           # Unicode (ICU): the CLIP tokenizer's letter/number classes and lowercasing
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
-  libcpp-httplib-dev   # the HTTP server of `stmc serve` (cpp-httplib) and the API tests' client
+  libcpp-httplib-dev   # the API tests' HTTP client (`stmc serve` has its own server)
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
   libcairo2-dev        # `stmc render`: antialiased 2-D drawing and PNG output

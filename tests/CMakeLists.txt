@@ -19,7 +19,7 @@ function(stmc_add_test_binary name lib timeout)
 endfunction()
 
 file(GLOB STMC_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-stmc_add_test_binary(stmc_tests stmc_core 60 ${STMC_TEST_SOURCES})
+stmc_add_test_binary(stmc_tests "stmc_render;stmc_core" 60 ${STMC_TEST_SOURCES})
 # The render tests read their files back with the real decoders (cairo, giflib, libavformat).
 target_link_libraries(stmc_tests PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FFMPEG)
 
@@ -27,8 +27,18 @@ target_link_libraries(stmc_tests PRIVATE PkgConfig::CAIRO GIF::GIF PkgConfig::FF
 if(STMC_WITH_TORCH)
   file(GLOB STMC_TORCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/torch/*_test.cpp)
   if(STMC_TORCH_TEST_SOURCES)
-    stmc_add_test_binary(stmc_torch_tests stmc_torch 120 ${STMC_TORCH_TEST_SOURCES})
+    stmc_add_test_binary(stmc_torch_tests "stmc_server;stmc_torch" 120 ${STMC_TORCH_TEST_SOURCES})
+    # Debian: libcpp-httplib-dev, the API tests' HTTP client (`stmc serve` has its own server).
+    # Debian builds it as a shared library with OpenSSL/zlib/brotli; its pkg-config file
+    # carries the matching defines.
+    pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+    target_link_libraries(stmc_torch_tests PRIVATE PkgConfig::HTTPLIB)
   endif()
+  # The example program (examples/generate_minimal.cpp) with the shipped model.
+  add_test(NAME example.generate_minimal
+           COMMAND generate_minimal ${CMAKE_CURRENT_BINARY_DIR}/example_minimal.bvh
+                   ${CMAKE_SOURCE_DIR}/models/stmc-small.safetensors)
+  set_tests_properties(example.generate_minimal PROPERTIES TIMEOUT 300)
 endif()
 
 # Scripted checks against real clients (Blender, numpy); each skips with a message when the

@@ -1,4 +1,4 @@
-// Motion files by extension (io/motion_files.h) and `stmc export`: formats, bad input rejected
+// Motion files by extension (stmc/motion_files.h) and `stmc export`: formats, bad input rejected
 // before anything is written, no partial output. The library is tested in-process; a few runs
 // of the binary check the exit statuses (each start loads the whole program).
 #include <gtest/gtest.h>
@@ -10,7 +10,7 @@
 #include "core/file_util.h"
 #include "io/amass_npz.h"
 #include "io/bvh_reader.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "io/motion_json.h"
 #include "motion/synthetic_motion.h"
 #include "stmc/error.h"
@@ -32,11 +32,11 @@ int count_files(const std::string& dir) {
 TEST(MotionFiles, EveryFormatAndBack) {
   const std::string d = test::temp_dir("motion_files_ok");
   const Motion m = motion::make_synthetic_motion("walk", 40);
-  const auto result = io::save_motion_files(m, {d + "/w.bvh", d + "/w.npz", d + "/w.JSON"});
+  const auto result = save_motion_files(m, {d + "/w.bvh", d + "/w.npz", d + "/w.JSON"});
   EXPECT_TRUE(result.warnings.empty());
   EXPECT_EQ(io::load_bvh(d + "/w.bvh").n_frames, 40);
-  const Motion from_npz = io::load_motion_file(d + "/w.npz");
-  const Motion from_json = io::load_motion_file(d + "/w.JSON");
+  const Motion from_npz = load_motion_file(d + "/w.npz");
+  const Motion from_json = load_motion_file(d + "/w.JSON");
   EXPECT_EQ(from_npz.joints, m.joints);
   ASSERT_EQ(from_json.joints.size(), m.joints.size());
   for (size_t i = 0; i < m.joints.size(); ++i) EXPECT_NEAR(from_json.joints[i], m.joints[i], 1e-6);
@@ -49,11 +49,11 @@ TEST(MotionFiles, BadInputIsRejectedBeforeWriting) {
   core::write_file_atomic(d + "/empty.npz", std::string("PK\x05\x06", 4));
   core::write_file_atomic(d + "/motion.txt", std::string("hello"));
   const int before = count_files(d);
-  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/broken.json"); }), ErrorCode::kFormat);
-  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/empty.npz"); }), ErrorCode::kFormat);
-  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/motion.txt"); }),
+  EXPECT_EQ(test::error_code_of([&] { load_motion_file(d + "/broken.json"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { load_motion_file(d + "/empty.npz"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { load_motion_file(d + "/motion.txt"); }),
             ErrorCode::kInvalidInput);
-  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/missing.json"); }),
+  EXPECT_EQ(test::error_code_of([&] { load_motion_file(d + "/missing.json"); }),
             ErrorCode::kInvalidInput);
   const Motion m = motion::make_synthetic_motion("wave", 5);
   for (const std::vector<std::string>& outs : std::vector<std::vector<std::string>>{
@@ -62,10 +62,10 @@ TEST(MotionFiles, BadInputIsRejectedBeforeWriting) {
            {d + "/a.bvh", d + "/no/such/dir/a.npz"},
            {d + "/a.bvh", d + "/./a.bvh"},
        })
-    EXPECT_EQ(test::error_code_of([&] { io::save_motion_files(m, outs); }), ErrorCode::kInvalidInput);
+    EXPECT_EQ(test::error_code_of([&] { save_motion_files(m, outs); }), ErrorCode::kInvalidInput);
   Motion bad = m;
   bad.joints.pop_back();
-  EXPECT_EQ(test::error_code_of([&] { io::save_motion_files(bad, {d + "/a.bvh"}); }),
+  EXPECT_EQ(test::error_code_of([&] { save_motion_files(bad, {d + "/a.bvh"}); }),
             ErrorCode::kInvalidInput);
   EXPECT_EQ(count_files(d), before);  // no output, no temporary file left
 }
@@ -75,7 +75,7 @@ TEST(MotionFiles, AFailedWriteRemovesTheOtherOutputs) {
   fs::create_directories(d + "/taken.json");  // a folder where the second output should go
   const Motion m = motion::make_synthetic_motion("wave", 5);
   EXPECT_EQ(test::error_code_of([&] {
-              io::save_motion_files(m, {d + "/first.bvh", d + "/taken.json"});
+              save_motion_files(m, {d + "/first.bvh", d + "/taken.json"});
             }),
             ErrorCode::kIo);
   EXPECT_FALSE(fs::exists(d + "/first.bvh"));

@@ -25,7 +25,7 @@
 #include "eval/benchmark.h"
 #include "eval/clip_index.h"
 #include "io/bvh_reader.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "io/motion_json.h"
 #include "io/npz.h"
 #include "io/pickle.h"
@@ -594,7 +594,7 @@ TEST(Hardening, Defect14KilledWhileWritingOutputsLeavesNoFiles) {
   const std::string dir = test::temp_dir("h_kill");
   std::vector<std::pair<size_t, std::string>> outs;
   for (const char* ext : {"bvh", "npz", "glb", "json"})
-    outs.emplace_back(io::serialize_motion(m, ext, "m", nullptr).size(),
+    outs.emplace_back(serialize_motion(m, ext, "m", nullptr).size(),
                       dir + "/m." + std::string(ext));
   std::sort(outs.begin(), outs.end());
   ASSERT_LT(outs[2].first, outs[3].first);
@@ -606,7 +606,7 @@ TEST(Hardening, Defect14KilledWhileWritingOutputsLeavesNoFiles) {
     rlimit rl = {limit, limit};
     setrlimit(RLIMIT_FSIZE, &rl);
     try {
-      io::save_motion_files(m, paths);
+      save_motion_files(m, paths);
     } catch (...) {
       _exit(3);
     }
@@ -620,7 +620,7 @@ TEST(Hardening, Defect14KilledWhileWritingOutputsLeavesNoFiles) {
   for (const auto& e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
   EXPECT_TRUE(left.empty()) << left.size() << " files left, e.g. " << left[0];
   // Unkilled, all four are written.
-  io::save_motion_files(m, paths);
+  save_motion_files(m, paths);
   for (const auto& p : paths) EXPECT_TRUE(fs::is_regular_file(p)) << p;
 }
 

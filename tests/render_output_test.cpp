@@ -15,7 +15,7 @@ extern "C" {
 #include <cmath>
 #include <filesystem>
 
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "motion/rotation.h"
 #include "motion/synthetic_motion.h"
 #include "render/motion_renderer.h"
@@ -214,8 +214,8 @@ TEST(RenderOutput, BadOptionsAreRejectedBeforeAnythingIsWritten) {
 TEST(RenderOutput, OurBvhReadsBackAsTheSameMotion) {
   const std::string d = test::temp_dir("render_bvh");
   const Motion m = motion::make_synthetic_motion("walk", 30);
-  io::save_motion_files(m, {d + "/w.bvh"});
-  const Motion b = io::load_motion_file(d + "/w.bvh");
+  save_motion_files(m, {d + "/w.bvh"});
+  const Motion b = load_motion_file(d + "/w.bvh");
   ASSERT_EQ(b.n_frames, 30);
   EXPECT_DOUBLE_EQ(b.fps, 20.0);
   double joint_err = 0, rot_err = 0;
@@ -239,12 +239,12 @@ TEST(RenderOutput, OurBvhReadsBackAsTheSameMotion) {
     std::fputs(other.c_str(), f);
     std::fclose(f);
   }
-  EXPECT_EQ(test::error_code_of([&] { io::load_motion_file(d + "/other.bvh"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { load_motion_file(d + "/other.bvh"); }), ErrorCode::kFormat);
 }
 
 TEST(RenderCli, RendersAMotionFileAndRejectsBadOptionsWithStatusTwo) {
   const std::string d = test::temp_dir("render_cli");
-  io::save_motion_files(motion::make_synthetic_motion("walk", 20), {d + "/w.json", d + "/w.bvh"});
+  save_motion_files(motion::make_synthetic_motion("walk", 20), {d + "/w.json", d + "/w.bvh"});
   const std::string tl = d + "/t.txt";
   {
     FILE* f = std::fopen(tl.c_str(), "w");

@@ -2,7 +2,7 @@
 //   INPUT: a motion JSON (.json), an AMASS-style .npz with joints or a BVH written by stmc; or
 //          --demo NAME for a procedural motion made without a model (motion/synthetic_motion.h).
 //   OUT:   .bvh, .glb, .npz or .json, chosen by the extension.
-// All or nothing (io/motion_files.h): bad input exits 2 before any file is written, and a
+// All or nothing (stmc/motion_files.h): bad input exits 2 before any file is written, and a
 // failed write removes the outputs already written.
 #include <cstdio>
 #include <memory>
@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "command.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "motion/synthetic_motion.h"
 #include "stmc/error.h"
 
@@ -27,13 +27,13 @@ struct ExportOptions {
 };
 
 int run_export(const ExportOptions& o) {
-  io::check_output_paths(o.outputs);
+  check_output_paths(o.outputs);
   if (!o.demo.empty() && !o.input.empty()) throw_invalid("give either INPUT or --demo, not both");
   if (o.demo.empty() && o.input.empty())
     throw_invalid("no input: give a motion file (.json, .npz or .bvh) or --demo NAME");
-  const Motion m = o.demo.empty() ? io::load_motion_file(o.input)
+  const Motion m = o.demo.empty() ? load_motion_file(o.input)
                                   : motion::make_synthetic_motion(o.demo, o.demo_frames);
-  const auto result = io::save_motion_files(m, o.outputs);
+  const auto result = save_motion_files(m, o.outputs);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   if (!o.quiet)
     for (const auto& out : o.outputs)

@@ -16,7 +16,7 @@
 #include "core/file_util.h"
 #include "eval/motion_diagnostics.h"
 #include "evalmodel/prompt_scores.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
@@ -44,13 +44,13 @@ struct GenerateCliOptions {
 };
 
 int run_generate(const GenerateCliOptions& o) {
-  io::check_output_paths(o.outputs);
+  check_output_paths(o.outputs);
   if (!o.report.empty()) {
     if (core::file_extension(o.report) != "json")
       throw_invalid("--report " + o.report + ": the report is JSON (give a .json path)");
     std::vector<std::string> all = o.outputs;
     all.push_back(o.report);
-    io::check_output_paths(all);  // its folder exists, and it is none of the outputs
+    check_output_paths(all);  // its folder exists, and it is none of the outputs
   }
   const std::string model = o.files.model.empty() ? default_generator_model() : o.files.model;
   GenerateOptions g;
@@ -80,7 +80,7 @@ int run_generate(const GenerateCliOptions& o) {
   }
   if (!problem.empty()) std::fprintf(stderr, "warning: no prompt scores: %s\n", problem.c_str());
   // The report goes in the same all-or-nothing group as the motion files.
-  const auto report = [&](const io::MotionWriteResult& written) {
+  const auto report = [&](const MotionWriteResult& written) {
     nlohmann::json rep = {{"timeline", o.timeline},
                           {"model", model},
                           {"mode", o.sampling.mode},
@@ -93,7 +93,7 @@ int run_generate(const GenerateCliOptions& o) {
                           {"diagnostics", eval::diagnostics_json(diag)}};
     return rep.dump(1) + "\n";
   };
-  const auto result = io::save_motion_files(m, o.outputs, o.report, report);
+  const auto result = save_motion_files(m, o.outputs, o.report, report);
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
       "generated %d frames (%.2f s at %g fps), %s, %s, %d steps, %s, in %.2f s -> %zu "

@@ -18,7 +18,7 @@
 #include "command.h"
 #include "core/file_util.h"
 #include "eval/clip_index.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "probe/composition_probes.h"
@@ -208,7 +208,7 @@ int run_probe(const ProbeCliOptions& o) {
           if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
         for (size_t k = 0; k < nm.motions.size(); ++k) {
           const std::string base = o.save_dir + "/" + stem + "_" + std::to_string(k);
-          io::save_motion_files(nm.motions[k], {base + ".npz", base + ".bvh"});
+          save_motion_files(nm.motions[k], {base + ".npz", base + ".bvh"});
         }
       }
       results.push_back(probe::judge_samples(*jobs[i].spec, nm.motions));

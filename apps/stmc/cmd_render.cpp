@@ -19,7 +19,7 @@
 #include "cli_timeline.h"
 #include "command.h"
 #include "core/file_util.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "progress_bar.h"
 #include "render/motion_renderer.h"
 #include "stmc/error.h"
@@ -134,9 +134,9 @@ int run_render(const RenderCliOptions& o) {
                     ": with a motion input, compare with a second motion file (.json .npz .bvh)");
     if (!o.timeline.empty()) scene.timeline = pick_timeline(o.timeline, o.index);
     scene.panels.push_back(
-        {o.compare.empty() ? "" : file_label(o.input), io::load_motion_file(o.input)});
+        {o.compare.empty() ? "" : file_label(o.input), load_motion_file(o.input)});
     if (!o.compare.empty())
-      scene.panels.push_back({file_label(o.compare), io::load_motion_file(o.compare)});
+      scene.panels.push_back({file_label(o.compare), load_motion_file(o.compare)});
   } else {
 #ifdef STMC_WITH_TORCH
     if (!o.timeline.empty())
@@ -156,7 +156,7 @@ int run_render(const RenderCliOptions& o) {
           throw_invalid("--compare " + o.compare +
                         ": neither a mode (stmc, sinc, sinc-lerp, onetext, singletrack) nor a "
                         "motion file (.json .npz .bvh)");
-        compare_motion = io::load_motion_file(o.compare);
+        compare_motion = load_motion_file(o.compare);
       }
     }
     app::fill_body_parts(tl, o.files.bodyparts_model);

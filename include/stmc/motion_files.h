@@ -1,6 +1,7 @@
-// Motion files by extension: what `stmc export` (and later the server) use to read a motion
-// and write it in several formats at once, all or nothing (docs/formats.md).
-//   read:  .json (motion JSON), .npz (AMASS-style with joints), .bvh (SMPL names, io/bvh_motion.h)
+// Motion files by extension: what `stmc export`, `stmc generate`, the server and programs that
+// embed stmc.cpp use to read a motion and write it in several formats at once, all or nothing
+// (docs/formats.md).
+//   read:  .json (motion JSON), .npz (AMASS-style with joints), .bvh (SMPL names)
 //   write: .bvh, .glb (glTF binary), .npz, .json
 #pragma once
 
@@ -10,7 +11,7 @@
 
 #include "stmc/motion.h"
 
-namespace stmc::io {
+namespace stmc {
 
 // Error(kInvalidInput) for a missing file or an unknown extension; Error(kFormat) for a broken
 // file (naming the file and field).
@@ -42,4 +43,4 @@ MotionWriteResult save_motion_files(
 std::string serialize_motion(const Motion& motion, const std::string& format,
                              const std::string& label, MotionWriteResult* result);
 
-}  // namespace stmc::io
+}  // namespace stmc

@@ -1,4 +1,4 @@
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 
 #include <cstdio>
 #include <filesystem>
@@ -12,7 +12,10 @@
 #include "io/motion_json.h"
 #include "stmc/error.h"
 
-namespace stmc::io {
+namespace stmc {
+
+// The public functions (stmc/motion_files.h) over the readers and writers of this module.
+using namespace io;
 
 namespace {
 
@@ -114,4 +117,4 @@ MotionWriteResult save_motion_files(
   return result;
 }
 
-}  // namespace stmc::io
+}  // namespace stmc

@@ -2,7 +2,7 @@
 
 #include <exception>
 
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "stmc/error.h"
 #include "timeline/plan_json.h"
 
@@ -341,9 +341,9 @@ ApiResponse Api::job_result(const std::string& id, const ApiRequest& r) const {
               {"status", job_status_name(s->status)}};
     return json_response(409, j);
   }
-  io::MotionWriteResult w;
+  MotionWriteResult w;
   ApiResponse out;
-  out.body = io::serialize_motion(*s->motion, format, "motion", &w);
+  out.body = serialize_motion(*s->motion, format, "motion", &w);
   out.content_type = fmt->content_type;
   out.headers.emplace_back("Content-Disposition",
                            std::string("attachment; filename=motion.") + fmt->name);

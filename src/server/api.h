@@ -1,6 +1,6 @@
 // The HTTP API of `stmc serve` (docs/api.md) without the sockets: a request (method, path,
-// query, body) in, a response (status, content type, body) out. http_server.cpp adapts it to
-// cpp-httplib; tests call it directly as well as over loopback. handle() never throws: every
+// query, body) in, a response (status, content type, body) out. http_server.cpp serves it over
+// sockets; tests call it directly as well as over loopback. handle() never throws: every
 // failure becomes a JSON error with its status (400 bad JSON, 404, 405, 409, 413, 422, 503, 500).
 #pragma once
 

@@ -10,7 +10,7 @@
 #include <string>
 
 #include "core/file_util.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "motion/pose_fit.h"
 #include "stmc/engine.h"
 #include "test_support.h"
@@ -82,7 +82,7 @@ TEST(CleanupCli, GenerateWarnsOnlyWithoutCleanupAndWritesTheReport) {
   EXPECT_TRUE(d["cleanup"]["one_skeleton"].get<bool>());
   EXPECT_EQ(r["summary"].get<std::string>().find("skating"), 0u) << r["summary"];
   // The report's motion is the one written.
-  EXPECT_EQ(io::load_motion_file(dir + "/a.json").n_frames, r["frames"].get<int>());
+  EXPECT_EQ(load_motion_file(dir + "/a.json").n_frames, r["frames"].get<int>());
 
   // Bad report paths: exit 2, nothing written.
   out = run_out(common + " -o " + dir + "/b.json --report " + dir + "/r.txt", &rc);

@@ -12,7 +12,7 @@
 
 #include "core/file_util.h"
 #include "engine/torch_runtime.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "model/model_file.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -155,11 +155,11 @@ TEST(Engine, GenerateCommand) {
   // Same seed, same motion: BVH bytes equal; npz arrays equal (the zip entries carry the
   // write time, so the bytes may differ).
   EXPECT_EQ(core::read_file(dir + "/a.bvh"), core::read_file(dir + "/b.bvh"));
-  EXPECT_EQ(io::load_motion_file(dir + "/a.npz").joints,
-            io::load_motion_file(dir + "/b.npz").joints);
+  EXPECT_EQ(load_motion_file(dir + "/a.npz").joints,
+            load_motion_file(dir + "/b.npz").joints);
   EXPECT_EQ(run(base + " -o " + dir + "/d.npz --seed 2"), 0);
-  EXPECT_NE(io::load_motion_file(dir + "/a.npz").joints,
-            io::load_motion_file(dir + "/d.npz").joints);
+  EXPECT_NE(load_motion_file(dir + "/a.npz").joints,
+            load_motion_file(dir + "/d.npz").joints);
   // Bad input: exit 2 and nothing written.
   EXPECT_EQ(run(base + " -o " + dir + "/c.npz --mode nope"), 2);
   EXPECT_EQ(run(base + " -o " + dir + "/c.npz --sampler ddpm --steps 3"), 2);
