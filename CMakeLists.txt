@@ -65,7 +65,7 @@ target_link_libraries(stmc_render PUBLIC stmc_core PRIVATE PkgConfig::CAIRO GIF:
 option(STMC_WITH_TORCH "Build the libtorch model, sampler and engine" ON)
 if(STMC_WITH_TORCH)
   find_package(Torch REQUIRED)              # Debian: libtorch-dev (1.13, CPU)
-  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train evalmodel)
+  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train evaluator)
   add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
   target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})

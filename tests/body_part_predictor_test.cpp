@@ -10,7 +10,7 @@
 #include "stmc/error.h"
 #include "test_support.h"
 #include "text/body_part_fill.h"
-#include "text/body_part_training.h"
+#include "data/body_part_training.h"
 #include "text/tokenizer.h"
 
 using namespace stmc;
@@ -167,12 +167,12 @@ TEST(BodyPartTraining, ReadsLabelledTextsAndRejectsBadLines) {
     std::ofstream(dir + "/ok.txt") << "walk forwards # legs\n\nbow # head # spine\n";
     std::ofstream(dir + "/bad.txt") << "walk # legs\nwave # left elbow\n";
   }
-  const auto v = text::read_labelled_texts(dir + "/ok.txt");
+  const auto v = data::read_labelled_texts(dir + "/ok.txt");
   ASSERT_EQ(v.size(), 2u);
   EXPECT_EQ(v[1].text, "bow");
   EXPECT_EQ(v[1].parts, kH | kS);
   try {
-    text::read_labelled_texts(dir + "/bad.txt");
+    data::read_labelled_texts(dir + "/bad.txt");
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("bad.txt:2"), std::string::npos) << e.what();
@@ -192,7 +192,7 @@ TEST(BodyPartTraining, DatasetTextsSplitByClipAndSkipFreeText) {
      "captions": [{"text": "walk", "parts": ["legs"]}]},
     {"id": "c", "split": "train", "offset": 10, "n_frames": 5,
      "captions": [{"text": "dance - pirouette", "parts": ["legs"]}]}]})");
-  const auto ds = stmc::text::dataset_labelled_texts(dir);
+  const auto ds = stmc::data::dataset_labelled_texts(dir);
   ASSERT_EQ(ds.train.size(), 2u);
   ASSERT_EQ(ds.held_out.size(), 1u);
   EXPECT_EQ(ds.skipped_free_text, 1);  // clip c has no parsed action
@@ -202,7 +202,7 @@ TEST(BodyPartTraining, DatasetTextsSplitByClipAndSkipFreeText) {
   write(R"({"clips": [{"id": "a", "split": "train", "offset": 0, "n_frames": 5,
     "actions": ["wave"], "captions": [{"text": "wave"}]}]})");
   try {
-    stmc::text::dataset_labelled_texts(dir);
+    stmc::data::dataset_labelled_texts(dir);
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("names no body parts"), std::string::npos) << e.what();
@@ -210,7 +210,7 @@ TEST(BodyPartTraining, DatasetTextsSplitByClipAndSkipFreeText) {
 }
 
 TEST(BodyPartTraining, CatalogueTextsAreLabelledAndMirrored) {
-  const auto v = text::catalogue_labelled_texts(1, 4, 20);
+  const auto v = data::catalogue_labelled_texts(1, 4, 20);
   ASSERT_FALSE(v.empty());
   int left = 0, right = 0;
   for (const auto& e : v) {
@@ -221,7 +221,7 @@ TEST(BodyPartTraining, CatalogueTextsAreLabelledAndMirrored) {
   }
   EXPECT_GT(left, 0);
   EXPECT_EQ(left, right);  // every caption has its mirror
-  EXPECT_EQ(v.size(), text::catalogue_labelled_texts(1, 4, 20).size());
+  EXPECT_EQ(v.size(), data::catalogue_labelled_texts(1, 4, 20).size());
 }
 
 // Regression test of the shipped file (not a training run): models/bodyparts.safetensors on the
@@ -231,7 +231,7 @@ TEST(BodyPartPredictor, ShippedModelAgreesWithHandLabels) {
   if (!std::ifstream(texts)) GTEST_SKIP() << "no " << texts;
   const auto m =
       text::BodyPartPredictor::load(test::source_dir() + "/models/bodyparts.safetensors");
-  const auto v = text::read_labelled_texts(texts);
+  const auto v = data::read_labelled_texts(texts);
   ASSERT_GE(v.size(), 50u);
   int exact = 0;
   for (const auto& e : v) exact += m.predict(e.text).parts == e.parts;

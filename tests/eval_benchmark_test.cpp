@@ -76,10 +76,10 @@ TEST(MttRecipe, StructureDeterminismAndPlacements) {
 }
 
 TEST(TextCoverage, CaptionsLabelsMirrorsAndTestClips) {
-  ClipIndex ix;
+  data::ClipIndex ix;
   auto clip = [](std::string id, std::string split, std::string key, int n,
                  std::vector<std::string> caps) {
-    IndexedClip c;
+    data::IndexedClip c;
     c.id = std::move(id);
     c.split = std::move(split);
     c.action_key = std::move(key);
@@ -108,7 +108,7 @@ TEST(TextCoverage, CaptionsLabelsMirrorsAndTestClips) {
   EXPECT_FALSE(cov[1].covered());
   EXPECT_EQ(cov[1].reason(), "no test clip of \"crouch\"");
   EXPECT_EQ(cov[2].reason(), "no caption in the data");
-  EXPECT_EQ(swap_left_right("wave (left)+raise (right)"), "wave (right)+raise (left)");
+  EXPECT_EQ(data::swap_left_right("wave (left)+raise (right)"), "wave (right)+raise (left)");
 }
 
 TEST(BenchmarkManifest, RoundTripAndGoldenPaths) {

@@ -23,7 +23,7 @@
 #include "core/file_util.h"
 #include "core/json_input.h"
 #include "eval/benchmark.h"
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 #include "io/bvh_reader.h"
 #include "stmc/motion_files.h"
 #include "io/motion_json.h"
@@ -438,7 +438,7 @@ TEST(Hardening, Defect06BenchmarkAndClipIndexFilesUseTheStrictReader) {
   EXPECT_NE(msg.find("b.json: not valid JSON: byte"), std::string::npos) << msg;
   EXPECT_EQ(test::error_code_of([&] { eval::Benchmark::load(bench); }), ErrorCode::kFormat);
   write_temp(dir, "index.json", R"({"clips": [], "clips": []})");
-  EXPECT_NE(test::error_message_of([&] { eval::ClipIndex::load(dir); }).find("duplicate key"),
+  EXPECT_NE(test::error_message_of([&] { data::ClipIndex::load(dir); }).find("duplicate key"),
             std::string::npos);
 }
 

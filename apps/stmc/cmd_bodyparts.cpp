@@ -14,7 +14,7 @@
 #include "text/body_part_fill.h"
 #include "text/body_part_phrases.h"
 #include "text/body_part_predictor.h"
-#include "text/body_part_training.h"
+#include "data/body_part_training.h"
 
 namespace {
 
@@ -51,11 +51,11 @@ std::string names(stmc::BodyPartSet s) {
 
 int run_train(const BodyPartArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
-  const auto ds = stmc::text::dataset_labelled_texts(a.data);
-  auto cat = stmc::text::catalogue_labelled_texts(a.seed);
+  const auto ds = stmc::data::dataset_labelled_texts(a.data);
+  auto cat = stmc::data::catalogue_labelled_texts(a.seed);
   std::vector<stmc::text::LabelledText> all = ds.train;
   all.insert(all.end(), cat.begin(), cat.end());
-  all = stmc::text::unique_labelled_texts(all);
+  all = stmc::data::unique_labelled_texts(all);
   const size_t n_unique = all.size();
   // The supplementary phrases are few next to thousands of captions: repeated (a weight).
   const auto extra = stmc::text::supplementary_labelled_phrases();
@@ -69,7 +69,7 @@ int run_train(const BodyPartArgs& a) {
   stmc::text::BodyPartTrainReport rep;
   const auto model = BodyPartPredictor::train(all, glove, a.train, &rep);
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const auto held = stmc::text::unique_labelled_texts(ds.held_out);
+  const auto held = stmc::data::unique_labelled_texts(ds.held_out);
   int exact = 0;
   for (const auto& e : held) exact += model.predict(e.text).parts == e.parts;
   std::printf(
@@ -105,7 +105,7 @@ int run_predict(const BodyPartArgs& a) {
 
 int run_eval(const BodyPartArgs& a) {
   const auto model = load_model(a.model);
-  const auto texts = stmc::text::read_labelled_texts(a.texts);
+  const auto texts = stmc::data::read_labelled_texts(a.texts);
   if (texts.empty()) stmc::throw_invalid(a.texts + ": no labelled texts");
   int exact = 0;
   int tp[stmc::kNumBodyParts] = {}, fp[stmc::kNumBodyParts] = {}, fn[stmc::kNumBodyParts] = {};

@@ -36,7 +36,7 @@ std::string manifest_timelines_ref(const std::string& timelines, const std::stri
 int make_benchmark(const MakeBenchmarkArgs& a) {
   using namespace stmc;
   const std::vector<eval::AtomicText> atomic = eval::read_atomic_texts(a.texts);
-  const eval::ClipIndex index = eval::ClipIndex::load(a.data);
+  const data::ClipIndex index = data::ClipIndex::load(a.data);
   eval::Benchmark b;
   b.name = a.name.empty() ? fs::path(a.out).stem().string() : a.name;
   b.dataset =

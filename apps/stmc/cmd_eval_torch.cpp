@@ -12,10 +12,10 @@
 #include "engine/torch_runtime.h"
 #include "eval/benchmark.h"
 #include "eval_torch_commands.h"
-#include "evalmodel/benchmark_runner.h"
-#include "evalmodel/evaluator_retrieval.h"
-#include "evalmodel/evaluator_training.h"
-#include "evalmodel/prompt_scores.h"
+#include "evaluator/benchmark_runner.h"
+#include "evaluator/evaluator_retrieval.h"
+#include "evaluator/evaluator_training.h"
+#include "evaluator/prompt_scores.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 
@@ -23,7 +23,7 @@ namespace stmc::app {
 namespace {
 
 struct TrainArgs {
-  evalmodel::EvaluatorTrainOptions opt;
+  evaluator::EvaluatorTrainOptions opt;
   int threads = 1;
   std::string benchmark;  // report retrieval on its atomic texts after training
 };
@@ -33,7 +33,7 @@ struct RetrievalArgs {
 };
 
 struct RunArgs {
-  evalmodel::BenchmarkRunOptions opt;
+  evaluator::BenchmarkRunOptions opt;
   std::string methods = "stmc,sinc,sinc-lerp,onetext,singletrack";
   std::string sampler;  // empty: the model's
   std::optional<int> switch_t;    // unset: the model's
@@ -43,12 +43,12 @@ struct RunArgs {
 
 void print_retrieval(const std::string& data, const std::string& evaluator_path,
                      const std::string& benchmark) {
-  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(evaluator_path);
+  const evaluator::Evaluator ev = evaluator::Evaluator::load(evaluator_path);
   const eval::Benchmark b = eval::Benchmark::load(benchmark);
-  const eval::ClipIndex index = eval::ClipIndex::load(data);
-  const eval::FeatureStore store = eval::FeatureStore::load(data);
-  eval::check_clip_rows(index, store, data);
-  const evalmodel::RetrievalReport r = evalmodel::evaluator_retrieval(ev, b, index, store);
+  const data::ClipIndex index = data::ClipIndex::load(data);
+  const data::FeatureStore store = data::FeatureStore::load(data);
+  data::check_clip_rows(index, store, data);
+  const evaluator::RetrievalReport r = evaluator::evaluator_retrieval(ev, b, index, store);
   std::printf("evaluator %s on the test clips of %s:\n\n%s", evaluator_path.c_str(), b.name.c_str(),
               r.markdown().c_str());
 }
@@ -57,7 +57,7 @@ int run_train(TrainArgs& a) {
   engine::configure_torch_threads(a.threads);
   a.opt.log = &std::cerr;
   if (!a.benchmark.empty()) eval::Benchmark::load(a.benchmark);  // validate before training
-  const evalmodel::EvaluatorTrainResult r = evalmodel::train_evaluator({}, a.opt);
+  const evaluator::EvaluatorTrainResult r = evaluator::train_evaluator({}, a.opt);
   std::printf("steps %lld  loss %.4f  %.0f s -> %s\n", static_cast<long long>(r.steps), r.loss,
               r.seconds, a.opt.out.c_str());
   if (!a.benchmark.empty()) print_retrieval(a.opt.data_dir, a.opt.out, a.benchmark);
@@ -86,7 +86,7 @@ int run_run(RunArgs& a) {
     o.cleanup = true;
   }
   if (o.model.empty()) o.model = default_generator_model();
-  if (o.evaluator.empty()) o.evaluator = evalmodel::default_evaluator_model();
+  if (o.evaluator.empty()) o.evaluator = evaluator::default_evaluator_model();
   if (o.out_dir.empty())
     o.out_dir = "eval_out/" + std::filesystem::path(o.benchmark).stem().string();
   engine::configure_torch_threads(o.threads);
@@ -108,8 +108,8 @@ int run_run(RunArgs& a) {
     if (done == total) std::fprintf(stderr, "\n");
     std::fflush(stderr);
   };
-  const evalmodel::BenchmarkRunResult r = evalmodel::run_benchmark(o);
-  const std::string stem = o.out_dir + "/" + evalmodel::results_stem(o);
+  const evaluator::BenchmarkRunResult r = evaluator::run_benchmark(o);
+  const std::string stem = o.out_dir + "/" + evaluator::results_stem(o);
   std::printf("%s\nresults: %s.json, %s.md\n", r.markdown.c_str(), stem.c_str(), stem.c_str());
   return kExitOk;
 }
@@ -190,14 +190,14 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   return [ta, train, ra, retr, rn, run, ca, cal]() -> int {
     if (train->parsed()) return run_train(*ta);
     if (cal->parsed()) {
-      const std::string ev = ca->evaluator.empty() ? evalmodel::default_evaluator_model() : ca->evaluator;
-      const int n = evalmodel::write_calibration(ca->data, ev, ca->out);
+      const std::string ev = ca->evaluator.empty() ? evaluator::default_evaluator_model() : ca->evaluator;
+      const int n = evaluator::write_calibration(ca->data, ev, ca->out);
       std::printf("calibrated %s on %d test captions -> %s\n", ev.c_str(), n, ca->out.c_str());
       return kExitOk;
     }
     if (retr->parsed()) {
       print_retrieval(ra->data,
-                      ra->evaluator.empty() ? evalmodel::default_evaluator_model() : ra->evaluator,
+                      ra->evaluator.empty() ? evaluator::default_evaluator_model() : ra->evaluator,
                       ra->benchmark);
       return kExitOk;
     }

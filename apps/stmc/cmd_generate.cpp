@@ -15,7 +15,7 @@
 #include "command.h"
 #include "core/file_util.h"
 #include "eval/motion_diagnostics.h"
-#include "evalmodel/prompt_scores.h"
+#include "evaluator/prompt_scores.h"
 #include "stmc/motion_files.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
@@ -71,7 +71,7 @@ int run_generate(const GenerateCliOptions& o) {
   // Each prompt's evaluator score as a percentile (docs/cleanup.md), when the shipped evaluator
   // and its calibration are at hand.
   std::string problem;
-  if (const auto scorer = evalmodel::load_shipped_prompt_scorer(&problem)) {
+  if (const auto scorer = evaluator::load_shipped_prompt_scorer(&problem)) {
     try {
       scorer->score(m, tl, diag);
     } catch (const std::exception& e) {

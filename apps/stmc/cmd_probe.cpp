@@ -17,7 +17,7 @@
 #include "cli_generation.h"
 #include "command.h"
 #include "core/file_util.h"
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 #include "stmc/motion_files.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
@@ -114,12 +114,12 @@ bool selected(const ProbeCliOptions& o, const std::string& name) {
 // dataset folder.
 std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
   const std::string dir = o.reference_data;
-  const eval::ClipIndex index = eval::ClipIndex::load(dir);
-  const eval::FeatureStore fs = eval::FeatureStore::load(dir);
+  const data::ClipIndex index = data::ClipIndex::load(dir);
+  const data::FeatureStore fs = data::FeatureStore::load(dir);
   probe::NamedMotions nm{"motion capture (test clips)", {}};
-  for (const eval::IndexedClip& c : index.clips) {
+  for (const data::IndexedClip& c : index.clips) {
     if (c.split != "test" || c.mirrored || c.reversed || c.n_frames < 20) continue;
-    eval::check_clip_rows(c, fs.n_rows(), dir);
+    data::check_clip_rows(c, fs.n_rows(), dir);
     nm.motions.push_back(motion::smplrifke::decode_motion(fs.row(c.offset), c.n_frames));
     if (static_cast<int>(nm.motions.size()) >= o.reference_clips) break;
   }

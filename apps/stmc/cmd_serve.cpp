@@ -18,7 +18,7 @@
 
 #include "cli_generation.h"
 #include "command.h"
-#include "evalmodel/prompt_scores.h"
+#include "evaluator/prompt_scores.h"
 #include "server/api.h"
 #include "server/generation_job.h"
 #include "server/http_server.h"
@@ -102,8 +102,8 @@ int run_serve(const ServeOptions& o) {
   // The prompts' evaluator percentiles in the jobs' diagnostics, when the shipped evaluator and
   // its calibration are at hand.
   std::string problem;
-  const std::optional<evalmodel::PromptScorer> scorer =
-      evalmodel::load_shipped_prompt_scorer(&problem);
+  const std::optional<evaluator::PromptScorer> scorer =
+      evaluator::load_shipped_prompt_scorer(&problem);
   if (!problem.empty())
     std::fprintf(stderr, "warning: no prompt scores in the diagnostics: %s\n", problem.c_str());
   server::PromptScoring score;

@@ -1,4 +1,4 @@
-#include "text/body_part_training.h"
+#include "data/body_part_training.h"
 
 #include <random>
 #include <set>
@@ -7,11 +7,11 @@
 #include "core/file_util.h"
 #include "data/caption_catalogue.h"
 #include "data/captions.h"
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 #include "stmc/error.h"
 #include "stmc/timeline.h"
 
-namespace stmc::text {
+namespace stmc::data {
 namespace {
 
 std::string trim(const std::string& s) {
@@ -28,7 +28,7 @@ std::vector<data::Side> sides_of(const data::ActionTemplates& t) {
 }
 
 void add_captions(const data::ClipLabel& label, uint64_t seed, int n,
-                  std::vector<LabelledText>* out) {
+                  std::vector<text::LabelledText>* out) {
   std::vector<data::Caption> caps;
   try {
     caps = data::make_captions(label, seed, n);
@@ -45,12 +45,12 @@ void add_captions(const data::ClipLabel& label, uint64_t seed, int n,
 }  // namespace
 
 DatasetTexts dataset_labelled_texts(const std::string& data_dir) {
-  // One reader of a dataset folder's index.json (src/eval/clip_index.h).
-  const eval::ClipIndex index = eval::ClipIndex::load(data_dir);
+  // One reader of a dataset folder's index.json (src/data/clip_index.h).
+  const ClipIndex index = ClipIndex::load(data_dir);
   DatasetTexts out;
-  for (const eval::IndexedClip& clip : index.clips) {
+  for (const IndexedClip& clip : index.clips) {
     const bool free_text_only = clip.action_key.empty();  // no parsed action: free text
-    for (const eval::ClipCaption& cap : clip.captions) {
+    for (const ClipCaption& cap : clip.captions) {
       if (free_text_only) {
         ++out.skipped_free_text;
         continue;
@@ -64,8 +64,8 @@ DatasetTexts dataset_labelled_texts(const std::string& data_dir) {
   return out;
 }
 
-std::vector<LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label, int n_pairs) {
-  std::vector<LabelledText> out;
+std::vector<text::LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label, int n_pairs) {
+  std::vector<text::LabelledText> out;
   const auto& acts = data::action_templates();
   uint64_t s = seed;
   for (const auto& t : acts)
@@ -90,17 +90,17 @@ std::vector<LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label,
   return out;
 }
 
-std::vector<LabelledText> unique_labelled_texts(const std::vector<LabelledText>& v) {
+std::vector<text::LabelledText> unique_labelled_texts(const std::vector<text::LabelledText>& v) {
   std::set<std::pair<std::string, int>> seen;
-  std::vector<LabelledText> out;
+  std::vector<text::LabelledText> out;
   for (const auto& e : v)
     if (seen.insert({e.text, e.parts}).second) out.push_back(e);
   return out;
 }
 
-std::vector<LabelledText> read_labelled_texts(const std::string& path) {
+std::vector<text::LabelledText> read_labelled_texts(const std::string& path) {
   std::istringstream in(core::read_file(path));
-  std::vector<LabelledText> out;
+  std::vector<text::LabelledText> out;
   std::string line;
   int ln = 0;
   while (std::getline(in, line)) {
@@ -117,7 +117,7 @@ std::vector<LabelledText> read_labelled_texts(const std::string& path) {
     }
     const std::string where = path + ":" + std::to_string(ln);
     if (fields[0].empty()) throw_invalid(where + ": empty text before '#'");
-    LabelledText e{fields[0], 0};
+    text::LabelledText e{fields[0], 0};
     for (size_t k = 1; k < fields.size(); ++k) {
       const auto bp = body_part_from_name(fields[k]);
       if (!bp)
@@ -132,4 +132,4 @@ std::vector<LabelledText> read_labelled_texts(const std::string& path) {
   return out;
 }
 
-}  // namespace stmc::text
+}  // namespace stmc::data

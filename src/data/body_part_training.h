@@ -14,11 +14,11 @@
 
 #include "text/body_part_predictor.h"
 
-namespace stmc::text {
+namespace stmc::data {
 
 struct DatasetTexts {
-  std::vector<LabelledText> train;     // clips of split "train"
-  std::vector<LabelledText> held_out;  // clips of split "val" / "test"
+  std::vector<text::LabelledText> train;     // clips of split "train"
+  std::vector<text::LabelledText> held_out;  // clips of split "val" / "test"
   int skipped_free_text = 0;           // captions of clips with no catalogued action
 };
 
@@ -26,14 +26,14 @@ struct DatasetTexts {
 DatasetTexts dataset_labelled_texts(const std::string& data_dir);
 
 // Deterministic in `seed`; `per_label` captions per (action, side) and per action pair.
-std::vector<LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label = 12,
+std::vector<text::LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label = 12,
                                                    int n_pairs = 600);
 
 // Texts and labels de-duplicated (the same text with the same parts once), first-seen order.
-std::vector<LabelledText> unique_labelled_texts(const std::vector<LabelledText>& v);
+std::vector<text::LabelledText> unique_labelled_texts(const std::vector<text::LabelledText>& v);
 
 // Lines "text # body part # body part ..." (the MTT texts.txt format). Names are those of
 // body_part_from_name(). Throws Error(kInvalidInput) naming the file and line.
-std::vector<LabelledText> read_labelled_texts(const std::string& path);
+std::vector<text::LabelledText> read_labelled_texts(const std::string& path);
 
-}  // namespace stmc::text
+}  // namespace stmc::data

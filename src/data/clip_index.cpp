@@ -1,4 +1,4 @@
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 
 #include <cstring>
 #include <nlohmann/json.hpp>
@@ -9,7 +9,7 @@
 #include "stmc/error.h"
 #include "stmc/timeline.h"
 
-namespace stmc::eval {
+namespace stmc::data {
 namespace {
 
 template <typename T>
@@ -125,4 +125,4 @@ FeatureStore FeatureStore::load(const std::string& dir, const std::string& stats
   return fs;
 }
 
-}  // namespace stmc::eval
+}  // namespace stmc::data

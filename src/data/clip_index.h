@@ -9,7 +9,7 @@
 
 #include "stmc/body_parts.h"
 
-namespace stmc::eval {
+namespace stmc::data {
 
 struct ClipCaption {
   std::string text;
@@ -65,4 +65,4 @@ void check_clip_rows(const ClipIndex& index, const FeatureStore& store, const st
 // Swaps the words "left" and "right" (the mirror of a label).
 std::string swap_left_right(const std::string& s);
 
-}  // namespace stmc::eval
+}  // namespace stmc::data

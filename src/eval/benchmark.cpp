@@ -104,15 +104,15 @@ std::string TextCoverage::reason() const {
   return "no test clip of \"" + action_key + "\"";
 }
 
-std::vector<TextCoverage> text_coverage(const ClipIndex& index,
+std::vector<TextCoverage> text_coverage(const data::ClipIndex& index,
                                         const std::vector<AtomicText>& texts, int max_gt_frames) {
   std::vector<TextCoverage> out;
   for (const AtomicText& t : texts) {
     TextCoverage c;
     c.text = t;
     std::map<std::string, int> keys;
-    for (const IndexedClip& clip : index.clips)
-      for (const ClipCaption& cap : clip.captions)
+    for (const data::IndexedClip& clip : index.clips)
+      for (const data::ClipCaption& cap : clip.captions)
         if (cap.text == t.text) {
           ++keys[clip.action_key];
           ++c.caption_clips;
@@ -122,7 +122,7 @@ std::vector<TextCoverage> text_coverage(const ClipIndex& index,
     for (const auto& [k, n] : keys)  // map order: ties go to the first key alphabetically
       if (n > best) best = n, c.action_key = k;
     if (!c.action_key.empty())
-      for (const IndexedClip& clip : index.clips) {
+      for (const data::IndexedClip& clip : index.clips) {
         if (clip.split != "test" || clip.reversed || clip.action_key != c.action_key) continue;
         const int len = std::min(clip.n_frames, max_gt_frames);
         const int start = (clip.n_frames - len) / 2;
@@ -289,13 +289,13 @@ std::vector<Timeline> Benchmark::read_timelines() const {
   return read_timelines_file(timelines_path, TimelineFormat::kText);
 }
 
-const IndexedClip& ground_truth_clip(const ClipIndex& index, const GroundTruthClip& g,
+const data::IndexedClip& ground_truth_clip(const data::ClipIndex& index, const GroundTruthClip& g,
                                      const std::string& where) {
   const int ci = index.find(g.clip);
   if (ci < 0)
     throw_invalid(where + ": ground-truth clip \"" + g.clip + "\" is not in " + index.dir +
                   "/index.json (was the benchmark made from another dataset?)");
-  const IndexedClip& c = index.clips[ci];
+  const data::IndexedClip& c = index.clips[ci];
   if (g.start < 0 || g.end > c.n_frames || g.start >= g.end)
     throw_invalid(where + ": ground-truth window of \"" + g.clip + "\" outside the clip");
   return c;

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 #include "stmc/body_parts.h"
 #include "stmc/timeline.h"
 
@@ -28,7 +28,7 @@ struct GroundTruthClip {
 
 struct TextCoverage {
   AtomicText text;
-  // The label the data gives this text: the most common action key (ClipIndex) among the clips
+  // The label the data gives this text: the most common action key (data::ClipIndex) among the clips
   // that have it verbatim as a caption (the caption templates write the atomic texts' phrasing);
   // empty when no clip has it.
   std::string action_key;
@@ -40,7 +40,7 @@ struct TextCoverage {
 };
 
 // Ground-truth windows are a clip's middle `max_gt_frames` frames (clips are mostly 1–6 s).
-std::vector<TextCoverage> text_coverage(const ClipIndex& index,
+std::vector<TextCoverage> text_coverage(const data::ClipIndex& index,
                                         const std::vector<AtomicText>& texts,
                                         int max_gt_frames = 200);
 
@@ -80,7 +80,7 @@ struct Benchmark {
 
 // The clip of ground-truth window `g` in `index` (read from index.dir). Throws kInvalid, naming
 // `where` (the benchmark), when the clip is not in the index or [start, end) is not inside it.
-const IndexedClip& ground_truth_clip(const ClipIndex& index, const GroundTruthClip& g,
+const data::IndexedClip& ground_truth_clip(const data::ClipIndex& index, const GroundTruthClip& g,
                                      const std::string& where);
 
 // The golden folder for "golden:" paths, given the manifest's folder.

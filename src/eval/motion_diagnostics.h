@@ -1,7 +1,7 @@
 // Diagnostics of one result (docs/cleanup.md): what a user reads to judge a motion. Foot skating,
 // floor penetration, feet floating while standing, the peak jerk at each seam, the decoded bone
 // lengths' variation and, when an evaluator scores it, each prompt's text-motion score.
-// Torch-free: the evaluator's scores are filled in by the caller (evalmodel/prompt_scores.h).
+// Torch-free: the evaluator's scores are filled in by the caller (evaluator/prompt_scores.h).
 #pragma once
 
 #include <string>

@@ -1,4 +1,4 @@
-#include "evalmodel/benchmark_runner.h"
+#include "evaluator/benchmark_runner.h"
 
 #include <chrono>
 #include <cmath>
@@ -10,15 +10,15 @@
 
 #include "core/file_util.h"
 #include "eval/benchmark.h"
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 #include "eval/frechet_distance.h"
 #include "eval/motion_metrics.h"
-#include "evalmodel/evaluator.h"
+#include "evaluator/evaluator.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "stmc/error.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 namespace {
 
 namespace fs = std::filesystem;
@@ -179,9 +179,9 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   if (!o.guidance) o.guidance = engine.default_guidance();
   if (!o.sampler) o.sampler = engine.default_sampler();
   if (!o.switch_t) o.switch_t = engine.default_switch_t();
-  const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
-  const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
-  eval::check_clip_rows(index, store, o.data_dir);
+  const data::ClipIndex index = data::ClipIndex::load(o.data_dir);
+  const data::FeatureStore store = data::FeatureStore::load(o.data_dir);
+  data::check_clip_rows(index, store, o.data_dir);
   const double fps = engine.fps();
   const int K = static_cast<int>(bench.texts.size());
 
@@ -193,7 +193,7 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   std::vector<int> unique_gt;
   for (int k = 0; k < K; ++k)
     for (const auto& g : bench.texts[k].ground_truth) {
-      const eval::IndexedClip& c = eval::ground_truth_clip(index, g, o.benchmark);
+      const data::IndexedClip& c = eval::ground_truth_clip(index, g, o.benchmark);
       const float* f0 = store.row(c.offset + g.start);
       MotionData d;
       d.n_frames = g.end - g.start;
@@ -396,4 +396,4 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   return res;
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

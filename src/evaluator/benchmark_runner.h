@@ -25,7 +25,7 @@
 #include "eval/retrieval_metrics.h"
 #include "stmc/engine.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 struct BenchmarkRunOptions {
   std::string benchmark;  // manifest (bench/mtt/*.json)
@@ -78,4 +78,4 @@ std::string results_stem(const BenchmarkRunOptions& options);
 // The table and the JSON of rows (used by run_benchmark; exposed for tests).
 std::string format_markdown(const std::vector<MethodRow>& rows, const std::string& title);
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

@@ -1,15 +1,15 @@
-#include "evalmodel/evaluator.h"
+#include "evaluator/evaluator.h"
 
 #include <algorithm>
 #include <cstring>
 #include <numeric>
 
-#include "evalmodel/evaluator_file.h"
+#include "evaluator/evaluator_file.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 #include "text/tokenizer.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 namespace {
 constexpr double kNormalizerEps = 1e-12;  // as the generator's Normalizer (spec §4)
 constexpr int kBatch = 64;
@@ -109,4 +109,4 @@ std::string default_evaluator_model() {
                             "train one with `stmc eval train --data DIR --out FILE`");
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

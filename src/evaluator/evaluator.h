@@ -11,7 +11,7 @@
 
 #include "eval/retrieval_metrics.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 inline constexpr const char* kEvaluatorKind = "text-motion-evaluator";
 inline constexpr const char* kShippedEvaluator = "models/evaluator.safetensors";
@@ -43,4 +43,4 @@ class Evaluator {
 // default_generator_model()).
 std::string default_evaluator_model();
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

@@ -1,12 +1,12 @@
-#include "evalmodel/evaluator_file.h"
+#include "evaluator/evaluator_file.h"
 
 #include <cstring>
 
-#include "evalmodel/evaluator.h"
+#include "evaluator/evaluator.h"
 #include "io/safetensors.h"
 #include "stmc/error.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 void save_evaluator(const std::string& path, const EvaluatorFile& f) {
   io::SafeTensors st;
@@ -60,4 +60,4 @@ EvaluatorFile load_evaluator(const std::string& path) {
   return f;
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

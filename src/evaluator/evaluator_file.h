@@ -4,10 +4,10 @@
 #include <string>
 #include <vector>
 
-#include "evalmodel/evaluator_net.h"
+#include "evaluator/evaluator_net.h"
 #include "text/word_vectors.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 struct EvaluatorFile {
   EvaluatorConfig config;
@@ -21,4 +21,4 @@ void save_evaluator(const std::string& path, const EvaluatorFile& f);
 // The net is in eval mode. A missing or mis-shaped parameter is named.
 EvaluatorFile load_evaluator(const std::string& path);
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

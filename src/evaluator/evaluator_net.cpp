@@ -1,11 +1,11 @@
-#include "evalmodel/evaluator_net.h"
+#include "evaluator/evaluator_net.h"
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "stmc/error.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 std::string EvaluatorConfig::to_json() const {
   return nlohmann::json{{"latent", latent},
@@ -116,4 +116,4 @@ torch::Tensor EvaluatorNetImpl::encode_text(const torch::Tensor& w, const torch:
   return text_(w, mask);
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

@@ -1,14 +1,14 @@
 // The text–motion evaluator network (TMR-like, spec §10 "TMR model" in spirit): a motion
 // encoder over normalized 205-d features and a text encoder over GloVe word vectors, each a small
 // transformer with a masked mean pool, projected into one L2-normalized embedding space and
-// trained contrastively (evaluator_training.h). libtorch; only src/evalmodel/ includes it.
+// trained contrastively (evaluator_training.h). libtorch; only src/evaluator/ includes it.
 #pragma once
 
 #include <torch/torch.h>
 
 #include <string>
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 struct EvaluatorConfig {
   int latent = 64;  // transformer width D
@@ -63,4 +63,4 @@ class EvaluatorNetImpl : public torch::nn::Module {
 };
 TORCH_MODULE(EvaluatorNet);
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

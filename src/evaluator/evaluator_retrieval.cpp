@@ -1,10 +1,10 @@
-#include "evalmodel/evaluator_retrieval.h"
+#include "evaluator/evaluator_retrieval.h"
 
 #include <algorithm>
 #include <map>
 #include <set>
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 namespace {
 
 // P(at least one of c correct among the top k of n, random order) = 1 − C(n−c, k)/C(n, k).
@@ -40,7 +40,7 @@ std::string RetrievalReport::markdown() const {
 }
 
 RetrievalReport evaluator_retrieval(const Evaluator& ev, const eval::Benchmark& bench,
-                                    const eval::ClipIndex& index, const eval::FeatureStore& store) {
+                                    const data::ClipIndex& index, const data::FeatureStore& store) {
   RetrievalReport r;
   r.texts = static_cast<int>(bench.texts.size());
   std::map<std::string, int> clip_of;  // "clip@start" -> distinct clip index
@@ -52,7 +52,7 @@ RetrievalReport evaluator_retrieval(const Evaluator& ev, const eval::Benchmark& 
       const std::string key = g.clip + "@" + std::to_string(g.start);
       auto it = clip_of.find(key);
       if (it == clip_of.end()) {
-        const eval::IndexedClip& c = eval::ground_truth_clip(index, g, "retrieval");
+        const data::IndexedClip& c = eval::ground_truth_clip(index, g, "retrieval");
         const float* f = store.row(c.offset + g.start);
         windows.emplace_back(f, f + static_cast<size_t>(g.end - g.start) * 205);
         texts_of_clip.emplace_back();
@@ -89,4 +89,4 @@ RetrievalReport evaluator_retrieval(const Evaluator& ev, const eval::Benchmark& 
   return r;
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

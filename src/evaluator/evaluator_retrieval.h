@@ -6,10 +6,10 @@
 #include <string>
 
 #include "eval/benchmark.h"
-#include "eval/clip_index.h"
-#include "evalmodel/evaluator.h"
+#include "data/clip_index.h"
+#include "evaluator/evaluator.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 struct RetrievalReport {
   int texts = 0;  // atomic texts (candidates of motion→text)
@@ -24,6 +24,6 @@ struct RetrievalReport {
 };
 
 RetrievalReport evaluator_retrieval(const Evaluator& evaluator, const eval::Benchmark& bench,
-                                    const eval::ClipIndex& index, const eval::FeatureStore& store);
+                                    const data::ClipIndex& index, const data::FeatureStore& store);
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

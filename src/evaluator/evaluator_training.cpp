@@ -1,4 +1,4 @@
-#include "evalmodel/evaluator_training.h"
+#include "evaluator/evaluator_training.h"
 
 #include <algorithm>
 #include <chrono>
@@ -8,14 +8,14 @@
 #include <set>
 
 #include "core/file_util.h"
-#include "eval/clip_index.h"
-#include "evalmodel/evaluator_file.h"
+#include "data/clip_index.h"
+#include "evaluator/evaluator_file.h"
 #include "io/safetensors.h"
 #include "stmc/error.h"
 #include "text/tokenizer.h"
 #include "train/adamw.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 namespace {
 
 constexpr double kNormalizerEps = 1e-12;
@@ -34,9 +34,9 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   std::ostream* log = o.log;
-  const eval::ClipIndex index = eval::ClipIndex::load(o.data_dir);
-  const eval::FeatureStore store = eval::FeatureStore::load(o.data_dir);
-  eval::check_clip_rows(index, store, o.data_dir);
+  const data::ClipIndex index = data::ClipIndex::load(o.data_dir);
+  const data::FeatureStore store = data::FeatureStore::load(o.data_dir);
+  data::check_clip_rows(index, store, o.data_dir);
   const text::WordVectors glove =
       text::WordVectors::from(io::SafeTensors::load(o.data_dir + "/vocab.safetensors"), "text");
   if (glove.dim() != cfg.word_dim)
@@ -184,4 +184,4 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
   return res;
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

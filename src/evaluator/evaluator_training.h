@@ -10,9 +10,9 @@
 #include <ostream>
 #include <string>
 
-#include "evalmodel/evaluator_net.h"
+#include "evaluator/evaluator_net.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 struct EvaluatorTrainOptions {
   std::string data_dir;
@@ -37,4 +37,4 @@ struct EvaluatorTrainResult {
 EvaluatorTrainResult train_evaluator(const EvaluatorConfig& config,
                                      const EvaluatorTrainOptions& options);
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

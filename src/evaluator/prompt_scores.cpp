@@ -1,4 +1,4 @@
-#include "evalmodel/prompt_scores.h"
+#include "evaluator/prompt_scores.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,14 +7,14 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
-#include "eval/clip_index.h"
-#include "evalmodel/evaluator.h"
+#include "data/clip_index.h"
+#include "evaluator/evaluator.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 namespace {
 
@@ -25,18 +25,18 @@ std::string file_name(const std::string& p) { return std::filesystem::path(p).fi
 int write_calibration(const std::string& data_dir, const std::string& evaluator_path,
                       const std::string& out_path) {
   const Evaluator ev = Evaluator::load(evaluator_path);
-  const eval::ClipIndex index = eval::ClipIndex::load(data_dir);
-  const eval::FeatureStore store = eval::FeatureStore::load(data_dir);
-  eval::check_clip_rows(index, store, data_dir);
+  const data::ClipIndex index = data::ClipIndex::load(data_dir);
+  const data::FeatureStore store = data::FeatureStore::load(data_dir);
+  data::check_clip_rows(index, store, data_dir);
   std::vector<std::vector<float>> windows;
   std::vector<std::string> texts;
   std::vector<int> clip_of;
-  for (const eval::IndexedClip& c : index.clips) {
+  for (const data::IndexedClip& c : index.clips) {
     if (c.split != "test" || c.reversed || c.multi_action || c.n_frames < 1 || c.captions.empty())
       continue;
     const float* f0 = store.row(c.offset);
     windows.emplace_back(f0, f0 + static_cast<size_t>(c.n_frames) * 205);
-    for (const eval::ClipCaption& cap : c.captions) {
+    for (const data::ClipCaption& cap : c.captions) {
       texts.push_back(cap.text);
       clip_of.push_back(static_cast<int>(windows.size()) - 1);
     }
@@ -180,4 +180,4 @@ std::optional<PromptScorer> load_shipped_prompt_scorer(std::string* problem) {
   }
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

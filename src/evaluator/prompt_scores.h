@@ -14,7 +14,7 @@
 #include "stmc/motion.h"
 #include "stmc/timeline.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 inline constexpr const char* kCalibrationKind = "evaluator-calibration";
 inline constexpr const char* kShippedCalibration = "models/evaluator-calibration.safetensors";
@@ -54,4 +54,4 @@ std::string default_calibration_path();
 // simply none).
 std::optional<PromptScorer> load_shipped_prompt_scorer(std::string* problem);
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

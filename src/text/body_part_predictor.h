@@ -9,7 +9,7 @@
 //
 // Trained in plain C++ (full-batch Adam from zero weights on binary cross-entropy + L2: no
 // randomness, so the same data gives the same bytes) on labelled texts: the dataset's captions
-// and the caption catalogue's rendered templates (text/body_part_training.h). Stored with the
+// and the caption catalogue's rendered templates (data/body_part_training.h). Stored with the
 // vocabulary words it needs (F16 vectors) under a name prefix, so it can live in its own file
 // (models/bodyparts.safetensors) or inside a model file.
 #pragma once

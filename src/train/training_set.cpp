@@ -1,6 +1,6 @@
 #include "train/training_set.h"
 
-#include "eval/clip_index.h"
+#include "data/clip_index.h"
 #include "io/safetensors.h"
 #include "stmc/error.h"
 #include "text/tokenizer.h"
@@ -40,8 +40,8 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
                                   const std::string& stats_path) {
   TrainingSet ts;
   ts.label = dir;
-  // One reader of a dataset folder's index.json, features and statistics (src/eval/clip_index.h).
-  eval::FeatureStore store = eval::FeatureStore::load(dir, stats_path);
+  // One reader of a dataset folder's index.json, features and statistics (src/data/clip_index.h).
+  data::FeatureStore store = data::FeatureStore::load(dir, stats_path);
   ts.mean = std::move(store.mean);
   ts.std = std::move(store.std);
   ts.features = std::move(store.features);
@@ -53,11 +53,11 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
   ts.normalize_features();
 
   const std::string index_path = dir + "/index.json";
-  const eval::ClipIndex index = eval::ClipIndex::load(dir);
+  const data::ClipIndex index = data::ClipIndex::load(dir);
   const int64_t n_rows = ts.n_frames();
-  for (const eval::IndexedClip& ic : index.clips) {
+  for (const data::IndexedClip& ic : index.clips) {
     if (ic.split != "train" && ic.split != "val") continue;
-    eval::check_clip_rows(ic, n_rows, dir);
+    data::check_clip_rows(ic, n_rows, dir);
     if (ic.n_frames < min_frames) continue;
     TrainClip c;
     c.id = ic.id;
@@ -65,7 +65,7 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
     c.n_frames = ic.n_frames;
     c.multi_action = ic.multi_action;
     c.action_key = ic.action_key;
-    for (const eval::ClipCaption& cap : ic.captions) {
+    for (const data::ClipCaption& cap : ic.captions) {
       c.captions.push_back(ts.make_caption(cap.text, max_tokens));
       c.captions.back().parts = cap.parts == 0 ? kAllBodyParts : cap.parts;  // none = all parts
     }

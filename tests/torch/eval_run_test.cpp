@@ -9,11 +9,11 @@
 
 #include "core/file_util.h"
 #include "eval/benchmark.h"
-#include "evalmodel/benchmark_runner.h"
-#include "evalmodel/evaluator.h"
-#include "evalmodel/evaluator_file.h"
-#include "evalmodel/evaluator_retrieval.h"
-#include "evalmodel/prompt_scores.h"
+#include "evaluator/benchmark_runner.h"
+#include "evaluator/evaluator.h"
+#include "evaluator/evaluator_file.h"
+#include "evaluator/evaluator_retrieval.h"
+#include "evaluator/prompt_scores.h"
 #include "io/safetensors.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
@@ -100,11 +100,11 @@ const Fixture& fixture() {
     x.model = x.dir + "/gen.safetensors";
     mf.save(x.model);
     // Evaluator: random weights, a 6-word vocabulary.
-    evalmodel::EvaluatorFile ef;
+    evaluator::EvaluatorFile ef;
     ef.config.latent = 16, ef.config.heads = 2, ef.config.ff = 16, ef.config.embed = 8;
     ef.config.word_dim = 4;
     torch::manual_seed(5);
-    ef.net = evalmodel::EvaluatorNet(ef.config);
+    ef.net = evaluator::EvaluatorNet(ef.config);
     ef.mean.assign(205, 0.0);
     ef.std.assign(205, 1.0);
     std::vector<std::string> words = {"walk", "in", "circle", "wave", "the", "right"};
@@ -112,7 +112,7 @@ const Fixture& fixture() {
     for (size_t i = 0; i < words.size() * 4; ++i) vec.push_back(std::cos(0.7f * i));
     ef.vocab = text::WordVectors(words, vec, 4);
     x.evaluator = x.dir + "/ev.safetensors";
-    evalmodel::save_evaluator(x.evaluator, ef);
+    evaluator::save_evaluator(x.evaluator, ef);
     // Benchmark: three covered texts, one clip each.
     core::write_file_atomic(x.dir + "/tiny.txt", kTimelines);
     eval::Benchmark b;
@@ -135,9 +135,9 @@ const Fixture& fixture() {
   return f;
 }
 
-evalmodel::BenchmarkRunOptions options(const std::string& out) {
+evaluator::BenchmarkRunOptions options(const std::string& out) {
   const Fixture& f = fixture();
-  evalmodel::BenchmarkRunOptions o;
+  evaluator::BenchmarkRunOptions o;
   o.benchmark = f.manifest;
   o.data_dir = f.data;
   o.model = f.model;
@@ -149,7 +149,7 @@ evalmodel::BenchmarkRunOptions options(const std::string& out) {
 
 TEST(Evaluator, FileRoundTripAndEmbeddings) {
   const Fixture& f = fixture();
-  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(f.evaluator);
+  const evaluator::Evaluator ev = evaluator::Evaluator::load(f.evaluator);
   EXPECT_EQ(ev.dim(), 8);
   const eval::Embeddings t = ev.embed_texts({"walk in a circle", "wave the right hand", "!!"});
   ASSERT_EQ(t.size(), 3);
@@ -168,16 +168,16 @@ TEST(Evaluator, FileRoundTripAndEmbeddings) {
   EXPECT_EQ(ev.unknown_words("walk to the moon"), (std::vector<std::string>{"to", "moon"}));
   EXPECT_THROW(ev.embed_motions({std::vector<float>(100)}), Error);
   // The generator's file is not an evaluator.
-  EXPECT_THROW(evalmodel::Evaluator::load(f.model), Error);
+  EXPECT_THROW(evaluator::Evaluator::load(f.model), Error);
 }
 
 TEST(Evaluator, RetrievalReportCountsAndChance) {
   const Fixture& f = fixture();
-  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(f.evaluator);
+  const evaluator::Evaluator ev = evaluator::Evaluator::load(f.evaluator);
   const eval::Benchmark b = eval::Benchmark::load(f.manifest);
-  const eval::ClipIndex ix = eval::ClipIndex::load(f.data);
-  const eval::FeatureStore fs = eval::FeatureStore::load(f.data);
-  const evalmodel::RetrievalReport r = evalmodel::evaluator_retrieval(ev, b, ix, fs);
+  const data::ClipIndex ix = data::ClipIndex::load(f.data);
+  const data::FeatureStore fs = data::FeatureStore::load(f.data);
+  const evaluator::RetrievalReport r = evaluator::evaluator_retrieval(ev, b, ix, fs);
   EXPECT_EQ(r.texts, 3);
   EXPECT_EQ(r.clips, 3);
   EXPECT_NEAR(r.m2t_chance_r1, 100.0 / 3, 1e-9);  // one correct text of three
@@ -191,9 +191,9 @@ TEST(Evaluator, RetrievalReportCountsAndChance) {
 TEST(BenchmarkRunner, TableJsonAndResume) {
   const std::string out = test::temp_dir("eval_run_out");
   int last_done = -1, last_total = -1;
-  evalmodel::BenchmarkRunOptions o = options(out);
+  evaluator::BenchmarkRunOptions o = options(out);
   o.progress = [&](int d, int t, const std::string&) { last_done = d, last_total = t; };
-  const evalmodel::BenchmarkRunResult r = evalmodel::run_benchmark(o);
+  const evaluator::BenchmarkRunResult r = evaluator::run_benchmark(o);
   EXPECT_EQ(last_total, 8);  // 2 timelines x 4 methods
   EXPECT_EQ(last_done, 8);
   ASSERT_EQ(r.rows.size(), 5u);
@@ -229,20 +229,20 @@ TEST(BenchmarkRunner, TableJsonAndResume) {
   EXPECT_TRUE(std::filesystem::exists(out + "/stmc/0001.safetensors"));
 
   // Resume: everything from the cache, the same numbers.
-  evalmodel::BenchmarkRunOptions o2 = options(out);
-  const evalmodel::BenchmarkRunResult r2 = evalmodel::run_benchmark(o2);
+  evaluator::BenchmarkRunOptions o2 = options(out);
+  const evaluator::BenchmarkRunResult r2 = evaluator::run_benchmark(o2);
   for (size_t i = 1; i < r2.rows.size(); ++i) EXPECT_EQ(r2.rows[i].generated, 0);
   EXPECT_EQ(r2.markdown, r.markdown);
   // An interrupted run: a missing file is generated again, the rest reused.
   std::filesystem::remove(out + "/sinc/0000.safetensors");
-  const evalmodel::BenchmarkRunResult r3 = evalmodel::run_benchmark(o2);
+  const evaluator::BenchmarkRunResult r3 = evaluator::run_benchmark(o2);
   EXPECT_EQ(r3.rows[2].generated, 1);
   EXPECT_EQ(r3.rows[1].generated, 0);
   // Other settings do not reuse the cache.
   o2.guidance = 1.5;
   o2.methods = {"stmc"};
   o2.limit = 1;
-  const evalmodel::BenchmarkRunResult r4 = evalmodel::run_benchmark(o2);
+  const evaluator::BenchmarkRunResult r4 = evaluator::run_benchmark(o2);
   ASSERT_EQ(r4.rows.size(), 2u);
   EXPECT_EQ(r4.rows[1].generated, 1);
   EXPECT_EQ(r4.rows[1].timelines, 1);
@@ -252,7 +252,7 @@ TEST(BenchmarkRunner, TableJsonAndResume) {
   EXPECT_TRUE(std::filesystem::exists(out + "/results-limit1.md"));
   // --cleanup measures the cleaned motions from the same cache, in tables of their own.
   o2.cleanup = true;
-  const evalmodel::BenchmarkRunResult r5 = evalmodel::run_benchmark(o2);
+  const evaluator::BenchmarkRunResult r5 = evaluator::run_benchmark(o2);
   EXPECT_EQ(r5.rows[1].generated, 0) << "the cache holds the motions as decoded";
   const json c = json::parse(core::read_file(out + "/results-limit1-cleanup.json"));
   EXPECT_TRUE(c.at("cleanup").at("feet").get<bool>());
@@ -263,13 +263,13 @@ TEST(BenchmarkRunner, TableJsonAndResume) {
 
 TEST(BenchmarkRunner, RejectsBadInputBeforeWork) {
   const std::string out = test::temp_dir("eval_run_bad");
-  evalmodel::BenchmarkRunOptions o = options(out);
+  evaluator::BenchmarkRunOptions o = options(out);
   o.methods = {"stmc", "diffusion"};
-  EXPECT_THROW(evalmodel::run_benchmark(o), Error);
+  EXPECT_THROW(evaluator::run_benchmark(o), Error);
   EXPECT_FALSE(std::filesystem::exists(out + "/stmc"));
   o = options(out);
   o.evaluator = fixture().model;
-  EXPECT_THROW(evalmodel::run_benchmark(o), Error);
+  EXPECT_THROW(evaluator::run_benchmark(o), Error);
 }
 
 // A features file shorter than its index.json says (its "n_frames" agrees with the clips) is
@@ -285,11 +285,11 @@ TEST(BenchmarkRunner, FeaturesShorterThanTheIndex) {
   io::SafeTensors cut;
   cut.add("features", io::TensorData::from_f32({100, 205}, {rows.begin(), rows.begin() + 100 * 205}));
   cut.save(data + "/features.safetensors");
-  const eval::ClipIndex ix = eval::ClipIndex::load(data);  // its own row count agrees
-  const eval::FeatureStore fs = eval::FeatureStore::load(data);
+  const data::ClipIndex ix = data::ClipIndex::load(data);  // its own row count agrees
+  const data::FeatureStore fs = data::FeatureStore::load(data);
   std::string msg;
   try {
-    eval::check_clip_rows(ix, fs, data);
+    data::check_clip_rows(ix, fs, data);
   } catch (const Error& e) {
     msg = e.what();
   }
@@ -298,25 +298,25 @@ TEST(BenchmarkRunner, FeaturesShorterThanTheIndex) {
             std::string::npos)
       << msg;
   const std::string out = test::temp_dir("eval_run_short_out");
-  evalmodel::BenchmarkRunOptions o = options(out);
+  evaluator::BenchmarkRunOptions o = options(out);
   o.data_dir = data;
-  EXPECT_EQ(test::error_code_of([&] { evalmodel::run_benchmark(o); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { evaluator::run_benchmark(o); }), ErrorCode::kFormat);
   EXPECT_FALSE(std::filesystem::exists(out + "/stmc"));
   // The full folder passes the same check.
-  eval::check_clip_rows(eval::ClipIndex::load(f.data), eval::FeatureStore::load(f.data), f.data);
+  data::check_clip_rows(data::ClipIndex::load(f.data), data::FeatureStore::load(f.data), f.data);
 }
 
 // A ground-truth window past its clip's end is named, not read.
 TEST(Evaluator, RetrievalRejectsAWindowOutsideTheClip) {
   const Fixture& f = fixture();
-  const evalmodel::Evaluator ev = evalmodel::Evaluator::load(f.evaluator);
+  const evaluator::Evaluator ev = evaluator::Evaluator::load(f.evaluator);
   eval::Benchmark b = eval::Benchmark::load(f.manifest);
   b.texts[0].ground_truth[0].end = 61;  // c0 has 60 frames
-  const eval::ClipIndex ix = eval::ClipIndex::load(f.data);
-  const eval::FeatureStore fs = eval::FeatureStore::load(f.data);
+  const data::ClipIndex ix = data::ClipIndex::load(f.data);
+  const data::FeatureStore fs = data::FeatureStore::load(f.data);
   std::string msg;
   try {
-    evalmodel::evaluator_retrieval(ev, b, ix, fs);
+    evaluator::evaluator_retrieval(ev, b, ix, fs);
   } catch (const Error& e) {
     msg = e.what();
   }
@@ -328,8 +328,8 @@ TEST(Evaluator, RetrievalRejectsAWindowOutsideTheClip) {
 TEST(PromptScorer, CalibrationAndPercentiles) {
   const Fixture& f = fixture();
   const std::string cal = test::temp_dir("prompt_scorer") + "/cal.safetensors";
-  EXPECT_EQ(evalmodel::write_calibration(f.data, f.evaluator, cal), 3);  // 3 test clips, 1 caption
-  const evalmodel::PromptScorer scorer = evalmodel::PromptScorer::load(f.evaluator, cal);
+  EXPECT_EQ(evaluator::write_calibration(f.data, f.evaluator, cal), 3);  // 3 test clips, 1 caption
+  const evaluator::PromptScorer scorer = evaluator::PromptScorer::load(f.evaluator, cal);
   const Timeline tl = parse_timelines("walk in a circle # 0 # 2 # legs\nwave the right hand # 1 # 3 # right arm\n", "t").front();
   const Motion m = motion::make_synthetic_motion("walk", 60);
   eval::MotionDiagnostics d = eval::diagnose_motion(m, tl, nullptr);
@@ -354,9 +354,9 @@ TEST(PromptScorer, CalibrationAndPercentiles) {
   EXPECT_TRUE(std::isfinite(dl.prompts[0].score));
   // A calibration of another evaluator (here: the generator file's size) is refused.
   const std::string msg =
-      test::error_message_of([&] { evalmodel::PromptScorer::load(f.model, cal); });
+      test::error_message_of([&] { evaluator::PromptScorer::load(f.model, cal); });
   EXPECT_FALSE(msg.empty());
   const std::string msg2 =
-      test::error_message_of([&] { evalmodel::PromptScorer::load(f.evaluator, f.model); });
+      test::error_message_of([&] { evaluator::PromptScorer::load(f.evaluator, f.model); });
   EXPECT_NE(msg2.find("not an evaluator calibration"), std::string::npos) << msg2;
 }
