@@ -41,6 +41,10 @@ if(STMC_WITH_TORCH)
   set_tests_properties(example.generate_minimal PROPERTIES TIMEOUT 300)
 endif()
 
+# The include directions of docs/architecture.md (the script reads its table).
+add_test(NAME check.include_directions
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_includes.py ${CMAKE_SOURCE_DIR})
+
 # Scripted checks against real clients (Blender, numpy); each skips with a message when the
 # client is not installed.
 file(GLOB STMC_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scripts/*.sh)
