@@ -4,13 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 
 #include "core/file_util.h"
-#include "eval/benchmark.h"
 #include "data/clip_index.h"
+#include "eval/benchmark.h"
 #include "eval/frechet_distance.h"
 #include "eval/motion_metrics.h"
 #include "evaluator/evaluator.h"
@@ -24,6 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+using motion::smplrifke::kNumFeats;
 constexpr int kFidCrops = 5;
 constexpr int kFidCropFrames = 100;  // 5 s at 20 fps
 constexpr uint64_t kFidSeed = 20240115;
@@ -47,8 +47,8 @@ MotionData from_motion(const Motion& m) {
 std::vector<float> window(const MotionData& d, int start, int end) {
   start = std::clamp(start, 0, d.n_frames - 1);
   end = std::clamp(end, start + 1, d.n_frames);
-  return std::vector<float>(d.feats.begin() + static_cast<long>(start) * 205,
-                            d.feats.begin() + static_cast<long>(end) * 205);
+  return std::vector<float>(d.feats.begin() + static_cast<long>(start) * kNumFeats,
+                            d.feats.begin() + static_cast<long>(end) * kNumFeats);
 }
 
 eval::JointsView view(const MotionData& d) {
@@ -149,7 +149,8 @@ std::string format_markdown(const std::vector<MethodRow>& rows, const std::strin
     s += "| " + r.method + " | " + fmt(r.semantic.r1, "%.1f") + " | " + fmt(r.semantic.r3, "%.1f") +
          " | " + fmt(r.semantic.m2t, "%.3f") + " | " + fmt(r.semantic.m2m, "%.3f") + " | " +
          fmt(r.fid, "%.3f") + " | " + fmt(r.trans_cm, "%.2f") + " | " + fmt(r.skate_cm_s, "%.1f") +
-         " | " + fmt(r.penetration_cm, "%.2f") + " | " + fmt(r.seam_jerk, "%.0f") + " | " + std::to_string(r.timelines) + " | " +
+         " | " + fmt(r.penetration_cm, "%.2f") + " | " + fmt(r.seam_jerk, "%.0f") + " | " +
+         std::to_string(r.timelines) + " | " +
          (r.method == "ground truth" ? std::string("–") : fmt(r.seconds_per_timeline, "%.2f")) +
          " |\n";
   }
@@ -158,193 +159,209 @@ std::string format_markdown(const std::vector<MethodRow>& rows, const std::strin
 
 std::string results_stem(const BenchmarkRunOptions& o) {
   std::string stem = o.limit > 0 ? "results-limit" + std::to_string(o.limit) : "results";
-  if (o.cleanup)
-    stem += o.cleanup_options.feet ? "-cleanup" : "-skeleton";
+  if (o.cleanup) stem += o.cleanup_options.feet ? "-cleanup" : "-skeleton";
   if (o.cleanup && o.cleanup_options.skeleton != SkeletonSource::kRotations)
     stem += "-" + skeleton_source_name(o.cleanup_options.skeleton);
   return stem;
 }
 
-BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
-  BenchmarkRunOptions o = options;  // with the guidance resolved once the model is loaded
-  // Everything is validated before the first generation.
-  const eval::Benchmark bench = eval::Benchmark::load(o.benchmark);
-  std::vector<Timeline> timelines = bench.read_timelines();
-  if (o.limit > 0 && static_cast<int>(timelines.size()) > o.limit) timelines.resize(o.limit);
-  std::vector<GenerationMode> modes;
-  for (const auto& m : o.methods) modes.push_back(parse_generation_mode(m));
-  if (modes.empty()) throw_invalid("eval run: --methods names no method");
-  const Evaluator evaluator = Evaluator::load(o.evaluator);
-  Engine engine = Engine::load(o.model);
-  if (!o.guidance) o.guidance = engine.default_guidance();
-  if (!o.sampler) o.sampler = engine.default_sampler();
-  if (!o.switch_t) o.switch_t = engine.default_switch_t();
-  const data::ClipIndex index = data::ClipIndex::load(o.data_dir);
-  const data::FeatureStore store = data::FeatureStore::load(o.data_dir);
-  data::check_clip_rows(index, store, o.data_dir);
-  const double fps = engine.fps();
-  const int K = static_cast<int>(bench.texts.size());
+namespace {
 
-  // Ground truth: windows of the test clips, per text.
-  std::vector<std::vector<float>> gt_windows;
-  std::vector<int> gt_label;
-  std::vector<MotionData> gt_motion;
-  std::map<std::string, int> unique_clip;  // clip window -> first gt index (for FID stats)
-  std::vector<int> unique_gt;
-  for (int k = 0; k < K; ++k)
+// The benchmark's ground truth: a window of a test clip per (text, clip) pair, decoded.
+struct GroundTruth {
+  std::vector<std::vector<float>> windows;  // features [T, kNumFeats] per window
+  std::vector<int> labels;                  // the text index of each window
+  std::vector<MotionData> motions;          // per window
+  std::vector<int> unique;                  // the first window of each distinct clip window
+};
+
+GroundTruth load_ground_truth(const eval::Benchmark& bench, const std::string& manifest,
+                              const data::ClipIndex& index, const data::FeatureStore& store) {
+  GroundTruth gt;
+  std::set<std::string> seen;  // clip windows already listed (a clip may serve several texts)
+  for (size_t k = 0; k < bench.texts.size(); ++k)
     for (const auto& g : bench.texts[k].ground_truth) {
-      const data::IndexedClip& c = eval::ground_truth_clip(index, g, o.benchmark);
+      const data::IndexedClip& c = eval::ground_truth_clip(index, g, manifest);
       const float* f0 = store.row(c.offset + g.start);
       MotionData d;
       d.n_frames = g.end - g.start;
-      d.feats.assign(f0, f0 + static_cast<size_t>(d.n_frames) * 205);
-      const Motion m = motion::smplrifke::decode_motion(d.feats.data(), d.n_frames);
-      d.joints = m.joints;
-      const std::string key = g.clip + "@" + std::to_string(g.start);
-      if (!unique_clip.count(key)) {
-        unique_clip[key] = static_cast<int>(gt_windows.size());
-        unique_gt.push_back(static_cast<int>(gt_windows.size()));
-      }
-      gt_windows.push_back(d.feats);
-      gt_label.push_back(k);
-      gt_motion.push_back(std::move(d));
+      d.feats.assign(f0, f0 + static_cast<size_t>(d.n_frames) * kNumFeats);
+      d.joints = motion::smplrifke::decode_motion(d.feats.data(), d.n_frames).joints;
+      if (seen.insert(g.clip + "@" + std::to_string(g.start)).second)
+        gt.unique.push_back(static_cast<int>(gt.windows.size()));
+      gt.windows.push_back(d.feats);
+      gt.labels.push_back(static_cast<int>(k));
+      gt.motions.push_back(std::move(d));
     }
-  std::vector<std::string> atomic;
-  for (const auto& t : bench.texts) atomic.push_back(t.text.text);
-  const eval::Embeddings text_emb = evaluator.embed_texts(atomic);
-  const eval::Embeddings gt_emb = evaluator.embed_motions(gt_windows);
-  const int E = evaluator.dim();
-  std::vector<double> proto_sum(static_cast<size_t>(K) * E, 0.0);
-  std::vector<int> proto_n(K, 0);
-  for (size_t i = 0; i < gt_label.size(); ++i) {
-    for (int d = 0; d < E; ++d) proto_sum[gt_label[i] * E + d] += gt_emb.row(i)[d];
-    ++proto_n[gt_label[i]];
-  }
-  eval::Embeddings proto{E, proto_sum};
-  proto = eval::l2_normalized(proto);
-  eval::Embeddings gt_unique{E, {}};
-  for (int i : unique_gt) gt_unique.append(gt_emb.row(i));
-  const eval::GaussianStats gt_stats = eval::gaussian_stats(gt_unique.rows, E);
+  return gt;
+}
 
-  std::vector<MethodRow> rows;
-  {
-    MethodRow gt;
-    gt.method = "ground truth";
-    // M2M against the prototype without the clip itself (the clip is its own perfect match).
-    eval::Embeddings loo{E, {}};
-    for (size_t i = 0; i < gt_label.size(); ++i) {
-      std::vector<double> v(E);
-      const int k = gt_label[i];
-      for (int d = 0; d < E; ++d)
-        v[d] = proto_n[k] > 1 ? proto_sum[k * E + d] - gt_emb.row(i)[d] : gt_emb.row(i)[d];
-      loo.append(v.data());
+// What every row is scored against, in the evaluator's embedding space.
+struct Reference {
+  int dim = 0;
+  std::vector<std::string> texts;  // the atomic texts
+  eval::Embeddings text_emb;       // per atomic text
+  eval::Embeddings gt_emb;         // per ground-truth window
+  std::vector<double> proto_sum;   // [texts, dim]: the sum of each text's window embeddings
+  std::vector<int> proto_n;        // and their count
+  eval::Embeddings proto;          // each text's normalized mean ground-truth embedding
+  eval::GaussianStats gt_stats;    // of the distinct windows (FID)
+};
+
+Reference embed_reference(const Evaluator& evaluator, const eval::Benchmark& bench,
+                          const GroundTruth& gt) {
+  Reference r;
+  for (const auto& t : bench.texts) r.texts.push_back(t.text.text);
+  r.text_emb = evaluator.embed_texts(r.texts);
+  r.gt_emb = evaluator.embed_motions(gt.windows);
+  const int E = r.dim = evaluator.dim();
+  const size_t K = bench.texts.size();
+  r.proto_sum.assign(K * E, 0.0);
+  r.proto_n.assign(K, 0);
+  for (size_t i = 0; i < gt.labels.size(); ++i) {
+    for (int d = 0; d < E; ++d) r.proto_sum[gt.labels[i] * E + d] += r.gt_emb.row(i)[d];
+    ++r.proto_n[gt.labels[i]];
+  }
+  r.proto = eval::l2_normalized(eval::Embeddings{E, r.proto_sum});
+  eval::Embeddings unique{E, {}};
+  for (int i : gt.unique) unique.append(r.gt_emb.row(i));
+  r.gt_stats = eval::gaussian_stats(unique.rows, E);
+  return r;
+}
+
+// The first row: the test clips against their own texts. M2M compares each clip with its text's
+// prototype without the clip itself (the clip is its own perfect match); FID is 0 by
+// definition (spec §10).
+MethodRow ground_truth_row(const GroundTruth& gt, const Reference& ref, double fps) {
+  const int E = ref.dim;
+  MethodRow row;
+  row.method = "ground truth";
+  eval::Embeddings loo{E, {}};
+  for (size_t i = 0; i < gt.labels.size(); ++i) {
+    std::vector<double> v(E);
+    const int k = gt.labels[i];
+    for (int d = 0; d < E; ++d)
+      v[d] = ref.proto_n[k] > 1 ? ref.proto_sum[k * E + d] - ref.gt_emb.row(i)[d]
+                                : ref.gt_emb.row(i)[d];
+    loo.append(v.data());
+  }
+  row.semantic = eval::semantic_scores(ref.gt_emb, ref.text_emb, ref.proto, gt.labels);
+  double m2m = 0;
+  for (size_t i = 0; i < gt.labels.size(); ++i)
+    m2m += (eval::cosine(ref.gt_emb.row(i), loo.row(i), E) + 1) / 2;
+  row.semantic.m2m = gt.labels.empty() ? 0 : m2m / gt.labels.size();
+  row.fid = 0;
+  RealismSums rs;
+  for (int i : gt.unique) rs.add(gt.motions[i], eval::quarter_points(gt.motions[i].n_frames), fps);
+  rs.finish(&row);
+  row.timelines = static_cast<int>(gt.unique.size());
+  return row;
+}
+
+// One method of the run: its options, its cache, its table row and what the row is computed
+// from.
+struct MethodRun {
+  GenerationMode mode = GenerationMode::kStmc;
+  GenerateOptions options;  // the seed is the timeline's index
+  std::string dir, signature;
+  MethodRow row;
+  eval::Embeddings crops, fid_crops;
+  std::vector<int> labels;  // the text index of each crop
+  RealismSums rs;
+  double seconds = 0;
+};
+
+// Every method's options, checked by the engine before the first generation.
+std::vector<MethodRun> method_runs(const BenchmarkRunOptions& o, const Engine& engine, int E) {
+  std::vector<MethodRun> runs;
+  for (const std::string& name : o.methods) {
+    MethodRun m;
+    m.mode = parse_generation_mode(name);
+    m.options.mode = m.mode;
+    m.options.overlap_s = o.overlap_s;
+    m.options.guidance = o.guidance;
+    m.options.sampler = o.sampler;
+    m.options.switch_t = o.switch_t;
+    m.options.steps = o.steps;
+    m.options.cleanup = false;  // cached as decoded; cleaned when scored, when asked for
+    engine.validate(m.options);
+    m.dir = o.out_dir + "/" + name;
+    m.signature = cache_signature(o, name);
+    m.row.method = name;
+    m.crops = eval::Embeddings{E, {}};
+    m.fid_crops = eval::Embeddings{E, {}};
+    runs.push_back(std::move(m));
+  }
+  return runs;
+}
+
+// Timeline `i` by method `m`: the cached motion when one was made with the same settings, else
+// generated now and cached. Adds its generation time to the method's.
+Motion method_motion(Engine& engine, const Timeline& tl, size_t i, MethodRun& m) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%04zu", i);
+  const std::string path = m.dir + "/" + name + ".safetensors";
+  double secs = 0;
+  std::optional<Motion> motion = load_cached(path, m.signature, &secs);
+  if (!motion) {
+    GenerateOptions g = m.options;
+    g.seed = i;
+    const auto t0 = std::chrono::steady_clock::now();
+    motion = engine.generate(tl, g);
+    secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    save_cached(path, *motion, m.signature, secs);
+    ++m.row.generated;
+  }
+  m.seconds += secs;
+  return std::move(*motion);
+}
+
+// The evaluator's embeddings of one motion's prompt crops (the whole motion for One Text) and
+// its FID crops, and its realism at the prompt boundaries, into the method's sums.
+void score_motion(const Evaluator& evaluator, const eval::Benchmark& bench, const Timeline& tl,
+                  size_t i, const Motion& motion, double fps, MethodRun& m) {
+  const MotionData d = from_motion(motion);
+  const bool one_text = m.mode == GenerationMode::kOneText;
+  std::vector<std::vector<float>> wins;
+  std::vector<std::pair<int, int>> intervals;
+  for (const PlanText& t : timeline_frame_texts(tl)) {
+    intervals.emplace_back(t.start, t.end);
+    const int k = bench.text_index(t.text);
+    if (k < 0) {
+      ++m.row.uncovered_crops;
+      continue;
     }
-    gt.semantic = eval::semantic_scores(gt_emb, text_emb, proto, gt_label);
-    double m2m = 0;
-    for (size_t i = 0; i < gt_label.size(); ++i)
-      m2m += (eval::cosine(gt_emb.row(i), loo.row(i), E) + 1) / 2;
-    gt.semantic.m2m = gt_label.empty() ? 0 : m2m / gt_label.size();
-    gt.fid = 0;  // by definition (spec §10)
-    RealismSums rs;
-    for (int i : unique_gt) rs.add(gt_motion[i], eval::quarter_points(gt_motion[i].n_frames), fps);
-    rs.finish(&gt);
-    gt.timelines = static_cast<int>(unique_gt.size());
-    rows.push_back(gt);
+    wins.push_back(one_text ? window(d, 0, d.n_frames) : window(d, t.start, t.end));
+    m.labels.push_back(k);
   }
+  for (int s : eval::random_crop_starts(d.n_frames, kFidCropFrames, kFidCrops, kFidSeed + i))
+    wins.push_back(window(d, s, s + kFidCropFrames));
+  const eval::Embeddings e = evaluator.embed_motions(wins);
+  const int n_semantic = static_cast<int>(wins.size()) - kFidCrops;
+  for (int w = 0; w < e.size(); ++w) (w < n_semantic ? m.crops : m.fid_crops).append(e.row(w));
+  const std::vector<int> points = one_text ? eval::quarter_points(d.n_frames)
+                                           : eval::interior_boundaries(intervals, d.n_frames);
+  m.rs.add(d, points, fps);
+}
 
-  const int total = static_cast<int>(timelines.size() * modes.size());
-  int done = 0;
-  // Per method: its table row and what the row is computed from.
-  struct MethodAcc {
-    MethodRow row;
-    std::string dir, sig;
-    eval::Embeddings crops, fid_crops;
-    std::vector<int> labels;
-    RealismSums rs;
-    double seconds = 0;
-  };
-  std::vector<MethodAcc> acc;
-  for (size_t mi = 0; mi < modes.size(); ++mi) {
-    MethodAcc a{{}, o.out_dir + "/" + o.methods[mi], cache_signature(o, o.methods[mi]),
-                eval::Embeddings{E, {}}, eval::Embeddings{E, {}}, {}, {}, 0};
-    a.row.method = o.methods[mi];
-    fs::create_directories(a.dir);
-    acc.push_back(std::move(a));
-  }
-  // Timelines outer, methods inner: a drift in the machine's load hits every method alike, so
-  // the seconds per timeline compare.
-  for (size_t i = 0; i < timelines.size(); ++i) {
-    const Timeline& tl = timelines[i];
-    char name[32];
-    std::snprintf(name, sizeof name, "%04zu", i);
-    for (size_t mi = 0; mi < modes.size(); ++mi) {
-      MethodAcc& a = acc[mi];
-      if (o.progress) o.progress(done, total, a.row.method + " " + name);
-      const std::string path = a.dir + "/" + name + ".safetensors";
-      double secs = 0;
-      std::optional<Motion> m = load_cached(path, a.sig, &secs);
-      if (!m) {
-        GenerateOptions g;
-        g.mode = modes[mi];
-        g.overlap_s = o.overlap_s;
-        g.guidance = o.guidance;
-        g.sampler = o.sampler;
-        g.switch_t = o.switch_t;
-        g.steps = o.steps;
-        g.seed = i;
-        g.cleanup = false;  // cached as decoded; cleaned below when asked for
-        const auto t0 = std::chrono::steady_clock::now();
-        m = engine.generate(tl, g);
-        secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-        save_cached(path, *m, a.sig, secs);
-        ++a.row.generated;
-      }
-      a.seconds += secs;
-      ++done;
-      if (o.cleanup) clean_motion(*m, o.cleanup_options);
-      const MotionData d = from_motion(*m);
-      const std::vector<PlanText> texts = timeline_frame_texts(tl);
-      std::vector<std::vector<float>> wins;
-      std::vector<std::pair<int, int>> iv;
-      for (const PlanText& t : texts) {
-        iv.emplace_back(t.start, t.end);
-        const int k = bench.text_index(t.text);
-        if (k < 0) {
-          ++a.row.uncovered_crops;
-          continue;
-        }
-        wins.push_back(modes[mi] == GenerationMode::kOneText ? window(d, 0, d.n_frames)
-                                                             : window(d, t.start, t.end));
-        a.labels.push_back(k);
-      }
-      for (int s : eval::random_crop_starts(d.n_frames, kFidCropFrames, kFidCrops, kFidSeed + i))
-        wins.push_back(window(d, s, s + kFidCropFrames));
-      const eval::Embeddings e = evaluator.embed_motions(wins);
-      const int n_sem = static_cast<int>(wins.size()) - kFidCrops;
-      for (int w = 0; w < e.size(); ++w) (w < n_sem ? a.crops : a.fid_crops).append(e.row(w));
-      const std::vector<int> points = modes[mi] == GenerationMode::kOneText
-                                          ? eval::quarter_points(d.n_frames)
-                                          : eval::interior_boundaries(iv, d.n_frames);
-      a.rs.add(d, points, fps);
-    }
-  }
-  for (MethodAcc& a : acc) {
-    MethodRow& row = a.row;
-    row.semantic = eval::semantic_scores(a.crops, text_emb, proto, a.labels);
-    row.fid = a.fid_crops.size() >= 2
-                  ? eval::frechet_distance(eval::gaussian_stats(a.fid_crops.rows, E), gt_stats)
-                  : std::numeric_limits<double>::quiet_NaN();
-    a.rs.finish(&row);
-    row.timelines = static_cast<int>(timelines.size());
-    row.seconds_per_timeline = timelines.empty() ? 0 : a.seconds / timelines.size();
-    rows.push_back(row);
-  }
-  if (o.progress) o.progress(done, total, "done");
+MethodRow method_row(const MethodRun& m, const Reference& ref, size_t n_timelines) {
+  MethodRow row = m.row;
+  row.semantic = eval::semantic_scores(m.crops, ref.text_emb, ref.proto, m.labels);
+  row.fid =
+      m.fid_crops.size() >= 2
+          ? eval::frechet_distance(eval::gaussian_stats(m.fid_crops.rows, ref.dim), ref.gt_stats)
+          : std::numeric_limits<double>::quiet_NaN();
+  m.rs.finish(&row);
+  row.timelines = static_cast<int>(n_timelines);
+  row.seconds_per_timeline = n_timelines == 0 ? 0 : m.seconds / n_timelines;
+  return row;
+}
 
-  BenchmarkRunResult res;
-  res.rows = rows;
-  std::string title = bench.name + " (" + std::to_string(timelines.size()) + " timelines, " +
-                      std::to_string(K) + " atomic texts";
+// "NAME (N timelines, K atomic texts; ...)": the table's title.
+std::string results_title(const eval::Benchmark& bench, size_t n_timelines,
+                          const std::vector<MethodRow>& rows) {
+  std::string title = bench.name + " (" + std::to_string(n_timelines) + " timelines, " +
+                      std::to_string(bench.texts.size()) + " atomic texts";
   if (!bench.uncovered.empty())
     title += "; " + std::to_string(bench.uncovered.size()) + " texts not covered";
   for (const MethodRow& r : rows)  // the generated methods share the crops: say how many count
@@ -354,8 +371,12 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
                " crops per method have a covered text and are scored";
       break;
     }
-  title += ")";
-  res.markdown = format_markdown(rows, title);
+  return title + ")";
+}
+
+std::string results_json(const BenchmarkRunOptions& o, const eval::Benchmark& bench,
+                         const std::vector<std::string>& atomic,
+                         const std::vector<MethodRow>& rows) {
   json jr = json::array();
   for (const MethodRow& r : rows)
     jr.push_back({{"method", r.method},
@@ -374,23 +395,75 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
                   {"timelines", r.timelines},
                   {"generated", r.generated},
                   {"seconds_per_timeline", num(r.seconds_per_timeline)}});
-  json doc = {{"benchmark", bench.name},
-              {"manifest", o.benchmark},
-              {"model", o.model},
-              {"evaluator", o.evaluator},
-              {"steps", o.steps},
-              {"sampler", sampler_kind_name(*o.sampler)},
-              {"switch_t", *o.sampler == SamplerKind::kHybrid ? json(*o.switch_t) : json(nullptr)},
-              {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
-              {"guidance", *o.guidance},
-              {"limit", o.limit},
-              {"cleanup", o.cleanup ? json{{"feet", o.cleanup_options.feet},
-                                           {"skeleton", skeleton_source_name(
-                                                            o.cleanup_options.skeleton)}}
-                                    : json(nullptr)},
-              {"atomic_texts", atomic},
-              {"rows", jr}};
-  res.json = doc.dump(1) + "\n";
+  const json cleanup = o.cleanup
+                           ? json{{"feet", o.cleanup_options.feet},
+                                  {"skeleton", skeleton_source_name(o.cleanup_options.skeleton)}}
+                           : json(nullptr);
+  const json doc = {
+      {"benchmark", bench.name},
+      {"manifest", o.benchmark},
+      {"model", o.model},
+      {"evaluator", o.evaluator},
+      {"steps", o.steps},
+      {"sampler", sampler_kind_name(*o.sampler)},
+      {"switch_t", *o.sampler == SamplerKind::kHybrid ? json(*o.switch_t) : json(nullptr)},
+      {"overlap_s", o.overlap_s ? json(*o.overlap_s) : json(nullptr)},
+      {"guidance", *o.guidance},
+      {"limit", o.limit},
+      {"cleanup", cleanup},
+      {"atomic_texts", atomic},
+      {"rows", jr}};
+  return doc.dump(1) + "\n";
+}
+
+}  // namespace
+
+BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
+  BenchmarkRunOptions o = options;  // with the model's defaults filled in once it is loaded
+  // Everything is read and checked before the first generation.
+  const eval::Benchmark bench = eval::Benchmark::load(o.benchmark);
+  std::vector<Timeline> timelines = bench.read_timelines();
+  if (o.limit > 0 && static_cast<int>(timelines.size()) > o.limit) timelines.resize(o.limit);
+  for (const auto& m : o.methods) parse_generation_mode(m);
+  if (o.methods.empty()) throw_invalid("eval run: --methods names no method");
+  const Evaluator evaluator = Evaluator::load(o.evaluator);
+  Engine engine = Engine::load(o.model);
+  if (!o.guidance) o.guidance = engine.default_guidance();
+  if (!o.sampler) o.sampler = engine.default_sampler();
+  if (!o.switch_t) o.switch_t = engine.default_switch_t();
+  const data::ClipIndex index = data::ClipIndex::load(o.data_dir);
+  const data::FeatureStore store = data::FeatureStore::load(o.data_dir);
+  data::check_clip_rows(index, store, o.data_dir);
+  const double fps = engine.fps();
+  std::vector<MethodRun> runs = method_runs(o, engine, evaluator.dim());
+
+  const GroundTruth gt = load_ground_truth(bench, o.benchmark, index, store);
+  const Reference ref = embed_reference(evaluator, bench, gt);
+  std::vector<MethodRow> rows = {ground_truth_row(gt, ref, fps)};
+
+  for (const MethodRun& m : runs) fs::create_directories(m.dir);
+  const int total = static_cast<int>(timelines.size() * runs.size());
+  int done = 0;
+  // Timelines outer, methods inner: a drift in the machine's load hits every method alike, so
+  // the seconds per timeline compare.
+  for (size_t i = 0; i < timelines.size(); ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%04zu", i);
+    for (MethodRun& m : runs) {
+      if (o.progress) o.progress(done, total, m.row.method + " " + name);
+      Motion motion = method_motion(engine, timelines[i], i, m);
+      ++done;
+      if (o.cleanup) clean_motion(motion, o.cleanup_options);
+      score_motion(evaluator, bench, timelines[i], i, motion, fps, m);
+    }
+  }
+  for (const MethodRun& m : runs) rows.push_back(method_row(m, ref, timelines.size()));
+  if (o.progress) o.progress(done, total, "done");
+
+  BenchmarkRunResult res;
+  res.rows = rows;
+  res.markdown = format_markdown(rows, results_title(bench, timelines.size(), rows));
+  res.json = results_json(o, bench, ref.texts, rows);
   core::write_file_atomic(o.out_dir + "/" + results_stem(o) + ".json", res.json);
   core::write_file_atomic(o.out_dir + "/" + results_stem(o) + ".md", res.markdown);
   return res;

@@ -5,12 +5,12 @@
 #include <cstring>
 #include <deque>
 #include <random>
-#include <set>
 
 #include "core/file_util.h"
 #include "data/clip_index.h"
 #include "evaluator/evaluator_file.h"
 #include "io/safetensors.h"
+#include "motion/smplrifke.h"
 #include "stmc/error.h"
 #include "text/tokenizer.h"
 #include "train/adamw.h"
@@ -18,15 +18,166 @@
 namespace stmc::evaluator {
 namespace {
 
+using motion::smplrifke::kNumFeats;
 constexpr double kNormalizerEps = 1e-12;
 constexpr int kMinFrames = 20;  // 1 s
 constexpr int kMinWindow = 40;  // 2 s
 
+// A training example: a window of a clip and one of its captions.
 struct Sample {
   int clip = 0;
   int start = 0, length = 0;
   int caption = 0;
 };
+
+// The dataset folder: clips, feature rows and statistics, and the GloVe vectors of its words.
+struct TrainingData {
+  data::ClipIndex index;
+  data::FeatureStore store;
+  text::WordVectors glove;
+};
+
+TrainingData load_training_data(const EvaluatorConfig& cfg, const std::string& dir) {
+  data::ClipIndex index = data::ClipIndex::load(dir);
+  data::FeatureStore store = data::FeatureStore::load(dir);
+  data::check_clip_rows(index, store, dir);
+  text::WordVectors glove =
+      text::WordVectors::from(io::SafeTensors::load(dir + "/vocab.safetensors"), "text");
+  if (glove.dim() != cfg.word_dim)
+    throw_invalid(dir + "/vocab.safetensors: vectors of " + std::to_string(glove.dim()) +
+                  " values, the evaluator config expects " + std::to_string(cfg.word_dim));
+  return {std::move(index), std::move(store), std::move(glove)};
+}
+
+// The clips trained on: split "train", not time-reversed, at least kMinFrames, captioned.
+std::vector<int> training_clips(const data::ClipIndex& index) {
+  std::vector<int> train;
+  for (size_t i = 0; i < index.clips.size(); ++i) {
+    const auto& c = index.clips[i];
+    if (c.split == "train" && !c.reversed && c.n_frames >= kMinFrames && !c.captions.empty())
+      train.push_back(static_cast<int>(i));
+  }
+  return train;
+}
+
+// The words the model file's vocabulary keeps: every caption word of the data (all splits: the
+// words only) and of `vocab_texts` when given.
+std::vector<std::string> vocabulary_words(const data::ClipIndex& index,
+                                          const std::string& vocab_texts) {
+  std::vector<std::string> words;
+  for (const auto& c : index.clips)
+    for (const auto& cap : c.captions)
+      for (auto& w : text::tokenize(cap.text)) words.push_back(std::move(w));
+  if (!vocab_texts.empty())
+    for (auto& w : text::tokenize(core::read_file(vocab_texts))) words.push_back(std::move(w));
+  return words;
+}
+
+// The next batch of distinct clips from the shuffled `order` (reshuffled when used up, at
+// `pos`): a random window of each (2 s to max_frames; multi-action and short clips whole, up to
+// max_frames) and a random caption.
+class BatchDrawer {
+ public:
+  BatchDrawer(const data::ClipIndex& index, std::vector<int> clips, int max_frames, uint64_t seed)
+      : index_(index),
+        order_(std::move(clips)),
+        pos_(order_.size()),
+        max_frames_(max_frames),
+        rng_(seed) {}
+
+  std::vector<Sample> draw(int batch) {
+    std::vector<Sample> out;
+    while (static_cast<int>(out.size()) < batch) {
+      if (pos_ >= order_.size()) {
+        std::shuffle(order_.begin(), order_.end(), rng_);
+        pos_ = 0;
+      }
+      const auto& c = index_.clips[order_[pos_]];
+      Sample s;
+      s.clip = order_[pos_++];
+      const int hi = std::min(c.n_frames, max_frames_);
+      if (c.multi_action || c.n_frames <= kMinWindow) {
+        s.length = hi;
+      } else {
+        s.length = std::uniform_int_distribution<int>(kMinWindow, hi)(rng_);
+      }
+      s.start = std::uniform_int_distribution<int>(0, c.n_frames - s.length)(rng_);
+      s.caption =
+          std::uniform_int_distribution<int>(0, static_cast<int>(c.captions.size()) - 1)(rng_);
+      out.push_back(s);
+    }
+    return out;
+  }
+
+ private:
+  const data::ClipIndex& index_;
+  std::vector<int> order_;
+  size_t pos_;
+  int max_frames_;
+  std::mt19937_64 rng_;
+};
+
+// A batch as the network takes it.
+struct BatchTensors {
+  torch::Tensor x;      // [B, L, kNumFeats] normalized features, zero on padding
+  torch::Tensor mask;   // [B, L] valid frames
+  torch::Tensor w;      // [B, K, word_dim] the captions' word vectors
+  torch::Tensor wmask;  // [B, K] valid words
+  torch::Tensor neg;    // [B, B] true: not a negative (same action label or same caption)
+};
+
+BatchTensors batch_tensors(const std::vector<Sample>& batch, const TrainingData& data,
+                           const text::WordVectors& vocab, const EvaluatorConfig& cfg) {
+  const int64_t B = static_cast<int64_t>(batch.size());
+  const int K = cfg.max_words;
+  int64_t L = 0;
+  for (const auto& s : batch) L = std::max<int64_t>(L, s.length);
+  BatchTensors t{torch::zeros({B, L, kNumFeats}), torch::zeros({B, L}, torch::kBool),
+                 torch::zeros({B, K, cfg.word_dim}), torch::zeros({B, K}, torch::kBool),
+                 torch::zeros({B, B}, torch::kBool)};
+  const data::FeatureStore& store = data.store;
+  auto xa = t.x.accessor<float, 3>();
+  auto ma = t.mask.accessor<bool, 2>();
+  for (int64_t b = 0; b < B; ++b) {
+    const auto& s = batch[b];
+    const auto& c = data.index.clips[s.clip];
+    for (int f = 0; f < s.length; ++f) {
+      const float* row = store.row(c.offset + s.start + f);
+      ma[b][f] = true;
+      for (int d = 0; d < kNumFeats; ++d)
+        xa[b][f][d] =
+            static_cast<float>((row[d] - store.mean[d]) / (store.std[d] + kNormalizerEps));
+    }
+    const text::EncodedText enc = text::encode_text(vocab, c.captions[s.caption].text, K);
+    std::vector<uint8_t> m;
+    const std::vector<float> v = text::token_vectors(vocab, enc, K, &m);
+    if (enc.ids.empty()) m[0] = 1;
+    std::memcpy(t.w[b].data_ptr<float>(), v.data(), v.size() * sizeof(float));
+    for (int k = 0; k < K; ++k) t.wmask[b][k] = m[k] != 0;
+  }
+  auto na = t.neg.accessor<bool, 2>();
+  for (int64_t i = 0; i < B; ++i)
+    for (int64_t j = 0; j < B; ++j) {
+      if (i == j) continue;
+      const auto& ci = data.index.clips[batch[i].clip];
+      const auto& cj = data.index.clips[batch[j].clip];
+      na[i][j] = (!ci.action_key.empty() && ci.action_key == cj.action_key) ||
+                 ci.captions[batch[i].caption].text == cj.captions[batch[j].caption].text;
+    }
+  return t;
+}
+
+// Symmetric InfoNCE: each motion against every caption of the batch and back, with the
+// non-negatives masked out.
+torch::Tensor contrastive_loss(EvaluatorNet& net, const BatchTensors& t, double temperature) {
+  const torch::Tensor zm = net->encode_motion(t.x, t.mask);  // [B, E]
+  const torch::Tensor zt = net->encode_text(t.w, t.wmask);   // [B, E]
+  torch::Tensor logits = zm.matmul(zt.t()) / temperature;    // [B, B]
+  logits = logits.masked_fill(t.neg, -1e9);
+  const torch::Tensor target = torch::arange(t.x.size(0), torch::kLong);
+  return 0.5 * (torch::nn::functional::cross_entropy(logits, target) +
+                torch::nn::functional::cross_entropy(logits.t(), target));
+}
 
 }  // namespace
 
@@ -34,33 +185,13 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   std::ostream* log = o.log;
-  const data::ClipIndex index = data::ClipIndex::load(o.data_dir);
-  const data::FeatureStore store = data::FeatureStore::load(o.data_dir);
-  data::check_clip_rows(index, store, o.data_dir);
-  const text::WordVectors glove =
-      text::WordVectors::from(io::SafeTensors::load(o.data_dir + "/vocab.safetensors"), "text");
-  if (glove.dim() != cfg.word_dim)
-    throw_invalid(o.data_dir + "/vocab.safetensors: vectors of " + std::to_string(glove.dim()) +
-                  " values, the evaluator config expects " + std::to_string(cfg.word_dim));
-
-  // The vocabulary the model file keeps: every caption word of the data (all splits: words only)
-  // and of --vocab-texts.
-  std::vector<std::string> words;
-  std::vector<int> train;
-  for (size_t i = 0; i < index.clips.size(); ++i) {
-    const auto& c = index.clips[i];
-    for (const auto& cap : c.captions)
-      for (auto& w : text::tokenize(cap.text)) words.push_back(std::move(w));
-    if (c.split == "train" && !c.reversed && c.n_frames >= kMinFrames && !c.captions.empty())
-      train.push_back(static_cast<int>(i));
-  }
-  if (!o.vocab_texts.empty())
-    for (auto& w : text::tokenize(core::read_file(o.vocab_texts))) words.push_back(std::move(w));
+  const TrainingData data = load_training_data(cfg, o.data_dir);
+  const std::vector<int> train = training_clips(data.index);
   EvaluatorFile file;
   file.config = cfg;
-  file.vocab = glove.subset(words);
-  file.mean = store.mean;
-  file.std = store.std;
+  file.vocab = data.glove.subset(vocabulary_words(data.index, o.vocab_texts));
+  file.mean = data.store.mean;
+  file.std = data.store.std;
   if (static_cast<int>(train.size()) < o.batch)
     throw_invalid(o.data_dir + ": only " + std::to_string(train.size()) +
                   " training clips, fewer than the batch size");
@@ -79,12 +210,10 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
   }
   if (log) *log << "eval train: " << n_params << " parameters" << std::endl;
   train::AdamW opt(params, {});
-  std::mt19937_64 rng(o.seed);
-  std::vector<int> order = train;
-  size_t pos = order.size();
+  BatchDrawer drawer(data.index, train, cfg.max_frames, o.seed);
 
   EvaluatorTrainResult res;
-  std::deque<double> recent;
+  std::deque<double> recent;  // the last 100 losses
   auto last_ckpt = Clock::now();
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   auto checkpoint = [&] {
@@ -93,74 +222,9 @@ EvaluatorTrainResult train_evaluator(const EvaluatorConfig& cfg, const Evaluator
     file.net->train();
     last_ckpt = Clock::now();
   };
-  const int K = cfg.max_words;
   while ((o.max_steps <= 0 || res.steps < o.max_steps) && elapsed() < o.minutes * 60.0) {
-    // Batch of distinct clips.
-    std::vector<Sample> batch;
-    while (static_cast<int>(batch.size()) < o.batch) {
-      if (pos >= order.size()) {
-        std::shuffle(order.begin(), order.end(), rng);
-        pos = 0;
-      }
-      const auto& c = index.clips[order[pos]];
-      Sample s;
-      s.clip = order[pos++];
-      const int hi = std::min(c.n_frames, cfg.max_frames);
-      if (c.multi_action || c.n_frames <= kMinWindow) {
-        s.length = hi;
-      } else {
-        s.length = std::uniform_int_distribution<int>(kMinWindow, hi)(rng);
-      }
-      s.start = std::uniform_int_distribution<int>(0, c.n_frames - s.length)(rng);
-      s.caption =
-          std::uniform_int_distribution<int>(0, static_cast<int>(c.captions.size()) - 1)(rng);
-      batch.push_back(s);
-    }
-    const int64_t B = o.batch;
-    int64_t L = 0;
-    for (const auto& s : batch) L = std::max<int64_t>(L, s.length);
-    auto x = torch::zeros({B, L, 205});
-    auto mask = torch::zeros({B, L}, torch::kBool);
-    auto w = torch::zeros({B, K, cfg.word_dim});
-    auto wmask = torch::zeros({B, K}, torch::kBool);
-    auto neg = torch::zeros({B, B}, torch::kBool);  // true: not a negative
-    {
-      auto xa = x.accessor<float, 3>();
-      auto ma = mask.accessor<bool, 2>();
-      for (int64_t b = 0; b < B; ++b) {
-        const auto& s = batch[b];
-        const auto& c = index.clips[s.clip];
-        for (int t = 0; t < s.length; ++t) {
-          const float* f = store.row(c.offset + s.start + t);
-          ma[b][t] = true;
-          for (int d = 0; d < 205; ++d)
-            xa[b][t][d] =
-                static_cast<float>((f[d] - store.mean[d]) / (store.std[d] + kNormalizerEps));
-        }
-        const text::EncodedText enc = text::encode_text(file.vocab, c.captions[s.caption].text, K);
-        std::vector<uint8_t> m;
-        const std::vector<float> v = text::token_vectors(file.vocab, enc, K, &m);
-        if (enc.ids.empty()) m[0] = 1;
-        std::memcpy(w[b].data_ptr<float>(), v.data(), v.size() * sizeof(float));
-        for (int t = 0; t < K; ++t) wmask[b][t] = m[t] != 0;
-      }
-      auto na = neg.accessor<bool, 2>();
-      for (int64_t i = 0; i < B; ++i)
-        for (int64_t j = 0; j < B; ++j) {
-          if (i == j) continue;
-          const auto& ci = index.clips[batch[i].clip];
-          const auto& cj = index.clips[batch[j].clip];
-          na[i][j] = (!ci.action_key.empty() && ci.action_key == cj.action_key) ||
-                     ci.captions[batch[i].caption].text == cj.captions[batch[j].caption].text;
-        }
-    }
-    const torch::Tensor zm = file.net->encode_motion(x, mask);   // [B, E]
-    const torch::Tensor zt = file.net->encode_text(w, wmask);    // [B, E]
-    torch::Tensor logits = zm.matmul(zt.t()) / cfg.temperature;  // [B, B]
-    logits = logits.masked_fill(neg, -1e9);
-    const torch::Tensor target = torch::arange(B, torch::kLong);
-    const torch::Tensor loss = 0.5 * (torch::nn::functional::cross_entropy(logits, target) +
-                                      torch::nn::functional::cross_entropy(logits.t(), target));
+    const BatchTensors batch = batch_tensors(drawer.draw(o.batch), data, file.vocab, cfg);
+    const torch::Tensor loss = contrastive_loss(file.net, batch, cfg.temperature);
     for (auto& p : params) p.mutable_grad() = torch::Tensor();
     loss.backward();
     const double lr = o.lr * std::min(1.0, static_cast<double>(res.steps + 1) / o.warmup);
