@@ -107,7 +107,7 @@ int main(int argc, char** argv) {
     for (const auto& c : cases) {
       auto model = stmc::model::MdmModel::random(c.config, 1234);
       torch::manual_seed(1);
-      stmc::sampler::DenoiserInput in{torch::zeros({b, l, 205}), torch::zeros({b, l}, torch::kBool),
+      stmc::sampler::DenoiserInput in{torch::zeros({b, l, stmc::motion::smplrifke::kNumFeats}), torch::zeros({b, l}, torch::kBool),
                                       torch::full({b}, 50, torch::kInt64),
                                       torch::randn({b, 1, 512}), torch::ones({b, 1}, torch::kBool)};
       std::vector<int64_t> tokens;

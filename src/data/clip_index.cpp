@@ -112,14 +112,15 @@ FeatureStore FeatureStore::load(const std::string& dir, const std::string& stats
     const io::SafeTensors st = io::SafeTensors::load(p);
     fs.mean = st.get("mean").to_f64();
     fs.std = st.get("std").to_f64();
-    if (fs.mean.size() != 205 || fs.std.size() != 205)
-      throw_format(p + ": \"mean\" and \"std\" must have 205 values");
+    if (fs.mean.size() != kNumFeats || fs.std.size() != kNumFeats)
+      throw_format(p + ": \"mean\" and \"std\" must have " + std::to_string(kNumFeats) +
+                   " values");
   }
   const std::string p = dir + "/features.safetensors";
   const io::SafeTensors st = io::SafeTensors::load(p);
   const io::TensorData& td = st.get("features");
-  if (td.dtype != io::DType::kF32 || td.shape.size() != 2 || td.shape[1] != 205)
-    throw_format(p + ": tensor \"features\" must be F32 [N, 205]");
+  if (td.dtype != io::DType::kF32 || td.shape.size() != 2 || td.shape[1] != kNumFeats)
+    throw_format(p + ": tensor \"features\" must be F32 [N, " + std::to_string(kNumFeats) + "]");
   fs.features.resize(static_cast<size_t>(td.numel()));
   std::memcpy(fs.features.data(), td.bytes.data(), td.bytes.size());
   return fs;

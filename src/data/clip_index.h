@@ -7,9 +7,12 @@
 #include <string>
 #include <vector>
 
+#include "motion/smplrifke.h"
 #include "stmc/body_parts.h"
 
 namespace stmc::data {
+
+using motion::smplrifke::kNumFeats;  // features per frame
 
 struct ClipCaption {
   std::string text;
@@ -54,8 +57,8 @@ struct FeatureStore {
   std::vector<float> features;
   std::vector<double> mean, std;
   static FeatureStore load(const std::string& dir, const std::string& stats_path = "");
-  const float* row(int64_t r) const { return features.data() + r * 205; }
-  int64_t n_rows() const { return static_cast<int64_t>(features.size() / 205); }
+  const float* row(int64_t r) const { return features.data() + r * kNumFeats; }
+  int64_t n_rows() const { return static_cast<int64_t>(features.size() / kNumFeats); }
 };
 
 // check_clip_rows for every clip of `index` against the rows of `store` (both read from DIR):

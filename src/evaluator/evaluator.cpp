@@ -5,11 +5,14 @@
 #include <numeric>
 
 #include "evaluator/evaluator_file.h"
+#include "motion/smplrifke.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 #include "text/tokenizer.h"
 
 namespace stmc::evaluator {
+
+using motion::smplrifke::kNumFeats;
 namespace {
 constexpr double kNormalizerEps = 1e-12;  // as the generator's Normalizer (spec §4)
 constexpr int kBatch = 64;
@@ -43,9 +46,9 @@ eval::Embeddings Evaluator::embed_motions(const std::vector<std::vector<float>>&
   std::vector<size_t> order(windows.size());
   std::iota(order.begin(), order.end(), 0);
   for (size_t i = 0; i < windows.size(); ++i)
-    if (windows[i].empty() || windows[i].size() % 205 != 0)
+    if (windows[i].empty() || windows[i].size() % kNumFeats != 0)
       throw_invalid("evaluator: motion window " + std::to_string(i) +
-                    " is not [T >= 1, 205] features");
+                    " is not [T >= 1, " + std::to_string(kNumFeats) + "] features");
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return windows[a].size() < windows[b].size(); });
   torch::NoGradGuard no_grad;
@@ -53,19 +56,19 @@ eval::Embeddings Evaluator::embed_motions(const std::vector<std::vector<float>>&
     const size_t n = std::min<size_t>(kBatch, order.size() - b0);
     int64_t L = 0;
     for (size_t k = 0; k < n; ++k)
-      L = std::max<int64_t>(L, static_cast<int64_t>(windows[order[b0 + k]].size() / 205));
-    auto x = torch::zeros({static_cast<int64_t>(n), L, 205});
+      L = std::max<int64_t>(L, static_cast<int64_t>(windows[order[b0 + k]].size() / kNumFeats));
+    auto x = torch::zeros({static_cast<int64_t>(n), L, kNumFeats});
     auto mask = torch::zeros({static_cast<int64_t>(n), L}, torch::kBool);
     auto xa = x.accessor<float, 3>();
     auto ma = mask.accessor<bool, 2>();
     for (size_t k = 0; k < n; ++k) {
       const std::vector<float>& w = windows[order[b0 + k]];
-      const int64_t T = static_cast<int64_t>(w.size() / 205);
+      const int64_t T = static_cast<int64_t>(w.size() / kNumFeats);
       for (int64_t t = 0; t < T; ++t) {
         ma[k][t] = true;
-        for (int d = 0; d < 205; ++d)
+        for (int d = 0; d < kNumFeats; ++d)
           xa[k][t][d] =
-              static_cast<float>((w[t * 205 + d] - f.mean[d]) / (f.std[d] + kNormalizerEps));
+              static_cast<float>((w[t * kNumFeats + d] - f.mean[d]) / (f.std[d] + kNormalizerEps));
       }
     }
     const torch::Tensor e = f.net->encode_motion(x, mask).to(torch::kFloat64).contiguous();

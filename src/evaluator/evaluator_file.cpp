@@ -4,9 +4,12 @@
 
 #include "evaluator/evaluator.h"
 #include "io/safetensors.h"
+#include "motion/smplrifke.h"
 #include "stmc/error.h"
 
 namespace stmc::evaluator {
+
+using motion::smplrifke::kNumFeats;
 
 void save_evaluator(const std::string& path, const EvaluatorFile& f) {
   io::SafeTensors st;
@@ -18,8 +21,8 @@ void save_evaluator(const std::string& path, const EvaluatorFile& f) {
     st.add(kv.key(), io::TensorData::from_f32(t.sizes().vec(), v));
   }
   std::vector<float> mean(f.mean.begin(), f.mean.end()), std(f.std.begin(), f.std.end());
-  st.add("motion_normalizer.mean", io::TensorData::from_f32({205}, mean));
-  st.add("motion_normalizer.std", io::TensorData::from_f32({205}, std));
+  st.add("motion_normalizer.mean", io::TensorData::from_f32({kNumFeats}, mean));
+  st.add("motion_normalizer.std", io::TensorData::from_f32({kNumFeats}, std));
   f.vocab.add_to(&st, "text_vocab");
   st.save(path);
 }
@@ -48,8 +51,9 @@ EvaluatorFile load_evaluator(const std::string& path) {
   }
   const std::vector<double> mean = st.get("motion_normalizer.mean").to_f64();
   const std::vector<double> std = st.get("motion_normalizer.std").to_f64();
-  if (mean.size() != 205 || std.size() != 205)
-    throw_format(path + ": motion_normalizer.mean/std must have 205 values");
+  if (mean.size() != kNumFeats || std.size() != kNumFeats)
+    throw_format(path + ": motion_normalizer.mean/std must have " + std::to_string(kNumFeats) +
+                 " values");
   f.mean = mean;
   f.std = std;
   f.vocab = text::WordVectors::from(st, "text_vocab");

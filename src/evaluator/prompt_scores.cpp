@@ -35,7 +35,7 @@ int write_calibration(const std::string& data_dir, const std::string& evaluator_
     if (c.split != "test" || c.reversed || c.multi_action || c.n_frames < 1 || c.captions.empty())
       continue;
     const float* f0 = store.row(c.offset);
-    windows.emplace_back(f0, f0 + static_cast<size_t>(c.n_frames) * 205);
+    windows.emplace_back(f0, f0 + static_cast<size_t>(c.n_frames) * motion::smplrifke::kNumFeats);
     for (const data::ClipCaption& cap : c.captions) {
       texts.push_back(cap.text);
       clip_of.push_back(static_cast<int>(windows.size()) - 1);
@@ -126,8 +126,8 @@ void PromptScorer::score(const Motion& m, const Timeline& tl, eval::MotionDiagno
     for (int k = 0; k < pieces; ++k) {
       const int wa = a + static_cast<int>(static_cast<int64_t>(b - a) * k / pieces);
       const int wb = a + static_cast<int>(static_cast<int64_t>(b - a) * (k + 1) / pieces);
-      windows.emplace_back(f.begin() + static_cast<long>(wa) * 205,
-                           f.begin() + static_cast<long>(wb) * 205);
+      windows.emplace_back(f.begin() + static_cast<long>(wa) * motion::smplrifke::kNumFeats,
+                           f.begin() + static_cast<long>(wb) * motion::smplrifke::kNumFeats);
     }
     first_window[i + 1] = static_cast<int>(windows.size());
     prompt_texts.push_back(texts[i].text);

@@ -10,11 +10,12 @@
 #include <vector>
 
 #include "io/safetensors.h"
+#include "motion/smplrifke.h"
 
 namespace stmc::model {
 
 struct MdmConfig {
-  int nfeats = 205;      // motion features per frame (smplrifke)
+  int nfeats = motion::smplrifke::kNumFeats;  // motion features per frame
   int tx_dim = 512;      // text embedding width (CLIP ViT-B/32 sentence embedding)
   int latent_dim = 512;  // transformer width D
   int ff_size = 2048;    // feed-forward hidden width

@@ -16,6 +16,7 @@
 #include "model/clip_weights.h"
 #include "model/mdm_config.h"
 #include "model/text_table.h"
+#include "motion/smplrifke.h"
 #include "stmc/engine.h"  // kMaxGuidance
 
 namespace stmc::model {
@@ -32,7 +33,7 @@ inline constexpr const char* kGloveWordsKind = "glove-words";
 // The motion representation the model was trained on (spec §6).
 struct FeatureInfo {
   std::string layout = "smplrifke";
-  int nfeats = 205;
+  int nfeats = motion::smplrifke::kNumFeats;
   double fps = 20.0;
 };
 

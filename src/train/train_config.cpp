@@ -6,6 +6,7 @@
 
 #include "core/file_util.h"
 #include "model/model_file.h"
+#include "motion/smplrifke.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
 
@@ -104,7 +105,8 @@ void TrainConfig::validate(const std::string& where) const {
   auto need = [&](bool ok, const std::string& field, const std::string& what) {
     if (!ok) throw_invalid(where + ": field \"" + field + "\" " + what);
   };
-  need(model.nfeats == 205, "model.nfeats", "must be 205 (smplrifke features)");
+  need(model.nfeats == motion::smplrifke::kNumFeats, "model.nfeats",
+       "must be " + std::to_string(motion::smplrifke::kNumFeats) + " (smplrifke features)");
   need(lr > 0 && std::isfinite(lr), "optim.lr", "must be > 0");
   need(weight_decay >= 0, "optim.weight_decay", "must be >= 0");
   need(beta1 >= 0 && beta1 < 1, "optim.beta1", "must be in [0, 1)");

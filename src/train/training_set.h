@@ -8,12 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "motion/smplrifke.h"
 #include "stmc/body_parts.h"
 #include "text/word_vectors.h"
 
 namespace stmc::train {
 
-inline constexpr int kNumFeatures = 205;  // smplrifke (spec §6)
+inline constexpr int kNumFeatures = motion::smplrifke::kNumFeats;  // spec §6
 
 struct TrainCaption {
   std::string text;
