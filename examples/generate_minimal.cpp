@@ -38,7 +38,7 @@ int main(int argc, char** argv) {
                 stats.steps, stats.wall_s, argv[1]);
     return 0;
   } catch (const stmc::Error& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    std::fprintf(stderr, "error (%s): %s\n", stmc::error_code_name(e.code()), e.what());
     return 1;
   }
 }

@@ -168,12 +168,6 @@ std::vector<std::string> caption_actions() {
   return v;
 }
 
-std::vector<std::string> caption_styles() {
-  std::vector<std::string> v;
-  for (const auto& s : style_words()) v.emplace_back(s.key);
-  return v;
-}
-
 bool is_caption_action(const std::string& key) {
   for (const auto& e : action_templates())
     if (key == e.key) return true;

@@ -33,7 +33,7 @@ struct ActionSpec {
 struct ClipLabel {
   std::string source;                   // "bandai", "accad", ...
   std::vector<ActionSpec> actions;      // in time order; may be empty when free_texts is not
-  std::string style;                    // a key of caption_styles(), or ""
+  std::string style;                    // a style key of the templates, or ""
   std::vector<std::string> free_texts;  // sentences given by the source, used as captions
 };
 
@@ -42,9 +42,8 @@ struct Caption {
   BodyPartSet parts = 0;
 };
 
-// The action keys the templates know, and the style keys.
+// The action keys the templates know.
 std::vector<std::string> caption_actions();
-std::vector<std::string> caption_styles();
 bool is_caption_action(const std::string& key);
 
 // The body parts a clip's actions need (union). Actions of unknown side use both arms.

@@ -39,9 +39,5 @@ int blas_threads() {
   return fn != nullptr ? fn() : 0;
 }
 
-int torch_threads() {
-  return at::get_num_threads();
-}
-
 
 }  // namespace stmc::engine

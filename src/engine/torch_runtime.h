@@ -8,7 +8,6 @@ namespace stmc::engine {
 // same count; 0 keeps one per physical core (libtorch default). Inter-op parallelism is set to 1
 // once per process (libtorch allows that only before use).
 void configure_torch_threads(int n_threads);
-int torch_threads();
 
 // openblas_set_num_threads of the process's BLAS, or null when it is not OpenBLAS.
 using BlasThreadSetter = void (*)(int);

@@ -86,10 +86,6 @@ Motion motion_from_amass_npz(const Npz& npz, const std::string& label) {
   return m;
 }
 
-void save_amass_npz(const std::string& path, const Motion& motion) {
-  motion_to_amass_npz(motion).save(path, true);
-}
-
 Motion load_amass_npz(const std::string& path) {
   return motion_from_amass_npz(Npz::load(path), path);
 }

@@ -27,7 +27,6 @@ Npz motion_to_amass_npz(const Motion& motion);
 // Errors: Error(kFormat) naming `label` and the array (missing, wrong shape, non-finite).
 Motion motion_from_amass_npz(const Npz& npz, const std::string& label);
 
-void save_amass_npz(const std::string& path, const Motion& motion);  // atomic, deflate
 Motion load_amass_npz(const std::string& path);
 
 }  // namespace stmc::io

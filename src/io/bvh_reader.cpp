@@ -279,12 +279,6 @@ motion::Mat3 axis_rotation(BvhChannel c, double degrees) {
 
 }  // namespace
 
-const char* bvh_channel_name(BvhChannel c) {
-  static const char* names[6] = {"Xposition", "Yposition", "Zposition",
-                                 "Xrotation", "Yrotation", "Zrotation"};
-  return names[static_cast<int>(c)];
-}
-
 int Bvh::find(const std::string& name) const {
   for (size_t i = 0; i < nodes.size(); ++i)
     if (nodes[i].name == name) return static_cast<int>(i);

@@ -25,8 +25,6 @@ namespace stmc::io {
 
 enum class BvhChannel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 
-const char* bvh_channel_name(BvhChannel c);  // "Xposition", ...
-
 struct BvhNode {
   std::string name;  // End Sites: "<parent name>_end" (or the name written after "End Site")
   int parent = -1;   // index in Bvh::nodes; -1 for the root

@@ -155,8 +155,4 @@ std::string write_bvh(const Motion& motion, BvhWriteReport* report) {
   return std::move(w.out);
 }
 
-void save_bvh(const std::string& path, const Motion& motion, BvhWriteReport* report) {
-  core::write_file_atomic(path, write_bvh(motion, report));
-}
-
 }  // namespace stmc::io

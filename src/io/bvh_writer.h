@@ -45,7 +45,5 @@ struct BvhWriteReport {
 
 // Throws Error(kInvalidInput) when the motion does not validate.
 std::string write_bvh(const Motion& motion, BvhWriteReport* report = nullptr);
-// Atomic file write.
-void save_bvh(const std::string& path, const Motion& motion, BvhWriteReport* report = nullptr);
 
 }  // namespace stmc::io

@@ -237,8 +237,4 @@ std::string write_glb(const Motion& motion, GltfWriteReport* report) {
   return out;
 }
 
-void save_glb(const std::string& path, const Motion& motion, GltfWriteReport* report) {
-  core::write_file_atomic(path, write_glb(motion, report));
-}
-
 }  // namespace stmc::io

@@ -30,7 +30,5 @@ struct GltfWriteReport {
 
 // The .glb bytes. Throws Error(kInvalidInput) when the motion does not validate.
 std::string write_glb(const Motion& motion, GltfWriteReport* report = nullptr);
-// Atomic file write.
-void save_glb(const std::string& path, const Motion& motion, GltfWriteReport* report = nullptr);
 
 }  // namespace stmc::io

@@ -108,10 +108,6 @@ std::string write_motion_json(const Motion& motion) {
   return j.dump() + "\n";
 }
 
-void save_motion_json(const std::string& path, const Motion& motion) {
-  core::write_file_atomic(path, write_motion_json(motion));
-}
-
 Motion parse_motion_json(const std::string& text, const std::string& label) {
   json j;
   if (const auto bad = core::parse_json_input(text, j)) {

@@ -21,7 +21,6 @@ inline constexpr const char* kMotionJsonFormat = "stmc-motion";
 inline constexpr int kMotionJsonVersion = 1;
 
 std::string write_motion_json(const Motion& motion);
-void save_motion_json(const std::string& path, const Motion& motion);  // atomic
 
 // Validates everything before returning: Error(kFormat) naming `label` and the field, e.g.
 // "run.json: joints[12][3]: expected 3 numbers".

@@ -287,12 +287,4 @@ NpyArray npy_parse(const std::string& bytes, const std::string& label) {
   return a;
 }
 
-NpyArray load_npy(const std::string& path) {
-  return npy_parse(core::read_file(path, uint64_t(1) << 30, "an .npy file"), path);
-}
-
-void save_npy(const std::string& path, const NpyArray& a) {
-  core::write_file_atomic(path, npy_serialize(a));
-}
-
 }  // namespace stmc::io

@@ -37,7 +37,4 @@ std::string npy_serialize(const NpyArray& a);
 // `label` names the array in errors (file, or "archive.npz:name.npy").
 NpyArray npy_parse(const std::string& bytes, const std::string& label);
 
-NpyArray load_npy(const std::string& path);
-void save_npy(const std::string& path, const NpyArray& a);  // atomic
-
 }  // namespace stmc::io

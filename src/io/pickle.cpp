@@ -600,17 +600,9 @@ PickleRef unpickle(const std::string& bytes, const PersistentLoad& persistent_lo
   return Machine(bytes, persistent_load, label).run();
 }
 
-PickleRef pickle_none() {
-  return make(Kind::kNone);
-}
 PickleRef pickle_int(int64_t v) {
   auto r = make(Kind::kInt);
   r->i = v;
-  return r;
-}
-PickleRef pickle_string(std::string s) {
-  auto r = make(Kind::kString);
-  r->s = std::move(s);
   return r;
 }
 

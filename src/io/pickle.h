@@ -69,9 +69,7 @@ using PersistentLoad = std::function<PickleRef(const PickleRef& pid)>;
 PickleRef unpickle(const std::string& bytes, const PersistentLoad& persistent_load,
                    const std::string& label);
 
-// Helpers for building values (readers and writers).
-PickleRef pickle_none();
+// Builds an int value (readers and writers).
 PickleRef pickle_int(int64_t v);
-PickleRef pickle_string(std::string s);
 
 }  // namespace stmc::io

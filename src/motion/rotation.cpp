@@ -141,13 +141,6 @@ Vec3 matrix_to_axis_angle(const Mat3& r) {
   return quat_to_axis_angle(matrix_to_quat(r));
 }
 
-Quat quat_mul(const Quat& a, const Quat& b) {
-  return {a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
-          a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
-          a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
-          a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
-}
-
 Quat quat_slerp(const Quat& a, const Quat& bin, double t) {
   Quat b = bin;
   double c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];

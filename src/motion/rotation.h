@@ -43,7 +43,6 @@ Mat3 quat_to_matrix(const Quat& q);  // q need not be unit: it is normalised fir
 Quat matrix_to_quat(const Mat3& r);  // w >= 0
 Quat axis_angle_to_quat(const Vec3& aa);
 Vec3 quat_to_axis_angle(const Quat& q);
-Quat quat_mul(const Quat& a, const Quat& b);
 // Shortest-path spherical interpolation, t in [0, 1].
 Quat quat_slerp(const Quat& a, const Quat& b, double t);
 

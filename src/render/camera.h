@@ -46,7 +46,6 @@ class Camera {
   double focal_px() const { return focal_px_; }
   // The eye distance frame_box/frame_points use for the box [lo, hi] (m).
   static double auto_distance(const motion::Vec3& lo, const motion::Vec3& hi);
-  const motion::Vec3& eye() const { return eye_; }
 
  private:
   static Camera aimed(const motion::Vec3& lo, const motion::Vec3& hi, const CameraOptions& o);

@@ -68,8 +68,6 @@ class FramePainter {
   const std::vector<Rect>& panel_rects() const { return panel_rects_; }
   // The timeline's geometry; null when the scene has no timeline.
   const TimelineLayout* timeline_layout() const { return layout_ ? &*layout_ : nullptr; }
-  // Where the time bar of a scene without timeline is.
-  const Rect& time_bar() const { return time_bar_; }
   // Pixel column of the playhead at motion time t_s.
   double playhead_x(double t_s) const;
 
