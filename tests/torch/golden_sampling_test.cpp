@@ -10,19 +10,12 @@
 #include "core/file_util.h"
 #include "core/malloc_tuning.h"
 #include "io/safetensors.h"
+#include "model/mdm_denoiser.h"
 #include "motion/feature_normalizer.h"
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "test_support.h"
-
-#if __has_include("model/mdm_denoiser.h")
-#include "model/mdm_denoiser.h"
-#define STMC_TEST_HAVE_MDM 1
-#endif
-#if __has_include("timeline/plan_json.h")
 #include "timeline/plan_json.h"
-#define STMC_TEST_HAVE_PLAN_JSON 1
-#endif
 
 using namespace stmc;
 using namespace stmc::sampler;
@@ -30,9 +23,8 @@ using namespace stmc::sampler;
 namespace {
 
 // The MDM-SMPL denoiser of the model module, loaded from the golden denoiser_X.safetensors with
-// its architecture from denoiser_cases.json. nullptr without the model module (the test skips).
-[[maybe_unused]] std::unique_ptr<Denoiser> load_golden_denoiser(const std::string& name) {
-#ifdef STMC_TEST_HAVE_MDM
+// its architecture from denoiser_cases.json; nullptr (and a failure) when the index has none.
+std::unique_ptr<Denoiser> load_golden_denoiser(const std::string& name) {
   const auto cases =
       nlohmann::json::parse(core::read_file(test::golden_path("denoiser_cases.json")));
   for (const auto& c : cases.at("configs")) {
@@ -51,30 +43,25 @@ namespace {
         m, io::SafeTensors::load(test::golden_path(name + ".safetensors")), name);
   }
   ADD_FAILURE() << "denoiser_cases.json has no config for " << name;
-#else
-  (void)name;
-#endif
   return nullptr;
 }
 
-[[maybe_unused]] nlohmann::json sampling_index() {
+nlohmann::json sampling_index() {
   return nlohmann::json::parse(core::read_file(test::golden_path("sampling_cases.json")));
 }
 
-[[maybe_unused]] motion::FeatureNormalizer normalizer(const io::SafeTensors& st,
-                                                      const std::string& prefix) {
+motion::FeatureNormalizer normalizer(const io::SafeTensors& st, const std::string& prefix) {
   return motion::FeatureNormalizer(st.get(prefix + ".mean").to_f64(),
                                    st.get(prefix + ".std").to_f64());
 }
 
-[[maybe_unused]] torch::Tensor to_tensor(const io::TensorData& t) {
+torch::Tensor to_tensor(const io::TensorData& t) {
   std::vector<float> v = t.to_f32();
   return torch::from_blob(v.data(), t.shape, torch::kFloat32).clone();
 }
 
 // [bs, K, 512] raw -> normalized (reference prepare_tx_emb, float32), mask all true (K = 1).
-[[maybe_unused]] torch::Tensor normalized_tokens(const io::TensorData& raw,
-                                                 const motion::FeatureNormalizer& n) {
+torch::Tensor normalized_tokens(const io::TensorData& raw, const motion::FeatureNormalizer& n) {
   std::vector<float> v = n.normalized(raw.to_f32());
   return torch::from_blob(v.data(), raw.shape, torch::kFloat32).clone();
 }
@@ -86,22 +73,17 @@ struct MaxErr {
   }
 };
 
-#ifdef STMC_TEST_HAVE_PLAN_JSON
 std::vector<Plan> case_plans(const nlohmann::json& c) {
   std::vector<Plan> plans;
   for (const auto& p : c.at("plans")) plans.push_back(timeline::plan_from_json(p));
   return plans;
 }
-#endif
 
 }  // namespace
 
 // SINC-lerp only post-processes the SINC result (same noise, same trajectory), so the golden
 // sinc x0 through our lerp must give the golden sinc_lerp x0. Needs no denoiser.
 TEST(GoldenSampling, SincLerpOfGoldenSincResult) {
-#ifndef STMC_TEST_HAVE_PLAN_JSON
-  GTEST_SKIP() << "needs timeline::plan_from_json (branch timeline) to read the case plans";
-#else
   const auto index = sampling_index();
   int n = 0;
   for (const auto& c : index.at("cases")) {
@@ -125,7 +107,6 @@ TEST(GoldenSampling, SincLerpOfGoldenSincResult) {
   }
   EXPECT_GT(n, 0);
   std::printf("[ golden  ] %d sinc_lerp cases\n", n);
-#endif
 }
 
 namespace {
@@ -133,18 +114,11 @@ namespace {
 // One golden case, end to end (registered per case below so ctest runs them in parallel).
 void run_golden_case(const nlohmann::json& c) {
   core::tune_malloc();
-#ifndef STMC_TEST_HAVE_PLAN_JSON
-  (void)c;
-  GTEST_SKIP() << "needs timeline::plan_from_json (branch timeline) to read the case plans";
-#else
   {
     const std::string name = c.at("name");
     const std::string den_file = c.at("denoiser").get<std::string>() + ".safetensors";
     std::unique_ptr<Denoiser> den = load_golden_denoiser(c.at("denoiser"));
-    if (!den) {
-      GTEST_SKIP() << "needs the MDM-SMPL denoiser of the model module (branch model, "
-                      "model/mdm_denoiser.h)";
-    }
+    ASSERT_NE(den, nullptr) << name;
     const auto weights = io::SafeTensors::load(test::golden_path(den_file));
     const auto text_norm = normalizer(weights, "text_normalizer");
     const auto motion_norm = normalizer(weights, "motion_normalizer");
@@ -215,7 +189,6 @@ void run_golden_case(const nlohmann::json& c) {
     EXPECT_LE(unnorm_err.value, 1e-3) << name;
     EXPECT_LE(joints_err.value, 2e-3) << name;
   }
-#endif
 }
 
 class GoldenSamplingCase : public testing::Test {

@@ -72,12 +72,8 @@ class ServerFixture : public ::testing::Test {
  protected:
   void SetUp() override {
     engine_ = std::make_unique<Engine>(Engine::load(tiny_model_path()));
-    try {
-      autofill_ = std::make_unique<BodyPartAutofill>(
-          BodyPartAutofill::load(test::source_dir() + "/models/bodyparts.safetensors"));
-    } catch (const Error&) {
-      autofill_.reset();  // not shipped in this checkout: the autofill test skips
-    }
+    autofill_ = std::make_unique<BodyPartAutofill>(
+        BodyPartAutofill::load(test::source_dir() + "/models/bodyparts.safetensors"));
     queue_ = std::make_unique<server::JobQueue>(
         [this](const server::JobRequest& job, const GenerateOptions& o, std::vector<std::string>&) {
           {
@@ -307,7 +303,6 @@ TEST_F(ServerFixture, PlanGoodAndBad) {
 }
 
 TEST_F(ServerFixture, PlanFillsMissingBodyParts) {
-  if (!autofill_) GTEST_SKIP() << "models/bodyparts.safetensors is not in this checkout";
   auto r = client().Post(
       "/api/plan",
       R"({"timeline": {"tracks": [{"intervals": [{"text": "walk in a circle", "start": 0, "end": 3}]}]}})",
