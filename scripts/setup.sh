@@ -24,6 +24,7 @@ pkgs=(
   libavcodec-dev libavformat-dev libswscale-dev  # `stmc render`: MP4 (H.264 via libx264, else MPEG-4)
   chromium             # the browser of the web app's end-to-end test (headless, driven by playwright-core)
   clang-14 libfuzzer-14-dev  # scripts/fuzz.sh: the libFuzzer harnesses and the ASan/UBSan unit tests
+  clang-format-14      # scripts/check_format.sh: the sources against .clang-format
 )
 if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then
   pkgs+=(blender)      # the real BVH client in the tests (headless `blender -b`)
@@ -54,6 +55,7 @@ else
   echo "setup: npm not found (Debian: apt-get install npm); the glTF validator test will skip"
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo
+# Warnings are errors (STMC_WERROR=OFF to build anyway), as in scripts/test.sh.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTMC_WERROR="${STMC_WERROR:-ON}"
 cmake --build build -j"$(nproc)"
 echo "setup: built ./build/stmc"
