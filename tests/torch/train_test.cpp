@@ -565,9 +565,11 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
             std::string::npos);
   EXPECT_EQ(err(R"({"sampling": {"sampler": "hybrid", "switch_t": 50}})"), "");
   EXPECT_EQ(err(R"({})"), "");
-  // Every shipped config loads (the phases of scripts/train_default_model.sh and the fine-tunes).
+  // Every shipped config loads (the phases of scripts/train_default_model.sh, the fine-tunes and
+  // configs/experiments/).
   int n_configs = 0;
-  for (const auto& e : std::filesystem::directory_iterator(stmc::test::source_dir() + "/configs")) {
+  for (const auto& e :
+       std::filesystem::recursive_directory_iterator(stmc::test::source_dir() + "/configs")) {
     if (e.path().extension() != ".json") continue;
     ++n_configs;
     EXPECT_EQ(error_of([&] { TrainConfig::load(e.path().string()); }), "") << e.path();
