@@ -228,7 +228,7 @@ TEST(BodyPartTraining, CatalogueTextsAreLabelledAndMirrored) {
 // paper's 60 hand-labelled atomic texts.
 TEST(BodyPartPredictor, ShippedModelAgreesWithHandLabels) {
   const std::string texts = test::golden_path("mtt/texts.txt");
-  if (!std::ifstream(texts)) GTEST_SKIP() << "no " << texts;
+  ASSERT_TRUE(std::ifstream(texts)) << texts << " is missing: the golden copy of MTT's texts.txt";
   const auto m =
       text::BodyPartPredictor::load(test::source_dir() + "/models/bodyparts.safetensors");
   const auto v = data::read_labelled_texts(texts);

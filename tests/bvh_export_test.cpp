@@ -112,7 +112,7 @@ TEST(BvhExport, GoldenDecodedMotionsRoundTripWithin1cm) {
     ++n;
   }
   std::printf("[ golden  ] %d repr cases (dec_pi): max BVH joint error %.3g m\n", n, worst);
-  EXPECT_GT(n, 0);
+  EXPECT_GT(n, 0) << "repr_cases.json lists no cases (repr_c*.safetensors would hold them)";
 }
 
 // Inconsistent joints and rotations (decp_pi: decoded from perturbed features): the fit is
@@ -141,7 +141,7 @@ TEST(BvhExport, FitBeatsDecodedRotationsOnInconsistentMotions) {
     EXPECT_LT(fitted, plain);
     ++n;
   }
-  EXPECT_GT(n, 0);
+  EXPECT_GT(n, 0) << "repr_cases.json lists no cases (repr_c*.safetensors would hold them)";
 }
 
 TEST(BvhExport, BestFitRotationRecoversAKnownRotation) {

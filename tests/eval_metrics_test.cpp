@@ -70,7 +70,8 @@ TEST(TransitionDistance, GoldenMetricsJson) {
     EXPECT_NEAR(transition_distance(v, points), mean, 1e-9) << name;
     ++n_cases;
   }
-  EXPECT_GT(n_cases, 0);
+  EXPECT_GT(n_cases, 0) << "metrics.json lists no cases (metrics.safetensors would hold their "
+                            "NAME.joints)";
   std::printf("[ golden  ] %d transition cases, %d points, max |err| %.2e cm\n", n_cases, n_points,
               worst);
 }

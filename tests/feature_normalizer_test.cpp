@@ -64,6 +64,11 @@ TEST(FeatureNormalizer, RejectsBadInput) {
 // float32 paths against the reference's float32 tensors: the sampler's x0_unnorm
 // (= x0_norm * (std + 1e-12) + mean, golden README §5) and the denoiser's normalized text
 // input tx (= (tx_raw - mean) / (std + 1e-12) on valid tokens, README §4).
+// The golden README's tolerances: x0_unnorm 1e-3 (§5 table), the denoiser's inputs and debug
+// tensors 1e-4 (§4).
+constexpr double kUnnormTol = 1e-3;
+constexpr double kTextTol = 1e-4;
+
 TEST(FeatureNormalizer, MatchesReferenceFloat32) {
   const auto samp = load_index("sampling_cases.json");
   int n_samp = 0;
@@ -81,8 +86,9 @@ TEST(FeatureNormalizer, MatchesReferenceFloat32) {
       err_unnorm = std::max(err_unnorm, static_cast<double>(std::abs(ours[i] - gold[i])));
     ++n_samp;
   }
-  ASSERT_GT(n_samp, 0);
-  EXPECT_LE(err_unnorm, 1e-6);
+  ASSERT_GT(n_samp, 0) << "sampling_cases.json lists no case with has_x0_unnorm (a "
+                          "samp_*.safetensors with x0_norm and x0_unnorm would hold it)";
+  EXPECT_LE(err_unnorm, kUnnormTol);
 
   const auto den_index = load_index("denoiser_cases.json");
   int n_den = 0;
@@ -102,8 +108,9 @@ TEST(FeatureNormalizer, MatchesReferenceFloat32) {
         err_tx = std::max(err_tx, static_cast<double>(std::abs(tx[i] - gold[i])));
     ++n_den;
   }
-  ASSERT_GT(n_den, 0);
-  EXPECT_LE(err_tx, 1e-6);
+  ASSERT_GT(n_den, 0) << "denoiser_cases.json lists no config (denoiser_X.safetensors and "
+                         "denoiser_X_io.safetensors would hold one)";
+  EXPECT_LE(err_tx, kTextTol);
   std::printf("[ golden  ] %d sampling cases x0_unnorm max err %.3g; %d denoiser cases tx %.3g\n",
               n_samp, err_unnorm, n_den, err_tx);
 }

@@ -212,7 +212,7 @@ TEST(GltfExport, GoldenDecodedMotionsFkWithin1cm) {
     ++n;
   }
   std::printf("[ golden  ] %d repr cases (dec_pi): max GLB node FK joint error %.3g m\n", n, worst);
-  EXPECT_GT(n, 0);
+  EXPECT_GT(n, 0) << "repr_cases.json lists no cases (repr_c*.safetensors would hold them)";
 }
 
 TEST(GltfExport, RejectsAnInvalidMotion) {

@@ -27,5 +27,5 @@ TEST(Kinematics, MatchesGoldenFk) {
     EXPECT_LT(err, 1e-9) << c["name"];
     ++n;
   }
-  EXPECT_GT(n, 0);
+  EXPECT_GT(n, 0) << "repr_cases.json lists no cases (repr_c*.safetensors would hold them)";
 }

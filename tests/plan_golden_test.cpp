@@ -110,7 +110,7 @@ TEST(PlanGolden, AllPlanFiles) {
       }
     }
   }
-  EXPECT_GT(n_plans, 0);
+  EXPECT_GT(n_plans, 0) << "no plans_*.json with \"plans\" in " << test::golden_dir();
   std::printf(
       "[ golden  ] %d plans from %d plans_*.json files equal (%d tie plans: seeded choice and "
       "alternatives; net weight 1 on %d STMC plans)\n",

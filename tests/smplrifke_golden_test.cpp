@@ -37,10 +37,18 @@ DecodeErr compare_decode(const rifke::SmplData& d, const io::SafeTensors& st,
 
 }  // namespace
 
-// Double-precision tolerances: the reference ran in float64, so we aim at rounding level
-// (the README's 1e-5 is for float32 implementations).
-constexpr double kFeatTol = 1e-9;
-constexpr double kDecodeTol = 1e-9;
+// The golden README's tolerances (§3 table, the same for float32 and for us in double): feats
+// 1e-5, feature 3 (Δheading) 1e-5 when computed in double or via atan2 as we do, decoded joints
+// and trans 1e-5 m, decoded poses 1e-5 as rotation matrices. Not the worst error of today's
+// cases: the reference computes feature 3 through a quaternion, which loses precision for small
+// Δheading (README: 3.5e-4 rad in float32), so a new case may differ far more than these do.
+constexpr double kFeatTol = 1e-5;
+constexpr double kDecodeTol = 1e-5;
+// §3: encode -> decode with the initial heading and offset gives the input back to <= 5e-12.
+constexpr double kRoundTripTol = 1e-11;
+// §5 table: joints decoded by the reference in float32 (extract_joints), atol 2e-3 m; the
+// reference's own float32-vs-float64 deviation reaches 2.9e-4 m on other weights.
+constexpr double kSampledJointsTol = 2e-3;
 
 TEST(SmplRifkeGolden, EncodeDecodeMatchReference) {
   const auto index = load_index("repr_cases.json");
@@ -82,7 +90,7 @@ TEST(SmplRifkeGolden, EncodeDecodeMatchReference) {
     }
     ++n;
   }
-  ASSERT_GT(n, 0) << "repr_cases.json lists no cases";
+  ASSERT_GT(n, 0) << "repr_cases.json lists no cases (repr_c*.safetensors would hold them)";
   std::printf("[ golden  ] %d repr cases: feats max err %.3g (feature 3: %.3g)\n", n, feat_err,
               feat3_err);
   for (int k = 0; k < 3; ++k)
@@ -112,20 +120,20 @@ TEST(SmplRifkeGolden, RoundTripWithInitialHeading) {
       joints[i + 2] -= ground;
     }
     const double je = max_abs_diff(dec.joints, joints), re = max_rotation_diff(dec.poses, poses);
-    EXPECT_LE(je, 1e-11) << c["name"];
-    EXPECT_LE(re, 1e-11) << c["name"];
+    EXPECT_LE(je, kRoundTripTol) << c["name"];
+    EXPECT_LE(re, kRoundTripTol) << c["name"];
     joint_err = std::max(joint_err, je);
     rot_err = std::max(rot_err, re);
     ++n;
   }
-  ASSERT_GT(n, 0);
+  ASSERT_GT(n, 0) << "repr_cases.json lists no cases (repr_c*.safetensors would hold them)";
   std::printf("[ golden  ] %d repr round trips: joints max err %.3g m, rotations %.3g\n", n,
               joint_err, rot_err);
 }
 
 // The sampler's float32 x0_unnorm decoded with first_angle = pi (extract_joints) gives the
-// golden joints. The reference decoded in float32: its rounding over up to ~200 frames of
-// integration bounds the difference (README §5 observes ≤ 3e-5 m for the whole pipeline).
+// golden joints. The reference decoded in float32, so the difference is its rounding over up to
+// a few hundred frames of integration: README §5's joints tolerance, not today's worst error.
 TEST(SmplRifkeGolden, DecodesSampledFeaturesLikeExtractJoints) {
   const auto index = load_index("sampling_cases.json");
   int n_cases = 0, n_seq_total = 0;
@@ -141,13 +149,14 @@ TEST(SmplRifkeGolden, DecodesSampledFeaturesLikeExtractJoints) {
       const float* f = x.data() + i * static_cast<size_t>(n_frames) * rifke::kNumFeats;
       const auto dec = rifke::decode(f, max_t[i]);  // default first angle: pi
       const double e = max_abs_diff(dec.joints, st.get("joints." + std::to_string(i)).to_f64());
-      EXPECT_LE(e, 2e-5) << c["name"] << " joints." << i;
+      EXPECT_LE(e, kSampledJointsTol) << c["name"] << " joints." << i;
       err = std::max(err, e);
       ++n_seq_total;
     }
     ++n_cases;
   }
-  ASSERT_GT(n_cases, 0) << "no sampling case has x0_unnorm";
+  ASSERT_GT(n_cases, 0) << "sampling_cases.json lists no case with has_x0_unnorm (a "
+                            "samp_*.safetensors with x0_unnorm and joints.i would hold it)";
   std::printf("[ golden  ] %d sampling cases (%d sequences): decoded joints max err %.3g m\n",
               n_cases, n_seq_total, err);
 }

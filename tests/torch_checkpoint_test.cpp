@@ -69,7 +69,8 @@ TEST(TorchCheckpoint, GoldenPtEqualsSafetensors) {
     EXPECT_EQ(static_cast<int>(pt.names().size()), c["n_state_dict_keys"].get<int>());
     ++n;
   }
-  EXPECT_GT(n, 0);
+  EXPECT_GT(n, 0) << "denoiser_cases.json lists no config (denoiser_X.pt and "
+                     "denoiser_X.safetensors would hold one)";
   std::printf("[ golden  ] %d torch.save checkpoints read natively, equal to their safetensors\n",
               n);
 }

@@ -95,7 +95,7 @@ TEST(CropGrouping, PaddingWasteOnMttPlans) {
       EXPECT_LE(ours.padded_frames, 2 * ref.padded_frames);
       ++n_plans;
     }
-    ASSERT_GT(n_plans, 0);
+    ASSERT_GT(n_plans, 0) << file << " has no \"plans\"";
     std::printf(
         "[ golden  ] %s: %d plans; padding waste before %.1f%% (%.2f forwards/step, %lld "
         "frames), after %.1f%% (%.2f forwards/step, %lld frames)\n",

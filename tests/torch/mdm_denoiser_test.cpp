@@ -144,13 +144,14 @@ TEST(MdmDenoiser, MatchesGoldenForEveryConfig) {
     check_against_golden(*from_pt, g, "pt");
     // The text normalizer reproduces the golden normalized tokens.
     const torch::Tensor tx = from_st->normalize_text(tensor(g.io.get("tx_raw")), g.in.tx_mask);
-    EXPECT_LE((tx - g.in.tx).abs().max().item<double>(), 1e-5);
+    EXPECT_LE((tx - g.in.tx).abs().max().item<double>(), kAtol);
     // Round trip of the normalizers.
     const torch::Tensor back = from_st->unnormalize_motion(from_st->normalize_motion(g.in.x));
     EXPECT_LE((back - g.in.x).abs().max().item<double>(), 1e-4);
     ++n;
   }
-  EXPECT_GT(n, 0);
+  EXPECT_GT(n, 0) << "denoiser_cases.json lists no config (denoiser_X.safetensors and "
+                     "denoiser_X_io.safetensors would hold one)";
   std::printf("[ golden  ] %d denoiser configs checked (atol %.0e)\n", n, kAtol);
 }
 

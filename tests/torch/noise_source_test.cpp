@@ -35,7 +35,7 @@ TEST(GoldenNoise, BitExactOnEveryNoiseCheckTensor) {
                 mismatches);
     ++checked;
   }
-  EXPECT_GT(checked, 0);
+  EXPECT_GT(checked, 0) << "noise_check.safetensors holds no seedS_drawK_* tensor";
   std::printf("[ golden  ] %d noise_check tensors\n", checked);
 }
 
