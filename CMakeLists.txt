@@ -122,6 +122,9 @@ if(STMC_FUZZ)
   # core modules without data, probe and render, so the CI sanitizer pass compiles neither
   # those nor the stmc program under ASan.
   stmc_module_sources(STMC_READER_SOURCES core timeline generation motion io text eval)
+  # The dataset folder's reader (src/data/clip_index.cpp), which eval's benchmarks use; not the
+  # rest of src/data.
+  list(APPEND STMC_READER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/data/clip_index.cpp)
   add_library(stmc_readers STATIC ${STMC_READER_SOURCES})
   target_include_directories(stmc_readers PUBLIC include PRIVATE src)
   target_link_libraries(stmc_readers PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB
