@@ -22,12 +22,13 @@ if [ $# -gt 0 ]; then
 else
   mapfile -t files < <(git ls-files -- '*.cpp' '*.h')
 fi
-bad=0
-for f in "${files[@]}"; do
-  "$fmt" --dry-run -Werror --style=file "$f" > /dev/null 2>&1 || { echo "not formatted: $f"; bad=$((bad + 1)); }
-done
-if [ "$bad" -gt 0 ]; then
-  echo "check_format.sh: $bad of ${#files[@]} files differ from .clang-format (clang-format -i FILE)" >&2
+# One clang-format process for all the files (a process per file takes 20 times longer).
+bad=$("$fmt" --dry-run -Werror --style=file "${files[@]}" 2>&1 |
+      sed -n 's/^\([^:]*\.\(cpp\|h\)\):[0-9]*:[0-9]*: error: .*/\1/p' | sort -u || true)
+if [ -n "$bad" ]; then
+  printf 'not formatted: %s\n' $bad
+  echo "check_format.sh: $(printf '%s\n' $bad | wc -l) of ${#files[@]} files differ from" \
+       ".clang-format (clang-format -i FILE)" >&2
   exit 1
 fi
 echo "check_format.sh: ${#files[@]} files formatted"

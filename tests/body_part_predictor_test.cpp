@@ -6,11 +6,11 @@
 #include <fstream>
 
 #include "core/file_util.h"
+#include "data/body_part_training.h"
 #include "io/safetensors.h"
 #include "stmc/error.h"
 #include "test_support.h"
 #include "text/body_part_fill.h"
-#include "data/body_part_training.h"
 #include "text/tokenizer.h"
 
 using namespace stmc;

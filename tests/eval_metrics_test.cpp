@@ -71,7 +71,7 @@ TEST(TransitionDistance, GoldenMetricsJson) {
     ++n_cases;
   }
   EXPECT_GT(n_cases, 0) << "metrics.json lists no cases (metrics.safetensors would hold their "
-                            "NAME.joints)";
+                           "NAME.joints)";
   std::printf("[ golden  ] %d transition cases, %d points, max |err| %.2e cm\n", n_cases, n_points,
               worst);
 }

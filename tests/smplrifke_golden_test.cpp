@@ -156,7 +156,7 @@ TEST(SmplRifkeGolden, DecodesSampledFeaturesLikeExtractJoints) {
     ++n_cases;
   }
   ASSERT_GT(n_cases, 0) << "sampling_cases.json lists no case with has_x0_unnorm (a "
-                            "samp_*.safetensors with x0_unnorm and joints.i would hold it)";
+                           "samp_*.safetensors with x0_unnorm and joints.i would hold it)";
   std::printf("[ golden  ] %d sampling cases (%d sequences): decoded joints max err %.3g m\n",
               n_cases, n_seq_total, err);
 }

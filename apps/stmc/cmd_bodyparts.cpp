@@ -8,13 +8,13 @@
 
 #include "command.h"
 #include "core/file_util.h"
+#include "data/body_part_training.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 #include "stmc/timeline.h"
 #include "text/body_part_fill.h"
 #include "text/body_part_phrases.h"
 #include "text/body_part_predictor.h"
-#include "data/body_part_training.h"
 
 namespace {
 

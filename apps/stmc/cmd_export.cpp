@@ -10,9 +10,9 @@
 #include <vector>
 
 #include "command.h"
-#include "stmc/motion_files.h"
 #include "motion/synthetic_motion.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 
 namespace {
 

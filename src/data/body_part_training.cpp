@@ -64,7 +64,8 @@ DatasetTexts dataset_labelled_texts(const std::string& data_dir) {
   return out;
 }
 
-std::vector<text::LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label, int n_pairs) {
+std::vector<text::LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label,
+                                                         int n_pairs) {
   std::vector<text::LabelledText> out;
   const auto& acts = data::action_templates();
   uint64_t s = seed;

@@ -19,7 +19,7 @@ namespace stmc::data {
 struct DatasetTexts {
   std::vector<text::LabelledText> train;     // clips of split "train"
   std::vector<text::LabelledText> held_out;  // clips of split "val" / "test"
-  int skipped_free_text = 0;           // captions of clips with no catalogued action
+  int skipped_free_text = 0;                 // captions of clips with no catalogued action
 };
 
 // Throws Error(kIo/kFormat) naming index.json and the field.
@@ -27,7 +27,7 @@ DatasetTexts dataset_labelled_texts(const std::string& data_dir);
 
 // Deterministic in `seed`; `per_label` captions per (action, side) and per action pair.
 std::vector<text::LabelledText> catalogue_labelled_texts(uint64_t seed, int per_label = 12,
-                                                   int n_pairs = 600);
+                                                         int n_pairs = 600);
 
 // Texts and labels de-duplicated (the same text with the same parts once), first-seen order.
 std::vector<text::LabelledText> unique_labelled_texts(const std::vector<text::LabelledText>& v);

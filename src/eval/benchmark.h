@@ -28,9 +28,9 @@ struct GroundTruthClip {
 
 struct TextCoverage {
   AtomicText text;
-  // The label the data gives this text: the most common action key (data::ClipIndex) among the clips
-  // that have it verbatim as a caption (the caption templates write the atomic texts' phrasing);
-  // empty when no clip has it.
+  // The label the data gives this text: the most common action key (data::ClipIndex) among the
+  // clips that have it verbatim as a caption (the caption templates write the atomic texts'
+  // phrasing); empty when no clip has it.
   std::string action_key;
   int caption_clips = 0;                      // clips (any split) captioned with it
   std::vector<GroundTruthClip> ground_truth;  // the test clips with that action key
@@ -81,7 +81,7 @@ struct Benchmark {
 // The clip of ground-truth window `g` in `index` (read from index.dir). Throws kInvalid, naming
 // `where` (the benchmark), when the clip is not in the index or [start, end) is not inside it.
 const data::IndexedClip& ground_truth_clip(const data::ClipIndex& index, const GroundTruthClip& g,
-                                     const std::string& where);
+                                           const std::string& where);
 
 // The golden folder for "golden:" paths, given the manifest's folder.
 std::string golden_dir_for(const std::string& manifest_dir);

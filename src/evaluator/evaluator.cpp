@@ -47,8 +47,8 @@ eval::Embeddings Evaluator::embed_motions(const std::vector<std::vector<float>>&
   std::iota(order.begin(), order.end(), 0);
   for (size_t i = 0; i < windows.size(); ++i)
     if (windows[i].empty() || windows[i].size() % kNumFeats != 0)
-      throw_invalid("evaluator: motion window " + std::to_string(i) +
-                    " is not [T >= 1, " + std::to_string(kNumFeats) + "] features");
+      throw_invalid("evaluator: motion window " + std::to_string(i) + " is not [T >= 1, " +
+                    std::to_string(kNumFeats) + "] features");
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return windows[a].size() < windows[b].size(); });
   torch::NoGradGuard no_grad;

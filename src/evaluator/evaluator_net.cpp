@@ -106,7 +106,8 @@ torch::Tensor SequenceEncoderImpl::forward(const torch::Tensor& x, const torch::
 }
 
 EvaluatorNetImpl::EvaluatorNetImpl(const EvaluatorConfig& c) : config_(c) {
-  motion_ = register_module("motion", SequenceEncoder(motion::smplrifke::kNumFeats, c, c.motion_layers, c.motion_pool));
+  motion_ = register_module(
+      "motion", SequenceEncoder(motion::smplrifke::kNumFeats, c, c.motion_layers, c.motion_pool));
   text_ = register_module("text", SequenceEncoder(c.word_dim, c, c.text_layers, 1));
 }
 

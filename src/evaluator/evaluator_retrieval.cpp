@@ -56,7 +56,8 @@ RetrievalReport evaluator_retrieval(const Evaluator& ev, const eval::Benchmark& 
       if (it == clip_of.end()) {
         const data::IndexedClip& c = eval::ground_truth_clip(index, g, "retrieval");
         const float* f = store.row(c.offset + g.start);
-        windows.emplace_back(f, f + static_cast<size_t>(g.end - g.start) * motion::smplrifke::kNumFeats);
+        windows.emplace_back(
+            f, f + static_cast<size_t>(g.end - g.start) * motion::smplrifke::kNumFeats);
         texts_of_clip.emplace_back();
         it = clip_of.emplace(key, static_cast<int>(windows.size()) - 1).first;
       }

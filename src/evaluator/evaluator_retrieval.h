@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "eval/benchmark.h"
 #include "data/clip_index.h"
+#include "eval/benchmark.h"
 #include "evaluator/evaluator.h"
 
 namespace stmc::evaluator {

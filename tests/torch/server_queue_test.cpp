@@ -340,12 +340,14 @@ TEST(ServerValidation, GenerateOptions) {
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":100})"), "options.switch_t");
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":0})"), "options.switch_t");
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","steps":20})"), "options.steps");  // all 100
-  g = parse_generate_options(Json::parse(R"({"sampler":"hybrid","switch_t":30})"), limits_of(100), &total);
+  g = parse_generate_options(Json::parse(R"({"sampler":"hybrid","switch_t":30})"), limits_of(100),
+                             &total);
   EXPECT_EQ(g.sampler, SamplerKind::kHybrid);
   EXPECT_EQ(g.switch_t.value_or(-1), 30);
   EXPECT_EQ(total, 100);
   // No "sampler": the model's; with a DDIM model, fewer steps are accepted.
-  g = parse_generate_options(Json::parse(R"({"steps":20})"), limits_of(100, SamplerKind::kDdim), &total);
+  g = parse_generate_options(Json::parse(R"({"steps":20})"), limits_of(100, SamplerKind::kDdim),
+                             &total);
   EXPECT_FALSE(g.sampler);
   EXPECT_EQ(total, 20);
   EXPECT_EQ(field_of(R"({"sede":1})"), "sede");  // typos are named
