@@ -15,7 +15,7 @@ pkgs=(
   liblzma-dev          # .xz decompression: the GloVe word vectors (../shared/text/*.txt.xz)
   libicu-dev           # Unicode (ICU): the CLIP tokenizer's letter/number classes and lowercasing
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
-  libcpp-httplib-dev   # the HTTP server of `stmc serve` (cpp-httplib) and the API tests' client
+  libcpp-httplib-dev   # the API tests' HTTP client (`stmc serve` has its own server)
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
   libcairo2-dev        # `stmc render`: antialiased 2-D drawing and PNG output
@@ -24,6 +24,7 @@ pkgs=(
   libavcodec-dev libavformat-dev libswscale-dev  # `stmc render`: MP4 (H.264 via libx264, else MPEG-4)
   chromium             # the browser of the web app's end-to-end test (headless, driven by playwright-core)
   clang-14 libfuzzer-14-dev  # scripts/fuzz.sh: the libFuzzer harnesses and the ASan/UBSan unit tests
+  clang-format-14      # scripts/check_format.sh: the sources against .clang-format
 )
 if [ "${STMC_NO_BLENDER:-0}" != 1 ]; then
   pkgs+=(blender)      # the real BVH client in the tests (headless `blender -b`)
@@ -54,6 +55,7 @@ else
   echo "setup: npm not found (Debian: apt-get install npm); the glTF validator test will skip"
 fi
 
-cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo
+# Warnings are errors (STMC_WERROR=OFF to build anyway), as in scripts/test.sh.
+cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTMC_WERROR="${STMC_WERROR:-ON}"
 cmake --build build -j"$(nproc)"
 echo "setup: built ./build/stmc"

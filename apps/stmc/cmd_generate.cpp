@@ -16,8 +16,8 @@
 #include "command.h"
 #include "core/file_util.h"
 #include "eval/motion_diagnostics.h"
-#include "evalmodel/prompt_scores.h"
-#include "io/motion_files.h"
+#include "evaluator/prompt_scores.h"
+#include "stmc/motion_files.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
@@ -86,40 +86,41 @@ std::string constraints_line(const ConstraintReport& c) {
 }
 
 int run_generate(const GenerateCliOptions& o) {
-  io::check_output_paths(o.outputs);
+  check_output_paths(o.outputs);
   if (!o.report.empty()) {
     if (core::file_extension(o.report) != "json")
       throw_invalid("--report " + o.report + ": the report is JSON (give a .json path)");
     std::vector<std::string> all = o.outputs;
     all.push_back(o.report);
-    io::check_output_paths(all);  // its folder exists, and it is none of the outputs
+    check_output_paths(all);  // its folder exists, and it is none of the outputs
   }
   const std::string model = o.files.model.empty() ? default_generator_model() : o.files.model;
   GenerateOptions g;
   app::apply_sampling(o.sampling, g);
   g.seed = o.seed;
   g.threads = o.threads;
+  g.edit_margin_s = o.edit_margin;  // checked by the engine, with or without --edit
   Timeline tl = app::pick_timeline(o.timeline, o.index);
   app::fill_body_parts(tl, o.files.bodyparts_model);
   if (!o.edit.empty()) {
-    g.edit_base = std::make_shared<const Motion>(io::load_motion_file(o.edit));
+    g.edit_base = std::make_shared<const Motion>(load_motion_file(o.edit));
     g.regenerate = parse_edit_windows(o.regenerate, tl);
-    g.edit_margin_s = o.edit_margin;
   } else if (!o.regenerate.empty()) {
     throw_invalid("--regenerate needs --edit BASE (the motion to edit)");
   }
   Engine engine = Engine::load(model, o.files.text_table);
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  const Plan plan = engine.plan(tl, g);  // the options and the timeline, before any step
   app::ProgressBar bar;
   if (!o.quiet) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
-  const Motion m = engine.generate(tl, g, &stats);
+  const Motion m = engine.sample(plan, g, &stats);
   eval::MotionDiagnostics diag =
       eval::diagnose_motion(m, tl, stats.cleanup.empty() ? nullptr : &stats.cleanup.front());
   // Each prompt's evaluator score as a percentile (docs/cleanup.md), when the shipped evaluator
   // and its calibration are at hand.
   std::string problem;
-  if (const auto scorer = evalmodel::load_shipped_prompt_scorer(&problem)) {
+  if (const auto scorer = evaluator::load_shipped_prompt_scorer(&problem)) {
     try {
       scorer->score(m, tl, diag);
     } catch (const std::exception& e) {
@@ -128,7 +129,7 @@ int run_generate(const GenerateCliOptions& o) {
   }
   if (!problem.empty()) std::fprintf(stderr, "warning: no prompt scores: %s\n", problem.c_str());
   // The report goes in the same all-or-nothing group as the motion files.
-  const auto report = [&](const io::MotionWriteResult& written) {
+  const auto report = [&](const MotionWriteResult& written) {
     nlohmann::json rep = {{"timeline", o.timeline},
                           {"model", model},
                           {"mode", o.sampling.mode},
@@ -144,7 +145,7 @@ int run_generate(const GenerateCliOptions& o) {
     return rep.dump(1) + "\n";
   };
   // An edit is written on its base's skeleton: its kept frames come out as the base's.
-  const auto result = io::save_motion_files(m, o.outputs, o.report, report, g.edit_base.get());
+  const auto result = save_motion_files(m, o.outputs, o.report, report, g.edit_base.get());
   for (const auto& w : result.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
   std::printf(
       "generated %d frames (%.2f s at %g fps), %s, %s, %s, %d steps, %s, in %.2f s -> %zu "
@@ -187,8 +188,7 @@ STMC_REGISTER_COMMAND(
                       "(2.5-4.0) or TRACK:INTERVAL indices (1:0)");
       sub->add_option("--edit-margin", o->edit_margin,
                       "With --edit: seconds inside each window over which the base's hold fades "
-                      "(0.5)")
-          ->check(CLI::Range(0.0, 10.0));
+                      "(0.5; 0 to 10)");
       return [o] { return run_generate(*o); };
     });
 

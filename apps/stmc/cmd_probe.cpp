@@ -17,8 +17,8 @@
 #include "cli_generation.h"
 #include "command.h"
 #include "core/file_util.h"
-#include "eval/clip_index.h"
-#include "io/motion_files.h"
+#include "data/clip_index.h"
+#include "stmc/motion_files.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "probe/composition_probes.h"
@@ -39,8 +39,8 @@ struct ProbeCliOptions {
   int seeds = 3;
   uint64_t seed = 1;
   std::string sampler;  // empty: the model's
-  int switch_t = 0;     // 0: the model's
-  std::string context;  // empty: the model's
+  std::optional<int> switch_t;  // unset: the model's
+  std::string context;          // empty: the model's
   bool cleanup = false;  // probes measure the model: the motions as decoded unless --cleanup
   std::string skeleton;
   int steps = 0;
@@ -115,12 +115,12 @@ bool selected(const ProbeCliOptions& o, const std::string& name) {
 // dataset folder.
 std::vector<probe::NamedMotions> reference_motions(const ProbeCliOptions& o) {
   const std::string dir = o.reference_data;
-  const eval::ClipIndex index = eval::ClipIndex::load(dir);
-  const eval::FeatureStore fs = eval::FeatureStore::load(dir);
+  const data::ClipIndex index = data::ClipIndex::load(dir);
+  const data::FeatureStore fs = data::FeatureStore::load(dir);
   probe::NamedMotions nm{"motion capture (test clips)", {}};
-  for (const eval::IndexedClip& c : index.clips) {
+  for (const data::IndexedClip& c : index.clips) {
     if (c.split != "test" || c.mirrored || c.reversed || c.n_frames < 20) continue;
-    eval::check_clip_rows(c, fs.n_rows(), dir);
+    data::check_clip_rows(c, fs.n_rows(), dir);
     nm.motions.push_back(motion::smplrifke::decode_motion(fs.row(c.offset), c.n_frames));
     if (static_cast<int>(nm.motions.size()) >= o.reference_clips) break;
   }
@@ -159,7 +159,7 @@ int run_probe(const ProbeCliOptions& o) {
     Engine engine = Engine::load(model);
     GenerateOptions g;
     if (!o.sampler.empty()) g.sampler = parse_sampler_kind(o.sampler);
-    if (o.switch_t > 0) g.switch_t = o.switch_t;
+    g.switch_t = o.switch_t;
     if (!o.context.empty()) g.context = parse_crop_context(o.context);
     g.steps = o.steps;
     g.seed = o.seed;
@@ -211,7 +211,7 @@ int run_probe(const ProbeCliOptions& o) {
           if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
         for (size_t k = 0; k < nm.motions.size(); ++k) {
           const std::string base = o.save_dir + "/" + stem + "_" + std::to_string(k);
-          io::save_motion_files(nm.motions[k], {base + ".npz", base + ".bvh"});
+          save_motion_files(nm.motions[k], {base + ".npz", base + ".bvh"});
         }
       }
       results.push_back(probe::judge_samples(*jobs[i].spec, nm.motions));

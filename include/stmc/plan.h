@@ -3,12 +3,15 @@
 #pragma once
 
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "stmc/body_parts.h"
 
 namespace stmc {
+
+struct Timeline;
 
 struct FrameSpan {
   int start = 0;
@@ -58,6 +61,10 @@ struct Plan {
   int id = 0;
   std::string id_label;
   std::string source;
+  // The timeline as written, when the plan was made by plan_generation (Engine::plan): its
+  // constraints (loop, keyframes, waypoints; docs/editing.md) are applied when it is sampled.
+  // Null for plans built directly (build_plan), which sample without constraints.
+  std::shared_ptr<const Timeline> timeline;
 
   int overlap_frames = 0;  // l = int(fps * overlap_s)
   int overlap_left = 0;    // l / 2

@@ -1,14 +1,17 @@
 #include "engine/constraints.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "motion/body_part_features.h"
 #include "motion/kinematics.h"
 #include "motion/motion_edit.h"
 #include "motion/rest_pose.h"
+#include "motion/rotation.h"
+#include "motion/skeleton.h"
 #include "motion/smplrifke.h"
 #include "stmc/error.h"
 
@@ -22,69 +25,7 @@ std::string num_str(double v) {
   return buf;
 }
 
-// A non-negative decimal number of seconds, all of `s`.
-bool parse_seconds(const std::string& s, double* out) {
-  if (s.empty()) return false;
-  char* end = nullptr;
-  const double v = std::strtod(s.c_str(), &end);
-  if (end != s.c_str() + s.size() || !std::isfinite(v)) return false;
-  *out = v;
-  return true;
-}
-
-bool parse_index(const std::string& s, int* out) {
-  if (s.empty() || s.size() > 6 || !std::all_of(s.begin(), s.end(), ::isdigit)) return false;
-  *out = std::atoi(s.c_str());
-  return true;
-}
-
 }  // namespace
-
-std::vector<EditWindow> parse_edit_windows(const std::string& spec, const Timeline& timeline,
-                                           const std::string& field) {
-  std::vector<EditWindow> out;
-  size_t pos = 0;
-  int item = 0;
-  while (pos <= spec.size()) {
-    size_t comma = spec.find(',', pos);
-    if (comma == std::string::npos) comma = spec.size();
-    std::string tok = spec.substr(pos, comma - pos);
-    tok.erase(0, tok.find_first_not_of(" \t"));
-    tok.erase(tok.find_last_not_of(" \t") + 1);
-    const std::string at = field + " item " + std::to_string(item + 1) + " '" + tok + "': ";
-    const size_t colon = tok.find(':');
-    const size_t dash = tok.find('-', 1);
-    if (colon != std::string::npos) {
-      int track = 0, k = 0;
-      if (!parse_index(tok.substr(0, colon), &track) || !parse_index(tok.substr(colon + 1), &k))
-        throw_invalid(at + "expected TRACK:INTERVAL, two 0-based indices, e.g. 1:0");
-      std::vector<const TimelineInterval*> on_track;
-      for (const auto& iv : timeline.intervals)
-        if (iv.track == track) on_track.push_back(&iv);
-      if (on_track.empty())
-        throw_invalid(at + "the timeline has no track " + std::to_string(track) + " (tracks 0.." +
-                      std::to_string(std::max(timeline.n_tracks(), 1) - 1) + ")");
-      std::stable_sort(on_track.begin(), on_track.end(),
-                       [](const auto* a, const auto* b) { return a->start < b->start; });
-      if (k >= static_cast<int>(on_track.size()))
-        throw_invalid(at + "track " + std::to_string(track) + " has " +
-                      std::to_string(on_track.size()) + " interval(s) (0-based, in time order)");
-      out.push_back({on_track[k]->start, on_track[k]->end});
-    } else if (dash != std::string::npos) {
-      EditWindow w;
-      if (!parse_seconds(tok.substr(0, dash), &w.start) ||
-          !parse_seconds(tok.substr(dash + 1), &w.end))
-        throw_invalid(at + "expected START-END in seconds, e.g. 2.5-4.0");
-      if (!(w.start < w.end)) throw_invalid(at + "the start must be before the end");
-      out.push_back(w);
-    } else {
-      throw_invalid(at + "expected START-END (seconds, e.g. 2.5-4.0) or TRACK:INTERVAL (e.g. 1:0)");
-    }
-    pos = comma + 1;
-    ++item;
-  }
-  return out;
-}
 
 namespace engine {
 
@@ -131,47 +72,7 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
 
   if (edit) {
     const Motion& base = *o.edit_base;
-    base.validate();
-    if (std::abs(base.fps - fps) > 1e-9)
-      throw_invalid("--edit: the base motion is at " + num_str(base.fps) + " fps; the model's is " +
-                    num_str(fps) + " (edit a motion stmc generated)");
-    if (base.n_frames < rifke::kMinEncodeFrames)
-      throw_invalid("--edit: the base motion has " + std::to_string(base.n_frames) +
-                    " frame(s); at least 2 are needed");
-    if (base.n_frames > max_t)
-      throw_invalid("--edit: the base motion has " + std::to_string(base.n_frames) +
-                    " frames but the timeline only " + std::to_string(max_t) + " (" +
-                    num_str(duration) + " s); edit it with a timeline at least as long");
-    if (!(o.edit_margin_s >= 0.0 && o.edit_margin_s <= 10.0))
-      throw_invalid("--edit-margin must be in [0, 10] seconds (got " + num_str(o.edit_margin_s) +
-                    ")");
-    if (o.regenerate.empty() && base.n_frames == max_t)
-      throw_invalid(
-          "--regenerate: no window to regenerate (give times like 2.5-4.0 or "
-          "TRACK:INTERVAL indices)");
-    std::vector<FrameSpan> spans;
-    for (size_t k = 0; k < o.regenerate.size(); ++k) {
-      const EditWindow& w = o.regenerate[k];
-      const std::string at = "--regenerate window " + std::to_string(k + 1) + " (" +
-                             num_str(w.start) + "-" + num_str(w.end) + " s): ";
-      if (!std::isfinite(w.start) || !std::isfinite(w.end) || !(w.start < w.end))
-        throw_invalid(at + "the start must be a finite time before the end");
-      const int s = std::max(0, static_cast<int>(std::floor((w.start - t0) * fps + 1e-9)));
-      const int e = std::min(max_t, static_cast<int>(std::ceil((w.end - t0) * fps - 1e-9)));
-      if (s >= e)
-        throw_invalid(at + "outside the timeline (" + num_str(t0) + " to " +
-                      num_str(t0 + duration) + " s)");
-      spans.push_back({s, e});
-    }
-    if (base.n_frames < max_t) spans.push_back({base.n_frames, max_t});
-    std::sort(spans.begin(), spans.end(),
-              [](const FrameSpan& a, const FrameSpan& b) { return a.start < b.start; });
-    for (const FrameSpan& s : spans) {
-      if (!rc.spans.empty() && s.start <= rc.spans.back().end)
-        rc.spans.back().end = std::max(rc.spans.back().end, s.end);
-      else
-        rc.spans.push_back(s);
-    }
+    rc.spans = edit_spans(o, tl, max_t, fps);  // the request's rules (src/generation/)
     rc.base = &base;
     rc.base_feats = rifke::encode(base);
     // The hold: 1 on kept frames; inside a span it falls linearly to 0 over the margin from
@@ -208,7 +109,7 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
       throw_invalid(at + "time " + num_str(k.time) +
                     " s is outside the regenerated windows (the base motion is kept there)");
     if (!k.motion.empty()) {
-      const Motion src = io::load_motion_file(k.motion);
+      const Motion src = load_motion_file(k.motion);
       if (src.n_frames < 2 || k.frame < 0 || k.frame >= src.n_frames)
         throw_invalid(at + "frame " + std::to_string(k.frame) + " is not a frame of " + k.motion +
                       " (" + std::to_string(src.n_frames) + " frames; it needs at least 2)");
@@ -425,6 +326,46 @@ void restore_kept_frames(Motion& motion, const Motion& from, const std::vector<F
     std::copy_n(&from.trans[t * 3ull], 3, &motion.trans[t * 3ull]);
     std::copy_n(&from.joints[j], kNumJoints * 3, &motion.joints[j]);
   }
+}
+
+void restore_keyframe_poses(Motion& cleaned, const Motion& decoded, const ResolvedConstraints& rc,
+                            int radius) {
+  if (rc.keyframes.empty() || cleaned.n_frames != decoded.n_frames) return;
+  const int T = cleaned.n_frames;
+  // Per frame and joint: the weight of the decoded rotation (the largest of the keyframes').
+  std::vector<double> w(static_cast<size_t>(T) * kNumBodyJoints, 0.0);
+  for (const ResolvedKeyframe& k : rc.keyframes) {
+    std::array<bool, kNumBodyJoints> take{};
+    for (int j : k.joints)
+      for (int a = std::min(j, kNumBodyJoints - 1); a >= 0; a = motion::kSmplParents[a]) {
+        take[a] = true;
+        if (a == 0) break;
+      }
+    for (int d = -radius; d <= radius; ++d) {
+      const int t = k.frame + d;
+      if (t < 0 || t >= T) continue;
+      const double wd = 1.0 - static_cast<double>(std::abs(d)) / (radius + 1);
+      for (int j = 0; j < kNumBodyJoints; ++j)
+        if (take[j]) w[t * kNumBodyJoints + j] = std::max(w[t * kNumBodyJoints + j], wd);
+    }
+  }
+  bool any = false;
+  for (int t = 0; t < T; ++t)
+    for (int j = 0; j < kNumBodyJoints; ++j) {
+      const double wj = w[t * kNumBodyJoints + j];
+      if (wj <= 0) continue;
+      double* p = &cleaned.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3];
+      const double* q = &decoded.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3];
+      const motion::Vec3 r = motion::quat_to_axis_angle(
+          motion::quat_slerp(motion::axis_angle_to_quat({p[0], p[1], p[2]}),
+                             motion::axis_angle_to_quat({q[0], q[1], q[2]}), wj));
+      p[0] = r[0], p[1] = r[1], p[2] = r[2];
+      any = true;
+    }
+  if (!any) return;
+  const std::vector<double> rest =
+      motion::rest_joints_from_lengths(motion::median_bone_lengths(cleaned.joints, T));
+  cleaned.joints = motion::forward_kinematics(cleaned.poses, cleaned.trans, rest, T);
 }
 
 void measure_constraints(const Motion& motion, const ResolvedConstraints& rc,

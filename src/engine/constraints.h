@@ -87,6 +87,13 @@ Motion finish_constrained(const float* feats, const ResolvedConstraints& rc, dou
                           ConstraintReport* report);
 // Frames outside `spans` copied from `from` (the clean-up ran on the whole motion).
 void restore_kept_frames(Motion& motion, const Motion& from, const std::vector<FrameSpan>& spans);
+// After the clean-up (which refits one skeleton, smooths rotations and holds the feet, and so
+// moves a keyframe's pose by centimetres): at each keyframe the local rotations of its
+// constrained joints and their ancestors are `decoded`'s again (exact at the keyframe), blended
+// back to the cleaned ones over `radius` frames on each side (slerp); joints by FK on the
+// cleaned motion's skeleton.
+void restore_keyframe_poses(Motion& cleaned, const Motion& decoded, const ResolvedConstraints& rc,
+                            int radius);
 // The keyframe and waypoint errors of the final motion.
 void measure_constraints(const Motion& motion, const ResolvedConstraints& rc,
                          ConstraintReport* report);

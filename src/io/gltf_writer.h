@@ -32,7 +32,5 @@ struct GltfWriteReport {
 // `bones_from`: the motion whose bone lengths the skeleton takes (default: `motion`'s own).
 std::string write_glb(const Motion& motion, GltfWriteReport* report = nullptr,
                       const Motion* bones_from = nullptr);
-// Atomic file write.
-void save_glb(const std::string& path, const Motion& motion, GltfWriteReport* report = nullptr);
 
 }  // namespace stmc::io

@@ -16,6 +16,8 @@
 #include "model/clip_weights.h"
 #include "model/mdm_config.h"
 #include "model/text_table.h"
+#include "motion/smplrifke.h"
+#include "stmc/engine.h"  // kMaxGuidance
 
 namespace stmc::model {
 
@@ -31,7 +33,7 @@ inline constexpr const char* kGloveWordsKind = "glove-words";
 // The motion representation the model was trained on (spec §6).
 struct FeatureInfo {
   std::string layout = "smplrifke";
-  int nfeats = 205;
+  int nfeats = motion::smplrifke::kNumFeats;
   double fps = 20.0;
 };
 
@@ -60,7 +62,6 @@ struct TextEncoderInfo {
 // The CFG weight the reference samples with (spec §3), used when neither the caller nor the
 // model file names one.
 inline constexpr double kReferenceGuidance = 2.5;
-inline constexpr double kMaxGuidance = 50.0;
 
 // How the model is meant to be sampled (optional metadata "sampling"): `guidance`, the
 // classifier-free guidance weight that generation uses when the caller gives none (chosen for

@@ -2,7 +2,7 @@
 
 #include <exception>
 
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "stmc/error.h"
 #include "timeline/plan_json.h"
 
@@ -158,17 +158,19 @@ ApiResponse Api::route(const ApiRequest& r) const {
 
 ApiResponse Api::health() const {
   const JobQueueCounts c = queue_.counts();
+  const GenerationLimits& lim = config_.limits;
   Json j = {
       {"status", "ok"},
       {"version", config_.version},
       {"model",
        {{"path", config_.model_path},
-        {"fps", config_.fps},
-        {"timesteps", config_.timesteps},
-        {"guidance", config_.guidance},
-        {"sampler", sampler_kind_name(config_.sampler)},
-        {"switch_t", config_.sampler == SamplerKind::kHybrid ? Json(config_.switch_t) : Json()},
-        {"context", crop_context_name(config_.context)}}},
+        {"fps", lim.fps},
+        {"timesteps", lim.timesteps},
+        {"guidance", lim.default_guidance},
+        {"sampler", sampler_kind_name(lim.default_sampler)},
+        {"switch_t",
+         lim.default_sampler == SamplerKind::kHybrid ? Json(lim.default_switch_t) : Json()},
+        {"context", crop_context_name(lim.default_context)}}},
       {"queue", {{"pending", c.pending}, {"running", c.running}, {"capacity", c.capacity}}},
       {"limits",
        {{"max_body_bytes", config_.max_body_bytes},
@@ -176,7 +178,8 @@ ApiResponse Api::health() const {
         {"max_prompts", kMaxPromptsPerTimeline},
         {"max_text_bytes", kMaxTextBytes},
         {"max_overlap_s", kMaxOverlapSeconds},
-        {"max_steps", config_.timesteps},
+        {"max_guidance", kMaxGuidance},
+        {"max_steps", lim.timesteps},
         {"kept_results", queue_.limits().max_finished}}},
       {"bodyparts_autofill", config_.autofill != nullptr}};
   return json_response(200, j);
@@ -234,6 +237,15 @@ Api::PreparedTimeline Api::prepare(const Json& body) const {
   }
   PreparedTimeline p;
   p.timeline = parse_one_timeline(body["timeline"], "timeline");
+  // A pose keyframe from a motion file names a path on the server: the API takes rotations.
+  for (size_t i = 0; i < p.timeline.keyframes.size(); ++i) {
+    if (p.timeline.keyframes[i].motion.empty()) continue;
+    const std::string field = "timeline.constraints.keyframes[" + std::to_string(i) + "].motion";
+    const std::string message = field +
+                                ": the server reads no files named in a request; give the pose "
+                                "as \"rotations\" (22 axis-angle triples)";
+    throw ApiError(422, message, {FieldError{message, -1, -1, field, 0}});
+  }
   if (config_.autofill == nullptr && BodyPartAutofill::needed(p.timeline) &&
       !config_.autofill_problem.empty()) {
     p.warnings.push_back("intervals without body parts are not filled in: " +
@@ -254,12 +266,12 @@ ApiResponse Api::plan(const ApiRequest& r) const {
   check_keys(body, "body", {"timeline", "options", "overlap", "mode", "seed"});
   // Top-level overlap/mode/seed (the contract's shape) or the jobs' "options" object.
   Json options = body.contains("options") ? body["options"] : Json::object();
-  if (!options.is_object()) parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);  // 422
+  if (!options.is_object()) parse_generate_options(options, config_.limits, nullptr);  // 422
   for (const char* k : {"overlap", "mode", "seed"})
     if (body.contains(k)) options[k] = body[k];
-  const GenerateOptions g = parse_generate_options(options, config_.timesteps, nullptr, config_.sampler);
+  const GenerateOptions g = parse_generate_options(options, config_.limits, nullptr);
   PreparedTimeline p = prepare(body);
-  Plan plan = plan_for_options(p.timeline, g, true, config_.crop_capacity);
+  Plan plan = plan_for_options(p.timeline, g, true, config_.limits);
   plan.source = "timeline";
   OJson bps = OJson::array();
   for (const auto& a : p.bodyparts) {
@@ -280,12 +292,16 @@ ApiResponse Api::submit(const ApiRequest& r) const {
   const Json body = parse_json_body(r.body);
   check_keys(body, "body", {"timeline", "options"});
   int total = 0;
-  const GenerateOptions g = parse_generate_options(
-      body.contains("options") ? body["options"] : Json(), config_.timesteps, &total,
-      config_.sampler);
+  const Json options = body.contains("options") ? body["options"] : Json();
+  GenerateOptions g = parse_generate_options(options, config_.limits, &total);
   PreparedTimeline p = prepare(body);
-  plan_for_options(p.timeline, g, false, config_.crop_capacity);  // every planning error before queuing
+  // An edit (docs/editing.md): a finished job's motion, regenerated in the given windows.
+  std::shared_ptr<const Motion> base;
+  if (options.is_object() && options.contains("base_job")) base = finished_motion(options["base_job"]);
+  apply_edit_options(options, p.timeline, base, &g);
   JobRequest job;
+  // Every planning error before queuing; the worker samples this plan (Engine::sample).
+  job.plan = plan_for_options(p.timeline, g, false, config_.limits);
   job.options = g;
   job.total_steps = total;
   for (const auto& a : p.bodyparts)
@@ -305,6 +321,25 @@ ApiResponse Api::submit(const ApiRequest& r) const {
   ApiResponse out = json_response(202, {{"id", *id}, {"status", "queued"}, {"notes", notes}});
   out.headers.emplace_back("Location", "/api/jobs/" + *id);
   return out;
+}
+
+std::shared_ptr<const Motion> Api::finished_motion(const Json& id_json) const {
+  const auto field_error = [](const std::string& message) {
+    FieldError e;
+    e.field = "options.base_job";
+    e.message = "options.base_job: " + message;
+    return ApiError(422, e.message, {e});
+  };
+  if (!id_json.is_string()) throw field_error("must be a job id (a string)");
+  const std::string id = id_json.get<std::string>();
+  const auto s = queue_.find(id);
+  if (!s)
+    throw field_error("no job " + id + " (unknown, or evicted: the server keeps the last " +
+                      std::to_string(queue_.limits().max_finished) + " finished jobs)");
+  if (s->status != JobStatus::kDone || !s->motion)
+    throw field_error("job " + id + " is " + job_status_name(s->status) +
+                      "; an edit needs a finished (done) job");
+  return s->motion;
 }
 
 ApiResponse Api::job_status(const std::string& id) const {
@@ -339,9 +374,9 @@ ApiResponse Api::job_result(const std::string& id, const ApiRequest& r) const {
               {"status", job_status_name(s->status)}};
     return json_response(409, j);
   }
-  io::MotionWriteResult w;
+  MotionWriteResult w;
   ApiResponse out;
-  out.body = io::serialize_motion(*s->motion, format, "motion", &w);
+  out.body = serialize_motion(*s->motion, format, "motion", &w, s->skeleton_from.get());
   out.content_type = fmt->content_type;
   out.headers.emplace_back("Content-Disposition",
                            std::string("attachment; filename=motion.") + fmt->name);

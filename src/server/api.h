@@ -1,6 +1,6 @@
 // The HTTP API of `stmc serve` (docs/api.md) without the sockets: a request (method, path,
-// query, body) in, a response (status, content type, body) out. http_server.cpp adapts it to
-// cpp-httplib; tests call it directly as well as over loopback. handle() never throws: every
+// query, body) in, a response (status, content type, body) out. http_server.cpp serves it over
+// sockets; tests call it directly as well as over loopback. handle() never throws: every
 // failure becomes a JSON error with its status (400 bad JSON, 404, 405, 409, 413, 422, 503, 500).
 #pragma once
 
@@ -40,13 +40,9 @@ inline constexpr size_t kDefaultMaxBodyBytes = 1 << 20;
 struct ApiConfig {
   std::string version = "0.1.0";
   std::string model_path;
-  double fps = kDefaultFps;
-  int timesteps = 0;  // the model's T: the most denoising steps a job may ask for
-  double guidance = 2.5;  // the model's default CFG weight (jobs without "guidance" use it)
-  SamplerKind sampler = SamplerKind::kDdpm;  // the model's default sampler (Engine::default_sampler)
-  int switch_t = 50;                         // and its hybrid switch step
-  CropContext context = CropContext::kShared;  // the model's crop context (Engine::default_context)
-  int crop_capacity = 0;  // frames per crop the model holds (Engine::crop_capacity); 0: unbounded
+  // The model's (Engine::limits): what a job may ask for, and what it gets when it asks for
+  // nothing. The engine's rules check requests against them.
+  GenerationLimits limits;
   size_t max_body_bytes = kDefaultMaxBodyBytes;
   // The model's notes on a timeline's texts (Engine::text_warnings); may be empty.
   std::function<std::vector<std::string>(const Timeline&)> text_warnings;
@@ -76,6 +72,8 @@ class Api {
   // Parses "timeline", fills missing body parts, collects warnings (autofill and text).
   struct PreparedTimeline;
   PreparedTimeline prepare(const nlohmann::json& body) const;
+  // options.base_job: the motion of that finished job; 422 naming options.base_job otherwise.
+  std::shared_ptr<const Motion> finished_motion(const nlohmann::json& id) const;
 
   ApiConfig config_;
   JobQueue& queue_;

@@ -10,6 +10,7 @@ namespace stmc::server {
 struct JobQueue::Job {
   std::string id;
   JobRequest request;
+  std::shared_ptr<const Motion> skeleton_from;  // kDone edits: the base motion
   JobStatus status = JobStatus::kQueued;
   int step = 0;
   int total = 0;
@@ -79,6 +80,7 @@ JobSnapshot JobQueue::snapshot_locked(const Job& job) const {
   s.error = job.error;
   s.notes = job.notes;
   s.motion = job.motion;
+  s.skeleton_from = job.skeleton_from;
   s.diagnostics = job.diagnostics;
   return s;
 }
@@ -188,6 +190,7 @@ void JobQueue::worker_loop() {
     job->error = error;
     job->motion = std::move(motion);
     job->diagnostics = std::move(diagnostics);
+    job->skeleton_from = job->request.options.edit_base;  // an edit: written on its base's bones
     job->request = JobRequest();  // the timeline is no longer needed
     running_.reset();
     finish_locked(job);

@@ -31,6 +31,7 @@ const char* job_status_name(JobStatus status);
 // A validated request: what the worker needs to generate.
 struct JobRequest {
   Timeline timeline;
+  Plan plan;                       // the timeline's plan for `options` (Engine::plan)
   GenerateOptions options;         // progress and cancel are set by the queue
   std::vector<std::string> notes;  // body-part autofill and text warnings, for the user
   int total_steps = 0;             // denoising steps it will run (progress before it starts)
@@ -44,6 +45,9 @@ struct JobSnapshot {
   std::string error;  // kFailed: why
   std::vector<std::string> notes;
   std::shared_ptr<const Motion> motion;  // kDone
+  // kDone edits (options.base_job): the base motion, whose bone lengths BVH and glTF take, so
+  // that the kept frames are written exactly as the base's.
+  std::shared_ptr<const Motion> skeleton_from;
   std::string diagnostics;               // kDone: the result's diagnostics (JSON), or empty
 };
 

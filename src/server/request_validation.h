@@ -4,6 +4,7 @@
 // (`tracks[i].intervals[j].field`, or a text line) that the web app puts on its strips.
 #pragma once
 
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -80,18 +81,23 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
                                                  const BodyPartAutofill* autofill);
 
 // The generation options object of POST /api/jobs ({"mode", "overlap", "guidance", "sampler",
-// "switch_t", "context", "steps", "seed", "cleanup"}; all optional). `timesteps`: the model's T; `model_sampler`: the
-// sampler a job without "sampler" gets (Engine::default_sampler). Sets *total_steps to the steps
-// the job will run. 422 with field "options.<key>" on a bad value.
-GenerateOptions parse_generate_options(const nlohmann::json& options, int timesteps,
-                                       int* total_steps,
-                                       SamplerKind model_sampler = SamplerKind::kDdpm);
+// "switch_t", "context", "steps", "seed", "cleanup"}; all optional), checked against the model's limits by
+// the engine's rules (validate_generate_options). Sets *total_steps to the steps the job will run.
+// 422 with field "options.<key>" on a bad value.
+GenerateOptions parse_generate_options(const nlohmann::json& options,
+                                       const GenerationLimits& limits, int* total_steps);
 
-// Validates the timeline and plans it as the engine will for `options` (mode, overlap, seed):
-// every error a job would hit before its first denoising step. 422 on failure.
-// `crop_capacity`: the model's (Engine::crop_capacity), which bounds the pieces of long texts;
-// 0: only the training length does.
+// The edit options of POST /api/jobs (docs/api.md): `base` is the motion of options.base_job
+// (the caller looks the job up; nullptr without one) and options.regenerate the windows on
+// `timeline`: a string as the CLI's --regenerate ("2.5-4,1:0") or an array of such strings and
+// [start, end] pairs (seconds). 422 naming options.regenerate[i] on a bad window, and when
+// regenerate comes without base_job.
+void apply_edit_options(const nlohmann::json& options, const Timeline& timeline,
+                        std::shared_ptr<const Motion> base, GenerateOptions* g);
+
+// The plan the engine will sample for `options` (plan_generation): every error a job would hit
+// before its first denoising step, as a 422 that locates it.
 Plan plan_for_options(const Timeline& timeline, const GenerateOptions& options,
-                      bool enumerate_alternatives, int crop_capacity = 0);
+                      bool enumerate_alternatives, const GenerationLimits& limits = {});
 
 }  // namespace stmc::server

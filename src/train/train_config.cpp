@@ -6,6 +6,8 @@
 
 #include "core/file_util.h"
 #include "model/model_file.h"
+#include "motion/smplrifke.h"
+#include "stmc/engine.h"
 #include "stmc/error.h"
 
 namespace stmc::train {
@@ -103,7 +105,8 @@ void TrainConfig::validate(const std::string& where) const {
   auto need = [&](bool ok, const std::string& field, const std::string& what) {
     if (!ok) throw_invalid(where + ": field \"" + field + "\" " + what);
   };
-  need(model.nfeats == 205, "model.nfeats", "must be 205 (smplrifke features)");
+  need(model.nfeats == motion::smplrifke::kNumFeats, "model.nfeats",
+       "must be " + std::to_string(motion::smplrifke::kNumFeats) + " (smplrifke features)");
   need(lr > 0 && std::isfinite(lr), "optim.lr", "must be > 0");
   need(weight_decay >= 0, "optim.weight_decay", "must be >= 0");
   need(beta1 >= 0 && beta1 < 1, "optim.beta1", "must be in [0, 1)");
@@ -146,8 +149,8 @@ void TrainConfig::validate(const std::string& where) const {
   need(balance_max_repeat >= 1 && balance_max_repeat <= 1000, "data.balance_max_repeat",
        "must be in 1..1000");
   need(val_crops >= 1, "val.crops", "must be >= 1");
-  need(sampling_guidance >= 0 && sampling_guidance <= model::kMaxGuidance, "sampling.guidance",
-       "must be in 0.." + std::to_string(static_cast<int>(model::kMaxGuidance)) +
+  need(sampling_guidance >= 0 && sampling_guidance <= kMaxGuidance, "sampling.guidance",
+       "must be in 0.." + std::to_string(static_cast<int>(kMaxGuidance)) +
            " (0 = none: generation uses the reference's 2.5)");
   if (!sampling_sampler.empty()) {
     bool known = false;

@@ -11,7 +11,7 @@
 
 #include "core/file_util.h"
 #include "engine/constraints.h"
-#include "io/motion_files.h"
+#include "stmc/motion_files.h"
 #include "motion/motion_edit.h"
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
@@ -76,8 +76,8 @@ std::shared_ptr<const Motion> saved_base(Engine& engine, const std::string& ext)
   o.seed = 11;
   const Motion m = engine.generate(timeline(), o);
   const std::string path = test::temp_dir("edit_base") + "/base." + ext;
-  io::save_motion_files(m, {path});
-  return std::make_shared<const Motion>(io::load_motion_file(path));
+  save_motion_files(m, {path});
+  return std::make_shared<const Motion>(load_motion_file(path));
 }
 
 }  // namespace
@@ -90,7 +90,7 @@ TEST(Edit, KeptFramesAreTheBaseByteForByteInEveryModeAndSampler) {
     ASSERT_EQ(base->n_frames, 60);
     std::string base_header;
     const std::vector<std::string> base_bvh =
-        bvh_frames(io::serialize_motion(*base, "bvh", "base", nullptr), &base_header);
+        bvh_frames(serialize_motion(*base, "bvh", "base", nullptr), &base_header);
     for (const char* mode : {"stmc", "sinc", "sinc-lerp", "onetext", "singletrack"}) {
       for (const char* sampler : {"ddpm", "ddim", "ddim-own"}) {
         if (std::string(mode) == "onetext") continue;  // its timeline is shorter than the base
@@ -122,7 +122,7 @@ TEST(Edit, KeptFramesAreTheBaseByteForByteInEveryModeAndSampler) {
         // Exported on the base's skeleton: the header and the kept frames' lines are the base's.
         std::string header;
         const std::vector<std::string> bvh =
-            bvh_frames(io::serialize_motion(m, "bvh", "edit", nullptr, base.get()), &header);
+            bvh_frames(serialize_motion(m, "bvh", "edit", nullptr, base.get()), &header);
         EXPECT_EQ(header, base_header) << what;
         ASSERT_EQ(bvh.size(), base_bvh.size());
         for (int t = 0; t < 60; ++t) {
@@ -193,7 +193,7 @@ TEST(Edit, WindowsParseFromTimesAndTrackIntervals) {
       parse_edit_windows(bad, tl);
       ADD_FAILURE() << bad;
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("--regenerate item"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("regenerate: item"), std::string::npos) << e.what();
     }
   }
 }
@@ -215,16 +215,16 @@ TEST(Edit, BadEditsAndConstraintsAreRejectedBeforeDenoising) {
   GenerateOptions o;
   o.edit_base = base;
   o.regenerate = {{4.0, 5.0}};
-  expect_error(timeline(), o, "--regenerate window 1");
+  expect_error(timeline(), o, "regenerate: window 1");
   o.regenerate = {};
-  expect_error(timeline(), o, "--regenerate");
+  expect_error(timeline(), o, "regenerate: no window");
   o.edit_base = nullptr;
   o.regenerate = {{1.0, 2.0}};
-  expect_error(timeline(), o, "--regenerate needs --edit");
+  expect_error(timeline(), o, "regenerate: there is no base motion");
   // A base longer than the timeline.
   o.edit_base = base;
   const Timeline short_tl = parse_timelines("walk in a circle # 0.0 # 2.0 # legs\n", "s.txt")[0];
-  expect_error(short_tl, o, "--edit");
+  expect_error(short_tl, o, "edit: the base motion has");
 
   const std::string head = R"({"tracks": [{"intervals": [{"text": "walk in a circle", "start": 0,
       "end": 3, "bodyparts": ["legs"]}]}], )";
@@ -292,7 +292,7 @@ TEST(Edit, KeyframeWaypointAndLoopConstraintsAreMet) {
   o.cleanup = false;  // the constraints as sampled; the clean-up's effect is in docs/results.md
   const Motion free = engine.generate(timeline(), o);
   const std::string dir = test::temp_dir("edit_constraints");
-  io::save_motion_files(free, {dir + "/pose.npz"});
+  save_motion_files(free, {dir + "/pose.npz"});
   const std::string tl_text = R"({"tracks": [{"intervals": [
       {"text": "walk in a circle", "start": 0, "end": 3, "bodyparts": ["legs"]},
       {"text": "wave the right hand", "start": 1, "end": 2, "bodyparts": ["right arm"]}]}],

@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include "model/mdm_denoiser.h"
@@ -72,12 +73,8 @@ class ServerFixture : public ::testing::Test {
  protected:
   void SetUp() override {
     engine_ = std::make_unique<Engine>(Engine::load(tiny_model_path()));
-    try {
-      autofill_ = std::make_unique<BodyPartAutofill>(
-          BodyPartAutofill::load(test::source_dir() + "/models/bodyparts.safetensors"));
-    } catch (const Error&) {
-      autofill_.reset();  // not shipped in this checkout: the autofill test skips
-    }
+    autofill_ = std::make_unique<BodyPartAutofill>(
+        BodyPartAutofill::load(test::source_dir() + "/models/bodyparts.safetensors"));
     queue_ = std::make_unique<server::JobQueue>(
         [this](const server::JobRequest& job, const GenerateOptions& o, std::vector<std::string>&) {
           {
@@ -89,14 +86,12 @@ class ServerFixture : public ::testing::Test {
               cv_.wait_for(l, std::chrono::milliseconds(2));
             }
           }
-          return server::run_generation_job(*engine_, job.timeline, o);
+          return server::run_generation_job(*engine_, job, o);
         },
         server::JobQueueLimits{3, 32});
     server::ApiConfig config;
     config.model_path = tiny_model_path();
-    config.fps = engine_->fps();
-    config.timesteps = engine_->timesteps();
-    config.guidance = engine_->default_guidance();
+    config.limits = engine_->limits();
     config.max_body_bytes = 64 * 1024;
     config.autofill = autofill_.get();
     config.text_warnings = [this](const Timeline& tl) { return engine_->text_warnings(tl); };
@@ -309,7 +304,6 @@ TEST_F(ServerFixture, PlanGoodAndBad) {
 }
 
 TEST_F(ServerFixture, PlanFillsMissingBodyParts) {
-  if (!autofill_) GTEST_SKIP() << "models/bodyparts.safetensors is not in this checkout";
   auto r = client().Post(
       "/api/plan",
       R"({"timeline": {"tracks": [{"intervals": [{"text": "walk in a circle", "start": 0, "end": 3}]}]}})",
@@ -592,4 +586,87 @@ TEST(ServeCommand, PrintsUrlAndStopsOnSignals) {
     close(out[0]);
     EXPECT_NE(text.find("stmc serve: stopped"), std::string::npos) << text;
   }
+}
+
+// options.base_job + options.regenerate (docs/api.md): the finished job's motion is kept
+// outside the windows, frame for frame, in the motion JSON and in the BVH (written on the base's
+// bones); bad edits are refused at submission, naming the option.
+TEST_F(ServerFixture, EditRegeneratesAWindowOfAFinishedJob) {
+  const std::string opts = R"({"sampler": "ddim", "steps": 5, "seed": )";
+  const std::string base = submit(kTimelineJson, opts + "3}");
+  ASSERT_EQ(wait_done(base)["status"], "done");
+  const std::string edit = submit(
+      kTimelineJson, opts + R"(4, "base_job": ")" + base + R"(", "regenerate": [[1, 2]]})");
+  const Json s = wait_done(edit);
+  ASSERT_EQ(s["status"], "done") << s.dump();
+  const auto get = [&](const std::string& id, const char* format) {
+    auto r = client().Get(("/api/jobs/" + id + "/result?format=" + format).c_str());
+    EXPECT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+    return r ? r->body : std::string();
+  };
+  const Json a = Json::parse(get(base, "json"));
+  const Json b = Json::parse(get(edit, "json"));
+  ASSERT_EQ(a["n_frames"], 60);
+  ASSERT_EQ(b["n_frames"], 60);
+  int changed = 0;
+  for (int t = 0; t < 60; ++t) {
+    const bool kept = t < 20 || t >= 40;  // [1, 2) s at 20 fps is regenerated
+    if (kept) {
+      EXPECT_EQ(a["rotations"][t], b["rotations"][t]) << "frame " << t;
+      EXPECT_EQ(a["joints"][t], b["joints"][t]) << "frame " << t;
+    } else {
+      changed += a["rotations"][t] != b["rotations"][t];
+    }
+  }
+  EXPECT_GT(changed, 10);  // another seed inside the window
+  // The BVH frame lines of the kept frames are the base's, byte for byte.
+  const auto frame_lines = [](const std::string& bvh) {
+    std::vector<std::string> lines;
+    std::istringstream in(bvh.substr(bvh.find("Frame Time:")));
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) lines.push_back(line);
+    return lines;
+  };
+  const auto la = frame_lines(get(base, "bvh"));
+  const auto lb = frame_lines(get(edit, "bvh"));
+  ASSERT_EQ(la.size(), 60u);
+  ASSERT_EQ(lb.size(), 60u);
+  for (int t : {0, 10, 19, 40, 59}) EXPECT_EQ(la[t], lb[t]) << "BVH frame " << t;
+
+  // Bad edits: 422 naming the option, nothing queued.
+  const auto field_of = [&](const std::string& options) {
+    auto r = client().Post("/api/jobs",
+                           std::string("{\"timeline\": ") + kTimelineJson +
+                               ", \"options\": " + options + "}",
+                           "application/json");
+    EXPECT_TRUE(r);
+    if (!r) return std::string();
+    EXPECT_EQ(r->status, 422) << options << " -> " << r->body;
+    const Json j = Json::parse(r->body);
+    return j["errors"].empty() ? std::string("?") : j["errors"][0]["field"].get<std::string>();
+  };
+  EXPECT_EQ(field_of(R"({"regenerate": "1-2"})"), "options.regenerate");
+  EXPECT_EQ(field_of(R"({"base_job": "nope", "regenerate": "1-2"})"), "options.base_job");
+  EXPECT_EQ(field_of(R"({"base_job": 7})"), "options.base_job");
+  EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"(", "regenerate": "2-1"})"),
+            "options.regenerate");
+  EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"(", "regenerate": [[1, 2], "x"]})"),
+            "options.regenerate[1]");
+  EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"(", "regenerate": "9-10"})"),
+            "options.regenerate");  // outside the 3 s timeline
+  EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"("})"), "options.regenerate");  // nothing
+  EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"(", "regenerate": "1-2", "edit_margin": 11})"),
+            "options.edit_margin");
+  // A pose keyframe from a file on the server is refused; rotations are the API's way.
+  auto r = client().Post(
+      "/api/jobs",
+      R"({"timeline": {"tracks": [{"intervals": [{"text": "walk in a circle", "start": 0,
+          "end": 3, "bodyparts": ["legs"]}]}], "constraints": {"keyframes": [{"time": 1,
+          "motion": "/etc/passwd", "frame": 0}]}}})",
+      "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 422) << r->body;
+  EXPECT_NE(r->body.find("keyframes[0].motion"), std::string::npos) << r->body;
 }

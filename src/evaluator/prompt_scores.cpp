@@ -1,4 +1,4 @@
-#include "evalmodel/prompt_scores.h"
+#include "evaluator/prompt_scores.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,14 +7,14 @@
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
-#include "eval/clip_index.h"
-#include "evalmodel/evaluator.h"
+#include "data/clip_index.h"
+#include "evaluator/evaluator.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "stmc/error.h"
 #include "stmc/shipped_models.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 namespace {
 
@@ -25,18 +25,18 @@ std::string file_name(const std::string& p) { return std::filesystem::path(p).fi
 int write_calibration(const std::string& data_dir, const std::string& evaluator_path,
                       const std::string& out_path) {
   const Evaluator ev = Evaluator::load(evaluator_path);
-  const eval::ClipIndex index = eval::ClipIndex::load(data_dir);
-  const eval::FeatureStore store = eval::FeatureStore::load(data_dir);
-  eval::check_clip_rows(index, store, data_dir);
+  const data::ClipIndex index = data::ClipIndex::load(data_dir);
+  const data::FeatureStore store = data::FeatureStore::load(data_dir);
+  data::check_clip_rows(index, store, data_dir);
   std::vector<std::vector<float>> windows;
   std::vector<std::string> texts;
   std::vector<int> clip_of;
-  for (const eval::IndexedClip& c : index.clips) {
+  for (const data::IndexedClip& c : index.clips) {
     if (c.split != "test" || c.reversed || c.multi_action || c.n_frames < 1 || c.captions.empty())
       continue;
     const float* f0 = store.row(c.offset);
-    windows.emplace_back(f0, f0 + static_cast<size_t>(c.n_frames) * 205);
-    for (const eval::ClipCaption& cap : c.captions) {
+    windows.emplace_back(f0, f0 + static_cast<size_t>(c.n_frames) * motion::smplrifke::kNumFeats);
+    for (const data::ClipCaption& cap : c.captions) {
       texts.push_back(cap.text);
       clip_of.push_back(static_cast<int>(windows.size()) - 1);
     }
@@ -126,8 +126,8 @@ void PromptScorer::score(const Motion& m, const Timeline& tl, eval::MotionDiagno
     for (int k = 0; k < pieces; ++k) {
       const int wa = a + static_cast<int>(static_cast<int64_t>(b - a) * k / pieces);
       const int wb = a + static_cast<int>(static_cast<int64_t>(b - a) * (k + 1) / pieces);
-      windows.emplace_back(f.begin() + static_cast<long>(wa) * 205,
-                           f.begin() + static_cast<long>(wb) * 205);
+      windows.emplace_back(f.begin() + static_cast<long>(wa) * motion::smplrifke::kNumFeats,
+                           f.begin() + static_cast<long>(wb) * motion::smplrifke::kNumFeats);
     }
     first_window[i + 1] = static_cast<int>(windows.size());
     prompt_texts.push_back(texts[i].text);
@@ -180,4 +180,4 @@ std::optional<PromptScorer> load_shipped_prompt_scorer(std::string* problem) {
   }
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator

@@ -1,11 +1,12 @@
-#include "evalmodel/evaluator_net.h"
+#include "evaluator/evaluator_net.h"
 
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "motion/smplrifke.h"
 #include "stmc/error.h"
 
-namespace stmc::evalmodel {
+namespace stmc::evaluator {
 
 std::string EvaluatorConfig::to_json() const {
   return nlohmann::json{{"latent", latent},
@@ -105,7 +106,8 @@ torch::Tensor SequenceEncoderImpl::forward(const torch::Tensor& x, const torch::
 }
 
 EvaluatorNetImpl::EvaluatorNetImpl(const EvaluatorConfig& c) : config_(c) {
-  motion_ = register_module("motion", SequenceEncoder(205, c, c.motion_layers, c.motion_pool));
+  motion_ = register_module(
+      "motion", SequenceEncoder(motion::smplrifke::kNumFeats, c, c.motion_layers, c.motion_pool));
   text_ = register_module("text", SequenceEncoder(c.word_dim, c, c.text_layers, 1));
 }
 
@@ -116,4 +118,4 @@ torch::Tensor EvaluatorNetImpl::encode_text(const torch::Tensor& w, const torch:
   return text_(w, mask);
 }
 
-}  // namespace stmc::evalmodel
+}  // namespace stmc::evaluator
