@@ -46,8 +46,7 @@ torch::Tensor load_tokens(const std::string& path, int vocab) {
     const auto j = nlohmann::json::parse(stmc::core::read_file(path));
     for (const auto& r : j["tokens"]) rows.push_back(r.get<std::vector<int64_t>>());
   } else {
-    std::fprintf(stderr, "note: %s not found; synthetic texts of 5..20 BPE tokens\n",
-                 path.c_str());
+    std::fprintf(stderr, "note: %s not found; synthetic texts of 5..20 BPE tokens\n", path.c_str());
     for (int i = 0; i < 61; ++i) {
       std::vector<int64_t> r(77, 0);
       const int n = 5 + i % 16;
@@ -90,10 +89,11 @@ int run_e2e(const stmc::model::ClipTextTower& tower, const std::string& bpe,
   f.save(path);
   const double build_s = seconds_since(t0);
   const auto bytes = fs::file_size(path);
-  std::printf("model file %s: %.1f MB (%ld denoiser + %ld CLIP parameters, CLIP in F16), "
-              "built and written in %.1f s\n",
-              path.c_str(), bytes / 1e6, static_cast<long>(mdm_params),
-              static_cast<long>(tower.parameter_count()), build_s);
+  std::printf(
+      "model file %s: %.1f MB (%ld denoiser + %ld CLIP parameters, CLIP in F16), "
+      "built and written in %.1f s\n",
+      path.c_str(), bytes / 1e6, static_cast<long>(mdm_params),
+      static_cast<long>(tower.parameter_count()), build_s);
   t0 = Clock::now();
   { const auto only_file = stmc::model::ModelFile::load(path); }
   std::printf("ModelFile::load alone (read + parse + validate, no tensors built): %.2f s\n",
@@ -112,8 +112,8 @@ int run_e2e(const stmc::model::ClipTextTower& tower, const std::string& bpe,
   t0 = Clock::now();
   const stmc::Motion m = engine.generate(timelines.front(), o, &stats);
   std::printf("generated %s: %d frames, %d %s steps, %.1f s end to end (texts through CLIP)\n",
-              timeline.c_str(), m.n_frames, stats.steps,
-              steps == 100 ? "DDPM" : "DDIM", seconds_since(t0));
+              timeline.c_str(), m.n_frames, stats.steps, steps == 100 ? "DDPM" : "DDIM",
+              seconds_since(t0));
   return 0;
 }
 
@@ -135,14 +135,22 @@ int main(int argc, char** argv) {
       }
       return argv[++i];
     };
-    if (a == "--reps") reps = std::atoi(next().c_str());
-    else if (a == "--threads") threads = std::atoi(next().c_str());
-    else if (a == "--tokens") tokens_path = next();
-    else if (a == "--e2e") e2e = true;
-    else if (a == "--bpe") bpe = next();
-    else if (a == "--timeline") timeline = next();
-    else if (a == "--steps") steps = std::atoi(next().c_str());
-    else if (a == "--out") out = next();
+    if (a == "--reps")
+      reps = std::atoi(next().c_str());
+    else if (a == "--threads")
+      threads = std::atoi(next().c_str());
+    else if (a == "--tokens")
+      tokens_path = next();
+    else if (a == "--e2e")
+      e2e = true;
+    else if (a == "--bpe")
+      bpe = next();
+    else if (a == "--timeline")
+      timeline = next();
+    else if (a == "--steps")
+      steps = std::atoi(next().c_str());
+    else if (a == "--out")
+      out = next();
     else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -164,9 +172,10 @@ int main(int argc, char** argv) {
                 static_cast<long>(n), eot.mean().item<double>(),
                 static_cast<long>(eot.max().item<double>()));
     // Same result either way (checked here too).
-    const double diff =
-        (tower.encode_tokens(tokens, true) - tower.encode_tokens(tokens, false)).abs().max()
-            .item<double>();
+    const double diff = (tower.encode_tokens(tokens, true) - tower.encode_tokens(tokens, false))
+                            .abs()
+                            .max()
+                            .item<double>();
     std::printf("prefix cut vs all 77 positions: max |diff| %.2e\n", diff);
     std::printf("%-28s %12s %12s %8s\n", "case", "cut ms/text", "full ms/text", "speed-up");
     for (bool batched : {false, true}) {

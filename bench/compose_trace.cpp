@@ -25,8 +25,10 @@ int local_z(int joint) {
 
 int main(int argc, char** argv) {
   if (argc < 5) {
-    std::fprintf(stderr, "usage: %s MODEL TIMELINE START_FRAME END_FRAME [--mode M] "
-                         "[--sampler S] [--seed N] [--guidance W]\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s MODEL TIMELINE START_FRAME END_FRAME [--mode M] "
+                 "[--sampler S] [--seed N] [--guidance W]\n",
+                 argv[0]);
     return 2;
   }
   const std::string model = argv[1], timeline = argv[2];
@@ -35,12 +37,20 @@ int main(int argc, char** argv) {
   o.threads = 1;
   for (int i = 5; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--mode") o.mode = stmc::parse_generation_mode(v);
-    else if (k == "--sampler") o.sampler = stmc::parse_sampler_kind(v);
-    else if (k == "--context") o.context = stmc::parse_crop_context(v);
-    else if (k == "--seed") o.seed = std::strtoull(v.c_str(), nullptr, 10);
-    else if (k == "--guidance") o.guidance = std::atof(v.c_str());
-    else { std::fprintf(stderr, "unknown option %s\n", k.c_str()); return 2; }
+    if (k == "--mode")
+      o.mode = stmc::parse_generation_mode(v);
+    else if (k == "--sampler")
+      o.sampler = stmc::parse_sampler_kind(v);
+    else if (k == "--context")
+      o.context = stmc::parse_crop_context(v);
+    else if (k == "--seed")
+      o.seed = std::strtoull(v.c_str(), nullptr, 10);
+    else if (k == "--guidance")
+      o.guidance = std::atof(v.c_str());
+    else {
+      std::fprintf(stderr, "unknown option %s\n", k.c_str());
+      return 2;
+    }
   }
   stmc::Engine engine = stmc::Engine::load(model);
   const auto tls = stmc::read_timelines_file(timeline);
@@ -61,8 +71,8 @@ int main(int argc, char** argv) {
     }
     if (n == 0) return;
     std::printf("%d\t%d\t%s\t%d\t%d\t%.3f\t%.3f\t%.3f\t%.3f\n", p.t, p.crop,
-                p.crop < 0 ? "<combined>" : (p.text.empty() ? "<uncond>" : p.text.c_str()),
-                p.start, n, double(lu) / n, ld / n, double(ru) / n, rd / n);
+                p.crop < 0 ? "<combined>" : (p.text.empty() ? "<uncond>" : p.text.c_str()), p.start,
+                n, double(lu) / n, ld / n, double(ru) / n, rd / n);
   };
   engine.generate(tls.front(), o);
   return 0;

@@ -100,14 +100,15 @@ int main(int argc, char** argv) {
     torch::NoGradGuard no_grad;
     const double sq = sgemm_gflops(1024, 1024, 1024, reps);
     const double shaped = sgemm_gflops(868, 512, 2048, reps);
-    std::printf("threads %d (libtorch %d, OpenBLAS %d): sgemm 1024^3 %.1f GFLOP/s, "
-                "[868x512]x[512x2048] %.1f GFLOP/s\n",
-                nt, at::get_num_threads(), stmc::engine::blas_threads(),
-                sq, shaped);
+    std::printf(
+        "threads %d (libtorch %d, OpenBLAS %d): sgemm 1024^3 %.1f GFLOP/s, "
+        "[868x512]x[512x2048] %.1f GFLOP/s\n",
+        nt, at::get_num_threads(), stmc::engine::blas_threads(), sq, shaped);
     for (const auto& c : cases) {
       auto model = stmc::model::MdmModel::random(c.config, 1234);
       torch::manual_seed(1);
-      stmc::sampler::DenoiserInput in{torch::zeros({b, l, stmc::motion::smplrifke::kNumFeats}), torch::zeros({b, l}, torch::kBool),
+      stmc::sampler::DenoiserInput in{torch::zeros({b, l, stmc::motion::smplrifke::kNumFeats}),
+                                      torch::zeros({b, l}, torch::kBool),
                                       torch::full({b}, 50, torch::kInt64),
                                       torch::randn({b, 1, 512}), torch::ones({b, 1}, torch::kBool)};
       std::vector<int64_t> tokens;
@@ -121,8 +122,8 @@ int main(int argc, char** argv) {
       stmc::model::set_blas_attention(true);
       const double t = median_time(reps, [&] { model->forward(in); });
       std::printf("  %-20s attention in place on BLAS (%s): %.1f ms/forward; torch bmm: %.1f ms\n",
-                  c.name, stmc::model::blas_attention_available() ? "on" : "unavailable",
-                  t * 1e3, t_torch_attn * 1e3);
+                  c.name, stmc::model::blas_attention_available() ? "on" : "unavailable", t * 1e3,
+                  t_torch_attn * 1e3);
       if (!profile.empty()) {
         const std::string path = profile + "." + std::to_string(&c - cases.data()) + ".json";
         {

@@ -55,7 +55,7 @@ class CountingDenoiser : public stmc::sampler::Denoiser {
   CountingDenoiser(stmc::model::MdmModel& model, const stmc::model::MdmConfig& c)
       : model_(model), c_(c) {}
   torch::Tensor forward(const stmc::sampler::DenoiserInput& in) override {
-    const torch::Tensor frames = in.mask.sum(1).to(torch::kInt64).contiguous();   // [B]
+    const torch::Tensor frames = in.mask.sum(1).to(torch::kInt64).contiguous();    // [B]
     const torch::Tensor words = in.tx_mask.sum(1).to(torch::kInt64).contiguous();  // [B]
     const double d = c_.latent_dim, ff = c_.ff_size;
     const double per_token_layer = 2.0 * (4.0 * d * d + 2.0 * d * ff);
@@ -96,7 +96,7 @@ struct Bench {
   stmc::model::MdmModel* model = nullptr;
   stmc::model::MdmConfig config;
   stmc::sampler::NoiseSchedule schedule = stmc::sampler::NoiseSchedule::cosine(100);
-  torch::Tensor table;  // [n_texts, 512] random raw embeddings
+  torch::Tensor table;                                // [n_texts, 512] random raw embeddings
   const stmc::model::TextEncoder* encoder = nullptr;  // a model file's own (then no table)
   std::map<std::string, int64_t> text_index;
   int steps = 5;
@@ -308,8 +308,7 @@ int main(int argc, char** argv) {
            stmc::sampler::GroupingPolicy::kSingleBatch, &plans_sinc},
       };
       std::printf("  %s: %d MTT timelines, %d of %d steps run per timeline\n", c.name.c_str(), n,
-                  b.steps,
-                  b.schedule.timesteps());
+                  b.steps, b.schedule.timesteps());
       // Timelines outer, variants inner, so that load drifts hit every variant alike.
       double step[4] = {}, tl[4] = {}, flops[4] = {}, first[4] = {}, fshare[4] = {};
       long long real[4] = {}, padded[4] = {}, fw[4] = {};

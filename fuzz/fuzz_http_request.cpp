@@ -17,8 +17,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (p.head.head_bytes > s.size()) __builtin_trap();
   }
   // The body: everything after the head, or the whole input when there is none.
-  const std::string body =
-      p.state == HttpParse::State::kDone ? s.substr(p.head.head_bytes) : s;
+  const std::string body = p.state == HttpParse::State::kDone ? s.substr(p.head.head_bytes) : s;
   try {
     const nlohmann::json doc = parse_json_body(body);
     if (doc.contains("timeline")) {

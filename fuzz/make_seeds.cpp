@@ -53,9 +53,11 @@ int main(int argc, char** argv) {
       seed("timeline_json", write_timelines_json({tls[i]}));
     }
     seed("timeline_json", write_timelines_json({tls[0], tls[1]}));
-    seed("timeline_text", "walking forward # 0.0 # 7.0 # legs\nwave the right hand # 3.0 # 5.0 # right arm\n");
-    seed("timeline_json",
-         R"({"name": "w", "overlap": 0.5, "tracks": [{"name": "legs", "intervals": [{"text": "walk", "start": 0, "end": 4, "bodyparts": ["legs"], "index": 0}]}]})");
+    seed("timeline_text",
+         "walking forward # 0.0 # 7.0 # legs\nwave the right hand # 3.0 # 5.0 # right arm\n");
+    seed(
+        "timeline_json",
+        R"({"name": "w", "overlap": 0.5, "tracks": [{"name": "legs", "intervals": [{"text": "walk", "start": 0, "end": 4, "bodyparts": ["legs"], "index": 0}]}]})");
     // Motions, short, in every format the readers take.
     for (const char* name : {"walk", "wave"}) {
       const Motion m = motion::make_synthetic_motion(name, 6);
@@ -88,16 +90,21 @@ int main(int argc, char** argv) {
     // Requests as the server tests and the web app send them.
     const std::string tl = write_timelines_json({tls[0]});
     const auto post = [](const std::string& path, const std::string& body) {
-      return "POST " + path + " HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
-             "Content-Length: " + std::to_string(body.size()) + "\r\n\r\n" + body;
+      return "POST " + path +
+             " HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+             "Content-Length: " +
+             std::to_string(body.size()) + "\r\n\r\n" + body;
     };
     seed("http_request", "GET /api/health HTTP/1.1\r\nHost: 127.0.0.1:8080\r\nAccept: */*\r\n\r\n");
     seed("http_request", "GET /vendor/three/build/three.module.js?v=1&x=%20y HTTP/1.1\r\n\r\n");
-    seed("http_request", "GET /api/jobs/0123abcd/result?format=glb HTTP/1.0\r\nConnection: keep-alive\r\n\r\n");
+    seed("http_request",
+         "GET /api/jobs/0123abcd/result?format=glb HTTP/1.0\r\nConnection: keep-alive\r\n\r\n");
     seed("http_request", post("/api/plan", "{\"timeline\": " + tl + "}"));
-    seed("http_request", post("/api/jobs", "{\"timeline\": " + tl + ", \"options\": {\"seed\": 3}}"));
+    seed("http_request",
+         post("/api/jobs", "{\"timeline\": " + tl + ", \"options\": {\"seed\": 3}}"));
     seed("http_request", post("/api/timeline/parse", R"({"text": "walk # 0 # 2 # legs\n"})"));
-    seed("http_request", post("/api/plan", R"({"timeline": "walk # 0 # 2 # legs\nwave # 1 # 2 # left arm\n"})"));
+    seed("http_request",
+         post("/api/plan", R"({"timeline": "walk # 0 # 2 # legs\nwave # 1 # 2 # left arm\n"})"));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "fuzz_make_seeds: %s\n", e.what());
     return 1;

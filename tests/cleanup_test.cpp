@@ -32,11 +32,11 @@ Motion standing_motion(int n, double slide_rad, double lowest_z = 0.01) {
   for (int t = 0; t < n; ++t) {
     std::array<Mat3, kNumBodyJoints> local;
     const double ph = 2 * M_PI * t / n;
-    local[1] = motion::rot_x(-0.25 + slide_rad * std::sin(ph));      // left hip
-    local[4] = motion::rot_x(0.5);                                    // left knee
-    local[7] = motion::rot_x(-0.25 - slide_rad * std::sin(ph));      // left ankle: foot flat
-    local[2] = motion::rot_x(-1.2 + 0.3 * std::sin(3 * ph));         // right hip: thigh forward
-    local[5] = motion::rot_x(1.2);                                    // right knee
+    local[1] = motion::rot_x(-0.25 + slide_rad * std::sin(ph));  // left hip
+    local[4] = motion::rot_x(0.5);                               // left knee
+    local[7] = motion::rot_x(-0.25 - slide_rad * std::sin(ph));  // left ankle: foot flat
+    local[2] = motion::rot_x(-1.2 + 0.3 * std::sin(3 * ph));     // right hip: thigh forward
+    local[5] = motion::rot_x(1.2);                               // right knee
     auto& g = globals[t];
     for (int j = 0; j < kNumBodyJoints; ++j)
       g[j] = j == 0 ? local[0] : g[motion::kSmplParents[j]] * local[j];
@@ -54,10 +54,12 @@ Motion standing_motion(int n, double slide_rad, double lowest_z = 0.01) {
   m.poses.resize(static_cast<size_t>(n) * kNumBodyJoints * 3);
   for (int t = 0; t < n; ++t)
     for (int j = 0; j < kNumBodyJoints; ++j) {
-      const Mat3 l = j == 0 ? globals[t][0]
-                            : motion::transpose(globals[t][motion::kSmplParents[j]]) * globals[t][j];
+      const Mat3 l = j == 0
+                         ? globals[t][0]
+                         : motion::transpose(globals[t][motion::kSmplParents[j]]) * globals[t][j];
       const Vec3 aa = motion::matrix_to_axis_angle(l);
-      for (int c = 0; c < 3; ++c) m.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3 + c] = aa[c];
+      for (int c = 0; c < 3; ++c)
+        m.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3 + c] = aa[c];
     }
   return m;
 }
@@ -127,7 +129,8 @@ TEST(Cleanup, FramesAwayFromContactsAreUnchanged) {
   for (int t = 0; t < raw.n_frames; ++t) {
     const double lift = (t >= 50 && t < 100) ? 0.0 : 0.3;
     raw.trans[3 * t + 2] += lift;
-    for (int j = 0; j < kNumJoints; ++j) raw.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3 + 2] += lift;
+    for (int j = 0; j < kNumJoints; ++j)
+      raw.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3 + 2] += lift;
   }
   Motion skeleton_only = raw, cleaned = raw;
   CleanupOptions no_feet;
@@ -140,7 +143,8 @@ TEST(Cleanup, FramesAwayFromContactsAreUnchanged) {
   for (int t = 0; t < raw.n_frames; ++t) {
     bool same = true;
     for (size_t i = 0; i < kNumJoints * 3; ++i)
-      same = same && skeleton_only.joints[t * kNumJoints * 3 + i] == cleaned.joints[t * kNumJoints * 3 + i];
+      same = same &&
+             skeleton_only.joints[t * kNumJoints * 3 + i] == cleaned.joints[t * kNumJoints * 3 + i];
     if (t < 50 - 2 * blend || t >= 100 + 2 * blend) {
       EXPECT_TRUE(same) << "frame " << t << " is far from the contact and changed";
     }
@@ -154,7 +158,8 @@ TEST(Cleanup, FramesAwayFromContactsAreUnchanged) {
 Motion dragged(Motion m, const std::vector<double>& y) {
   for (int t = 0; t < m.n_frames; ++t) {
     m.trans[3 * t + 1] += y[t];
-    for (int j = 0; j < kNumJoints; ++j) m.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3 + 1] += y[t];
+    for (int j = 0; j < kNumJoints; ++j)
+      m.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3 + 1] += y[t];
   }
   return m;
 }

@@ -21,7 +21,9 @@ namespace {
 
 using nlohmann::json;
 
-std::string vocab_gz() { return test::golden_path("clip/bpe_simple_vocab_16e6.txt.gz"); }
+std::string vocab_gz() {
+  return test::golden_path("clip/bpe_simple_vocab_16e6.txt.gz");
+}
 
 const ClipTokenizer& tokenizer() {
   static const ClipTokenizer tok = ClipTokenizer::from_gz_file(vocab_gz());
@@ -132,7 +134,8 @@ TEST(ClipTokenizer, FtfySensitiveIdentityShim) {
   for (const json& c : cases) {
     const std::string text = unhex(c["text_utf8_hex"].get<std::string>());
     EXPECT_EQ(tok.encode(text), c["bpe_identity_shim"].get<std::vector<int>>()) << c["text"];
-    EXPECT_EQ(tok.tokenize(text), c["tokens_identity_shim"].get<std::vector<int64_t>>()) << c["text"];
+    EXPECT_EQ(tok.tokenize(text), c["tokens_identity_shim"].get<std::vector<int64_t>>())
+        << c["text"];
   }
 }
 
@@ -206,14 +209,15 @@ TEST(ClipTokenizer, HtmlUnescapeAsPython) {
 TEST(ClipTokenizer, CleanTextAsPython) {
   const std::pair<const char*, const char*> cases[] = {
       {"  Walk\u00a0\u3000 Forward\n", "walk forward"},
-      {"\x1c walk \x1f", "walk"},             // str.strip() removes U+001C..U+001F
-      {"a\x1c b", "a\x1c b"},                 // but the regex's \s does not match them
-      {"a\u200bb", "a\u200bb"},               // U+200B is no whitespace at all
+      {"\x1c walk \x1f", "walk"},  // str.strip() removes U+001C..U+001F
+      {"a\x1c b", "a\x1c b"},      // but the regex's \s does not match them
+      {"a\u200bb", "a\u200bb"},    // U+200B is no whitespace at all
       {"a\u2028\u2029\u0085b", "a b"},
-      {"&amp;amp; &lt;x&gt;", "& <x>"},       // unescaped twice
-      {"&amp;nbsp;a", "a"},                   // ... and stripped after that
-      {"\u0130STANBUL", "i\u0307stanbul"},    // full lowercasing
-      {"\u03a3\u039f\u03a6\u039f\u03a3 \u03a3", "\u03c3\u03bf\u03c6\u03bf\u03c2 \u03c3"},  // final sigma
+      {"&amp;amp; &lt;x&gt;", "& <x>"},     // unescaped twice
+      {"&amp;nbsp;a", "a"},                 // ... and stripped after that
+      {"\u0130STANBUL", "i\u0307stanbul"},  // full lowercasing
+      {"\u03a3\u039f\u03a6\u039f\u03a3 \u03a3",
+       "\u03c3\u03bf\u03c6\u03bf\u03c2 \u03c3"},  // final sigma
       {"\u216b", "\u217b"},
   };
   for (const auto& [in, want] : cases) EXPECT_EQ(ClipTokenizer::clean_text(in), want) << in;
@@ -251,14 +255,16 @@ TEST(ClipTokenizer, EncodeEdgeCasesAsPython) {
 
 TEST(ClipTokenizer, InvalidUtf8) {
   const ClipTokenizer& tok = tokenizer();
-  const char* bad[] = {"walk \xff", "\x80", "caf\xc3", "\xc0\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80"};
+  const char* bad[] = {"walk \xff", "\x80",         "caf\xc3",
+                       "\xc0\xaf",  "\xed\xa0\x80", "\xf4\x90\x80\x80"};
   for (const char* text : bad) {
     const std::string msg = error_message(ErrorCode::kInvalidInput, [&] { tok.encode(text); });
     EXPECT_NE(msg.find("UTF-8"), std::string::npos) << msg;
     EXPECT_EQ(test::error_code_of([&] { tok.tokenize(text); }), ErrorCode::kInvalidInput);
   }
-  EXPECT_NE(error_message(ErrorCode::kInvalidInput, [&] { tok.encode("walk \xff"); }).find("walk \\xff"),
-            std::string::npos);
+  EXPECT_NE(
+      error_message(ErrorCode::kInvalidInput, [&] { tok.encode("walk \xff"); }).find("walk \\xff"),
+      std::string::npos);
   // A NUL is a character like any other.
   EXPECT_EQ(tok.encode(std::string("a\0b", 3)).size(), 3u);
 }
@@ -275,7 +281,8 @@ TEST(ClipTokenizer, MergesTextRoundTrip) {
   // Only the first 48895 lines count.
   size_t pos = 0;
   for (int i = 0; i < 48895; ++i) pos = tok.merges_text().find('\n', pos) + 1;
-  const ClipTokenizer cut = ClipTokenizer::from_merges_text(tok.merges_text().substr(0, pos), "cut");
+  const ClipTokenizer cut =
+      ClipTokenizer::from_merges_text(tok.merges_text().substr(0, pos), "cut");
   EXPECT_EQ(cut.encode("a person walks in a circle"), tok.encode("a person walks in a circle"));
 }
 
@@ -315,7 +322,8 @@ TEST(ClipTokenizer, BadMergesFiles) {
   msg = error_message(ErrorCode::kFormat,
                       [&] { ClipTokenizer::from_merges_text(text.substr(0, pos), "short.txt"); });
   EXPECT_NE(msg.find("short.txt: line 1002"), std::string::npos) << msg;
-  EXPECT_EQ(test::error_code_of([] { ClipTokenizer::from_merges_text("", "empty"); }), ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([] { ClipTokenizer::from_merges_text("", "empty"); }),
+            ErrorCode::kFormat);
 
   // A line that is not "A B".
   std::string bad = text;

@@ -48,9 +48,7 @@ TEST(CompositionProbes, ChecksOnProceduralMotions) {
   const auto& suite = composition_suite();
   std::map<std::string, const CompositionProbe*> by;
   for (const auto& p : suite) by[p.spec.name] = &p;
-  const auto get = [&](const std::string& name) -> const CompositionProbe& {
-    return *by.at(name);
-  };
+  const auto get = [&](const std::string& name) -> const CompositionProbe& { return *by.at(name); };
   // The demo wave: stands and waves the right hand above the head for the whole 8 s.
   const Motion wave = motion::make_synthetic_motion("wave", 160);
   const Motion wave_left = motion::mirror_motion(wave);

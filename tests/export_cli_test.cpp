@@ -10,10 +10,10 @@
 #include "core/file_util.h"
 #include "io/amass_npz.h"
 #include "io/bvh_reader.h"
-#include "stmc/motion_files.h"
 #include "io/motion_json.h"
 #include "motion/synthetic_motion.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "test_support.h"
 
 using namespace stmc;
@@ -85,15 +85,17 @@ TEST(MotionFiles, AFailedWriteRemovesTheOtherOutputs) {
 TEST(ExportCli, ExitStatuses) {
   STMC_SKIP_WITHOUT_STMC_BINARY();
   const std::string d = test::temp_dir("export_cli");
-  ASSERT_EQ(test::run_stmc("export --demo walk --frames 30 -o " + d + "/w.bvh -o " + d + "/w.json"), 0);
+  ASSERT_EQ(test::run_stmc("export --demo walk --frames 30 -o " + d + "/w.bvh -o " + d + "/w.json"),
+            0);
   ASSERT_EQ(test::run_stmc("export -q " + d + "/w.json -o " + d + "/w.npz"), 0);
   EXPECT_EQ(io::load_amass_npz(d + "/w.npz").n_frames, 30);
   const int before = count_files(d);
   core::write_file_atomic(d + "/broken.json", std::string("[1, 2"));
-  EXPECT_EQ(test::run_stmc("export " + d + "/broken.json -o " + d + "/a.bvh -o " + d + "/a.npz"), 2);
+  EXPECT_EQ(test::run_stmc("export " + d + "/broken.json -o " + d + "/a.bvh -o " + d + "/a.npz"),
+            2);
   EXPECT_EQ(test::run_stmc("export --demo dance -o " + d + "/a.bvh"), 2);
   EXPECT_EQ(test::run_stmc("export --demo walk"), 2);  // no output
-  EXPECT_EQ(count_files(d), before + 1);    // only broken.json was added
+  EXPECT_EQ(count_files(d), before + 1);               // only broken.json was added
   fs::create_directories(d + "/taken.json");
   EXPECT_EQ(test::run_stmc("export --demo walk -o " + d + "/first.bvh -o " + d + "/taken.json"), 1);
   EXPECT_FALSE(fs::exists(d + "/first.bvh"));

@@ -22,10 +22,9 @@
 
 #include "core/file_util.h"
 #include "core/json_input.h"
-#include "eval/benchmark.h"
 #include "data/clip_index.h"
+#include "eval/benchmark.h"
 #include "io/bvh_reader.h"
-#include "stmc/motion_files.h"
 #include "io/motion_json.h"
 #include "io/npz.h"
 #include "io/pickle.h"
@@ -33,6 +32,7 @@
 #include "io/torch_checkpoint.h"
 #include "motion/synthetic_motion.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "stmc/timeline.h"
 #include "test_support.h"
 
@@ -169,7 +169,9 @@ std::string pk_tensor_entry(const std::string& name, int64_t offset, std::vector
   for (auto s : size) o += pk_int(s);
   o += "t(";
   for (auto s : stride) o += pk_int(s);
-  o += "t\x89" "ccollections\nOrderedDict\n)R" "tR";
+  o += "t\x89"
+       "ccollections\nOrderedDict\n)R"
+       "tR";
   return o;
 }
 std::string torch_zip(const std::string& pickle_body) {
@@ -223,8 +225,7 @@ TEST(Hardening, Defect01DeepTuplesAndListsAreRejectedNotAStackOverflow) {
   }
   // The same inside a checkpoint, through the file reader.
   const std::string ckpt = make_zip({{"archive/data.pkl", tuples}, {"archive/version", "3\n"}});
-  EXPECT_EQ(test::error_code_of([&] { io::parse_torch_file(ckpt, "c07.pt"); }),
-            ErrorCode::kFormat);
+  EXPECT_EQ(test::error_code_of([&] { io::parse_torch_file(ckpt, "c07.pt"); }), ErrorCode::kFormat);
   // At the bound itself it still reads (torch checkpoints nest a few levels).
   const std::string ok = "\x80\x02)" + std::string(io::kMaxPickleDepth - 1, '\x85') + ".";
   EXPECT_EQ(io::unpickle(ok, nullptr, "ok.pkl")->depth, io::kMaxPickleDepth);
@@ -232,15 +233,22 @@ TEST(Hardening, Defect01DeepTuplesAndListsAreRejectedNotAStackOverflow) {
 
 TEST(Hardening, PickleCyclesAndChangesAfterNestingAreRejected) {
   // l = []; l.append(l): EMPTY_LIST, MEMOIZE, BINGET 0, APPEND.
-  const std::string self("\x80\x04]\x94h\x00" "a.", 8);
-  EXPECT_NE(test::error_message_of([&] { io::unpickle(self, nullptr, "c.pkl"); })
-                .find("inside itself"),
-            std::string::npos);
+  const std::string self(
+      "\x80\x04]\x94h\x00"
+      "a.",
+      8);
+  EXPECT_NE(
+      test::error_message_of([&] { io::unpickle(self, nullptr, "c.pkl"); }).find("inside itself"),
+      std::string::npos);
   // a = []; b = [a]; a.append(b): a is inside b before it changes.
-  const std::string loop("\x80\x04]\x94]\x94h\x00" "ah\x00h\x01" "a.", 14);
-  EXPECT_NE(test::error_message_of([&] { io::unpickle(loop, nullptr, "c.pkl"); })
-                .find("already inside"),
-            std::string::npos);
+  const std::string loop(
+      "\x80\x04]\x94]\x94h\x00"
+      "ah\x00h\x01"
+      "a.",
+      14);
+  EXPECT_NE(
+      test::error_message_of([&] { io::unpickle(loop, nullptr, "c.pkl"); }).find("already inside"),
+      std::string::npos);
 }
 
 TEST(Hardening, PickleDictWithManyKeysIsLinear) {
@@ -257,8 +265,7 @@ TEST(Hardening, PickleDictWithManyKeysIsLinear) {
 
 TEST(Hardening, PickleLargerThanTheLimitIsRejected) {
   const std::string big(io::kMaxPickleBytes + 1, 'N');
-  EXPECT_NE(test::error_message_of([&] { io::unpickle(big, nullptr, "big.pkl"); })
-                .find("allowed"),
+  EXPECT_NE(test::error_message_of([&] { io::unpickle(big, nullptr, "big.pkl"); }).find("allowed"),
             std::string::npos);
 }
 
@@ -286,8 +293,8 @@ TEST(Hardening, Defect03HugeStorageOffsetIsRejectedNotReadOutOfBounds) {
 }
 
 TEST(Hardening, StrideZeroViewBeyondTheLimitIsRejected) {
-  const auto f = io::parse_torch_file(
-      torch_zip(pk_tensor_entry("w", 0, {int64_t(1) << 40}, {0})), "bcast.pt");
+  const auto f =
+      io::parse_torch_file(torch_zip(pk_tensor_entry("w", 0, {int64_t(1) << 40}, {0})), "bcast.pt");
   EXPECT_NE(test::error_message_of([&] { io::torch_state_dict(f); }).find("repeats"),
             std::string::npos);
 }
@@ -331,8 +338,9 @@ TEST(Hardening, Defect04NpzMemberThatLiesAboutItsSizeAllocatesNothing) {
   EXPECT_LT(max_rss_mb() - before, 100);
   // Claiming less than it holds: rejected too, without reading on.
   const std::string small = hand_zip("a.npy", deflate_zeros(1 << 20, &crc), crc, 100);
-  EXPECT_NE(test::error_message_of([&] { io::Npz::parse(small, "n03b.npz"); })
-                .find("corrupt or truncated"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::Npz::parse(small, "n03b.npz");
+            }).find("corrupt or truncated"),
             std::string::npos);
 }
 
@@ -343,7 +351,8 @@ TEST(Hardening, Defect04NpyTextArrayOfZeroWidthIsBounded) {
   EXPECT_LT(zip.size(), 400u);
   EXPECT_EQ(test::error_code_of([&] { io::Npz::parse(zip, "n04.npz"); }), ErrorCode::kFormat);
   // A text array within the bound still reads.
-  const std::string ok = make_zip({{"g.npy", npy_header("<U1", "(2,)") + std::string("a\0\0\0b\0\0\0", 8)}});
+  const std::string ok =
+      make_zip({{"g.npy", npy_header("<U1", "(2,)") + std::string("a\0\0\0b\0\0\0", 8)}});
   EXPECT_EQ(io::Npz::parse(ok, "ok.npz").get("g").text, (std::vector<std::string>{"a", "b"}));
 }
 
@@ -351,8 +360,9 @@ TEST(Hardening, NpzWithTooManyMembersIsRejected) {
   std::vector<std::pair<std::string, std::string>> m;
   for (size_t i = 0; i <= io::kMaxNpzMembers; ++i)
     m.emplace_back("a" + std::to_string(i) + ".npy", npy_header("<f8", "(0,)"));
-  EXPECT_NE(test::error_message_of([&] { io::Npz::parse(make_zip(m), "many.npz"); })
-                .find("more than the 1000 allowed"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::Npz::parse(make_zip(m), "many.npz");
+            }).find("more than the 1000 allowed"),
             std::string::npos);
 }
 
@@ -367,11 +377,12 @@ std::string bvh_without_channels(const std::string& frames) {
 
 TEST(Hardening, Defect05BvhWithoutChannelsAndHugeFrameCountIsRejectedWithItsLine) {
   // Before: parsed (no values needed), then bad_alloc building 1e8 poses, exit 1, no location.
-  const std::string msg = test::error_message_of(
-      [&] { io::parse_bvh(bvh_without_channels("100000000"), "m06.bvh"); });
+  const std::string msg =
+      test::error_message_of([&] { io::parse_bvh(bvh_without_channels("100000000"), "m06.bvh"); });
   EXPECT_EQ(msg.rfind("m06.bvh:17: BVH: frame count", 0), 0u) << msg;
-  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(bvh_without_channels("5000"), "z.bvh"); })
-                .find("no channels"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::parse_bvh(bvh_without_channels("5000"), "z.bvh");
+            }).find("no channels"),
             std::string::npos);
   // The CLI: exit 2 naming the file and line.
   STMC_SKIP_WITHOUT_STMC_BINARY();
@@ -385,21 +396,25 @@ TEST(Hardening, Defect05BvhWithoutChannelsAndHugeFrameCountIsRejectedWithItsLine
 
 TEST(Hardening, BvhJointLimitsAreEnforced) {
   std::string deep = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n";
-  for (int i = 0; i < io::kMaxBvhDepth + 1; ++i) deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
-  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(deep, "deep.bvh"); })
-                .find("nested deeper than 256"),
+  for (int i = 0; i < io::kMaxBvhDepth + 1; ++i)
+    deep += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0 0\nCHANNELS 0\n";
+  EXPECT_NE(test::error_message_of([&] {
+              io::parse_bvh(deep, "deep.bvh");
+            }).find("nested deeper than 256"),
             std::string::npos);
   std::string wide = "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n";
   for (int i = 0; i < io::kMaxBvhNodes + 1; ++i)
     wide += "JOINT j" + std::to_string(i) + "\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\n";
-  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(wide, "wide.bvh"); })
-                .find("more than 1000 joints"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::parse_bvh(wide, "wide.bvh");
+            }).find("more than 1000 joints"),
             std::string::npos);
   const std::string big_frames =
       "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n}\nMOTION\nFrames: 1000001\n"
       "Frame Time: 0.01\n";
-  EXPECT_NE(test::error_message_of([&] { io::parse_bvh(big_frames, "f.bvh"); })
-                .find("more than the 1000000 allowed"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::parse_bvh(big_frames, "f.bvh");
+            }).find("more than the 1000000 allowed"),
             std::string::npos);
 }
 
@@ -421,8 +436,9 @@ TEST(Hardening, Defect06NumberOverflowInJsonIsAnErrorNamingTheFile) {
   std::string st;
   put_le(st, header.size(), 8);
   st += header + std::string(4, '\0');
-  EXPECT_NE(test::error_message_of([&] { io::SafeTensors::parse(st, "h.safetensors"); })
-                .find("h.safetensors: safetensors header is not valid JSON"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::SafeTensors::parse(st, "h.safetensors");
+            }).find("h.safetensors: safetensors header is not valid JSON"),
             std::string::npos);
   // Motion JSON.
   EXPECT_EQ(test::error_code_of([&] { io::parse_motion_json("{\"fps\": -1e999}", "m.json"); }),
@@ -433,7 +449,8 @@ TEST(Hardening, Defect06BenchmarkAndClipIndexFilesUseTheStrictReader) {
   // The evaluation inputs caught parse_error only: 1e400 (out_of_range) escaped as an internal
   // error (exit 1).
   const std::string dir = test::temp_dir("h_eval_json");
-  const std::string bench = write_temp(dir, "b.json", R"({"format": "stmc-benchmark", "fps": 1e400})");
+  const std::string bench =
+      write_temp(dir, "b.json", R"({"format": "stmc-benchmark", "fps": 1e400})");
   const std::string msg = test::error_message_of([&] { eval::Benchmark::load(bench); });
   EXPECT_NE(msg.find("b.json: not valid JSON: byte"), std::string::npos) << msg;
   EXPECT_EQ(test::error_code_of([&] { eval::Benchmark::load(bench); }), ErrorCode::kFormat);
@@ -446,8 +463,9 @@ TEST(Hardening, Defect16DuplicateJsonKeysAreRejectedWithTheirPath) {
   const std::string tl =
       R"({"tracks": [{"intervals": [{"text": "walk", "start": 0, "end": 1, "end": 5}]}]})";
   const std::string msg = test::error_message_of([&] { parse_timelines(tl, "dup.json"); });
-  EXPECT_EQ(msg, "dup.json: tracks[0].intervals[0]: duplicate key \"end\" (each key may appear "
-                 "once)");
+  EXPECT_EQ(msg,
+            "dup.json: tracks[0].intervals[0]: duplicate key \"end\" (each key may appear "
+            "once)");
   nlohmann::json j;
   const auto e = core::parse_json_input(R"({"a": {"b": 1, "b": 2}})", j);
   ASSERT_TRUE(e);
@@ -469,9 +487,8 @@ TEST(Hardening, JsonNestingIsBounded) {
 }
 
 TEST(Hardening, Defect16OverlappingSafetensorsOffsetsAreRejected) {
-  std::string header =
-      R"({"a": {"dtype": "F32", "shape": [2], "data_offsets": [0, 8]},)"
-      R"( "b": {"dtype": "F32", "shape": [2], "data_offsets": [4, 12]}})";
+  std::string header = R"({"a": {"dtype": "F32", "shape": [2], "data_offsets": [0, 8]},)"
+                       R"( "b": {"dtype": "F32", "shape": [2], "data_offsets": [4, 12]}})";
   while (header.size() % 8) header += ' ';
   std::string st;
   put_le(st, header.size(), 8);
@@ -497,8 +514,9 @@ TEST(Hardening, Defect08HundredThousandLineTimelineParsesInLinearTime) {
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_LT(s, 3.0) << "13.7 s before (quadratic track assignment)";
   ASSERT_EQ(tls.size(), 1u);
-  EXPECT_NE(test::error_message_of([&] { validate_timeline(tls[0]); })
-                .find("100000 intervals; at most 64"),
+  EXPECT_NE(test::error_message_of([&] {
+              validate_timeline(tls[0]);
+            }).find("100000 intervals; at most 64"),
             std::string::npos);
 }
 
@@ -532,8 +550,7 @@ TEST(Hardening, TimelineFileLargerThanTheLimitIsRejected) {
     out.put('\n');  // sparse: 64 MiB + 1 without writing them
   }
   const std::string msg = test::error_message_of([&] { read_timelines_file(p); });
-  EXPECT_NE(msg.find("more than the 64 MiB allowed for a timeline file"), std::string::npos)
-      << msg;
+  EXPECT_NE(msg.find("more than the 64 MiB allowed for a timeline file"), std::string::npos) << msg;
 }
 
 // ---- 11: motion bounds -----------------------------------------------------------------------
@@ -554,12 +571,14 @@ TEST(Hardening, Defect11MotionWithHugeValuesIsNotWrittenAsNull) {
   // Reading a file with 1e308: rejected naming the file and array.
   nlohmann::json j = nlohmann::json::parse(io::write_motion_json(ok));
   j["joints"][0][0][0] = 1e308;
-  const std::string msg = test::error_message_of([&] { io::parse_motion_json(j.dump(), "k12.json"); });
+  const std::string msg =
+      test::error_message_of([&] { io::parse_motion_json(j.dump(), "k12.json"); });
   EXPECT_EQ(msg.rfind("k12.json: motion: array 'joints'", 0), 0u) << msg;
   j = nlohmann::json::parse(io::write_motion_json(ok));
   j["fps"] = 1e308;
-  EXPECT_NE(test::error_message_of([&] { io::parse_motion_json(j.dump(), "k07.json"); })
-                .find("k07.json: fps"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::parse_motion_json(j.dump(), "k07.json");
+            }).find("k07.json: fps"),
             std::string::npos);
 }
 
@@ -646,20 +665,22 @@ TEST(Hardening, ReadFileLimitIsEnforced) {
   const std::string dir = test::temp_dir("h_read");
   const std::string p = write_temp(dir, "f.bin", std::string(1000, 'x'));
   EXPECT_EQ(core::read_file(p, 1000).size(), 1000u);
-  EXPECT_NE(test::error_message_of([&] { core::read_file(p, 999, "a test file"); })
-                .find("more than the 999 bytes allowed for a test file"),
+  EXPECT_NE(test::error_message_of([&] {
+              core::read_file(p, 999, "a test file");
+            }).find("more than the 999 bytes allowed for a test file"),
             std::string::npos);
 }
 
 TEST(Hardening, SafetensorsEntryAndRankLimitsAreEnforced) {
-  std::string header = R"({"a": {"dtype": "F32", "shape": [1,1,1,1,1,1,1,1,1], "data_offsets": [0, 4]}})";
+  std::string header =
+      R"({"a": {"dtype": "F32", "shape": [1,1,1,1,1,1,1,1,1], "data_offsets": [0, 4]}})";
   while (header.size() % 8) header += ' ';
   std::string st;
   put_le(st, header.size(), 8);
   st += header + std::string(4, '\0');
-  EXPECT_NE(test::error_message_of([&] { io::SafeTensors::parse(st, "r.st"); })
-                .find("at most 8 sizes"),
-            std::string::npos);
+  EXPECT_NE(
+      test::error_message_of([&] { io::SafeTensors::parse(st, "r.st"); }).find("at most 8 sizes"),
+      std::string::npos);
   std::string many = "{";
   for (size_t i = 0; i <= io::kMaxSafetensorsEntries; ++i)
     many += (i ? "," : "") + std::string("\"t") + std::to_string(i) +
@@ -669,8 +690,9 @@ TEST(Hardening, SafetensorsEntryAndRankLimitsAreEnforced) {
   std::string st2;
   put_le(st2, many.size(), 8);
   st2 += many;
-  EXPECT_NE(test::error_message_of([&] { io::SafeTensors::parse(st2, "m.st"); })
-                .find("more than the 100000 allowed"),
+  EXPECT_NE(test::error_message_of([&] {
+              io::SafeTensors::parse(st2, "m.st");
+            }).find("more than the 100000 allowed"),
             std::string::npos);
 }
 

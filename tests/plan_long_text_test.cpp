@@ -78,7 +78,8 @@ TEST(PlanLongText, SixHundredSecondsHasLinearlyManyBoundedCrops) {
   EXPECT_EQ(std::count(p.text_source.begin(), p.text_source.end(), 1), 30);
   EXPECT_EQ(*std::max_element(p.lengths.begin(), p.lengths.end()), 200 + p.overlap_frames);
   for (size_t k = 0; k < p.original.size(); ++k) {
-    EXPECT_EQ(p.original[k].text, p.text_source[k] == 0 ? "walk in a circle" : "wave the right hand");
+    EXPECT_EQ(p.original[k].text,
+              p.text_source[k] == 0 ? "walk in a circle" : "wave the right hand");
   }
   EXPECT_TRUE(test::net_weight_one(p));
 }
@@ -139,15 +140,15 @@ TEST(PlanLongText, PlanJsonShowsThePiecesAndReadsThemBack) {
   EXPECT_EQ(back.text_source, p.text_source);
   EXPECT_EQ(back.max_text_frames, 200);
   // A short plan's JSON has no such keys (the golden schema).
-  EXPECT_FALSE(timeline::plan_to_json(plan_of("walk # 0.0 # 5.0 # legs\n", 200))
-                   .contains("text_source"));
+  EXPECT_FALSE(
+      timeline::plan_to_json(plan_of("walk # 0.0 # 5.0 # legs\n", 200)).contains("text_source"));
 }
 
 TEST(PlanLongText, LimitFromTheModelsTableAndTrainingLength) {
-  EXPECT_EQ(max_text_frames(20.0, 10), 200);           // 10 s, any table
-  EXPECT_EQ(max_text_frames(20.0, 10, 485), 200);      // the shipped model: 512 - 27 tokens
-  EXPECT_EQ(max_text_frames(20.0, 10, 100), 90);       // a small table: the overlap must fit
-  EXPECT_EQ(max_text_frames(20.0, 10, 0, 3.0), 60);    // another training length
+  EXPECT_EQ(max_text_frames(20.0, 10), 200);         // 10 s, any table
+  EXPECT_EQ(max_text_frames(20.0, 10, 485), 200);    // the shipped model: 512 - 27 tokens
+  EXPECT_EQ(max_text_frames(20.0, 10, 100), 90);     // a small table: the overlap must fit
+  EXPECT_EQ(max_text_frames(20.0, 10, 0, 3.0), 60);  // another training length
   EXPECT_EQ(test::error_code_of([] { max_text_frames(20.0, 10, 10); }), ErrorCode::kInvalidInput);
   EXPECT_EQ(test::error_code_of([] { max_text_frames(20.0, 10, 0, -1.0); }),
             ErrorCode::kInvalidInput);
@@ -158,9 +159,8 @@ TEST(PlanLongText, LimitFromTheModelsTableAndTrainingLength) {
 TEST(PlanLongText, ErrorsNameTheInputInterval) {
   // A long text (cut into pieces) next to a text that never drives a body part: the message
   // names the input line, not a piece.
-  const std::string msg = test::error_message_of([] {
-    plan_of("walk # 0.0 # 30.0 # legs\nnothing # 5.0 # 6.0\n", 200);
-  });
+  const std::string msg = test::error_message_of(
+      [] { plan_of("walk # 0.0 # 30.0 # legs\nnothing # 5.0 # 6.0\n", 200); });
   EXPECT_NE(msg.find("long.txt:2"), std::string::npos) << msg;
 }
 

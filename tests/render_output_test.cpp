@@ -15,11 +15,11 @@ extern "C" {
 #include <cmath>
 #include <filesystem>
 
-#include "stmc/motion_files.h"
 #include "motion/rotation.h"
 #include "motion/synthetic_motion.h"
 #include "render/motion_renderer.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "test_support.h"
 
 using namespace stmc;
@@ -253,8 +253,9 @@ TEST(RenderCli, RendersAMotionFileAndRejectsBadOptionsWithStatusTwo) {
   }
   // Each run loads the whole program (seconds): one good run, three refusals; the library tests
   // above cover every option.
-  EXPECT_EQ(test::run_stmc("render " + d + "/w.bvh -o " + d + "/w.png --size 160x120 --frame 3 --timeline " +
-                tl + " --compare " + d + "/w.json --name A --name B"),
+  EXPECT_EQ(test::run_stmc("render " + d + "/w.bvh -o " + d +
+                           "/w.png --size 160x120 --frame 3 --timeline " + tl + " --compare " + d +
+                           "/w.json --name A --name B"),
             0);
   EXPECT_TRUE(fs::exists(d + "/w.png"));
   const int before = static_cast<int>(std::distance(fs::directory_iterator(d), {}));

@@ -28,8 +28,8 @@ std::string error_message_of(const std::function<void()>& f);
 
 }  // namespace stmc::test
 
-#define STMC_SKIP_WITHOUT_STMC_BINARY()                                           \
-  do {                                                                            \
-    if (::stmc::test::stmc_binary().empty())                                      \
+#define STMC_SKIP_WITHOUT_STMC_BINARY()                                          \
+  do {                                                                           \
+    if (::stmc::test::stmc_binary().empty())                                     \
       GTEST_SKIP() << "no stmc binary in this build (the sanitizer unit tests)"; \
   } while (0)

@@ -55,15 +55,15 @@ inline void add_sampler_options(CLI::App* sub, std::string& sampler, std::option
 }
 
 struct SamplingCliOptions {
-  std::string mode;  // empty: stmc
-  std::string sampler;  // empty: the model's (its "sampling" metadata, else ddpm)
+  std::string mode;             // empty: stmc
+  std::string sampler;          // empty: the model's (its "sampling" metadata, else ddpm)
   std::optional<int> switch_t;  // hybrid's switch step; unset: the model's, else T / 2
   std::string context;          // empty: the model's (else shared)
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's (its "sampling" metadata, else 2.5)
   std::optional<double> overlap;   // unset: the timeline's own, else 0.5 s
-  bool no_cleanup = false;  // the motion as decoded: no one-skeleton fit, no foot clean-up
-  std::string skeleton;     // empty: fit (stmc/cleanup.h SkeletonSource)
+  bool no_cleanup = false;         // the motion as decoded: no one-skeleton fit, no foot clean-up
+  std::string skeleton;            // empty: fit (stmc/cleanup.h SkeletonSource)
 };
 
 // --no-cleanup and --skeleton (docs/cleanup.md).

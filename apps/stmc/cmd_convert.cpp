@@ -1,7 +1,7 @@
 // `stmc convert`: the reference's released run folder (or a bare state dict) -> our model file;
 // or one of our model files -> a copy with other sampling defaults (--guidance, --sampler,
-// --switch-t, --context). The model code (strict check against the module) is in the libtorch part of the
-// build.
+// --switch-t, --context). The model code (strict check against the module) is in the libtorch part
+// of the build.
 #if defined(STMC_WITH_TORCH)
 #include <cstdio>
 #include <filesystem>
@@ -77,8 +77,9 @@ STMC_REGISTER_COMMAND(
         stmc::model::ConvertResult r;
         if (const auto st = stmc_model_file(o->input)) {
           r.model = stmc::model::ModelFile::parse(*st, o->input);
-          r.notes.push_back("input is an stmc model file: copied, with the sampling defaults "
-                            "given here");
+          r.notes.push_back(
+              "input is an stmc model file: copied, with the sampling defaults "
+              "given here");
         } else {
           r = stmc::model::convert_reference(*o);
         }

@@ -35,11 +35,11 @@ struct RetrievalArgs {
 struct RunArgs {
   evaluator::BenchmarkRunOptions opt;
   std::string methods = "stmc,sinc,sinc-lerp,onetext,singletrack";
-  std::string sampler;  // empty: the model's
+  std::string sampler;            // empty: the model's
   std::optional<int> switch_t;    // unset: the model's
   std::string context;            // empty: the model's
   std::optional<double> overlap;  // unset: the timeline's, else 0.5 s
-  std::string skeleton;  // empty: fit
+  std::string skeleton;           // empty: fit
 };
 
 void print_retrieval(const std::string& data, const std::string& evaluator_path,
@@ -192,7 +192,8 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   return [ta, train, ra, retr, rn, run, ca, cal]() -> int {
     if (train->parsed()) return run_train(*ta);
     if (cal->parsed()) {
-      const std::string ev = ca->evaluator.empty() ? evaluator::default_evaluator_model() : ca->evaluator;
+      const std::string ev =
+          ca->evaluator.empty() ? evaluator::default_evaluator_model() : ca->evaluator;
       const int n = evaluator::write_calibration(ca->data, ev, ca->out);
       std::printf("calibrated %s on %d test captions -> %s\n", ev.c_str(), n, ca->out.c_str());
       return kExitOk;

@@ -17,10 +17,10 @@
 #include "core/file_util.h"
 #include "eval/motion_diagnostics.h"
 #include "evaluator/prompt_scores.h"
-#include "stmc/motion_files.h"
 #include "progress_bar.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "stmc/shipped_models.h"
 #include "stmc/timeline.h"
 
@@ -153,8 +153,7 @@ int run_generate(const GenerateCliOptions& o) {
       m.n_frames, m.n_frames / m.fps, m.fps, o.sampling.mode.c_str(),
       app::describe_sampler(o.sampling.sampler, o.sampling.switch_t, engine).c_str(),
       app::describe_context(o.sampling.context, engine).c_str(), stats.steps,
-      app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s,
-      o.outputs.size());
+      app::describe_guidance(o.sampling.guidance, engine).c_str(), stats.wall_s, o.outputs.size());
   std::printf("diagnostics: %s\n", eval::diagnostics_summary(diag).c_str());
   if (!stats.constraints.empty()) {
     const std::string line = constraints_line(stats.constraints.front());

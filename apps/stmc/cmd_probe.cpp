@@ -18,7 +18,6 @@
 #include "command.h"
 #include "core/file_util.h"
 #include "data/clip_index.h"
-#include "stmc/motion_files.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "probe/composition_probes.h"
@@ -26,6 +25,7 @@
 #include "progress_bar.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "stmc/shipped_models.h"
 #include "stmc/timeline.h"
 
@@ -38,10 +38,10 @@ struct ProbeCliOptions {
   std::string model;
   int seeds = 3;
   uint64_t seed = 1;
-  std::string sampler;  // empty: the model's
+  std::string sampler;          // empty: the model's
   std::optional<int> switch_t;  // unset: the model's
   std::string context;          // empty: the model's
-  bool cleanup = false;  // probes measure the model: the motions as decoded unless --cleanup
+  bool cleanup = false;         // probes measure the model: the motions as decoded unless --cleanup
   std::string skeleton;
   int steps = 0;
   std::optional<double> guidance;  // unset: the model's
@@ -194,13 +194,14 @@ int run_probe(const ProbeCliOptions& o) {
         for (int k = 0; k < o.seeds; ++k)
           samples[idx[j]].push_back(motions[j * static_cast<size_t>(o.seeds) + k]);
     }
-    std::printf("model %s, %zu probes x %d samples, %s, %s, %d steps, %s, seed %llu, "
-                "generated in %.1f s\n\n",
-                model.c_str(), jobs.size(), o.seeds,
-                app::describe_sampler(o.sampler, o.switch_t, engine).c_str(),
-                app::describe_context(o.context, engine).c_str(), steps,
-                app::describe_guidance(o.guidance, engine).c_str(),
-                static_cast<unsigned long long>(o.seed), wall);
+    std::printf(
+        "model %s, %zu probes x %d samples, %s, %s, %d steps, %s, seed %llu, "
+        "generated in %.1f s\n\n",
+        model.c_str(), jobs.size(), o.seeds,
+        app::describe_sampler(o.sampler, o.switch_t, engine).c_str(),
+        app::describe_context(o.context, engine).c_str(), steps,
+        app::describe_guidance(o.guidance, engine).c_str(), static_cast<unsigned long long>(o.seed),
+        wall);
     std::vector<probe::CompositionProbe> comps;
     std::vector<std::vector<Motion>> comp_samples;
     for (size_t i = 0; i < jobs.size(); ++i) {

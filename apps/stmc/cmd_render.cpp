@@ -19,10 +19,10 @@
 #include "cli_timeline.h"
 #include "command.h"
 #include "core/file_util.h"
-#include "stmc/motion_files.h"
 #include "progress_bar.h"
 #include "render/motion_renderer.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "stmc/timeline.h"
 #ifdef STMC_WITH_TORCH
 #include "stmc/engine.h"
@@ -160,9 +160,8 @@ int run_render(const RenderCliOptions& o) {
       }
     }
     app::fill_body_parts(tl, o.files.bodyparts_model);
-    Engine engine =
-        Engine::load(o.files.model.empty() ? default_generator_model() : o.files.model,
-                     o.files.text_table);
+    Engine engine = Engine::load(o.files.model.empty() ? default_generator_model() : o.files.model,
+                                 o.files.text_table);
     for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
     auto generate = [&](GenerationMode mode) {
       GenerateOptions gm = g;

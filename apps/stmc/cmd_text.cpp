@@ -41,8 +41,8 @@ int run_encode(const TextArgs& a) {
   const stmc::model::ModelFile file = stmc::model::ModelFile::load(path);
   std::unique_ptr<stmc::model::TextEncoder> enc;
   if (!a.text_table.empty())
-    enc = std::make_unique<stmc::model::TableTextEncoder>(
-        stmc::model::TextTable::load(a.text_table));
+    enc =
+        std::make_unique<stmc::model::TableTextEncoder>(stmc::model::TextTable::load(a.text_table));
   else
     enc = stmc::model::embedded_text_encoder(file, path);
   const auto* clip = dynamic_cast<const stmc::model::ClipTextEncoder*>(enc.get());
@@ -76,20 +76,20 @@ int run_encode(const TextArgs& a) {
   return 0;
 }
 
-STMC_REGISTER_COMMAND(
-    "text", "Inspect a model's text encoder (encode)", [](CLI::App* sub) {
-      auto a = std::make_shared<TextArgs>();
-      sub->require_subcommand(1);
-      CLI::App* encode = sub->add_subcommand(
-          "encode", "Print the tokens and raw embedding of texts, one JSON object per line");
-      encode->add_option("texts", a->texts, "texts to encode")->required();
-      encode->add_option("--model", a->model, "model file (default: the shipped one)")
-          ->check(CLI::ExistingFile);
-      encode->add_option("--text-table", a->text_table,
-                         "a precomputed embeddings table instead of the model's encoder")
-          ->check(CLI::ExistingFile);
-      return [a]() -> int { return run_encode(*a); };
-    });
+STMC_REGISTER_COMMAND("text", "Inspect a model's text encoder (encode)", [](CLI::App* sub) {
+  auto a = std::make_shared<TextArgs>();
+  sub->require_subcommand(1);
+  CLI::App* encode = sub->add_subcommand(
+      "encode", "Print the tokens and raw embedding of texts, one JSON object per line");
+  encode->add_option("texts", a->texts, "texts to encode")->required();
+  encode->add_option("--model", a->model, "model file (default: the shipped one)")
+      ->check(CLI::ExistingFile);
+  encode
+      ->add_option("--text-table", a->text_table,
+                   "a precomputed embeddings table instead of the model's encoder")
+      ->check(CLI::ExistingFile);
+  return [a]() -> int { return run_encode(*a); };
+});
 
 }  // namespace
 

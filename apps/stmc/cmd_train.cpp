@@ -67,9 +67,10 @@ STMC_REGISTER_COMMAND(
         opt.log = &std::cerr;
         const train::RunResult r = train::run_training(cfg, data, opt);
         if (r.trained == 0) {
-          std::printf("steps %lld  (already reached: no step trained, files written again)  "
-                      "train time %.0f s\n",
-                      static_cast<long long>(r.steps), r.seconds);
+          std::printf(
+              "steps %lld  (already reached: no step trained, files written again)  "
+              "train time %.0f s\n",
+              static_cast<long long>(r.steps), r.seconds);
         } else {
           std::printf("steps %lld  val %.4f  val(ema) %.4f  train time %.0f s\n",
                       static_cast<long long>(r.steps), r.val.model, r.val.ema, r.seconds);

@@ -114,9 +114,9 @@ struct GenerateOptions {
   // kHybrid: DDIM for t >= switch_t, DDPM below; unset: the model's (Engine::default_switch_t).
   std::optional<int> switch_t;
   std::optional<CropContext> context;  // unset: the model's (Engine::default_context)
-  int steps = 0;                 // 0: the model's T; DDPM and hybrid need exactly T
-  uint64_t seed = 0;             // noise and SINC tie-breaks; same seed, same motion
-  int threads = 0;               // intra-op threads; 0 keeps the current setting
+  int steps = 0;                       // 0: the model's T; DDPM and hybrid need exactly T
+  uint64_t seed = 0;                   // noise and SINC tie-breaks; same seed, same motion
+  int threads = 0;                     // intra-op threads; 0 keeps the current setting
   bool reference_noise = false;  // the golden Irwin–Hall generator (conformance) instead of N(0,1)
   std::function<void(int step, int total)> progress;
   const std::atomic<bool>* cancel = nullptr;  // set it to stop: Error(kCancelled)
@@ -164,9 +164,9 @@ struct ConstraintReport {
 // thread owns the Engine.
 struct GenerationLimits {
   int timesteps = 0;  // T: DDPM and hybrid run all of them; DDIM at most that many
-  SamplerKind default_sampler = SamplerKind::kDdpm;  // for an unset GenerateOptions::sampler
-  int default_switch_t = 0;                          // for an unset switch_t (hybrid)
-  double default_guidance = 2.5;                     // for an unset guidance
+  SamplerKind default_sampler = SamplerKind::kDdpm;    // for an unset GenerateOptions::sampler
+  int default_switch_t = 0;                            // for an unset switch_t (hybrid)
+  double default_guidance = 2.5;                       // for an unset guidance
   CropContext default_context = CropContext::kShared;  // for an unset context
   // Motion frames one crop can hold (the positional table less the time, text and register
   // tokens); 0: no bound but kMaxTextSeconds. Bounds the pieces of long texts.

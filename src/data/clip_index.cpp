@@ -46,9 +46,7 @@ ClipIndex ClipIndex::load(const std::string& dir) {
   const std::string path = dir + "/index.json";
   nlohmann::json doc;
   if (const auto bad = core::parse_json_input(core::read_file(path), doc))
-    throw Error(ErrorCode::kFormat,
-                path + ": not valid JSON: " +
-                    core::describe(*bad));
+    throw Error(ErrorCode::kFormat, path + ": not valid JSON: " + core::describe(*bad));
   ClipIndex ix;
   ix.dir = dir;
   ix.n_rows = doc.value("n_frames", int64_t{0});
@@ -113,8 +111,7 @@ FeatureStore FeatureStore::load(const std::string& dir, const std::string& stats
     fs.mean = st.get("mean").to_f64();
     fs.std = st.get("std").to_f64();
     if (fs.mean.size() != kNumFeats || fs.std.size() != kNumFeats)
-      throw_format(p + ": \"mean\" and \"std\" must have " + std::to_string(kNumFeats) +
-                   " values");
+      throw_format(p + ": \"mean\" and \"std\" must have " + std::to_string(kNumFeats) + " values");
   }
   const std::string p = dir + "/features.safetensors";
   const io::SafeTensors st = io::SafeTensors::load(p);

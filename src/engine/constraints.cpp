@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstdlib>
 
-#include "stmc/motion_files.h"
 #include "motion/body_part_features.h"
 #include "motion/kinematics.h"
 #include "motion/motion_edit.h"
@@ -14,6 +13,7 @@
 #include "motion/skeleton.h"
 #include "motion/smplrifke.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 
 namespace stmc {
 

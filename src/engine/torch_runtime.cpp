@@ -39,5 +39,4 @@ int blas_threads() {
   return fn != nullptr ? fn() : 0;
 }
 
-
 }  // namespace stmc::engine

@@ -214,9 +214,7 @@ std::string golden_dir_for(const std::string& manifest_dir) {
 Benchmark Benchmark::load(const std::string& path) {
   json doc;
   if (const auto bad = core::parse_json_input(core::read_file(path), doc))
-    throw Error(ErrorCode::kFormat,
-                path + ": not valid JSON: " +
-                    core::describe(*bad));
+    throw Error(ErrorCode::kFormat, path + ": not valid JSON: " + core::describe(*bad));
   if (doc.value("format", "") != "stmc-benchmark")
     throw_invalid(path +
                   ": not a benchmark manifest (field \"format\" must be "
@@ -290,7 +288,7 @@ std::vector<Timeline> Benchmark::read_timelines() const {
 }
 
 const data::IndexedClip& ground_truth_clip(const data::ClipIndex& index, const GroundTruthClip& g,
-                                     const std::string& where) {
+                                           const std::string& where) {
   const int ci = index.find(g.clip);
   if (ci < 0)
     throw_invalid(where + ": ground-truth clip \"" + g.clip + "\" is not in " + index.dir +

@@ -13,7 +13,7 @@ namespace stmc::eval {
 namespace {
 
 constexpr int kFeet[4] = {7, 8, 10, 11};  // ankles and toes
-constexpr double kStandingSpeed = 0.1;   // m/s: pelvis and both feet slower than this
+constexpr double kStandingSpeed = 0.1;    // m/s: pelvis and both feet slower than this
 
 double z_at(const Motion& m, int t, int j) {
   return m.joints[(static_cast<size_t>(t) * kNumJoints + j) * 3 + 2];
@@ -25,7 +25,9 @@ double hspeed(const Motion& m, int t, int j) {
   return std::hypot(a[0] - b[0], a[1] - b[1]) * m.fps;
 }
 
-nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+nlohmann::json num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
 
 std::string fmt(double v, const char* f) {
   if (!std::isfinite(v)) return "–";
@@ -64,9 +66,9 @@ MotionDiagnostics diagnose_motion(const Motion& m, const Timeline& timeline,
   d.floating_cm = d.standing_frames > 0 ? float_sum / d.standing_frames : nan;
   d.cleaned = cleanup != nullptr;
   if (cleanup != nullptr) d.cleanup = *cleanup;
-  d.bone_length_variation_cm =
-      cleanup != nullptr ? cleanup->bone_length_variation_cm
-                        : 100 * motion::max_bone_length_range(m.joints, m.n_frames);
+  d.bone_length_variation_cm = cleanup != nullptr
+                                   ? cleanup->bone_length_variation_cm
+                                   : 100 * motion::max_bone_length_range(m.joints, m.n_frames);
 
   const std::vector<PlanText> texts = timeline_frame_texts(timeline);
   std::vector<std::pair<int, int>> iv;
@@ -130,14 +132,15 @@ nlohmann::json diagnostics_json(const MotionDiagnostics& d) {
                      {"weak", std::isfinite(sd.peak_jerk) && sd.peak_jerk > kWeakSeamJerk}});
   nlohmann::json prompts = nlohmann::json::array();
   for (const PromptDiagnostic& p : d.prompts)
-    prompts.push_back({{"text", p.text},
-                       {"track", p.track},
-                       {"start_s", p.start_s},
-                       {"end_s", p.end_s},
-                       {"score", num(p.score)},
-                       {"percentile", num(p.percentile)},
-                       {"reference_clips", p.reference_clips},
-                       {"weak", std::isfinite(p.percentile) && p.percentile < kWeakPromptPercentile}});
+    prompts.push_back(
+        {{"text", p.text},
+         {"track", p.track},
+         {"start_s", p.start_s},
+         {"end_s", p.end_s},
+         {"score", num(p.score)},
+         {"percentile", num(p.percentile)},
+         {"reference_clips", p.reference_clips},
+         {"weak", std::isfinite(p.percentile) && p.percentile < kWeakPromptPercentile}});
   nlohmann::json j = {{"foot_skating_cm_s", num(d.skating_cm_s)},
                       {"sliding_ratio", num(d.sliding_ratio)},
                       {"floor_penetration_cm", num(d.penetration_cm)},
@@ -161,8 +164,8 @@ nlohmann::json diagnostics_json(const MotionDiagnostics& d) {
                     {"changed_frames", c.changed_frames},
                     {"lifted_frames", c.lifted_frames}};
     nlohmann::json spans = nlohmann::json::array();
-    static const char* kNames[12] = {"", "", "", "", "", "", "", "left_ankle", "right_ankle",
-                                     "", "left_foot", "right_foot"};
+    static const char* kNames[12] = {
+        "", "", "", "", "", "", "", "left_ankle", "right_ankle", "", "left_foot", "right_foot"};
     for (const ContactSpan& sp : c.spans)
       spans.push_back({{"joint", sp.joint >= 0 && sp.joint < 12 ? kNames[sp.joint] : "?"},
                        {"joint_index", sp.joint},

@@ -34,11 +34,11 @@ struct PromptDiagnostic {
 };
 
 struct MotionDiagnostics {
-  double skating_cm_s = 0;   // eval::foot_skating (NaN: the feet never touch the floor)
-  double sliding_ratio = 0;  // share of contact pairs faster than 10 cm/s
+  double skating_cm_s = 0;         // eval::foot_skating (NaN: the feet never touch the floor)
+  double sliding_ratio = 0;        // share of contact pairs faster than 10 cm/s
   double penetration_cm = 0;       // deepest joint below the floor (z = 0), 0 when none
   double penetration_mean_cm = 0;  // the lowest joint's depth below the floor, mean over frames
-  double floating_cm = 0;  // standing frames: mean height of the lower foot above the floor
+  double floating_cm = 0;          // standing frames: mean height of the lower foot above the floor
   int standing_frames = 0;
   double bone_length_variation_cm = 0;  // of the motion as decoded (before one skeleton)
   std::vector<SeamDiagnostic> seams;

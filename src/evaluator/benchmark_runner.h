@@ -40,7 +40,7 @@ struct BenchmarkRunOptions {
   std::optional<CropContext> context;  // unset: the model's (Engine::default_context)
   std::optional<double> overlap_s;
   std::optional<double> guidance;  // unset: the model's (Engine::default_guidance)
-  int limit = 0;  // first N timelines (0: all)
+  int limit = 0;                   // first N timelines (0: all)
   // Measure the motions after clean_motion (stmc/cleanup.h). The cache always holds the motions
   // as decoded, so a run with and one without share the generations.
   bool cleanup = false;

@@ -18,7 +18,9 @@ namespace stmc::evaluator {
 
 namespace {
 
-std::string file_name(const std::string& p) { return std::filesystem::path(p).filename().string(); }
+std::string file_name(const std::string& p) {
+  return std::filesystem::path(p).filename().string();
+}
 
 }  // namespace
 
@@ -101,8 +103,8 @@ PromptScorer PromptScorer::load(const std::string& evaluator_path,
   const io::TensorData& s = st.get("scores");
   if (e.shape.size() != 2 || e.shape[1] != impl->dim || s.shape.size() != 1 ||
       s.shape[0] != e.shape[0] || e.shape[0] < 1)
-    throw_invalid(calibration_path + ": text_embeddings must be [N, " +
-                  std::to_string(impl->dim) + "] and scores [N], N >= 1");
+    throw_invalid(calibration_path + ": text_embeddings must be [N, " + std::to_string(impl->dim) +
+                  "] and scores [N], N >= 1");
   impl->embeddings = e.to_f32();
   impl->scores = s.to_f32();
   for (float v : impl->scores)
@@ -145,7 +147,8 @@ void PromptScorer::score(const Motion& m, const Timeline& tl, eval::MotionDiagno
     std::vector<std::pair<double, int>> sim(n_ref);
     for (int r = 0; r < n_ref; ++r) {
       double c = 0;
-      for (int k = 0; k < im.dim; ++k) c += te.row(i)[k] * im.embeddings[static_cast<size_t>(r) * im.dim + k];
+      for (int k = 0; k < im.dim; ++k)
+        c += te.row(i)[k] * im.embeddings[static_cast<size_t>(r) * im.dim + k];
       sim[r] = {c, r};
     }
     const int k = std::min(kReferenceClips, n_ref);

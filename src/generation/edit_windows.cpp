@@ -61,13 +61,15 @@ std::vector<EditWindow> parse_edit_windows(const std::string& spec, const Timeli
       for (const auto& iv : timeline.intervals)
         if (iv.track == track) on_track.push_back(&iv);
       if (on_track.empty())
-        throw OptionError(field, at + "the timeline has no track " + std::to_string(track) + " (tracks 0.." +
-                      std::to_string(std::max(timeline.n_tracks(), 1) - 1) + ")");
+        throw OptionError(field, at + "the timeline has no track " + std::to_string(track) +
+                                     " (tracks 0.." +
+                                     std::to_string(std::max(timeline.n_tracks(), 1) - 1) + ")");
       std::stable_sort(on_track.begin(), on_track.end(),
                        [](const auto* a, const auto* b) { return a->start < b->start; });
       if (k >= static_cast<int>(on_track.size()))
         throw OptionError(field, at + "track " + std::to_string(track) + " has " +
-                      std::to_string(on_track.size()) + " interval(s) (0-based, in time order)");
+                                     std::to_string(on_track.size()) +
+                                     " interval(s) (0-based, in time order)");
       out.push_back({on_track[k]->start, on_track[k]->end});
     } else if (dash != std::string::npos) {
       EditWindow w;
@@ -77,14 +79,14 @@ std::vector<EditWindow> parse_edit_windows(const std::string& spec, const Timeli
       if (!(w.start < w.end)) throw OptionError(field, at + "the start must be before the end");
       out.push_back(w);
     } else {
-      throw OptionError(field, at + "expected START-END (seconds, e.g. 2.5-4.0) or TRACK:INTERVAL (e.g. 1:0)");
+      throw OptionError(
+          field, at + "expected START-END (seconds, e.g. 2.5-4.0) or TRACK:INTERVAL (e.g. 1:0)");
     }
     pos = comma + 1;
     ++item;
   }
   return out;
 }
-
 
 std::vector<FrameSpan> edit_spans(const GenerateOptions& o, const Timeline& tl, int max_t,
                                   double fps) {
@@ -112,8 +114,8 @@ std::vector<FrameSpan> edit_spans(const GenerateOptions& o, const Timeline& tl, 
                                   " frame(s); at least 2 are needed");
   if (base.n_frames > max_t)
     throw OptionError("edit", "the base motion has " + std::to_string(base.n_frames) +
-                                  " frames but the timeline only " + std::to_string(max_t) +
-                                  " (" + num_str(duration) +
+                                  " frames but the timeline only " + std::to_string(max_t) + " (" +
+                                  num_str(duration) +
                                   " s); edit it with a timeline at least as long");
   if (o.regenerate.empty() && base.n_frames == max_t)
     throw OptionError("regenerate",
@@ -122,8 +124,8 @@ std::vector<FrameSpan> edit_spans(const GenerateOptions& o, const Timeline& tl, 
   std::vector<FrameSpan> spans;
   for (size_t k = 0; k < o.regenerate.size(); ++k) {
     const EditWindow& w = o.regenerate[k];
-    const std::string at =
-        "window " + std::to_string(k + 1) + " (" + num_str(w.start) + "-" + num_str(w.end) + " s): ";
+    const std::string at = "window " + std::to_string(k + 1) + " (" + num_str(w.start) + "-" +
+                           num_str(w.end) + " s): ";
     if (!std::isfinite(w.start) || !std::isfinite(w.end) || !(w.start < w.end))
       throw OptionError("regenerate", at + "the start must be a finite time before the end");
     const int s = std::max(0, static_cast<int>(std::floor((w.start - t0) * fps + 1e-9)));

@@ -105,7 +105,8 @@ class Parser {
     const double v = std::strtod(t.text.c_str(), &end);
     if (end != t.text.c_str() + t.text.size() || t.text.empty() || errno == ERANGE ||
         !std::isfinite(v))
-      fail(t.line, std::string("expected a number for ") + what + ", found '" + core::excerpt(t.text) + "'");
+      fail(t.line, std::string("expected a number for ") + what + ", found '" +
+                       core::excerpt(t.text) + "'");
     return v;
   }
 
@@ -133,22 +134,26 @@ class Parser {
     if (end_site) {
       node.name = name.empty() ? bvh.nodes[parent].name + "_end" : name;
     } else {
-      if (name.empty()) fail(kw.line, "joint without a name after '" + core::excerpt(kw.text) + "'");
+      if (name.empty())
+        fail(kw.line, "joint without a name after '" + core::excerpt(kw.text) + "'");
       node.name = name;
     }
     if (static_cast<int>(bvh.nodes.size()) >= kMaxBvhNodes)
       fail(kw.line, "more than " + std::to_string(kMaxBvhNodes) + " joints");
     const Token& open = next("'{'");
     if (open.text != "{")
-      fail(open.line, "expected '{' after '" + core::excerpt(node.name) + "', found '" + core::excerpt(open.text) + "'");
+      fail(open.line, "expected '{' after '" + core::excerpt(node.name) + "', found '" +
+                          core::excerpt(open.text) + "'");
     const Token& off = next("OFFSET");
     if (!iequals(off.text, "OFFSET"))
-      fail(off.line, "expected 'OFFSET' in '" + core::excerpt(node.name) + "', found '" + core::excerpt(off.text) + "'");
+      fail(off.line, "expected 'OFFSET' in '" + core::excerpt(node.name) + "', found '" +
+                         core::excerpt(off.text) + "'");
     for (int c = 0; c < 3; ++c) node.offset[c] = number("OFFSET");
     if (!end_site) {
       const Token& ch = next("CHANNELS");
       if (!iequals(ch.text, "CHANNELS"))
-        fail(ch.line, "expected 'CHANNELS' in '" + core::excerpt(node.name) + "', found '" + core::excerpt(ch.text) + "'");
+        fail(ch.line, "expected 'CHANNELS' in '" + core::excerpt(node.name) + "', found '" +
+                          core::excerpt(ch.text) + "'");
       const Token& nt = next("a channel count");
       const double n = to_number(nt, "the channel count");
       if (n != std::floor(n) || n < 0 || n > 6)
@@ -158,8 +163,10 @@ class Parser {
         const Token& c = next("a channel name");
         BvhChannel k;
         if (!channel_from_name(c.text, &k))
-          fail(c.line, "unknown channel '" + core::excerpt(c.text) + "' (expected X/Y/Z position/rotation)");
-        if (seen[static_cast<int>(k)]) fail(c.line, "channel '" + core::excerpt(c.text) + "' listed twice");
+          fail(c.line, "unknown channel '" + core::excerpt(c.text) +
+                           "' (expected X/Y/Z position/rotation)");
+        if (seen[static_cast<int>(k)])
+          fail(c.line, "channel '" + core::excerpt(c.text) + "' listed twice");
         seen[static_cast<int>(k)] = true;
         node.channels.push_back(k);
       }
@@ -170,18 +177,20 @@ class Parser {
     bvh.nodes.push_back(node);
     for (;;) {
       if (at_end())
-        fail(last_line(), "unexpected end of file inside '" + core::excerpt(node.name) + "' (missing '}')");
+        fail(last_line(),
+             "unexpected end of file inside '" + core::excerpt(node.name) + "' (missing '}')");
       const Token& t = peek();
       if (t.text == "}") {
         ++pos_;
         break;
       }
-      if (end_site) fail(t.line, "an End Site holds only an OFFSET, found '" + core::excerpt(t.text) + "'");
+      if (end_site)
+        fail(t.line, "an End Site holds only an OFFSET, found '" + core::excerpt(t.text) + "'");
       if (iequals(t.text, "JOINT") || iequals(t.text, "End")) {
         parse_node(bvh, index, depth + 1);
       } else {
-        fail(t.line,
-             "expected 'JOINT', 'End Site' or '}' in '" + core::excerpt(node.name) + "', found '" + core::excerpt(t.text) + "'");
+        fail(t.line, "expected 'JOINT', 'End Site' or '}' in '" + core::excerpt(node.name) +
+                         "', found '" + core::excerpt(t.text) + "'");
       }
     }
   }
@@ -237,7 +246,8 @@ class Parser {
       fail(tt.line, "expected 'Frame Time:', found 'Frame " + core::excerpt(tt.text) + "'");
     }
     bvh.frame_time = to_number({value, tt.line}, "Frame Time");
-    if (!(bvh.frame_time > 0)) fail(tt.line, "Frame Time must be positive, found '" + core::excerpt(value) + "'");
+    if (!(bvh.frame_time > 0))
+      fail(tt.line, "Frame Time must be positive, found '" + core::excerpt(value) + "'");
 
     const size_t expected = static_cast<size_t>(bvh.n_frames) * bvh.n_channels;
     const size_t available = tokens_.size() - pos_;

@@ -53,8 +53,8 @@ struct Bvh {
 // Bounds of the reader (docs/reliability.md). A motion capture take of an hour at 120 fps is
 // 432,000 frames; skeletons have under 200 joints.
 inline constexpr uint64_t kMaxBvhFileBytes = uint64_t(512) << 20;  // 512 MiB
-inline constexpr int kMaxBvhNodes = 1000;                           // joints and end sites
-inline constexpr int kMaxBvhDepth = 256;                            // JOINT nesting
+inline constexpr int kMaxBvhNodes = 1000;                          // joints and end sites
+inline constexpr int kMaxBvhDepth = 256;                           // JOINT nesting
 inline constexpr long kMaxBvhFrames = 1000000;
 inline constexpr double kMaxBvhFrameJoints = 2e7;  // frames x joints (the poses in memory)
 

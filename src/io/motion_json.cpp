@@ -111,8 +111,7 @@ std::string write_motion_json(const Motion& motion) {
 Motion parse_motion_json(const std::string& text, const std::string& label) {
   json j;
   if (const auto bad = core::parse_json_input(text, j)) {
-    throw_format(label + ": not valid JSON: " +
-                 core::describe(*bad));
+    throw_format(label + ": not valid JSON: " + core::describe(*bad));
   }
   if (!j.is_object()) throw_format(label + ": a motion JSON file holds one object");
   const json& format = field(j, "format", label);

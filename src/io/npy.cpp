@@ -244,8 +244,8 @@ NpyArray npy_parse(const std::string& bytes, const std::string& label) {
     // Each element is one string: a bound on their number, whatever their width (a '<U0'
     // array of 2^40 empty strings is 247 bytes on disk).
     if (numel > static_cast<int64_t>(kMaxNpyTextElements))
-      throw_format(label + ": .npy text array of " + std::to_string(numel) +
-                   " strings; at most " + std::to_string(kMaxNpyTextElements) + " are read");
+      throw_format(label + ": .npy text array of " + std::to_string(numel) + " strings; at most " +
+                   std::to_string(kMaxNpyTextElements) + " are read");
     if (data.size() < width * unit * static_cast<size_t>(numel))
       throw_format(label + ": .npy data is shorter than its shape");
     a.is_text = true;

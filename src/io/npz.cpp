@@ -18,7 +18,6 @@ constexpr time_t kFixedMtime = 315532800;
 
 namespace {
 
-
 struct ZipCloser {
   void operator()(zip_t* z) const { zip_discard(z); }
 };
@@ -63,8 +62,7 @@ Npz Npz::parse(const std::string& bytes, const std::string& label) {
     if (!name.empty() && name.back() == '/') continue;  // a folder entry
     const std::string data =
         read_zip_member(za, static_cast<zip_uint64_t>(i),
-                        label + ": member '" + core::excerpt(name, 100) + "'",
-                        kMaxNpzBytes - total,
+                        label + ": member '" + core::excerpt(name, 100) + "'", kMaxNpzBytes - total,
                         "the " + std::to_string(kMaxNpzBytes >> 20) +
                             " MiB allowed for all the arrays of one .npz");
     total += data.size();

@@ -1,9 +1,9 @@
 #include "io/pickle.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <algorithm>
 #include <unordered_map>
 
 #include "stmc/error.h"
@@ -165,8 +165,7 @@ class Machine {
   }
   // A value about to be changed (APPEND, SETITEMS, BUILD, ...) must not be inside another yet.
   void check_mutable(const PickleValue& v) {
-    if (v.contained)
-      fail("changing a " + v.kind_name() + " that is already inside another value");
+    if (v.contained) fail("changing a " + v.kind_name() + " that is already inside another value");
   }
   PickleRef container(Kind k, std::vector<PickleRef> items) {
     auto t = make(k);
@@ -174,7 +173,9 @@ class Machine {
     t->items = std::move(items);
     return t;
   }
-  PickleRef tuple(std::vector<PickleRef> items) { return container(Kind::kTuple, std::move(items)); }
+  PickleRef tuple(std::vector<PickleRef> items) {
+    return container(Kind::kTuple, std::move(items));
+  }
   static PickleRef str(Kind k, std::string s) {
     auto v = make(k);
     v->s = std::move(s);
@@ -227,8 +228,8 @@ class Machine {
         return make(Kind::kSet);
       }
     }
-    auto o = args->kind == Kind::kTuple ? container(Kind::kObject, args->items)
-                                        : make(Kind::kObject);
+    auto o =
+        args->kind == Kind::kTuple ? container(Kind::kObject, args->items) : make(Kind::kObject);
     adopt(*o, *callable);
     o->callable = callable;
     return o;

@@ -163,8 +163,7 @@ SafeTensors SafeTensors::parse(const std::string& bytes, const std::string& labe
                  " exceeds the file size");
   nlohmann::json header;
   if (const auto bad = core::parse_json_input(std::string_view(bytes).substr(8, n), header)) {
-    throw_format(label + ": safetensors header is not valid JSON: " +
-                 core::describe(*bad));
+    throw_format(label + ": safetensors header is not valid JSON: " + core::describe(*bad));
   }
   if (!header.is_object()) throw_format(label + ": safetensors header is not a JSON object");
   const uint64_t data_start = 8 + n;
@@ -183,8 +182,7 @@ SafeTensors SafeTensors::parse(const std::string& bytes, const std::string& labe
       if (!it->is_object()) throw_format(label + ": __metadata__ is not an object");
       for (auto m = it->begin(); m != it->end(); ++m) {
         if (!m->is_string())
-          throw_format(label + ": metadata \"" + core::excerpt(m.key(), 60) +
-                       "\" is not a string");
+          throw_format(label + ": metadata \"" + core::excerpt(m.key(), 60) + "\" is not a string");
         st.metadata_[m.key()] = m->get<std::string>();
       }
       continue;
@@ -203,8 +201,8 @@ SafeTensors SafeTensors::parse(const std::string& bytes, const std::string& labe
     }
     const auto& shape = e["shape"];
     if (!shape.is_array() || shape.size() > kMaxTensorRank)
-      throw_format(where + ": shape must be an array of at most " +
-                   std::to_string(kMaxTensorRank) + " sizes");
+      throw_format(where + ": shape must be an array of at most " + std::to_string(kMaxTensorRank) +
+                   " sizes");
     uint64_t numel = 1;
     bool overflow = false;
     for (const auto& s : shape) {

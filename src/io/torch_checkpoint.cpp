@@ -70,10 +70,9 @@ class ZipReader {
   std::string read(const std::string& name, uint64_t max_bytes = kMaxTorchEntryBytes) const {
     const zip_int64_t idx = zip_name_locate(za_, name.c_str(), 0);
     if (idx < 0) throw_format(label_ + ": the archive has no entry \"" + name + "\"");
-    return read_zip_member(za_, static_cast<zip_uint64_t>(idx),
-                           label_ + ": zip entry \"" + name + "\"", max_bytes,
-                           "the " + std::to_string(max_bytes >> 20) +
-                               " MiB allowed for this entry of a checkpoint");
+    return read_zip_member(
+        za_, static_cast<zip_uint64_t>(idx), label_ + ": zip entry \"" + name + "\"", max_bytes,
+        "the " + std::to_string(max_bytes >> 20) + " MiB allowed for this entry of a checkpoint");
   }
 
  private:
@@ -319,9 +318,8 @@ SafeTensors torch_state_dict(const TorchFile& f) {
     // A call of anything but a tensor rebuild is code the checkpoint runs when Python loads
     // it (posix.system, builtins.eval, ...): never run here, and not silently skipped either.
     if ((v->kind == Kind::kObject || v->kind == Kind::kGlobal) && !torch_value_is_tensor(*v)) {
-      const std::string callee = v->kind == Kind::kGlobal
-                                     ? v->s
-                                     : (v->callable ? v->callable->s : std::string("?"));
+      const std::string callee =
+          v->kind == Kind::kGlobal ? v->s : (v->callable ? v->callable->s : std::string("?"));
       throw_format(f.label + ": state dict entry \"" +
                    (k->kind == Kind::kString ? core::excerpt(k->s, 100) : k->kind_name()) +
                    "\" is " + (v->kind == Kind::kGlobal ? "a reference to " : "a call of ") +

@@ -39,12 +39,11 @@ ClipTextTower::ClipTextTower(const ClipTextConfig& config, const io::SafeTensors
   text_projection_ = get("text_projection");
   for (int i = 0; i < config_.layers; ++i) {
     const std::string p = "transformer.resblocks." + std::to_string(i) + ".";
-    blocks_.push_back({get(p + "ln_1.weight"), get(p + "ln_1.bias"),
-                       get(p + "attn.in_proj_weight"), get(p + "attn.in_proj_bias"),
-                       get(p + "attn.out_proj.weight"), get(p + "attn.out_proj.bias"),
-                       get(p + "ln_2.weight"), get(p + "ln_2.bias"), get(p + "mlp.c_fc.weight"),
-                       get(p + "mlp.c_fc.bias"), get(p + "mlp.c_proj.weight"),
-                       get(p + "mlp.c_proj.bias")});
+    blocks_.push_back({get(p + "ln_1.weight"), get(p + "ln_1.bias"), get(p + "attn.in_proj_weight"),
+                       get(p + "attn.in_proj_bias"), get(p + "attn.out_proj.weight"),
+                       get(p + "attn.out_proj.bias"), get(p + "ln_2.weight"), get(p + "ln_2.bias"),
+                       get(p + "mlp.c_fc.weight"), get(p + "mlp.c_fc.bias"),
+                       get(p + "mlp.c_proj.weight"), get(p + "mlp.c_proj.bias")});
   }
 }
 
@@ -69,8 +68,8 @@ ClipTextTower ClipTextTower::random(const ClipTextConfig& c, uint64_t seed) {
     t.blocks_.push_back({1 + randn({c.width}, 0.1), randn({c.width}, 0.1),
                          randn({3 * c.width, c.width}, std::pow(W, -0.5)),
                          randn({3 * c.width}, 0.1), randn({c.width, c.width}, proj_std),
-                         randn({c.width}, 0.1), 1 + randn({c.width}, 0.1),
-                         randn({c.width}, 0.1), randn({c.mlp_width, c.width}, std::pow(2 * W, -0.5)),
+                         randn({c.width}, 0.1), 1 + randn({c.width}, 0.1), randn({c.width}, 0.1),
+                         randn({c.mlp_width, c.width}, std::pow(2 * W, -0.5)),
                          randn({c.mlp_width}, 0.02), randn({c.width, c.mlp_width}, proj_std),
                          randn({c.width}, 0.02)});
   }
@@ -124,8 +123,7 @@ io::SafeTensors ClipTextTower::to_safetensors(const std::string& prefix, bool f1
 torch::Tensor ClipTextTower::encode_tokens(const torch::Tensor& tokens, bool prefix_cut,
                                            ClipTrace* trace) const {
   torch::NoGradGuard no_grad;
-  const int64_t C = config_.context_length, W = config_.width, H = config_.heads,
-                hd = W / H;
+  const int64_t C = config_.context_length, W = config_.width, H = config_.heads, hd = W / H;
   if (tokens.dim() != 2 || tokens.size(1) != C || tokens.scalar_type() != torch::kInt64)
     throw_invalid("CLIP text tower: tokens must be int64 [N, " + std::to_string(C) + "]");
   const int64_t N = tokens.size(0);
@@ -137,8 +135,8 @@ torch::Tensor ClipTextTower::encode_tokens(const torch::Tensor& tokens, bool pre
   const torch::Tensor eot = tokens.argmax(1);
   const int64_t L = prefix_cut && trace == nullptr ? eot.max().item<int64_t>() + 1 : C;
   const torch::Tensor ids = tokens.narrow(1, 0, L).reshape({-1});
-  torch::Tensor x = token_embedding_.index_select(0, ids).view({N, L, W}) +
-                    positional_embedding_.narrow(0, 0, L);
+  torch::Tensor x =
+      token_embedding_.index_select(0, ids).view({N, L, W}) + positional_embedding_.narrow(0, 0, L);
   if (trace) (*trace)["x_embed"] = x;
   const torch::Tensor mask =
       torch::full({L, L}, -std::numeric_limits<float>::infinity(), torch::kFloat32).triu(1);
@@ -170,8 +168,8 @@ torch::Tensor ClipTextTower::encode_tokens(const torch::Tensor& tokens, bool pre
     if (trace) (*trace)[p + "_out"] = x;
   }
   torch::Tensor x_eot = x.index({torch::arange(N), eot});  // [N, W]
-  if (trace) (*trace)["ln_final_out"] = torch::layer_norm(x, {W}, ln_final_w_, ln_final_b_,
-                                                          kLayerNormEps);
+  if (trace)
+    (*trace)["ln_final_out"] = torch::layer_norm(x, {W}, ln_final_w_, ln_final_b_, kLayerNormEps);
   // LayerNorm is per position, so normalising only the pooled rows is the same.
   x_eot = torch::layer_norm(x_eot, {W}, ln_final_w_, ln_final_b_, kLayerNormEps);
   const torch::Tensor emb = torch::matmul(x_eot, text_projection_);
@@ -190,8 +188,8 @@ ClipTextEncoder::ClipTextEncoder(text::ClipTokenizer tokenizer, ClipTextTower to
   const ClipTextConfig& c = tower_.config();
   if (tokenizer_.vocab_size() != c.vocab_size)
     throw_invalid("CLIP: the tokenizer has " + std::to_string(tokenizer_.vocab_size()) +
-                  " ids but the text tower's token_embedding has " +
-                  std::to_string(c.vocab_size) + " rows");
+                  " ids but the text tower's token_embedding has " + std::to_string(c.vocab_size) +
+                  " rows");
 }
 
 std::vector<int64_t> ClipTextEncoder::tokenize(const std::string& text) const {

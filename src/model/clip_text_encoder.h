@@ -56,8 +56,7 @@ class ClipTextTower {
     torch::Tensor ln1_w, ln1_b, in_w, in_b, out_w, out_b, ln2_w, ln2_b, fc_w, fc_b, proj_w, proj_b;
   };
   ClipTextConfig config_;
-  torch::Tensor token_embedding_, positional_embedding_, ln_final_w_, ln_final_b_,
-      text_projection_;
+  torch::Tensor token_embedding_, positional_embedding_, ln_final_w_, ln_final_b_, text_projection_;
   std::vector<Block> blocks_;
 };
 

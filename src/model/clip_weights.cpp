@@ -43,8 +43,8 @@ bool is_openai_text_key(const std::string& n) {
          starts_with(n, "transformer.") || starts_with(n, "ln_final.") || n == "text_projection";
 }
 
-const std::vector<int64_t>& shape_of(const SafeTensors& t, const std::string& name,
-                                     size_t rank, const std::string& label) {
+const std::vector<int64_t>& shape_of(const SafeTensors& t, const std::string& name, size_t rank,
+                                     const std::string& label) {
   if (!t.has(name))
     throw_format(label + ": missing tensor \"" + name + "\" (is this a CLIP text tower?)");
   const auto& s = t.get(name).shape;
@@ -55,8 +55,8 @@ const std::vector<int64_t>& shape_of(const SafeTensors& t, const std::string& na
 }
 
 int to_int(int64_t v, const std::string& what, const std::string& label) {
-  if (v < 1 || v > (1 << 24)) throw_format(label + ": " + what + " " + std::to_string(v) +
-                                           " is out of range");
+  if (v < 1 || v > (1 << 24))
+    throw_format(label + ": " + what + " " + std::to_string(v) + " is out of range");
   return static_cast<int>(v);
 }
 
@@ -115,8 +115,7 @@ TensorData concat_rows(const std::vector<const TensorData*>& parts, const std::s
   out.shape = parts[0]->shape;
   out.shape[0] = 0;
   for (const TensorData* p : parts) {
-    if (p->dtype != out.dtype)
-      throw_format(what + ": q, k and v have different dtypes");
+    if (p->dtype != out.dtype) throw_format(what + ": q, k and v have different dtypes");
     out.shape[0] += p->shape[0];
     out.bytes += p->bytes;
   }
@@ -136,9 +135,10 @@ SafeTensors from_hf(const SafeTensors& in, const std::string& label, std::option
   const auto& tok = shape_of(in, E + "token_embedding.weight", 2, label);
   const auto& pos = shape_of(in, E + "position_embedding.weight", 2, label);
   if (!in.has("text_projection.weight"))
-    throw_format(label + ": missing tensor \"text_projection.weight\" (a CLIPTextModel without "
-                         "the projection; use the CLIPModel or CLIPTextModelWithProjection "
-                         "weights)");
+    throw_format(label +
+                 ": missing tensor \"text_projection.weight\" (a CLIPTextModel without "
+                 "the projection; use the CLIPModel or CLIPTextModelWithProjection "
+                 "weights)");
   const auto& proj = shape_of(in, "text_projection.weight", 2, label);
   const auto& fc1 = shape_of(in, L + "0.mlp.fc1.weight", 2, label);
   ClipTextConfig c;
@@ -191,12 +191,12 @@ SafeTensors from_hf(const SafeTensors& in, const std::string& label, std::option
   out.add("token_embedding.weight", g(E + "token_embedding.weight"));
   out.add("positional_embedding", g(E + "position_embedding.weight"));
   for (int i = 0; i < c.layers; ++i) {
-    const std::string p = L + std::to_string(i) + ".", o = "transformer.resblocks." +
-                                                           std::to_string(i) + ".";
+    const std::string p = L + std::to_string(i) + ".",
+                      o = "transformer.resblocks." + std::to_string(i) + ".";
     const std::string a = p + "self_attn.";
     out.add(o + "attn.in_proj_weight",
-            concat_rows({&g(a + "q_proj.weight"), &g(a + "k_proj.weight"),
-                         &g(a + "v_proj.weight")}, label + ": " + a + "{q,k,v}_proj.weight"));
+            concat_rows({&g(a + "q_proj.weight"), &g(a + "k_proj.weight"), &g(a + "v_proj.weight")},
+                        label + ": " + a + "{q,k,v}_proj.weight"));
     out.add(o + "attn.in_proj_bias",
             concat_rows({&g(a + "q_proj.bias"), &g(a + "k_proj.bias"), &g(a + "v_proj.bias")},
                         label + ": " + a + "{q,k,v}_proj.bias"));
@@ -259,7 +259,8 @@ std::optional<int> torchscript_text_heads(const std::string& bytes, const io::To
   using Kind = io::PickleValue::Kind;
   const io::PickleValue* blocks = ts_child(ts_child(f.root.get(), "transformer"), "resblocks");
   if (!blocks || !blocks->state || blocks->state->kind != Kind::kDict) return std::nullopt;
-  std::set<std::string> classes;  // e.g. __torch__.torch.nn.modules.activation.___torch_mangle_42.MultiheadAttention
+  std::set<std::string>
+      classes;  // e.g. __torch__.torch.nn.modules.activation.___torch_mangle_42.MultiheadAttention
   for (const auto& [k, v] : blocks->state->dict) {
     if (k->kind != Kind::kString) continue;
     const io::PickleValue* block = ts_child(blocks, k->s);
@@ -327,8 +328,10 @@ std::optional<int> torchscript_text_heads(const std::string& bytes, const io::To
              std::to_string(value);
   }
   if (values.size() != 1)
-    throw_invalid(label + ": the TorchScript archive's text-tower attention code disagrees on "
-                          "the head count (" + which + " in " + files + "); pass --clip-heads N");
+    throw_invalid(label +
+                  ": the TorchScript archive's text-tower attention code disagrees on "
+                  "the head count (" +
+                  which + " in " + files + "); pass --clip-heads N");
   const int64_t heads = *values.begin();
   if (heads < 1 || heads > (1 << 20)) return std::nullopt;
   where = label + " TorchScript code (head_dim = embed_dim / " + which + " in " + files +
@@ -435,8 +438,10 @@ int resolve_clip_heads(int width, std::optional<int> given, const std::string& g
           std::to_string(width) + " / 64 (OpenAI's build_model rule; --clip-heads overrides)";
     return width / 64;
   }
-  throw_invalid(label + ": the CLIP text tower's attention head count is not stored in its "
-                        "weights, and its width " + std::to_string(width) +
+  throw_invalid(label +
+                ": the CLIP text tower's attention head count is not stored in its "
+                "weights, and its width " +
+                std::to_string(width) +
                 " is not a multiple of 64 (OpenAI's rule heads = width / 64 does not apply); "
                 "pass --clip-heads N");
 }
@@ -520,8 +525,7 @@ ClipTextWeights read_clip_text_weights(const std::string& path, std::optional<in
     SafeTensors sd;
     std::string form;
     if (f.root->kind == Kind::kObject && f.root->callable &&
-        f.root->callable->kind == Kind::kGlobal &&
-        starts_with(f.root->callable->s, "__torch__.")) {
+        f.root->callable->kind == Kind::kGlobal && starts_with(f.root->callable->s, "__torch__.")) {
       walk_module(f, *f.root, "", sd, 0);  // TorchScript archive (OpenAI's ViT-B-32.pt)
       form = "torchscript";
       if (sd.names().empty())

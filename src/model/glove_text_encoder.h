@@ -39,7 +39,8 @@ class GloveTextEncoder : public TextEncoder {
 };
 
 // The text encoder a model file carries: its GloVe vocabulary (kind "glove-words"), its CLIP
-// text tower (kind "clip", clip_text_encoder.h) or its embedded table of precomputed embeddings; `label` names the file in the error when it has neither.
+// text tower (kind "clip", clip_text_encoder.h) or its embedded table of precomputed embeddings;
+// `label` names the file in the error when it has neither.
 std::unique_ptr<TextEncoder> embedded_text_encoder(const ModelFile& file, const std::string& label);
 
 }  // namespace stmc::model

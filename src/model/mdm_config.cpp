@@ -44,10 +44,14 @@ std::vector<std::tuple<const char*, int, int, int>> MdmConfig::field_bounds() co
   // Each field's range: generous for the MDMs we know (the released model has 27 M
   // parameters, the shipped one 0.94 M), small enough that no single field can ask for an
   // absurd module; min_parameters() then ties the whole to the file's size.
-  return {{"nfeats", nfeats, 1, 4096},          {"tx_dim", tx_dim, 1, 8192},
-          {"latent_dim", latent_dim, 2, 8192},  {"ff_size", ff_size, 1, 65536},
-          {"num_layers", num_layers, 0, 256},   {"num_heads", num_heads, 1, 256},
-          {"nb_registers", nb_registers, 0, 1024}, {"n_text_tokens", n_text_tokens, 1, 1024},
+  return {{"nfeats", nfeats, 1, 4096},
+          {"tx_dim", tx_dim, 1, 8192},
+          {"latent_dim", latent_dim, 2, 8192},
+          {"ff_size", ff_size, 1, 65536},
+          {"num_layers", num_layers, 0, 256},
+          {"num_heads", num_heads, 1, 256},
+          {"nb_registers", nb_registers, 0, 1024},
+          {"n_text_tokens", n_text_tokens, 1, 1024},
           {"max_len", max_len, 1, 1000000}};
 }
 

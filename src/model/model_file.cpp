@@ -80,8 +80,9 @@ void ModelFile::validate(const std::string& label) const {
     need(clip->embed_dim == architecture.tx_dim,
          "the CLIP text tower's embed_dim (" + std::to_string(clip->embed_dim) +
              ") differs from architecture.tx_dim (" + std::to_string(architecture.tx_dim) + ")");
-    need(text_encoder.n_tokens == 1, "a \"clip\" text encoder gives one token per text "
-                                     "(text_encoder.n_tokens must be 1)");
+    need(text_encoder.n_tokens == 1,
+         "a \"clip\" text encoder gives one token per text "
+         "(text_encoder.n_tokens must be 1)");
     need(tensors.has(kClipBpeTensor) && tensors.get(kClipBpeTensor).dtype == io::DType::kU8 &&
              tensors.get(kClipBpeTensor).shape.size() == 1 &&
              !tensors.get(kClipBpeTensor).bytes.empty(),
@@ -105,8 +106,9 @@ void ModelFile::validate(const std::string& label) const {
   if (sampling.guidance) {
     need(std::isfinite(*sampling.guidance) && *sampling.guidance >= 0 &&
              *sampling.guidance <= kMaxGuidance,
-         "sampling.guidance must be a number in 0.." + std::to_string(static_cast<int>(kMaxGuidance)) +
-             ", not " + std::to_string(*sampling.guidance));
+         "sampling.guidance must be a number in 0.." +
+             std::to_string(static_cast<int>(kMaxGuidance)) + ", not " +
+             std::to_string(*sampling.guidance));
   }
   if (sampling.sampler) {
     bool known = false;
@@ -120,7 +122,8 @@ void ModelFile::validate(const std::string& label) const {
   if (sampling.context) {
     bool known = false;
     for (const char* n : kCropContextNames) known = known || *sampling.context == n;
-    need(known, "sampling.context \"" + *sampling.context + "\" is not a crop context (shared, own)");
+    need(known,
+         "sampling.context \"" + *sampling.context + "\" is not a crop context (shared, own)");
   }
   if (sampling.switch_t) {
     need(*sampling.switch_t >= 1 && *sampling.switch_t < diffusion.timesteps,

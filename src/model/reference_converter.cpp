@@ -54,8 +54,7 @@ std::string clip_embedding_id(const std::string& name) {
 nlohmann::json read_json_file(const std::string& path) {
   nlohmann::json j;
   if (const auto bad = core::parse_json_input(core::read_file(path, 16 << 20, "a JSON config"), j))
-    throw_format(path + ": not valid JSON: " +
-                 core::describe(*bad));
+    throw_format(path + ": not valid JSON: " + core::describe(*bad));
   return j;
 }
 
@@ -169,8 +168,7 @@ void attach_clip_text_encoder(ModelFile& m, const ConvertOptions& o,
   const ClipTextConfig& c = w.config;
   if (c.embed_dim != m.architecture.tx_dim)
     throw_invalid(o.clip + ": the CLIP text tower's embed_dim " + std::to_string(c.embed_dim) +
-                  " differs from the denoiser's tx_dim " +
-                  std::to_string(m.architecture.tx_dim) +
+                  " differs from the denoiser's tx_dim " + std::to_string(m.architecture.tx_dim) +
                   " (the model was trained on another text encoder)");
   std::string bpe = o.bpe;
   if (bpe.empty()) {
@@ -183,8 +181,7 @@ void attach_clip_text_encoder(ModelFile& m, const ConvertOptions& o,
         break;
       }
     if (bpe.empty())
-      throw_invalid(std::string("--clip needs CLIP's BPE merges: pass --bpe ") +
-                    kClipBpeFileName +
+      throw_invalid(std::string("--clip needs CLIP's BPE merges: pass --bpe ") + kClipBpeFileName +
                     " (from https://github.com/openai/CLIP, clip/" + kClipBpeFileName +
                     ", MIT licence), or put it beside " + o.clip + " or in its parent folder");
   }
@@ -201,17 +198,17 @@ void attach_clip_text_encoder(ModelFile& m, const ConvertOptions& o,
     m.tensors.add(kClipPrefix + n, w.tensors.get(n));
   }
   const std::string merges = clip_merges_for_model_file(tok);
-  m.tensors.add(kClipBpeTensor, io::TensorData::from_u8(
-                                    {static_cast<int64_t>(merges.size())},
-                                    std::vector<uint8_t>(merges.begin(), merges.end())));
+  m.tensors.add(kClipBpeTensor,
+                io::TensorData::from_u8({static_cast<int64_t>(merges.size())},
+                                        std::vector<uint8_t>(merges.begin(), merges.end())));
   m.clip = c;
   m.text_encoder.kind = kClipKind;
   m.text_encoder.n_tokens = 1;
   m.text_encoder.dim = c.embed_dim;
-  m.text_encoder.embedding =
-      c.is_vit_b32() ? "clip-vit-b32"
-                     : "clip-text-w" + std::to_string(c.width) + "-l" + std::to_string(c.layers) +
-                           "-e" + std::to_string(c.embed_dim);
+  m.text_encoder.embedding = c.is_vit_b32() ? "clip-vit-b32"
+                                            : "clip-text-w" + std::to_string(c.width) + "-l" +
+                                                  std::to_string(c.layers) + "-e" +
+                                                  std::to_string(c.embed_dim);
   notes.push_back("CLIP text tower from " + o.clip + " (" + w.form + "): width " +
                   std::to_string(c.width) + ", " + std::to_string(c.heads) + " heads, " +
                   std::to_string(c.layers) + " layers, embed_dim " + std::to_string(c.embed_dim) +
@@ -266,8 +263,8 @@ ConvertResult convert_reference(const ConvertOptions& o) {
           throw_invalid(ckpt + ": no tensor \"" + name + "\" and no " + file.string());
         if (!have_file) {
           // A bare denoiser state dict (denoiser.* only): nothing says how it was normalized.
-          const int64_t n = std::string(which) == "motion" ? m.architecture.nfeats
-                                                           : m.architecture.tx_dim;
+          const int64_t n =
+              std::string(which) == "motion" ? m.architecture.nfeats : m.architecture.tx_dim;
           sd.add(name, io::TensorData::from_f32(
                            {n}, std::vector<float>(static_cast<size_t>(n),
                                                    std::string(stat) == "std" ? 1.0f : 0.0f)));

@@ -119,7 +119,8 @@ std::vector<double> envelope(const std::vector<double>& need, int r) {
   const int n = static_cast<int>(need.size());
   std::vector<double> mx(n, 0.0);
   for (int t = 0; t < n; ++t)
-    for (int k = std::max(0, t - r); k <= std::min(n - 1, t + r); ++k) mx[t] = std::max(mx[t], need[k]);
+    for (int k = std::max(0, t - r); k <= std::min(n - 1, t + r); ++k)
+      mx[t] = std::max(mx[t], need[k]);
   const int h = std::max(1, r / 2);
   for (int pass = 0; pass < 2; ++pass) {
     std::vector<double> out(n, 0.0);
@@ -394,17 +395,15 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     }
     // Planted heights: a low quantile of each path, within a planted foot's range.
     const double toe_ref = std::clamp(quantile(tz, 0.1), o.floor_z, o.floor_z + 0.04);
-    const double heel_ref =
-        std::clamp(quantile(hz, 0.1), o.floor_z, o.floor_z + 0.04 + drop);
+    const double heel_ref = std::clamp(quantile(hz, 0.1), o.floor_z, o.floor_z + 0.04 + drop);
     // Only frames where the leg reaches the hold: the ankle's target (the heel's anchor, or the
     // ankle moved with the toe to the toe's anchor) within the leg's reach of the hip.
     const double foot_len = motion::norm(b.offsets[kToe[s]]);
     auto reachable = [&](const Vec3& ankle, int t) {
       return motion::norm(ankle - joint_at(joints, t, kHip[s])) <= reach[s];
     };
-    const auto heel_runs = keep_frames(detect_runs(heel, fps, heel_ref, o), o, [&](const Run& r, int t) {
-      return reachable(r.anchor, t);
-    });
+    const auto heel_runs = keep_frames(detect_runs(heel, fps, heel_ref, o), o,
+                                       [&](const Run& r, int t) { return reachable(r.anchor, t); });
     auto toe_runs = keep_frames(detect_runs(toe, fps, toe_ref, o), o, [&](const Run& r, int t) {
       return reachable(heel[t] + (r.anchor - toe[t]), t);
     });
@@ -425,7 +424,8 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     }
     rep.contacts += static_cast<int>(heel_runs.size() + toe_runs.size());
     std::vector<char> contact(n, 0);
-    for (const std::vector<Run>* runs : {&heel_runs, static_cast<const std::vector<Run>*>(&toe_runs)})
+    for (const std::vector<Run>* runs :
+         {&heel_runs, static_cast<const std::vector<Run>*>(&toe_runs)})
       for (const Run& r : *runs) {
         ContactSpan c;
         c.joint = runs == &heel_runs ? kAnkle[s] : kToe[s];
@@ -490,7 +490,8 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
       dz[t] -= env[t];
     }
   }
-  for (int t = 0; t < n; ++t) rep.max_root_shift_cm = std::max(rep.max_root_shift_cm, 100 * std::abs(dz[t]));
+  for (int t = 0; t < n; ++t)
+    rep.max_root_shift_cm = std::max(rep.max_root_shift_cm, 100 * std::abs(dz[t]));
 
   // Where joint j of a free foot is now: decoded, moved with the root since step 2 (<= 0).
   auto free_joint = [&](int t, int j) {
@@ -534,8 +535,7 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
   if (o.clearance) {
     for (int s = 0; s < 2; ++s) {
       std::vector<Vec3> path(n);
-      for (int t = 0; t < n; ++t)
-        path[t] = held[s][t] ? toe_target[s][t] : free_joint(t, kToe[s]);
+      for (int t = 0; t < n; ++t) path[t] = held[s][t] ? toe_target[s][t] : free_joint(t, kToe[s]);
       const double clear = toe_refs[s] + o.contact_height + 0.01;
       std::vector<double> need(n, 0.0);
       for (int t = 0; t < n; ++t) {
@@ -584,8 +584,9 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     for (int s = 0; s < 2; ++s) {
       changed = changed || held[s][t];
       for (int j : {kAnkle[s], kToe[s]})
-        rep.max_foot_shift_cm = std::max(
-            rep.max_foot_shift_cm, 100 * motion::norm(joint_at(after, t, j) - joint_at(before, t, j)));
+        rep.max_foot_shift_cm =
+            std::max(rep.max_foot_shift_cm,
+                     100 * motion::norm(joint_at(after, t, j) - joint_at(before, t, j)));
     }
     rep.changed_frames += changed ? 1 : 0;
   }
@@ -602,10 +603,12 @@ CleanupReport clean_motion(Motion& motion, const CleanupOptions& options) {
       !(options.release_speed >= options.contact_speed) || !std::isfinite(options.floor_z) ||
       !(options.rotation_smoothing >= 0 && options.rotation_smoothing <= 0.5) ||
       !(options.max_hold_shift >= 0) || !(options.max_root_drop >= 0))
-    throw_invalid("clean-up options: need 0 <= contact_height <= release_height, 0 <= "
-                  "contact_speed <= release_speed, blend_s >= 0, a finite floor_z, "
-                  "rotation_smoothing in [0, 0.5], max_hold_shift >= 0 and max_root_drop >= 0");
-  rep.bone_length_variation_cm = 100 * motion::max_bone_length_range(motion.joints, motion.n_frames);
+    throw_invalid(
+        "clean-up options: need 0 <= contact_height <= release_height, 0 <= "
+        "contact_speed <= release_speed, blend_s >= 0, a finite floor_z, "
+        "rotation_smoothing in [0, 0.5], max_hold_shift >= 0 and max_root_drop >= 0");
+  rep.bone_length_variation_cm =
+      100 * motion::max_bone_length_range(motion.joints, motion.n_frames);
   Body body = one_skeleton(motion, options.skeleton, options.rotation_smoothing);
   rep.one_skeleton = true;
   const auto fk = motion::skeleton_positions(body.globals, body.trans, body.offsets);

@@ -19,8 +19,10 @@ void check_array(const char* name, const std::vector<double>& v, size_t expected
                     std::to_string(i));
     if (std::fabs(v[i]) > bound) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, "motion: array '%s' has the value %g at index %zu, beyond "
-                    "the %g %s allowed", name, v[i], i, bound, unit);
+      std::snprintf(buf, sizeof buf,
+                    "motion: array '%s' has the value %g at index %zu, beyond "
+                    "the %g %s allowed",
+                    name, v[i], i, bound, unit);
       throw_invalid(buf);
     }
   }

@@ -29,12 +29,13 @@ struct Arm {
   const char* text;
   const char* parts;
 };
-const Arm kArms[] = {{"raise", ArmSide::kLeft, "raise the left arm", "left arm"},
-                     {"raise", ArmSide::kRight, "raise the right arm", "right arm"},
-                     {"raise", ArmSide::kBoth, "raise both arms in the air", "left arm # right arm"},
-                     {"wave", ArmSide::kLeft, "wave with the left hand", "left arm"},
-                     {"wave", ArmSide::kRight, "wave with the right hand", "right arm"},
-                     {"wave", ArmSide::kBoth, "wave with both hands", "left arm # right arm"}};
+const Arm kArms[] = {
+    {"raise", ArmSide::kLeft, "raise the left arm", "left arm"},
+    {"raise", ArmSide::kRight, "raise the right arm", "right arm"},
+    {"raise", ArmSide::kBoth, "raise both arms in the air", "left arm # right arm"},
+    {"wave", ArmSide::kLeft, "wave with the left hand", "left arm"},
+    {"wave", ArmSide::kRight, "wave with the right hand", "right arm"},
+    {"wave", ArmSide::kBoth, "wave with both hands", "left arm # right arm"}};
 
 // The leg action's check over a range.
 std::vector<ProbeCheck> leg_checks(const std::string& legs, const Motion& m, Range r) {
@@ -44,8 +45,7 @@ std::vector<ProbeCheck> leg_checks(const std::string& legs, const Motion& m, Ran
     return {check_at_least("horizontal speed (m/s)", horizontal_speed(m, r), kRunSpeed)};
   if (legs == "walk in a circle")  // clockwise seen from above: a turn to the right, < 0
     return {check_at_least("horizontal speed (m/s)", horizontal_speed(m, r), kWalkSpeed),
-            check_at_most("heading change (deg, + = left)", heading_change_deg(m, r),
-                          -kCircleDeg)};
+            check_at_most("heading change (deg, + = left)", heading_change_deg(m, r), -kCircleDeg)};
   if (legs == "walk backwards")
     return {check_at_most("forward speed (m/s)", forward_speed(m, r), -kBackwardsSpeed)};
   return {check_at_most("horizontal speed (m/s)", horizontal_speed(m, r), kIdleSpeed)};
@@ -107,8 +107,7 @@ std::vector<CompositionProbe> make_suite() {
         p.mode = mode;
         p.legs = std::string(a.name) + " then " + b.name;
         p.spec.name = std::string(a.text) + " then " + b.text + " (" + mode_tag(mode) + ")";
-        p.spec.timeline =
-            std::string(a.text) + " # 0 # 5 # legs\n" + b.text + " # 5 # 10 # legs\n";
+        p.spec.timeline = std::string(a.text) + " # 0 # 5 # legs\n" + b.text + " # 5 # 10 # legs\n";
         const std::string first = a.name, second = b.name;
         p.spec.judge = [first, second](const Motion& m) {
           std::vector<ProbeCheck> c;
@@ -132,10 +131,14 @@ std::vector<CompositionProbe> make_suite() {
 
 const char* arm_side_name(ArmSide side) {
   switch (side) {
-    case ArmSide::kLeft: return "left";
-    case ArmSide::kRight: return "right";
-    case ArmSide::kBoth: return "both";
-    case ArmSide::kNone: return "-";
+    case ArmSide::kLeft:
+      return "left";
+    case ArmSide::kRight:
+      return "right";
+    case ArmSide::kBoth:
+      return "both";
+    case ArmSide::kNone:
+      return "-";
   }
   return "?";
 }
@@ -151,7 +154,8 @@ bool arm_action_held(const CompositionProbe& probe, const std::vector<Motion>& s
   for (const Motion& m : samples) {
     const std::vector<ProbeCheck> c = probe.spec.judge(m);
     bool ok = true;
-    for (int i = 0; i < probe.arm_checks && i < static_cast<int>(c.size()); ++i) ok = ok && c[i].pass;
+    for (int i = 0; i < probe.arm_checks && i < static_cast<int>(c.size()); ++i)
+      ok = ok && c[i].pass;
     held += ok;
   }
   return 2 * held > static_cast<int>(samples.size());

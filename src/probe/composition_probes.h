@@ -18,7 +18,7 @@ const char* arm_side_name(ArmSide side);  // "left", "right", "both", "-"
 struct CompositionProbe {
   ProbeSpec spec;  // spec.judge: the arm checks first (arm_checks of them), then the leg checks
   GenerationMode mode = GenerationMode::kStmc;
-  std::string arm;  // "raise", "wave" ("" for temporal pairs)
+  std::string arm;   // "raise", "wave" ("" for temporal pairs)
   std::string legs;  // "walk", "run", ... (temporal: "walk then run")
   ArmSide side = ArmSide::kNone;
   int arm_checks = 0;

@@ -260,9 +260,9 @@ double bone_length_drift(const Motion& m) {
     double mean = 0;
     for (int k = 0; k < m.n_frames; ++k) {
       const V3 a = joint(m, k, j), b = joint(m, k, p);
-      len[static_cast<size_t>(k)] = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) +
-                                              (a[1] - b[1]) * (a[1] - b[1]) +
-                                              (a[2] - b[2]) * (a[2] - b[2]));
+      len[static_cast<size_t>(k)] =
+          std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                    (a[2] - b[2]) * (a[2] - b[2]));
       mean += len[static_cast<size_t>(k)] / m.n_frames;
     }
     double var = 0;  // two passes: no cancellation for constant lengths

@@ -56,8 +56,8 @@ void GaussianNoise::next(const std::vector<int64_t>& shape, float* out) {
     u1[i] = static_cast<float>((a >> 32) + 1) * kInv32;
     u2[i] = static_cast<float>(b >> 40) * (1.0f / 16777216.0f);
   }
-  const torch::Tensor r = u[0].log_().mul_(-2.0f).sqrt_();    // [pairs]
-  const torch::Tensor theta = u[1].mul_(6.283185307179586f);  // [pairs]
+  const torch::Tensor r = u[0].log_().mul_(-2.0f).sqrt_();                            // [pairs]
+  const torch::Tensor theta = u[1].mul_(6.283185307179586f);                          // [pairs]
   torch::Tensor z = torch::stack({r * torch::cos(theta), r * torch::sin(theta)}, 1);  // [pairs, 2]
   std::memcpy(out, z.data_ptr<float>(), static_cast<size_t>(n) * sizeof(float));
   ++k_;

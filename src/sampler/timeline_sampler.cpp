@@ -183,7 +183,8 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       x0_fn = [&, finish](const torch::Tensor& state, int t) {
         const torch::Tensor x = state.narrow(0, 0, n_tl).view(seq_shape);
         const torch::Tensor own = state.narrow(0, n_tl, n_cr).view(cr_shape);
-        const torch::Tensor crops_x0 = guided(torch::where(layout.driven(), layout.crop(x), own), t);
+        const torch::Tensor crops_x0 =
+            guided(torch::where(layout.driven(), layout.crop(x), own), t);
         return torch::cat({finish(x, crops_x0, t).reshape({-1}), crops_x0.reshape({-1})});
       };
     }

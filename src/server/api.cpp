@@ -2,8 +2,8 @@
 
 #include <exception>
 
-#include "stmc/motion_files.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "timeline/plan_json.h"
 
 namespace stmc::server {
@@ -159,29 +159,28 @@ ApiResponse Api::route(const ApiRequest& r) const {
 ApiResponse Api::health() const {
   const JobQueueCounts c = queue_.counts();
   const GenerationLimits& lim = config_.limits;
-  Json j = {
-      {"status", "ok"},
-      {"version", config_.version},
-      {"model",
-       {{"path", config_.model_path},
-        {"fps", lim.fps},
-        {"timesteps", lim.timesteps},
-        {"guidance", lim.default_guidance},
-        {"sampler", sampler_kind_name(lim.default_sampler)},
-        {"switch_t",
-         lim.default_sampler == SamplerKind::kHybrid ? Json(lim.default_switch_t) : Json()},
-        {"context", crop_context_name(lim.default_context)}}},
-      {"queue", {{"pending", c.pending}, {"running", c.running}, {"capacity", c.capacity}}},
-      {"limits",
-       {{"max_body_bytes", config_.max_body_bytes},
-        {"max_duration_s", kMaxTimelineSeconds},
-        {"max_prompts", kMaxPromptsPerTimeline},
-        {"max_text_bytes", kMaxTextBytes},
-        {"max_overlap_s", kMaxOverlapSeconds},
-        {"max_guidance", kMaxGuidance},
-        {"max_steps", lim.timesteps},
-        {"kept_results", queue_.limits().max_finished}}},
-      {"bodyparts_autofill", config_.autofill != nullptr}};
+  Json j = {{"status", "ok"},
+            {"version", config_.version},
+            {"model",
+             {{"path", config_.model_path},
+              {"fps", lim.fps},
+              {"timesteps", lim.timesteps},
+              {"guidance", lim.default_guidance},
+              {"sampler", sampler_kind_name(lim.default_sampler)},
+              {"switch_t",
+               lim.default_sampler == SamplerKind::kHybrid ? Json(lim.default_switch_t) : Json()},
+              {"context", crop_context_name(lim.default_context)}}},
+            {"queue", {{"pending", c.pending}, {"running", c.running}, {"capacity", c.capacity}}},
+            {"limits",
+             {{"max_body_bytes", config_.max_body_bytes},
+              {"max_duration_s", kMaxTimelineSeconds},
+              {"max_prompts", kMaxPromptsPerTimeline},
+              {"max_text_bytes", kMaxTextBytes},
+              {"max_overlap_s", kMaxOverlapSeconds},
+              {"max_guidance", kMaxGuidance},
+              {"max_steps", lim.timesteps},
+              {"kept_results", queue_.limits().max_finished}}},
+            {"bodyparts_autofill", config_.autofill != nullptr}};
   return json_response(200, j);
 }
 
@@ -297,7 +296,8 @@ ApiResponse Api::submit(const ApiRequest& r) const {
   PreparedTimeline p = prepare(body);
   // An edit (docs/editing.md): a finished job's motion, regenerated in the given windows.
   std::shared_ptr<const Motion> base;
-  if (options.is_object() && options.contains("base_job")) base = finished_motion(options["base_job"]);
+  if (options.is_object() && options.contains("base_job"))
+    base = finished_motion(options["base_job"]);
   apply_edit_options(options, p.timeline, base, &g);
   JobRequest job;
   // Every planning error before queuing; the worker samples this plan (Engine::sample).

@@ -92,8 +92,8 @@ HttpParse parse_http_head(std::string_view in, const HttpLimits& limits) {
     return HttpParse{};
   }
   if (body > limits.max_header_bytes + 4)
-    return error(431, "the request head is larger than " +
-                          std::to_string(limits.max_header_bytes) + " bytes");
+    return error(431, "the request head is larger than " + std::to_string(limits.max_header_bytes) +
+                          " bytes");
 
   HttpParse out;
   HttpRequestHead& h = out.head;
@@ -160,8 +160,8 @@ HttpParse parse_http_head(std::string_view in, const HttpLimits& limits) {
       if (!part.empty()) {
         const size_t eq = part.find('=');
         auto k = percent_decode(part.substr(0, eq), true);
-        auto v = percent_decode(eq == std::string_view::npos ? std::string_view() : part.substr(eq + 1),
-                                true);
+        auto v = percent_decode(
+            eq == std::string_view::npos ? std::string_view() : part.substr(eq + 1), true);
         if (!k || !v) return error(400, "malformed percent-escape in the query");
         h.query.emplace(std::move(*k), std::move(*v));
       }
@@ -201,8 +201,9 @@ HttpParse parse_http_head(std::string_view in, const HttpLimits& limits) {
       have_length = true;
       h.content_length = n;
     } else if (key == "transfer-encoding") {
-      return error(501, "Transfer-Encoding (chunked bodies) is not supported; send "
-                        "Content-Length");
+      return error(501,
+                   "Transfer-Encoding (chunked bodies) is not supported; send "
+                   "Content-Length");
     } else if (key == "connection") {
       const std::string v = lower(val);
       if (v.find("close") != std::string::npos) h.keep_alive = false;
@@ -213,16 +214,15 @@ HttpParse parse_http_head(std::string_view in, const HttpLimits& limits) {
     }
   }
   if (h.content_length > limits.max_body_bytes)
-    return error(413, "the request body is larger than " +
-                          std::to_string(limits.max_body_bytes) + " bytes");
+    return error(
+        413, "the request body is larger than " + std::to_string(limits.max_body_bytes) + " bytes");
   out.state = HttpParse::State::kDone;
   return out;
 }
 
 std::optional<std::string> static_file_path(const std::string& p) {
   if (p.empty() || p[0] != '/') return std::nullopt;
-  if (p.find('\0') != std::string::npos || p.find('\\') != std::string::npos)
-    return std::nullopt;
+  if (p.find('\0') != std::string::npos || p.find('\\') != std::string::npos) return std::nullopt;
   size_t a = 1;
   while (a <= p.size()) {
     size_t e = p.find('/', a);

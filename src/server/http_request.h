@@ -22,11 +22,11 @@ struct HttpLimits {
 };
 
 struct HttpRequestHead {
-  std::string method;  // "GET"
-  std::string target;  // "/api/jobs?x=1" as sent
-  std::string path;    // "/api/jobs", percent-decoded
-  std::map<std::string, std::string> query;  // decoded; the first of repeated keys
-  int minor_version = 1;                     // HTTP/1.<minor>
+  std::string method;                                        // "GET"
+  std::string target;                                        // "/api/jobs?x=1" as sent
+  std::string path;                                          // "/api/jobs", percent-decoded
+  std::map<std::string, std::string> query;                  // decoded; the first of repeated keys
+  int minor_version = 1;                                     // HTTP/1.<minor>
   std::vector<std::pair<std::string, std::string>> headers;  // names lower-cased
   size_t content_length = 0;
   bool keep_alive = true;

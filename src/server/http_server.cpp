@@ -52,27 +52,48 @@ const char* kPlaceholderPage =
 
 const char* reason(int status) {
   switch (status) {
-    case 100: return "Continue";
-    case 200: return "OK";
-    case 201: return "Created";
-    case 202: return "Accepted";
-    case 204: return "No Content";
-    case 400: return "Bad Request";
-    case 404: return "Not Found";
-    case 405: return "Method Not Allowed";
-    case 408: return "Request Timeout";
-    case 409: return "Conflict";
-    case 411: return "Length Required";
-    case 413: return "Payload Too Large";
-    case 414: return "URI Too Long";
-    case 417: return "Expectation Failed";
-    case 422: return "Unprocessable Entity";
-    case 431: return "Request Header Fields Too Large";
-    case 500: return "Internal Server Error";
-    case 501: return "Not Implemented";
-    case 503: return "Service Unavailable";
-    case 505: return "HTTP Version Not Supported";
-    default: return "Status";
+    case 100:
+      return "Continue";
+    case 200:
+      return "OK";
+    case 201:
+      return "Created";
+    case 202:
+      return "Accepted";
+    case 204:
+      return "No Content";
+    case 400:
+      return "Bad Request";
+    case 404:
+      return "Not Found";
+    case 405:
+      return "Method Not Allowed";
+    case 408:
+      return "Request Timeout";
+    case 409:
+      return "Conflict";
+    case 411:
+      return "Length Required";
+    case 413:
+      return "Payload Too Large";
+    case 414:
+      return "URI Too Long";
+    case 417:
+      return "Expectation Failed";
+    case 422:
+      return "Unprocessable Entity";
+    case 431:
+      return "Request Header Fields Too Large";
+    case 500:
+      return "Internal Server Error";
+    case 501:
+      return "Not Implemented";
+    case 503:
+      return "Service Unavailable";
+    case 505:
+      return "HTTP Version Not Supported";
+    default:
+      return "Status";
   }
 }
 
@@ -132,7 +153,7 @@ struct HttpServer::Impl {
     HttpRequestHead head;
     Clock::time_point request_start;  // first byte of the current request (or idle start)
     Clock::time_point write_start;
-    bool idle = true;  // no byte of the next request yet
+    bool idle = true;   // no byte of the next request yet
     bool held = false;  // a complete request waits for room among the handlers' jobs
     int served = 0;
   };
@@ -199,10 +220,10 @@ struct HttpServer::Impl {
     const auto rel = static_file_path(h.path);
     if (!rel) {
       // A NUL or a backslash is a malformed path; a "." or ".." segment names nothing we serve.
-      const bool malformed = h.path.find('\0') != std::string::npos ||
-                             h.path.find('\\') != std::string::npos;
-      return error_response(malformed ? 400 : 404,
-                            (malformed ? "bad path: " : "not found: ") + core::excerpt(h.path, 200));
+      const bool malformed =
+          h.path.find('\0') != std::string::npos || h.path.find('\\') != std::string::npos;
+      return error_response(malformed ? 400 : 404, (malformed ? "bad path: " : "not found: ") +
+                                                       core::excerpt(h.path, 200));
     }
     std::string file;
     const std::string vendor = "/vendor/three/";
@@ -416,8 +437,8 @@ struct HttpServer::Impl {
       const int fd = ::accept4(listen_fd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
       if (fd < 0) return;  // EAGAIN, or a transient error (EMFILE): try again next round
       if (conns.size() >= opt.max_connections && !evict_one()) {
-        const std::string r = serialize(
-            error_response(503, "too many connections; retry shortly"), false, true, false);
+        const std::string r = serialize(error_response(503, "too many connections; retry shortly"),
+                                        false, true, false);
         [[maybe_unused]] const ssize_t n = ::send(fd, r.data(), r.size(), MSG_NOSIGNAL);
         ::close(fd);
         continue;
@@ -448,8 +469,9 @@ struct HttpServer::Impl {
           if (c.idle) {
             expired.push_back(id);
           } else {
-            fail(c, 408, c.has_head ? "the request body did not arrive in time"
-                                    : "the request head did not arrive in time");
+            fail(c, 408,
+                 c.has_head ? "the request body did not arrive in time"
+                            : "the request head did not arrive in time");
             left = opt.write_timeout_s;
           }
         }
@@ -514,8 +536,8 @@ struct HttpServer::Impl {
         short ev = 0;
         if (c.state == State::kReading || c.state == State::kDraining) ev = POLLIN;
         if (c.state == State::kWriting) ev = POLLOUT;
-        if (c.state == State::kReading && c.in.size() > limits.max_header_bytes + 4 +
-                                                            limits.max_body_bytes)
+        if (c.state == State::kReading &&
+            c.in.size() > limits.max_header_bytes + 4 + limits.max_body_bytes)
           ev = 0;  // a full buffer: let the client wait (TCP flow control)
         fds.push_back(pollfd{c.fd, ev, 0});
         ids.push_back(id);

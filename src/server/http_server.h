@@ -23,16 +23,16 @@ struct HttpServerOptions {
   std::string three_dir;
 
   // Limits (docs/reliability.md). The body limit is the Api's max_body_bytes.
-  size_t max_connections = 256;      // open at once; then the oldest still sending makes room
-  int workers = 8;                   // handler threads
-  size_t max_waiting = 64;           // requests queued for the workers; then the next ones wait
-                                     // in their connections' buffers (back-pressure)
+  size_t max_connections = 256;  // open at once; then the oldest still sending makes room
+  int workers = 8;               // handler threads
+  size_t max_waiting = 64;       // requests queued for the workers; then the next ones wait
+                                 // in their connections' buffers (back-pressure)
   size_t max_header_bytes = 16 * 1024;
   size_t max_header_count = 100;
-  double head_timeout_s = 10;        // first byte of a request to its complete head
-  double body_timeout_s = 30;        // first byte of a request to its complete body
-  double idle_timeout_s = 5;         // keep-alive: between requests
-  double write_timeout_s = 30;       // a response, fully written
+  double head_timeout_s = 10;   // first byte of a request to its complete head
+  double body_timeout_s = 30;   // first byte of a request to its complete body
+  double idle_timeout_s = 5;    // keep-alive: between requests
+  double write_timeout_s = 30;  // a response, fully written
   int max_requests_per_connection = 1000;
   size_t max_static_file_bytes = size_t(64) << 20;
 };

@@ -191,7 +191,7 @@ void JobQueue::worker_loop() {
     job->motion = std::move(motion);
     job->diagnostics = std::move(diagnostics);
     job->skeleton_from = job->request.options.edit_base;  // an edit: written on its base's bones
-    job->request = JobRequest();  // the timeline is no longer needed
+    job->request = JobRequest();                          // the timeline is no longer needed
     running_.reset();
     finish_locked(job);
   }

@@ -48,7 +48,7 @@ struct JobSnapshot {
   // kDone edits (options.base_job): the base motion, whose bone lengths BVH and glTF take, so
   // that the kept frames are written exactly as the base's.
   std::shared_ptr<const Motion> skeleton_from;
-  std::string diagnostics;               // kDone: the result's diagnostics (JSON), or empty
+  std::string diagnostics;  // kDone: the result's diagnostics (JSON), or empty
 };
 
 // What a runner returns: the motion and, optionally, its diagnostics as a JSON object
@@ -63,8 +63,7 @@ struct JobResult {
 // Runs one job on the worker thread and returns its motion; throws on failure (stmc::Error
 // kCancelled when `options.cancel` was set). `options` is the request's with progress and cancel
 // filled in; the runner may append notes (e.g. the model's text warnings).
-using JobRunner = std::function<JobResult(const JobRequest& request,
-                                          const GenerateOptions& options,
+using JobRunner = std::function<JobResult(const JobRequest& request, const GenerateOptions& options,
                                           std::vector<std::string>& notes)>;
 
 struct JobQueueLimits {

@@ -162,7 +162,8 @@ void check_keys(const Json& object, const std::string& where,
     std::string list;
     for (const char* k : allowed) list += std::string(list.empty() ? "" : ", ") + "\"" + k + "\"";
     FieldError e;
-    e.message = where + ": unknown key \"" + core::excerpt(it.key(), 60) + "\"; allowed keys: " + list;
+    e.message =
+        where + ": unknown key \"" + core::excerpt(it.key(), 60) + "\"; allowed keys: " + list;
     e.field = it.key();
     throw ApiError(422, e.message, {e});
   }
@@ -302,7 +303,8 @@ void apply_edit_options(const Json& options, const Timeline& timeline,
   }
   if (!r.is_array())
     option_error("regenerate", std::string("must be a string like \"2.5-4,1:0\" or an array, "
-                                           "not ") + json_type(r));
+                                           "not ") +
+                                   json_type(r));
   for (size_t i = 0; i < r.size(); ++i) {
     const std::string key = "regenerate[" + std::to_string(i) + "]";
     const Json& w = r[i];

@@ -81,9 +81,9 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
                                                  const BodyPartAutofill* autofill);
 
 // The generation options object of POST /api/jobs ({"mode", "overlap", "guidance", "sampler",
-// "switch_t", "context", "steps", "seed", "cleanup"}; all optional), checked against the model's limits by
-// the engine's rules (validate_generate_options). Sets *total_steps to the steps the job will run.
-// 422 with field "options.<key>" on a bad value.
+// "switch_t", "context", "steps", "seed", "cleanup"}; all optional), checked against the model's
+// limits by the engine's rules (validate_generate_options). Sets *total_steps to the steps the job
+// will run. 422 with field "options.<key>" on a bad value.
 GenerateOptions parse_generate_options(const nlohmann::json& options,
                                        const GenerationLimits& limits, int* total_steps);
 

@@ -68,7 +68,9 @@ std::string to_utf8(const char32_t* s, size_t n) {
   for (size_t i = 0; i < n; ++i) append_utf8(out, s[i]);
   return out;
 }
-std::string to_utf8(const std::u32string& s) { return to_utf8(s.data(), s.size()); }
+std::string to_utf8(const std::u32string& s) {
+  return to_utf8(s.data(), s.size());
+}
 
 // Decodes UTF-8 that core::find_invalid_utf8 accepted.
 std::u32string decode_valid_utf8(std::string_view s) {
@@ -193,15 +195,15 @@ std::u32string py_lower(const std::u32string& s) {
   std::u16string dst(src.size() * 2 + 16, u'\0');
   for (int attempt = 0; attempt < 2; ++attempt) {
     UErrorCode err = U_ZERO_ERROR;
-    const int32_t n = u_strToLower(reinterpret_cast<UChar*>(dst.data()),
-                                   static_cast<int32_t>(dst.size()),
-                                   reinterpret_cast<const UChar*>(src.data()),
-                                   static_cast<int32_t>(src.size()), "", &err);
+    const int32_t n = u_strToLower(
+        reinterpret_cast<UChar*>(dst.data()), static_cast<int32_t>(dst.size()),
+        reinterpret_cast<const UChar*>(src.data()), static_cast<int32_t>(src.size()), "", &err);
     if (err == U_BUFFER_OVERFLOW_ERROR && attempt == 0) {
       dst.assign(static_cast<size_t>(n), u'\0');
       continue;
     }
-    if (U_FAILURE(err)) throw_internal(std::string("CLIP tokenizer: u_strToLower: ") + u_errorName(err));
+    if (U_FAILURE(err))
+      throw_internal(std::string("CLIP tokenizer: u_strToLower: ") + u_errorName(err));
     dst.resize(static_cast<size_t>(n));
     break;
   }
@@ -239,9 +241,8 @@ void append_utf8_value(std::u32string& out, const char* utf8) {
 void append_numeric_charref(std::u32string& out, uint32_t num) {
   const auto* begin = std::begin(kHtmlInvalidCharrefs);
   const auto* end = std::end(kHtmlInvalidCharrefs);
-  const auto* it = std::lower_bound(begin, end, num, [](const HtmlCharref& r, uint32_t n) {
-    return r.number < n;
-  });
+  const auto* it = std::lower_bound(begin, end, num,
+                                    [](const HtmlCharref& r, uint32_t n) { return r.number < n; });
   if (it != end && it->number == num) {
     append_utf8_value(out, it->value);
     return;
@@ -282,7 +283,9 @@ void append_named_charref(std::u32string& out, const char32_t* name, size_t n) {
   out.append(name, n);
 }
 
-bool is_ascii_digit(char32_t c) { return c >= '0' && c <= '9'; }
+bool is_ascii_digit(char32_t c) {
+  return c >= '0' && c <= '9';
+}
 int hex_value(char32_t c) {
   if (c >= '0' && c <= '9') return static_cast<int>(c - '0');
   if (c >= 'a' && c <= 'f') return static_cast<int>(c - 'a' + 10);
@@ -308,7 +311,8 @@ std::u32string html_unescape32(const std::u32string& s) {
     }
     const size_t j = i + 1;
     if (j < n && s[j] == U'#') {
-      const bool hex = j + 2 < n && (s[j + 1] == U'x' || s[j + 1] == U'X') && hex_value(s[j + 2]) >= 0;
+      const bool hex =
+          j + 2 < n && (s[j + 1] == U'x' || s[j + 1] == U'X') && hex_value(s[j + 2]) >= 0;
       const bool dec = j + 1 < n && is_ascii_digit(s[j + 1]);
       if (!hex && !dec) {  // the name alternative cannot start with '#'
         out += s[i++];
@@ -380,8 +384,8 @@ bool match_literal(const std::u32string& s, size_t pos, std::string_view lit) {
 
 // re.findall(pat, text) as spans.
 std::vector<Span> pre_tokenize32(const std::u32string& s) {
-  static constexpr std::string_view kLiterals[] = {"<|startoftext|>", "<|endoftext|>", "'s", "'t",
-                                                   "'re", "'ve", "'m", "'ll", "'d"};
+  static constexpr std::string_view kLiterals[] = {
+      "<|startoftext|>", "<|endoftext|>", "'s", "'t", "'re", "'ve", "'m", "'ll", "'d"};
   std::vector<Span> out;
   const size_t n = s.size();
   size_t pos = 0;
@@ -427,7 +431,8 @@ std::string gunzip(const std::string& bytes, const std::string& label) {
     throw_format(label + ": not a gzip file (expected CLIP's bpe_simple_vocab_16e6.txt.gz)");
   }
   z_stream zs{};
-  if (inflateInit2(&zs, 16 + MAX_WBITS) != Z_OK) throw_internal("CLIP tokenizer: inflateInit2 failed");
+  if (inflateInit2(&zs, 16 + MAX_WBITS) != Z_OK)
+    throw_internal("CLIP tokenizer: inflateInit2 failed");
   std::string out;
   zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(bytes.data()));
   zs.avail_in = static_cast<uInt>(bytes.size());
@@ -610,7 +615,8 @@ ClipTokenizer ClipTokenizer::from_gz_file(const std::string& path) {
 ClipTokenizer ClipTokenizer::from_merges_text(const std::string& text, const std::string& label) {
   auto impl = std::make_shared<Impl>();
   if (const auto bad = core::find_invalid_utf8(text)) {
-    const size_t line = 1 + static_cast<size_t>(std::count(text.begin(), text.begin() + *bad, '\n'));
+    const size_t line =
+        1 + static_cast<size_t>(std::count(text.begin(), text.begin() + *bad, '\n'));
     throw_format(label + ": line " + std::to_string(line) + ": not valid UTF-8 (at byte " +
                  std::to_string(*bad) + ")");
   }
@@ -620,7 +626,8 @@ ClipTokenizer ClipTokenizer::from_merges_text(const std::string& text, const std
   char32_t byte_char[256];
   std::vector<int> order;
   for (int b = 0; b < 256; ++b) {
-    if ((b >= '!' && b <= '~') || (b >= 0xA1 && b <= 0xAC) || (b >= 0xAE && b <= 0xFF)) order.push_back(b);
+    if ((b >= '!' && b <= '~') || (b >= 0xA1 && b <= 0xAC) || (b >= 0xAE && b <= 0xFF))
+      order.push_back(b);
   }
   for (int b = 0; b < 256; ++b) byte_char[b] = static_cast<char32_t>(b);
   int extra = 0;
@@ -698,7 +705,9 @@ ClipTokenizer ClipTokenizer::from_merges_text(const std::string& text, const std
   return ClipTokenizer(std::move(impl));
 }
 
-const std::string& ClipTokenizer::merges_text() const { return impl_->merges_text; }
+const std::string& ClipTokenizer::merges_text() const {
+  return impl_->merges_text;
+}
 
 std::string ClipTokenizer::clean_text(const std::string& utf8) {
   return to_utf8(clean32(decode_text(utf8)));

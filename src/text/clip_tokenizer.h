@@ -35,10 +35,10 @@ namespace stmc::text {
 
 class ClipTokenizer {
  public:
-  static constexpr int kNumMerges = 48894;    // lines 2..48895 of the merges file
-  static constexpr int kVocabSize = 49408;    // 256 bytes + 256 bytes</w> + merges + 2 specials
-  static constexpr int kSotToken = 49406;     // <|startoftext|>
-  static constexpr int kEotToken = 49407;     // <|endoftext|>
+  static constexpr int kNumMerges = 48894;  // lines 2..48895 of the merges file
+  static constexpr int kVocabSize = 49408;  // 256 bytes + 256 bytes</w> + merges + 2 specials
+  static constexpr int kSotToken = 49406;   // <|startoftext|>
+  static constexpr int kEotToken = 49407;   // <|endoftext|>
   static constexpr int kContextLength = 77;
 
   // From bpe_simple_vocab_16e6.txt.gz (gzip; zlib is already linked): Error(kIo) when the file

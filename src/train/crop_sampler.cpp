@@ -69,11 +69,10 @@ CropSpec CropSampler::sample(Rng& rng, const std::vector<TrainClip>& clips, int 
     if (bernoulli(rng, config_.mix_parts) && parts != kAllBodyParts) {
       // The focus draw only when enabled, so earlier configs keep their random stream.
       const bool focus = config_.mix_donor_share > 0 && bernoulli(rng, config_.mix_donor_share);
-      const int donor =
-          focus && !donor_pool_.empty()
-              ? donor_pool_[static_cast<size_t>(
-                    uniform_int(rng, 0, static_cast<int>(donor_pool_.size()) - 1))]
-              : uniform_int(rng, 0, static_cast<int>(clips.size()) - 1);
+      const int donor = focus && !donor_pool_.empty()
+                            ? donor_pool_[static_cast<size_t>(
+                                  uniform_int(rng, 0, static_cast<int>(donor_pool_.size()) - 1))]
+                            : uniform_int(rng, 0, static_cast<int>(clips.size()) - 1);
       const int n = clips[static_cast<size_t>(donor)].n_frames;
       if (donor != clip_index && n >= c.length) {
         c.donor_clip = donor;
@@ -109,8 +108,10 @@ void CropSampler::prepare_donors(const std::vector<TrainClip>& clips) {
   if (donor_pool_.empty()) {
     std::string names;
     for (const auto& a : config_.mix_donor_actions) names += (names.empty() ? "" : ", ") + a;
-    throw_invalid("training config: field \"data.mix_donor_actions\": no training clip has one "
-                  "of the actions " + names);
+    throw_invalid(
+        "training config: field \"data.mix_donor_actions\": no training clip has one "
+        "of the actions " +
+        names);
   }
 }
 

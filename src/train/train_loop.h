@@ -30,7 +30,7 @@ struct RunResult {
   int64_t steps = 0;    // total steps done
   int64_t trained = 0;  // steps trained by this run (0: the target was reached before it)
   ValLoss val;          // after this run's last step (unset when it trained none)
-  double seconds = 0;  // total training seconds
+  double seconds = 0;   // total training seconds
 };
 
 RunResult run_training(const TrainConfig& config, const TrainingSet& data, const RunOptions& opt);

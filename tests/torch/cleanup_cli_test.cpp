@@ -10,9 +10,9 @@
 #include <string>
 
 #include "core/file_util.h"
-#include "stmc/motion_files.h"
 #include "motion/pose_fit.h"
 #include "stmc/engine.h"
+#include "stmc/motion_files.h"
 #include "test_support.h"
 #include "tiny_model.h"
 
@@ -27,14 +27,16 @@ const std::string& model_path() {
 
 std::string run_out(const std::string& args, int* rc) {
   const std::string dir = test::temp_dir("cleanup_cli_run");
-  const int r = std::system((test::stmc_binary() + " " + args + " > " + dir + "/out.txt 2>&1").c_str());
+  const int r =
+      std::system((test::stmc_binary() + " " + args + " > " + dir + "/out.txt 2>&1").c_str());
   *rc = WIFEXITED(r) ? WEXITSTATUS(r) : -1;
   return core::read_file(dir + "/out.txt");
 }
 
 TEST(CleanupEngine, OnByDefaultOffOnRequest) {
   Engine engine = Engine::load(model_path());
-  Timeline tl = parse_timelines("walk forward # 0 # 3 # legs\nwave # 1 # 2 # right arm\n", "t").front();
+  Timeline tl =
+      parse_timelines("walk forward # 0 # 3 # legs\nwave # 1 # 2 # right arm\n", "t").front();
   GenerateOptions o;
   o.sampler = SamplerKind::kDdim;
   o.steps = 3;
@@ -56,10 +58,11 @@ TEST(CleanupCli, GenerateWarnsOnlyWithoutCleanupAndWritesTheReport) {
   STMC_SKIP_WITHOUT_STMC_BINARY();
   const std::string dir = test::temp_dir("cleanup_cli_gen");
   std::ofstream(dir + "/t.txt") << "walk forward # 0 # 3 # legs\nwave # 1 # 2 # right arm\n";
-  const std::string common = "generate " + dir + "/t.txt --model " + model_path() +
-                             " --sampler ddim --steps 3 -q";
+  const std::string common =
+      "generate " + dir + "/t.txt --model " + model_path() + " --sampler ddim --steps 3 -q";
   int rc = 0;
-  std::string out = run_out(common + " --no-cleanup -o " + dir + "/raw.bvh -o " + dir + "/raw.glb", &rc);
+  std::string out =
+      run_out(common + " --no-cleanup -o " + dir + "/raw.bvh -o " + dir + "/raw.glb", &rc);
   ASSERT_EQ(rc, 0) << out;
   EXPECT_NE(out.find("joints differ from the motion's"), std::string::npos) << out;
   EXPECT_NE(out.find("diagnostics:"), std::string::npos) << out;

@@ -21,12 +21,11 @@
 #include "test_support.h"
 
 namespace fs = std::filesystem;
-using stmc::test::error_message_of;
 using stmc::model::ClipTextEncoder;
 using stmc::model::ModelFile;
+using stmc::test::error_message_of;
 
 namespace {
-
 
 std::string formats(const std::string& rel) {
   return stmc::test::golden_path("clip/formats/" + rel);
@@ -45,7 +44,9 @@ stmc::model::ConvertOptions golden_options() {
   return o;
 }
 
-std::string golden_bpe() { return stmc::test::golden_path("clip/bpe_simple_vocab_16e6.txt.gz"); }
+std::string golden_bpe() {
+  return stmc::test::golden_path("clip/bpe_simple_vocab_16e6.txt.gz");
+}
 
 // Converted once for the whole binary.
 const std::string& converted_model() {
@@ -73,9 +74,8 @@ TEST(ClipModel, ConvertedFileCarriesTheTowerAndMerges) {
   const auto& bpe = f.tensors.get(stmc::model::kClipBpeTensor);
   EXPECT_EQ(bpe.dtype, stmc::io::DType::kU8);
   EXPECT_LT(bpe.bytes.size(), 600000u);  // the used merges only, not the file's 3.2 MB
-  std::printf("[ clip    ] model file %s: %ju bytes, merges %zu bytes\n",
-              converted_model().c_str(), static_cast<uintmax_t>(fs::file_size(converted_model())),
-              bpe.bytes.size());
+  std::printf("[ clip    ] model file %s: %ju bytes, merges %zu bytes\n", converted_model().c_str(),
+              static_cast<uintmax_t>(fs::file_size(converted_model())), bpe.bytes.size());
 }
 
 TEST(ClipModel, HeadsFromTheTracedArchivesCodeAndMergesFromItsParentFolder) {
@@ -84,12 +84,12 @@ TEST(ClipModel, HeadsFromTheTracedArchivesCodeAndMergesFromItsParentFolder) {
   EXPECT_EQ(r.model.clip->heads, 4);
   std::string all;
   for (const auto& n : r.notes) all += n + "\n";
-  EXPECT_NE(all.find("4 heads from " + formats("clip_jit.pt") + " TorchScript code (head_dim = "
+  EXPECT_NE(all.find("4 heads from " + formats("clip_jit.pt") +
+                     " TorchScript code (head_dim = "
                      "embed_dim / CONSTANTS.c4 = 4"),
             std::string::npos)
       << all;
-  EXPECT_NE(all.find("BPE merges from " +
-                     fs::path(golden_bpe()).lexically_normal().string()),
+  EXPECT_NE(all.find("BPE merges from " + fs::path(golden_bpe()).lexically_normal().string()),
             std::string::npos)
       << all;
   // --clip-heads still wins over the archive's code.
@@ -117,9 +117,10 @@ TEST(ClipModel, EncoderGivesTheArchivesGoldenEmbeddings) {
                                        g["emb_fp16_weights"][i][j].get<double>()));
   }
   EXPECT_LE(worst, 1e-4);
-  std::printf("[ golden  ] %zu texts tokenized + encoded from the model file: max |diff| vs "
-              "emb_fp16_weights %.2e\n",
-              texts.size(), worst);
+  std::printf(
+      "[ golden  ] %zu texts tokenized + encoded from the model file: max |diff| vs "
+      "emb_fp16_weights %.2e\n",
+      texts.size(), worst);
   const stmc::model::TextTokens t = enc->encode({"walk forwards", ""});
   EXPECT_EQ(t.tokens.sizes(), (std::vector<int64_t>{2, 1, f.architecture.tx_dim}));
   EXPECT_TRUE(t.mask.all().item<bool>());
@@ -182,8 +183,9 @@ TEST(ClipModel, ConvertAndLoadErrors) {
             std::string::npos);
   o = golden_options();
   o.text_table = stmc::test::golden_path("text_embeddings.safetensors");
-  EXPECT_NE(error_message_of([&] { stmc::model::convert_reference(o); }).find("--text-table and --clip"),
-            std::string::npos);
+  EXPECT_NE(
+      error_message_of([&] { stmc::model::convert_reference(o); }).find("--text-table and --clip"),
+      std::string::npos);
 
   // A model file missing one tower tensor, without its merges, with a wrong embed_dim.
   const ModelFile good = ModelFile::load(converted_model());
@@ -201,8 +203,9 @@ TEST(ClipModel, ConvertAndLoadErrors) {
   EXPECT_NE(error_message_of([&] { ModelFile::load(dir + "/missing.safetensors"); }).find(missing),
             std::string::npos);
   without(stmc::model::kClipBpeTensor).to_safetensors().save(dir + "/nobpe.safetensors");
-  EXPECT_NE(error_message_of([&] { ModelFile::load(dir + "/nobpe.safetensors"); }).find("bpe_merges"),
-            std::string::npos);
+  EXPECT_NE(
+      error_message_of([&] { ModelFile::load(dir + "/nobpe.safetensors"); }).find("bpe_merges"),
+      std::string::npos);
   ModelFile wrong = good;
   wrong.clip->embed_dim = 32;
   wrong.to_safetensors().save(dir + "/dim.safetensors");

@@ -19,12 +19,12 @@
 #include "test_support.h"
 
 namespace fs = std::filesystem;
-using stmc::test::error_message_of;
 using stmc::io::SafeTensors;
 using stmc::io::TensorData;
 using stmc::model::ClipTextTower;
 using stmc::model::ClipTextWeights;
 using stmc::model::read_clip_text_weights;
+using stmc::test::error_message_of;
 
 namespace {
 
@@ -42,7 +42,6 @@ torch::Tensor to_tensor(const TensorData& td) {
   auto v = td.to_f64();
   return torch::from_blob(v.data(), td.shape, torch::kFloat64).clone().to(torch::kFloat32);
 }
-
 
 struct RowStats {
   double max_abs = 0, min_cos = 1;
@@ -106,11 +105,12 @@ TEST(ClipTextTower, GoldenEncodeTextBothTowers) {
       const RowStats s64 = compare_rows(got, to_tensor(g.get("emb_f64")));
       EXPECT_LE(s.max_abs, kMaxAbs) << path;
       EXPECT_GE(s.min_cos, kMinCosine) << path;
-      std::printf("[ golden  ] %s (W%d H%d L%d E%d), %ld rows, %s: max|diff| %.2e (vs f64 %.2e), "
-                  "min cosine %.9f\n",
-                  fs::path(path).filename().c_str(), w.config.width, w.config.heads,
-                  w.config.layers, w.config.embed_dim, static_cast<long>(tokens.size(0)),
-                  cut ? "prefix cut" : "all 77 positions", s.max_abs, s64.max_abs, s.min_cos);
+      std::printf(
+          "[ golden  ] %s (W%d H%d L%d E%d), %ld rows, %s: max|diff| %.2e (vs f64 %.2e), "
+          "min cosine %.9f\n",
+          fs::path(path).filename().c_str(), w.config.width, w.config.heads, w.config.layers,
+          w.config.embed_dim, static_cast<long>(tokens.size(0)),
+          cut ? "prefix cut" : "all 77 positions", s.max_abs, s64.max_abs, s.min_cos);
     }
     // One text at a time equals the batch (the batch's prefix is its longest text).
     for (int64_t i = 0; i < tokens.size(0); i += 17) {
@@ -153,9 +153,11 @@ TEST(ClipTextTower, GoldenIntermediates) {
 
 TEST(ClipWeights, ThreeFormsGiveTheGoldenEmbeddings) {
   const nlohmann::json g = formats_golden();
-  torch::Tensor tokens = torch::empty({static_cast<int64_t>(g["tokens"].size()), 77}, torch::kInt64);
+  torch::Tensor tokens =
+      torch::empty({static_cast<int64_t>(g["tokens"].size()), 77}, torch::kInt64);
   for (size_t i = 0; i < g["tokens"].size(); ++i)
-    for (int j = 0; j < 77; ++j) tokens[static_cast<int64_t>(i)][j] = g["tokens"][i][j].get<int64_t>();
+    for (int j = 0; j < 77; ++j)
+      tokens[static_cast<int64_t>(i)][j] = g["tokens"][i][j].get<int64_t>();
   const torch::Tensor emb = json_matrix(g["emb"], torch::kFloat32);
   const torch::Tensor emb16 = json_matrix(g["emb_fp16_weights"], torch::kFloat32);
   const std::string dir = stmc::test::golden_path("clip/formats/");
@@ -166,10 +168,10 @@ TEST(ClipWeights, ThreeFormsGiveTheGoldenEmbeddings) {
     std::string path, form;
     const torch::Tensor* want;
   };
-  for (const Case& c : {Case{dir + "clip_openai.safetensors", "safetensors-openai", &emb},
-                        Case{dir + "clip_hf.safetensors", "safetensors-hf", &emb},
-                        Case{sd_pt, "state-dict", &emb},
-                        Case{dir + "clip_jit.pt", "torchscript", &emb16}}) {
+  for (const Case& c :
+       {Case{dir + "clip_openai.safetensors", "safetensors-openai", &emb},
+        Case{dir + "clip_hf.safetensors", "safetensors-hf", &emb}, Case{sd_pt, "state-dict", &emb},
+        Case{dir + "clip_jit.pt", "torchscript", &emb16}}) {
     const ClipTextWeights w = read_clip_text_weights(c.path, kFormatsHeads);
     EXPECT_EQ(w.form, c.form) << c.path;
     EXPECT_EQ(w.config.width, 32);
@@ -180,10 +182,11 @@ TEST(ClipWeights, ThreeFormsGiveTheGoldenEmbeddings) {
     EXPECT_LE(s.max_abs, kMaxAbs) << c.path;
     EXPECT_GE(s.min_cos, kMinCosine) << c.path;
     const double other = compare_rows(got, c.want == &emb ? emb16 : emb).max_abs;
-    std::printf("[ golden  ] %-26s %-18s vs %s max|diff| %.2e, min cosine %.9f (vs the other "
-                "golden %.2e)\n",
-                fs::path(c.path).filename().c_str(), w.form.c_str(),
-                c.want == &emb ? "emb" : "emb_fp16_weights", s.max_abs, s.min_cos, other);
+    std::printf(
+        "[ golden  ] %-26s %-18s vs %s max|diff| %.2e, min cosine %.9f (vs the other "
+        "golden %.2e)\n",
+        fs::path(c.path).filename().c_str(), w.form.c_str(),
+        c.want == &emb ? "emb" : "emb_fp16_weights", s.max_abs, s.min_cos, other);
     if (c.form == "torchscript") {
       // The archive is fp16: its tensors stay F16, and it is not the fp32 golden.
       EXPECT_EQ(w.tensors.get("token_embedding.weight").dtype, stmc::io::DType::kF16);
@@ -195,16 +198,18 @@ TEST(ClipWeights, ThreeFormsGiveTheGoldenEmbeddings) {
 TEST(ClipWeights, HeadCountRules) {
   const std::string dir = stmc::test::golden_path("clip/formats/");
   // Width 32 says nothing about its heads: an error that asks for --clip-heads.
-  EXPECT_NE(error_message_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors"); })
-                .find("--clip-heads"),
+  EXPECT_NE(error_message_of([&] {
+              read_clip_text_weights(dir + "clip_openai.safetensors");
+            }).find("--clip-heads"),
             std::string::npos);
   // The traced archive states them in its MultiheadAttention code (CONSTANTS.c4 = 4).
   const ClipTextWeights jit = read_clip_text_weights(dir + "clip_jit.pt");
   EXPECT_EQ(jit.config.heads, 4);
   ASSERT_FALSE(jit.notes.empty());
   EXPECT_NE(jit.notes[0].find("TorchScript code"), std::string::npos) << jit.notes[0];
-  EXPECT_NE(error_message_of([&] { read_clip_text_weights(dir + "clip_openai.safetensors", 5); })
-                .find("do not divide"),
+  EXPECT_NE(error_message_of([&] {
+              read_clip_text_weights(dir + "clip_openai.safetensors", 5);
+            }).find("do not divide"),
             std::string::npos);
   std::string why;
   EXPECT_EQ(stmc::model::resolve_clip_heads(512, std::nullopt, "", "x", why), 8);
@@ -273,8 +278,9 @@ TEST(ClipWeights, CorruptedFilesNameTheTensor) {
   stmc::core::write_file_atomic(tmp + "/junk.safetensors", "not a safetensors file at all");
   EXPECT_EQ(stmc::test::error_code_of([&] { read_clip_text_weights(tmp + "/junk.safetensors"); }),
             stmc::ErrorCode::kFormat);
-  EXPECT_NE(error_message_of([&] { read_clip_text_weights(tmp + "/none.pt"); }).find("no such file"),
-            std::string::npos);
+  EXPECT_NE(
+      error_message_of([&] { read_clip_text_weights(tmp + "/none.pt"); }).find("no such file"),
+      std::string::npos);
 }
 
 TEST(ClipWeights, LosslessF16Storage) {
@@ -283,7 +289,7 @@ TEST(ClipWeights, LosslessF16Storage) {
   st.add("not_half", TensorData::from_f32({2}, {0.1f, 1.0f}));
   EXPECT_EQ(stmc::model::store_lossless_f16(st), 1);
   EXPECT_EQ(st.get("half_values").dtype, stmc::io::DType::kF16);
-  EXPECT_EQ(st.get("half_values").to_f32(), (std::vector<float>{0.5f, -1.25f, 65504.0f,
-                                                                5.9604645e-08f}));
+  EXPECT_EQ(st.get("half_values").to_f32(),
+            (std::vector<float>{0.5f, -1.25f, 65504.0f, 5.9604645e-08f}));
   EXPECT_EQ(st.get("not_half").dtype, stmc::io::DType::kF32);
 }

@@ -11,13 +11,13 @@
 
 #include "core/file_util.h"
 #include "engine/constraints.h"
-#include "stmc/motion_files.h"
 #include "motion/motion_edit.h"
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "sampler_fixtures.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "test_support.h"
 #include "tiny_model.h"
 

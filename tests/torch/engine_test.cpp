@@ -12,11 +12,10 @@
 
 #include "core/file_util.h"
 #include "engine/torch_runtime.h"
-#include "stmc/motion_files.h"
-#include "model/model_file.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "stmc/error.h"
+#include "stmc/motion_files.h"
 #include "test_support.h"
 #include "tiny_model.h"
 
@@ -155,11 +154,9 @@ TEST(Engine, GenerateCommand) {
   // Same seed, same motion: BVH bytes equal; npz arrays equal (the zip entries carry the
   // write time, so the bytes may differ).
   EXPECT_EQ(core::read_file(dir + "/a.bvh"), core::read_file(dir + "/b.bvh"));
-  EXPECT_EQ(load_motion_file(dir + "/a.npz").joints,
-            load_motion_file(dir + "/b.npz").joints);
+  EXPECT_EQ(load_motion_file(dir + "/a.npz").joints, load_motion_file(dir + "/b.npz").joints);
   EXPECT_EQ(run(base + " -o " + dir + "/d.npz --seed 2"), 0);
-  EXPECT_NE(load_motion_file(dir + "/a.npz").joints,
-            load_motion_file(dir + "/d.npz").joints);
+  EXPECT_NE(load_motion_file(dir + "/a.npz").joints, load_motion_file(dir + "/d.npz").joints);
   // Bad input: exit 2 and nothing written.
   EXPECT_EQ(run(base + " -o " + dir + "/c.npz --mode nope"), 2);
   EXPECT_EQ(run(base + " -o " + dir + "/c.npz --sampler ddpm --steps 3"), 2);
@@ -179,8 +176,9 @@ TEST(Engine, PredictionHookSeesEveryCropAndTheCombine) {
   };
   std::vector<Seen> seen;
   o.on_prediction = [&](const CropPrediction& p) {
-    seen.push_back({p.t, p.crop, p.start, p.n_frames, p.n_features, p.text,
-                    std::vector<float>(p.x0, p.x0 + static_cast<size_t>(p.n_frames) * p.n_features)});
+    seen.push_back(
+        {p.t, p.crop, p.start, p.n_frames, p.n_features, p.text,
+         std::vector<float>(p.x0, p.x0 + static_cast<size_t>(p.n_frames) * p.n_features)});
   };
   const Motion hooked = engine.generate(timeline(), o);
   EXPECT_EQ(plain.joints, hooked.joints) << "the hook only looks";

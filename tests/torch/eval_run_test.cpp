@@ -283,7 +283,8 @@ TEST(BenchmarkRunner, FeaturesShorterThanTheIndex) {
   const io::SafeTensors full = io::SafeTensors::load(f.data + "/features.safetensors");
   const std::vector<float> rows = full.get("features").to_f32();
   io::SafeTensors cut;
-  cut.add("features", io::TensorData::from_f32({100, 205}, {rows.begin(), rows.begin() + 100 * 205}));
+  cut.add("features",
+          io::TensorData::from_f32({100, 205}, {rows.begin(), rows.begin() + 100 * 205}));
   cut.save(data + "/features.safetensors");
   const data::ClipIndex ix = data::ClipIndex::load(data);  // its own row count agrees
   const data::FeatureStore fs = data::FeatureStore::load(data);
@@ -330,7 +331,10 @@ TEST(PromptScorer, CalibrationAndPercentiles) {
   const std::string cal = test::temp_dir("prompt_scorer") + "/cal.safetensors";
   EXPECT_EQ(evaluator::write_calibration(f.data, f.evaluator, cal), 3);  // 3 test clips, 1 caption
   const evaluator::PromptScorer scorer = evaluator::PromptScorer::load(f.evaluator, cal);
-  const Timeline tl = parse_timelines("walk in a circle # 0 # 2 # legs\nwave the right hand # 1 # 3 # right arm\n", "t").front();
+  const Timeline tl =
+      parse_timelines("walk in a circle # 0 # 2 # legs\nwave the right hand # 1 # 3 # right arm\n",
+                      "t")
+          .front();
   const Motion m = motion::make_synthetic_motion("walk", 60);
   eval::MotionDiagnostics d = eval::diagnose_motion(m, tl, nullptr);
   ASSERT_EQ(d.prompts.size(), 2u);

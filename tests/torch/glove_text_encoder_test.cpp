@@ -102,7 +102,8 @@ TEST(GloveTextEncoder, UnsetContextIsTheModelFilesContext) {
   EXPECT_EQ(plain.default_context(), CropContext::kShared);
   EXPECT_EQ(own.default_context(), CropContext::kOwn);
   const Timeline two =
-      parse_timelines("walk forward # 0 # 3 # legs\nraise the left arm # 1 # 2 # left arm\n", "t.txt")
+      parse_timelines("walk forward # 0 # 3 # legs\nraise the left arm # 1 # 2 # left arm\n",
+                      "t.txt")
           .at(0);
   GenerateOptions unset;
   unset.seed = 3;
@@ -140,8 +141,8 @@ TEST(GloveTextEncoder, UnsetContextIsTheModelFilesContext) {
   std::tie(rc, out) = run(gen + glove_model_path() + " --context sideways");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("--context"), std::string::npos) << out;
-  std::tie(rc, out) = run("convert " + glove_model_path() + " -o " + dir +
-                          "/stamped.safetensors --context own");
+  std::tie(rc, out) =
+      run("convert " + glove_model_path() + " -o " + dir + "/stamped.safetensors --context own");
   ASSERT_EQ(rc, 0) << out;
   EXPECT_EQ(model::ModelFile::load(dir + "/stamped.safetensors").sampling.context.value_or(""),
             "own");
@@ -222,16 +223,16 @@ TEST(GloveTextEncoder, UnsetGuidanceIsTheModelFilesWeight) {
   core::write_file_atomic(dir + "/t.txt", "walk forward # 0 # 2 # legs\n");
   for (const std::string extra : {"", " --guidance 1.5"}) {
     const std::string cmd = test::stmc_binary() + " generate " + dir + "/t.txt -o " + dir +
-                            "/m.json --model " + guided_model_path() + " -q" + extra + " > " +
-                            dir + "/out.txt 2>&1";
+                            "/m.json --model " + guided_model_path() + " -q" + extra + " > " + dir +
+                            "/out.txt 2>&1";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << core::read_file(dir + "/out.txt");
     const std::string out = core::read_file(dir + "/out.txt");
     const std::string want = extra.empty() ? "guidance 4 (the model's)" : "guidance 1.5,";
     EXPECT_NE(out.find(want), std::string::npos) << out;
   }
   const std::string bad = test::stmc_binary() + " generate " + dir + "/t.txt -o " + dir +
-                          "/m.json --model " + guided_model_path() + " -q --guidance 80 > " +
-                          dir + "/bad.txt 2>&1";
+                          "/m.json --model " + guided_model_path() + " -q --guidance 80 > " + dir +
+                          "/bad.txt 2>&1";
   const int rc = std::system(bad.c_str());
   ASSERT_TRUE(WIFEXITED(rc));
   EXPECT_EQ(WEXITSTATUS(rc), 2) << core::read_file(dir + "/bad.txt");
@@ -287,8 +288,8 @@ TEST(GloveTextEncoder, UnsetSamplerIsTheModelFilesSampler) {
   EXPECT_EQ(r.sampling.guidance.value_or(0), 3.0);
   EXPECT_EQ(r.tensors.get("text_vocab.vectors").bytes,
             model::ModelFile::load(glove_model_path()).tensors.get("text_vocab.vectors").bytes);
-  std::tie(rc, out) = run("convert " + glove_model_path() + " -o " + dir +
-                          "/bad.safetensors --sampler euler");
+  std::tie(rc, out) =
+      run("convert " + glove_model_path() + " -o " + dir + "/bad.safetensors --sampler euler");
   EXPECT_EQ(rc, 2) << out;
   EXPECT_NE(out.find("unknown sampler 'euler'"), std::string::npos) << out;
   EXPECT_FALSE(std::filesystem::exists(dir + "/bad.safetensors"));

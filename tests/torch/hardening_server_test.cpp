@@ -62,17 +62,17 @@ TEST(HardeningModel, Defect07HugeArchitectureIsRejectedBeforeAnyAllocation) {
   // Integers beyond int: named, not truncated.
   arch["latent_dim"] = 4294967298LL;
   st.set_metadata("architecture", arch.dump());
-  EXPECT_NE(test::error_message_of([&] { model::ModelFile::parse(st, "big.st"); })
-                .find("must be an integer of at most 2^30"),
+  EXPECT_NE(test::error_message_of([&] {
+              model::ModelFile::parse(st, "big.st");
+            }).find("must be an integer of at most 2^30"),
             std::string::npos);
 }
 
 TEST(HardeningCli, Defect16MissingInputExitsTwoForGenerateAndConvert) {
   // Before: 1 for generate (an I/O error), 2 for convert.
   const std::string dir = test::temp_dir("h_missing_torch");
-  for (const std::string& cmd :
-       {"generate " + dir + "/none.txt -o " + dir + "/o.json",
-        "convert " + dir + "/none.pt -o " + dir + "/o.safetensors"}) {
+  for (const std::string& cmd : {"generate " + dir + "/none.txt -o " + dir + "/o.json",
+                                 "convert " + dir + "/none.pt -o " + dir + "/o.safetensors"}) {
     EXPECT_EQ(test::run_stmc(cmd), 2) << cmd;
   }
   EXPECT_EQ(test::run_stmc("generate " + dir + " -o " + dir + "/o.json"), 2);
@@ -190,8 +190,9 @@ TEST_F(HardeningServer, Defect06NumberOverflowInABodyIs400Not500) {
   start();
   const std::string body =
       R"({"timeline": {"tracks": [{"intervals": [{"text": "walk", "start": 0, "end": 1e400}]}]}})";
-  const std::string r = request("POST /api/plan HTTP/1.1\r\nContent-Length: " +
-                                std::to_string(body.size()) + "\r\n\r\n" + body);
+  const std::string r =
+      request("POST /api/plan HTTP/1.1\r\nContent-Length: " + std::to_string(body.size()) +
+              "\r\n\r\n" + body);
   EXPECT_EQ(Raw::status(r), 400) << r;
   EXPECT_NE(r.find("number overflow"), std::string::npos) << r;
   // And a duplicate key.

@@ -55,9 +55,9 @@ TEST(LongTimeline, CropCapacityIsTheTableLessTheInfoTokens) {
 TEST(LongTimeline, LongerThanThePositionalTableGeneratesInEveryMode) {
   Engine engine = Engine::load(short_table_model());
   const Timeline tl = parse_timelines(kLong, "long.txt").at(0);
-  for (GenerationMode mode : {GenerationMode::kStmc, GenerationMode::kSinc,
-                              GenerationMode::kSincLerp, GenerationMode::kSingleTrack,
-                              GenerationMode::kOneText}) {
+  for (GenerationMode mode :
+       {GenerationMode::kStmc, GenerationMode::kSinc, GenerationMode::kSincLerp,
+        GenerationMode::kSingleTrack, GenerationMode::kOneText}) {
     SCOPED_TRACE(static_cast<int>(mode));
     GenerateOptions o;
     o.mode = mode;

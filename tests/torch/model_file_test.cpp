@@ -24,13 +24,13 @@
 #include "test_support.h"
 
 namespace fs = std::filesystem;
-using stmc::test::error_message_of;
 using stmc::io::SafeTensors;
 using stmc::io::TensorData;
 using stmc::model::MdmConfig;
 using stmc::model::MdmModel;
 using stmc::model::ModelFile;
 using stmc::model::TextTable;
+using stmc::test::error_message_of;
 
 namespace {
 
@@ -56,7 +56,6 @@ torch::Tensor to_tensor(const TensorData& td) {
   auto v = td.to_f32();
   return torch::from_blob(v.data(), td.shape, torch::kFloat32).clone();
 }
-
 
 nlohmann::json first_denoiser_case() {
   return nlohmann::json::parse(
@@ -150,8 +149,9 @@ TEST(ModelFile, RejectsInconsistentFiles) {
   // Not our format.
   SafeTensors plain;
   for (const auto& n : st.names()) plain.add(n, st.get(n));
-  EXPECT_NE(error_message_of([&] { ModelFile::parse(plain, "p.safetensors"); }).find("stmc convert"),
-            std::string::npos);
+  EXPECT_NE(
+      error_message_of([&] { ModelFile::parse(plain, "p.safetensors"); }).find("stmc convert"),
+      std::string::npos);
   // A tensor of the wrong shape is named with both shapes.
   SafeTensors bad;
   for (const auto& [k, v] : st.metadata()) bad.set_metadata(k, v);
@@ -170,10 +170,12 @@ TEST(ModelFile, RejectsInconsistentFiles) {
             std::string::npos);
   SafeTensors ver = st;
   ver.set_metadata("format_version", "99");
-  EXPECT_NE(error_message_of([&] { ModelFile::parse(ver, "v"); }).find("version 99"), std::string::npos);
+  EXPECT_NE(error_message_of([&] { ModelFile::parse(ver, "v"); }).find("version 99"),
+            std::string::npos);
   SafeTensors arch = st;
   arch.set_metadata("architecture", R"({"latent_dim": 32, "bogus": 1})");
-  EXPECT_NE(error_message_of([&] { ModelFile::parse(arch, "a"); }).find("bogus"), std::string::npos);
+  EXPECT_NE(error_message_of([&] { ModelFile::parse(arch, "a"); }).find("bogus"),
+            std::string::npos);
 }
 
 TEST(ModelFile, SamplingGuidanceIsOptionalAndChecked) {

@@ -14,7 +14,6 @@
 using namespace stmc;
 namespace fs = std::filesystem;
 
-
 TEST(RenderCommand, GeneratesAndDrawsATimeline) {
   const std::string dir = test::temp_dir("render_timeline");
   // 3 s at 20 fps: 60 frames, 0 to 59.

@@ -390,8 +390,8 @@ TEST_F(ServerFixture, JobStatusCarriesDiagnosticsAndCleanupCanBeTurnedOff) {
   EXPECT_EQ(d["prompts"].size(), 2u);
   EXPECT_EQ(d["seams"].size(), 2u) << d["seams"].dump();  // the boundaries at 1 s and 2 s
 
-  const std::string raw = submit(kTimelineJson,
-                                 R"({"seed": 1, "sampler": "ddim", "steps": 3, "cleanup": false})");
+  const std::string raw =
+      submit(kTimelineJson, R"({"seed": 1, "sampler": "ddim", "steps": 3, "cleanup": false})");
   const Json r = wait_done(raw);
   ASSERT_EQ(r["status"], "done") << r.dump();
   EXPECT_TRUE(r["diagnostics"]["cleanup"].is_null());
@@ -400,10 +400,10 @@ TEST_F(ServerFixture, JobStatusCarriesDiagnosticsAndCleanupCanBeTurnedOff) {
   ASSERT_TRUE(a && b);
   EXPECT_NE(Json::parse(a->body)["joints"], Json::parse(b->body)["joints"]);
 
-  auto bad = client().Post("/api/jobs",
-                           std::string("{\"timeline\": ") + kTimelineJson +
-                               ", \"options\": {\"cleanup\": \"yes\"}}",
-                           "application/json");
+  auto bad = client().Post(
+      "/api/jobs",
+      std::string("{\"timeline\": ") + kTimelineJson + ", \"options\": {\"cleanup\": \"yes\"}}",
+      "application/json");
   ASSERT_TRUE(bad);
   EXPECT_EQ(bad->status, 422) << bad->body;
   EXPECT_NE(bad->body.find("cleanup"), std::string::npos) << bad->body;
@@ -595,8 +595,8 @@ TEST_F(ServerFixture, EditRegeneratesAWindowOfAFinishedJob) {
   const std::string opts = R"({"sampler": "ddim", "steps": 5, "seed": )";
   const std::string base = submit(kTimelineJson, opts + "3}");
   ASSERT_EQ(wait_done(base)["status"], "done");
-  const std::string edit = submit(
-      kTimelineJson, opts + R"(4, "base_job": ")" + base + R"(", "regenerate": [[1, 2]]})");
+  const std::string edit =
+      submit(kTimelineJson, opts + R"(4, "base_job": ")" + base + R"(", "regenerate": [[1, 2]]})");
   const Json s = wait_done(edit);
   ASSERT_EQ(s["status"], "done") << s.dump();
   const auto get = [&](const std::string& id, const char* format) {
@@ -637,10 +637,10 @@ TEST_F(ServerFixture, EditRegeneratesAWindowOfAFinishedJob) {
 
   // Bad edits: 422 naming the option, nothing queued.
   const auto field_of = [&](const std::string& options) {
-    auto r = client().Post("/api/jobs",
-                           std::string("{\"timeline\": ") + kTimelineJson +
-                               ", \"options\": " + options + "}",
-                           "application/json");
+    auto r = client().Post(
+        "/api/jobs",
+        std::string("{\"timeline\": ") + kTimelineJson + ", \"options\": " + options + "}",
+        "application/json");
     EXPECT_TRUE(r);
     if (!r) return std::string();
     EXPECT_EQ(r->status, 422) << options << " -> " << r->body;

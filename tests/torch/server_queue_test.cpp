@@ -341,8 +341,9 @@ TEST(ServerValidation, GenerateOptions) {
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","switch_t":0})"), "options.switch_t");
   EXPECT_EQ(field_of(R"({"context":"mine"})"), "options.context");
   EXPECT_EQ(field_of(R"({"context":true})"), "options.context");
-  EXPECT_EQ(parse_generate_options(Json::parse(R"({"context":"own"})"), limits_of(100), &total).context,
-            CropContext::kOwn);
+  EXPECT_EQ(
+      parse_generate_options(Json::parse(R"({"context":"own"})"), limits_of(100), &total).context,
+      CropContext::kOwn);
   EXPECT_EQ(field_of(R"({"sampler":"hybrid","steps":20})"), "options.steps");  // all 100
   g = parse_generate_options(Json::parse(R"({"sampler":"hybrid","switch_t":30})"), limits_of(100),
                              &total);

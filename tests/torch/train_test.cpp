@@ -555,14 +555,12 @@ TEST(TrainConfigTest, ErrorsNameTheField) {
             std::string::npos);
   EXPECT_NE(err(R"({"optim": {"lr_decay_steps": 10.5}})").find("optim.lr_decay_steps"),
             std::string::npos);
-  EXPECT_NE(err(R"({"sampling": {"guidance": -1}})").find("sampling.guidance"),
-            std::string::npos);
+  EXPECT_NE(err(R"({"sampling": {"guidance": -1}})").find("sampling.guidance"), std::string::npos);
   EXPECT_NE(err(R"({"sampling": {"steps": 5}})").find("\"steps\""), std::string::npos);
   EXPECT_EQ(err(R"({"sampling": {"guidance": 3}})"), "");
   EXPECT_NE(err(R"({"sampling": {"sampler": "euler"}})").find("sampling.sampler"),
             std::string::npos);
-  EXPECT_NE(err(R"({"sampling": {"switch_t": 100}})").find("sampling.switch_t"),
-            std::string::npos);
+  EXPECT_NE(err(R"({"sampling": {"switch_t": 100}})").find("sampling.switch_t"), std::string::npos);
   EXPECT_EQ(err(R"({"sampling": {"sampler": "hybrid", "switch_t": 50}})"), "");
   EXPECT_NE(err(R"({"sampling": {"context": "mine"}})").find("sampling.context"),
             std::string::npos);
@@ -904,7 +902,8 @@ TEST(TrainCrops, DonorsComeFromTheNamedActions) {
   const stmc::BodyPartSet arm = stmc::body_part_bit(stmc::BodyPart::kLeftArm);
   for (auto& cap : ts.train[0].captions) cap.parts = arm;
   ts.train[0].action_key = "raise (left)";
-  for (size_t i = 1; i < ts.train.size(); ++i) ts.train[i].action_key = i % 3 ? "wave (right)" : "walk";
+  for (size_t i = 1; i < ts.train.size(); ++i)
+    ts.train[i].action_key = i % 3 ? "wave (right)" : "walk";
   TrainConfig cfg = tiny_config();
   cfg.drop_cond = 0.0;
   cfg.mix_parts = 1.0;
