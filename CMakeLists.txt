@@ -70,6 +70,12 @@ if(STMC_WITH_TORCH)
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
   target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})
   target_compile_definitions(stmc_torch PUBLIC STMC_WITH_TORCH=1)
+  # libtorch's headers are most of a torch file's compile time (18 of 30 s for a test file on a
+  # 2-core VM): parsed once per target into a precompiled header.
+  option(STMC_PCH "Precompile <torch/torch.h> for the libtorch targets" ON)
+  if(STMC_PCH)
+    target_precompile_headers(stmc_torch PRIVATE <torch/torch.h>)
+  endif()
 endif()
 
 # The HTTP API and its socket server are torch-free and compile without libtorch's headers. Its

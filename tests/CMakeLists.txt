@@ -33,6 +33,9 @@ if(STMC_WITH_TORCH)
     # carries the matching defines.
     pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
     target_link_libraries(stmc_torch_tests PRIVATE PkgConfig::HTTPLIB)
+    if(STMC_PCH)  # its own: the tests' definitions differ from the library's
+      target_precompile_headers(stmc_torch_tests PRIVATE <torch/torch.h>)
+    endif()
   endif()
   # The example program (examples/generate_minimal.cpp) with the shipped model.
   add_test(NAME example.generate_minimal

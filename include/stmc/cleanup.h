@@ -4,6 +4,8 @@
 // default, `eval run` only with --cleanup.
 #pragma once
 
+#include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,10 @@ struct CleanupOptions {
   // rotations. The foot clean-up needs it (it is done first whenever `feet` is set).
   bool one_skeleton = true;
   SkeletonSource skeleton = SkeletonSource::kRotations;
+  // kRotations: the skeleton's bone lengths (m, SMPL joint order, each joint's distance to its
+  // parent; joint 0 unused). Unset: the medians over the motion. The engine sets a pose
+  // keyframe's own skeleton here, so the keyframe's joints come out where it put them.
+  std::optional<std::array<double, 24>> bone_lengths;
   // kRotations: weight w of the 3-tap filter on each joint's local rotation (quaternions):
   // w q[t-1] + (1 - 2w) q[t] + w q[t+1]; 0.25 = the binomial [1 2 1] / 4; 0 = as decoded.
   double rotation_smoothing = 0.25;

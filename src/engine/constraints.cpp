@@ -114,8 +114,10 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
         throw_invalid(at + "frame " + std::to_string(k.frame) + " is not a frame of " + k.motion +
                       " (" + std::to_string(src.n_frames) + " frames; it needs at least 2)");
       r.values = pose_features_of_frame(src, k.frame);
+      r.bones = motion::median_bone_lengths(src.joints, src.n_frames);
     } else if (k.rotations.size() == static_cast<size_t>(kNumBodyJoints) * 3) {
       r.values = pose_features_of_rotations(k.rotations);
+      r.bones = motion::default_bone_lengths();
     } else {
       throw_invalid(at + "give the pose as \"motion\" (+ \"frame\") or as \"rotations\" [22][3]");
     }
@@ -336,8 +338,9 @@ void restore_keyframe_poses(Motion& cleaned, const Motion& decoded, const Resolv
   std::vector<double> w(static_cast<size_t>(T) * kNumBodyJoints, 0.0);
   for (const ResolvedKeyframe& k : rc.keyframes) {
     std::array<bool, kNumBodyJoints> take{};
-    for (int j : k.joints)
-      for (int a = std::min(j, kNumBodyJoints - 1); a >= 0; a = motion::kSmplParents[a]) {
+    for (int j : k.joints)  // the joint's own rotation (hands 22, 23 have none) and its parents'
+      for (int a = j < kNumBodyJoints ? j : motion::kSmplParents[j]; a >= 0;
+           a = motion::kSmplParents[a]) {
         take[a] = true;
         if (a == 0) break;
       }

@@ -5,6 +5,7 @@
 
 #include <torch/torch.h>
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@ struct ResolvedKeyframe {
   std::vector<int> features;   // the constrained features (pose features of the body parts)
   std::vector<double> values;  // [205] unnormalized smplrifke features of the pose
   std::vector<int> joints;     // the constrained joints (1..23), for the error
+  std::array<double, kNumJoints> bones{};  // the pose's skeleton (bone lengths, m)
   std::string location;
 };
 

@@ -371,7 +371,12 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
     for (size_t i = 0; i < out.size(); ++i) {
       // Keyframes stay exact: their poses are the decoded ones again after the clean-up.
       const Motion decoded = constraints[i].keyframes.empty() ? Motion() : out[i];
-      cleanup.push_back(clean_motion(out[i], options.cleanup_options));
+      // ... on the (first) keyframe's own skeleton, so its joints land where it put them.
+      CleanupOptions co = options.cleanup_options;
+      if (!constraints[i].keyframes.empty() && !co.bone_lengths &&
+          co.skeleton == SkeletonSource::kRotations)
+        co.bone_lengths = constraints[i].keyframes.front().bones;
+      cleanup.push_back(clean_motion(out[i], co));
       if (!constraints[i].keyframes.empty())
         engine::restore_keyframe_poses(out[i], decoded, constraints[i], kKeyframeRestoreFrames);
     }

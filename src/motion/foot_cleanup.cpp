@@ -54,7 +54,8 @@ Vec3 joint_at(const std::vector<double>& joints, int t, int j) {
 // w q[t-1] + (1 - 2w) q[t] + w q[t+1] (hemispheres aligned; ends repeat), w = 0.25 the binomial
 // [1 2 1] / 4 filter: it removes the decoded rotations' frame-to-frame jitter and keeps a
 // rotation at constant angular speed (to first order).
-Body one_skeleton(const Motion& m, SkeletonSource source, double smoothing) {
+Body one_skeleton(const Motion& m, SkeletonSource source, double smoothing,
+                  const std::optional<std::array<double, kNumJoints>>& bone_lengths) {
   Body b;
   b.trans = m.trans;
   if (source == SkeletonSource::kFitJoints) {
@@ -63,7 +64,8 @@ Body one_skeleton(const Motion& m, SkeletonSource source, double smoothing) {
     b.globals = std::move(fit.globals);
     return b;
   }
-  b.offsets = motion::rest_offsets(motion::median_bone_lengths(m.joints, m.n_frames));
+  b.offsets = motion::rest_offsets(
+      bone_lengths ? *bone_lengths : motion::median_bone_lengths(m.joints, m.n_frames));
   b.globals.resize(static_cast<size_t>(m.n_frames));
   const double smooth = smoothing;
   auto local_q = [&](int t, int j) {
@@ -609,7 +611,13 @@ CleanupReport clean_motion(Motion& motion, const CleanupOptions& options) {
         "rotation_smoothing in [0, 0.5], max_hold_shift >= 0 and max_root_drop >= 0");
   rep.bone_length_variation_cm =
       100 * motion::max_bone_length_range(motion.joints, motion.n_frames);
-  Body body = one_skeleton(motion, options.skeleton, options.rotation_smoothing);
+  if (options.bone_lengths)
+    for (int j = 1; j < kNumJoints; ++j)
+      if (!std::isfinite((*options.bone_lengths)[j]) || !((*options.bone_lengths)[j] >= 0))
+        throw_invalid("clean-up options: bone_lengths[" + std::to_string(j) +
+                      "] must be a finite length >= 0");
+  Body body =
+      one_skeleton(motion, options.skeleton, options.rotation_smoothing, options.bone_lengths);
   rep.one_skeleton = true;
   const auto fk = motion::skeleton_positions(body.globals, body.trans, body.offsets);
   for (int t = 0; t < motion.n_frames; ++t)

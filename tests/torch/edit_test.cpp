@@ -12,6 +12,7 @@
 #include "core/file_util.h"
 #include "engine/constraints.h"
 #include "motion/motion_edit.h"
+#include "motion/rest_pose.h"
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "sampler_fixtures.h"
@@ -328,6 +329,35 @@ TEST(Edit, KeyframeWaypointAndLoopConstraintsAreMet) {
       const double want = motion::smplrifke::kExtractJointsFirstAngle + M_PI / 2;
       EXPECT_NEAR(std::remainder(motion::motion_heading(m, 50) - want, 2 * M_PI), 0.0, 1e-4);
     }
+  }
+  // With the clean-up (the default): a whole-body keyframe's joints stay within 2 cm
+  // (root-relative), because the clean-up takes the keyframe's skeleton and its pose is
+  // restored; the clean-up's own skeleton and smoothing would move them (docs/results.md).
+  {
+    const std::string whole = R"({"tracks": [{"intervals": [
+        {"text": "walk in a circle", "start": 0, "end": 3, "bodyparts": ["legs"]}]}],
+      "constraints": {"keyframes": [{"time": 1.5, "motion": "clean.npz", "frame": 5}]}})";
+    core::write_file_atomic(dir + "/w.json", whole);
+    // The pose from a cleaned motion: its joints are its rotations on its skeleton (a decoded
+    // one's are not, and no skeleton reaches them).
+    GenerateOptions src = o;
+    src.cleanup = true;
+    const Motion clean = engine.generate(timeline(), src);
+    save_motion_files(clean, {dir + "/clean.npz"});
+    const Timeline wtl = read_timelines_file(dir + "/w.json").at(0);
+    GenerateOptions c = o;
+    c.cleanup = true;
+    GenerateStats stats;
+    const Motion m = engine.generate(wtl, c, &stats);
+    const ConstraintReport& r = stats.constraints.at(0);
+    ASSERT_EQ(r.keyframe_error_m.size(), 1u);
+    EXPECT_LT(r.keyframe_error_m[0], 0.02);
+    ASSERT_EQ(stats.cleanup.size(), 1u);
+    EXPECT_TRUE(stats.cleanup[0].one_skeleton);
+    // The skeleton is the keyframe's (the pose file's medians), on every frame.
+    const auto want = motion::median_bone_lengths(clean.joints, clean.n_frames);
+    const auto got = motion::median_bone_lengths(m.joints, m.n_frames);
+    for (int j = 1; j < kNumJoints; ++j) EXPECT_NEAR(got[j], want[j], 1e-6) << "bone " << j;
   }
   // A loop: the last frame is closer to the first than without the wrap crop.
   const auto gap = [](const Motion& m) {
