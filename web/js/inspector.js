@@ -1,0 +1,151 @@
+// The inspector: the selected strip's text, start and end, body-part toggles and its problems
+// (server errors, conflicts); without a selection, a short help.
+import {listItem} from './dom.js';
+import {commit} from './history.js';
+import {applyLimits} from './limits.js';
+import {$, app, ui} from './state.js';
+import {BODY_PARTS, findStrip, removeStrip, resizeStrip, roundTime} from './timeline_model.js';
+import {scheduleValidate} from './validation.js';
+
+// Selects strip `id` (null: none) without re-rendering the timeline.
+export function selectStrip(id) {
+  if (id === app.selectedId) return;
+  // Pressing a strip does not move the focus (its pointerdown is cancelled to allow dragging):
+  // blur the inspector's field so its pending edit is committed to the strip it belongs to.
+  const focused = document.activeElement;
+  if (focused && $('inspector').contains(focused)) focused.blur();
+  app.selectedId = id;
+  ui.view.selectedId = id;
+  for (const div of document.querySelectorAll('.strip')) {
+    div.classList.toggle('selected', div.dataset.id === id);
+  }
+  renderInspector();
+}
+
+export function deleteSelectedStrip() {
+  if (!app.selectedId) return;
+  removeStrip(app.tl, app.selectedId);
+  app.selectedId = null;
+  commit('delete strip');
+}
+
+// Builds the inspector for the selected strip (only when the selection changed), then fills it.
+export function renderInspector() {
+  const box = $('inspector');
+  const found = app.selectedId ? findStrip(app.tl, app.selectedId) : null;
+  if (!found) {
+    box.dataset.strip = '';
+    box.innerHTML = `
+      <h3>Prompt</h3>
+      <p class="hint">Select a strip on the timeline to edit its text, times and body parts.</p>
+      <ul class="hint">
+        <li><b>Double-click</b> a track (or press its <b>+</b>) to add a prompt.</li>
+        <li><b>Drag</b> a strip to move it, its <b>edges</b> to resize; it snaps to 0.1 s and to
+          other strips' edges (hold Alt for free dragging).</li>
+        <li>Prompts on different tracks may overlap: each drives the <b>body parts</b> you pick
+          (none: predicted from the text).</li>
+        <li><b>Ctrl+wheel</b> zooms the time axis; click the ruler to move the playhead.</li>
+        <li><b>Generate</b> sends the timeline to the server; the motion plays above.</li>
+      </ul>`;
+    return;
+  }
+  const {strip, track} = found;
+  if (box.dataset.strip !== strip.id) {
+    buildStripForm(box, strip);
+  }
+  box.querySelector('.track-tag').textContent = `on ${track.name}`;
+  renderInspectorFields();
+}
+
+// The inspector's form for `strip`, its inputs editing that strip.
+function buildStripForm(box, strip) {
+  box.dataset.strip = strip.id;
+  box.innerHTML = `
+    <h3>Prompt <span class="track-tag"></span></h3>
+    <label class="field">Text
+      <textarea id="strip-text" rows="2" placeholder="describe the motion, e.g. walking forward"
+        title="What this prompt does, in plain English"></textarea></label>
+    <div class="times">
+      <label class="field" title="Start, seconds">Start (s)
+        <input id="strip-start" type="number" step="0.1" min="0"></label>
+      <label class="field" title="End, seconds">End (s)
+        <input id="strip-end" type="number" step="0.1" min="0"></label>
+    </div>
+    <div class="field">Body parts
+      <div class="parts" id="strip-parts" title="The body parts this prompt drives; none: predicted from the text"></div>
+      <div class="predicted-note" id="strip-predicted"></div>
+    </div>
+    <ul class="strip-problems" id="strip-problems"></ul>
+    <button id="btn-delete-strip" class="danger" title="Remove this prompt (Delete)">Delete prompt</button>`;
+  applyLimits(app.health && app.health.limits, $);
+  const text = $('strip-text');
+  text.addEventListener('input', () => {
+    strip.text = text.value.replace(/[\r\n]+/g, ' ');
+    const div = document.querySelector(`.strip[data-id="${strip.id}"] .strip-text`);
+    if (div) div.textContent = strip.text.trim() || '(type a prompt)';
+    scheduleValidate();
+  });
+  text.addEventListener('change', () => commit('edit text'));
+  text.addEventListener('keydown', (e) => {
+    if (e.key === 'Enter') {
+      e.preventDefault();
+      text.blur();
+    }
+  });
+  for (const [id, edge] of [['strip-start', 'start'], ['strip-end', 'end']]) {
+    $(id).addEventListener('change', () => {
+      const v = Number($(id).value);
+      if (Number.isFinite(v)) resizeStrip(app.tl, strip.id, edge, roundTime(Math.max(0, v)));
+      commit(`edit ${edge}`);
+    });
+  }
+  const parts = $('strip-parts');
+  for (const p of BODY_PARTS) {
+    const b = document.createElement('button');
+    b.className = 'part';
+    b.dataset.part = p;
+    b.textContent = p;
+    b.title = `Toggle: this prompt drives the ${p}`;
+    b.addEventListener('click', () => {
+      const has = strip.bodyparts.includes(p);
+      strip.bodyparts = BODY_PARTS.filter((q) => (q === p ? !has : strip.bodyparts.includes(q)));
+      commit('body parts');
+    });
+    parts.appendChild(b);
+  }
+  $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrip());
+}
+
+// Fills the inspector's inputs from the selected strip (leaving the focused one as typed) and
+// lists its problems.
+export function renderInspectorFields() {
+  const found = app.selectedId ? findStrip(app.tl, app.selectedId) : null;
+  if (!found || $('inspector').dataset.strip !== found.strip.id) return;
+  const {strip} = found;
+  const text = $('strip-text');
+  if (document.activeElement !== text) text.value = strip.text;
+  for (const [id, v] of [['strip-start', strip.start], ['strip-end', strip.end]]) {
+    if (document.activeElement !== $(id)) $(id).value = v;
+  }
+  for (const b of $('strip-parts').children) {
+    const on = strip.bodyparts.includes(b.dataset.part);
+    b.classList.toggle('on', on);
+    b.setAttribute('aria-pressed', on ? 'true' : 'false');
+  }
+  const a = ui.view.annotations.get(strip.id) || {};
+  $('strip-predicted').textContent = strip.bodyparts.length ? '' :
+      a.predicted && a.predicted.length ? `none picked: predicted ${a.predicted.join(', ')}` :
+                                          'none picked: predicted from the text';
+  const ul = $('strip-problems');
+  ul.replaceChildren();
+  for (const e of a.errors || []) ul.appendChild(listItem(e, 'error'));
+  for (const c of a.conflicts || []) {
+    ul.appendChild(listItem(`Conflict: ${c.parts.join(', ')} also driven by "${c.other.text}" ` +
+                            `(track ${c.otherTrack + 1}) from ${c.from} to ${c.to} s. STMC gives the ` +
+                            'part to the prompt with fewer parts (or the later one); untoggle one to ' +
+                            'choose yourself.', 'conflict'));
+  }
+  if (a.sameTrack) {
+    ul.appendChild(listItem(`Overlaps "${a.sameTrack.text}" on the same track.`, 'conflict'));
+  }
+}

@@ -1,0 +1,189 @@
+// Generation jobs: submit the timeline and the Options (POST /api/jobs), poll the job for its
+// progress, cancel it, and load the finished motion into the viewer with its quality marks
+// (seams, weak prompts) and the download links.
+import {api, errorList} from './api.js';
+import {setPlaying} from './playback.js';
+import {renderAll} from './render.js';
+import {$, app, ui} from './state.js';
+import {cloneTimeline, span, toTimelineJson} from './timeline_model.js';
+import {placeErrors} from './validation.js';
+
+const kPollMs = 250;
+
+// The Options' overlap in seconds, or undefined when the field is empty.
+export function overlapOption() {
+  const v = $('opt-overlap').value;
+  return v === '' ? undefined : Number(v);
+}
+
+// The job's options from the Options panel; empty fields are left to the server's defaults.
+function jobOptions() {
+  const o = {mode: $('opt-mode').value};
+  if ($('opt-sampler').value !== '') o.sampler = $('opt-sampler').value;
+  const num = (id) => ($(id).value === '' ? undefined : Number($(id).value));
+  if (num('opt-overlap') !== undefined) o.overlap = num('opt-overlap');
+  if (num('opt-guidance') !== undefined) o.guidance = num('opt-guidance');
+  if (num('opt-steps') !== undefined) o.steps = num('opt-steps');
+  if (num('opt-seed') !== undefined) o.seed = num('opt-seed');
+  return o;
+}
+
+// The header's progress box: bar fraction, label, state (idle, running, done, error).
+export function setProgress(fraction, label, state) {
+  $('progress-bar').style.width = `${Math.round(Math.max(0, Math.min(1, fraction)) * 100)}%`;
+  $('progress-label').textContent = label;
+  $('progress').dataset.state = state;
+}
+
+export async function generate() {
+  const {json, refs} = toTimelineJson(app.tl);
+  if (json.tracks.length === 0) {
+    setProgress(0, 'add a prompt first', 'error');
+    return;
+  }
+  $('btn-generate').disabled = true;
+  setProgress(0, 'submitting…', 'running');
+  const res = await api.submit(json, jobOptions());
+  if (!res.ok) {
+    $('btn-generate').disabled = false;
+    if (res.status === 422) {
+      const placed = placeErrors(errorList(res.data), refs);
+      app.validation.errorsById = placed.byId;
+      app.validation.global = placed.global;
+      renderAll();
+      setProgress(0, 'fix the marked prompts', 'error');
+    } else if (res.status === 503) {
+      setProgress(0, 'server busy (queue full): try again shortly', 'error');
+    } else {
+      setProgress(0, res.data.error, 'error');
+    }
+    return;
+  }
+  app.job = {id: res.data.id, refs, snapshot: cloneTimeline(app.tl), status: 'queued'};
+  $('btn-cancel').disabled = false;
+  pollJob(app.job);
+}
+
+// Asks for the job's status every kPollMs until it is done, failed or cancelled.
+async function pollJob(job) {
+  if (app.job !== job) return;
+  const res = await api.job(job.id);
+  if (app.job !== job) return;
+  if (!res.ok) {
+    finishJob(`lost the job: ${res.data.error}`, 'error');
+    return;
+  }
+  const j = res.data;
+  job.status = j.status;
+  const p = j.progress || {};
+  if (j.status === 'queued') {
+    setProgress(0, 'queued…', 'running');
+  } else if (j.status === 'running') {
+    const f = p.total ? p.step / p.total : 0;
+    setProgress(f, p.total ? `denoising ${p.step} / ${p.total}` : 'running…', 'running');
+  } else if (j.status === 'done') {
+    setProgress(1, 'loading the motion…', 'running');
+    await loadResult(job, j);
+    return;
+  } else if (j.status === 'failed') {
+    finishJob(`failed: ${j.error || 'unknown error'}`, 'error');
+    return;
+  } else if (j.status === 'cancelled') {
+    finishJob('cancelled', 'idle');
+    return;
+  }
+  setTimeout(() => pollJob(job), kPollMs);
+}
+
+function finishJob(label, state, fraction = 0) {
+  app.job = null;
+  $('btn-generate').disabled = false;
+  $('btn-cancel').disabled = true;
+  setProgress(fraction, label, state);
+}
+
+export async function cancelJob() {
+  const job = app.job;
+  if (!job) return;
+  $('btn-cancel').disabled = true;
+  setProgress(0, 'cancelling…', 'running');
+  await api.cancel(job.id);
+  // The next poll sees "cancelled" (or "done" if it finished first).
+}
+
+// A done job's motion into the viewer; its downloads enabled; playback starts.
+async function loadResult(job, status) {
+  const viewer = ui.viewer;
+  const res = await api.result(job.id, 'json');
+  if (!res.ok) {
+    finishJob(`could not fetch the motion: ${res.data.error}`, 'error');
+    return;
+  }
+  let motion;
+  try {
+    motion = JSON.parse(res.text);
+    viewer.setMotion(motion);
+  } catch (e) {
+    finishJob(`bad motion: ${e.message}`, 'error');
+    return;
+  }
+  const offset = span(job.snapshot).start;
+  app.result = {id: job.id, offset, duration: viewer.duration, stale: false,
+                quality: qualityMarks(status.diagnostics, job.refs, offset)};
+  const notes = (status.notes || []).join(' · ');
+  finishJob(`done: ${viewer.nFrames} frames${app.result.quality.summary}${notes ? ` · ${notes}` : ''}`,
+            'done', 1);
+  renderAll();
+  $('viewer-hint').style.display = 'none';
+  for (const fmt of ['bvh', 'glb', 'npz', 'json']) {
+    const a = $(`dl-${fmt}`);
+    a.href = api.resultUrl(job.id, fmt);
+    a.download = `motion.${fmt}`;
+    a.classList.remove('disabled');
+  }
+  $('btn-play').disabled = false;
+  $('scrub').disabled = false;
+  $('scrub').max = String(app.result.duration);
+  if ($('chk-mesh').checked) loadMesh();
+  app.playback.t = 0;
+  setPlaying(true);
+}
+
+// The job's diagnostics (docs/cleanup.md) as marks: each prompt's evaluator score by strip id
+// (the diagnostics list the prompts in the order of the JSON sent, track by track), the seams
+// at their times on the editor's clock.
+function qualityMarks(d, refs, offset) {
+  const byId = new Map();
+  const seams = [];
+  if (!d) return {byId, seams, summary: ''};
+  const next = new Map();
+  for (const p of d.prompts || []) {
+    const k = next.get(p.track) || 0;
+    next.set(p.track, k + 1);
+    const id = refs[p.track]?.[k];
+    if (id) byId.set(id, p);
+  }
+  for (const sm of d.seams || []) {
+    seams.push({t: offset + sm.time_s, weak: !!sm.weak, jerk: sm.peak_jerk,
+                trans: sm.transition_cm});
+  }
+  const weakSeams = seams.filter((x) => x.weak).length;
+  const weakPrompts = [...byId.values()].filter((p) => p.weak).length;
+  let summary = '';
+  if (Number.isFinite(d.foot_skating_cm_s)) summary += ` · feet slide ${d.foot_skating_cm_s.toFixed(1)} cm/s`;
+  if (weakSeams) summary += ` · ${weakSeams} rough seam${weakSeams > 1 ? 's' : ''}`;
+  if (weakPrompts) summary += ` · ${weakPrompts} weak prompt${weakPrompts > 1 ? 's' : ''}`;
+  return {byId, seams, summary, weakJerk: d.weak_seam_jerk, weakPercentile: d.weak_prompt_percentile};
+}
+
+// The result's GLB (skinned body) into the viewer.
+export async function loadMesh() {
+  if (!app.result) return;
+  try {
+    const r = await fetch(api.resultUrl(app.result.id, 'glb'));
+    if (!r.ok) throw new Error(`HTTP ${r.status}`);
+    await ui.viewer.setMeshData(await r.arrayBuffer());
+  } catch (e) {
+    setProgress(1, `could not load the mesh: ${e.message}`, 'error');
+  }
+}

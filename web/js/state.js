@@ -1,0 +1,21 @@
+// The app's shared state: the timeline being edited, its undo history, the selection, the
+// server's last validation, the running job, the loaded result and the playback clock; `ui`
+// holds the timeline view and the 3D viewer once main.js has made them. See docs/web.md.
+
+export const $ = (id) => document.getElementById(id);
+
+export const app = {
+  tl: null,
+  history: [],
+  historyIndex: -1,
+  selectedId: null,
+  validation: {seq: 0, errorsById: new Map(), global: [], warnings: [], predicted: new Map(),
+               pending: false},
+  job: null,      // {id, refs, snapshot, status}
+  result: null,   // {id, offset, duration, stale}
+  playback: {t: 0, playing: false, last: 0},
+  health: null,
+};
+
+// The timeline view (timeline_view.js) and the 3D viewer (viewer.js), set by main.js.
+export const ui = {view: null, viewer: null};
