@@ -21,11 +21,32 @@ if (!args.url || !args.out) {
 }
 fs.mkdirSync(args.out, {recursive: true});
 
+// STMC_E2E_KEEP_GOING=1: report a failed check and go on (to see every check that fails
+// against an older web app); the run still fails.
+const keepGoing = process.env.STMC_E2E_KEEP_GOING === '1';
 let checks = 0;
+let failed = 0;
 function check(cond, what) {
-  if (!cond) throw new Error(`check failed: ${what}`);
+  if (!cond) {
+    if (!keepGoing) throw new Error(`check failed: ${what}`);
+    failed++;
+    console.log(`  FAILED  ${what}`);
+    return;
+  }
   checks++;
   console.log(`  ok  ${what}`);
+}
+
+// A group of steps and checks; with STMC_E2E_KEEP_GOING=1 an error in it (a click that finds
+// nothing in an older app) counts as a failed check and the test goes on with the next group.
+async function section(what, fn) {
+  if (!keepGoing) return fn();
+  try {
+    await fn();
+  } catch (e) {
+    failed++;
+    console.log(`  FAILED  ${what}: ${e.message.split('\n')[0]}`);
+  }
 }
 
 async function waitForServer(url, seconds) {
@@ -90,14 +111,14 @@ async function main() {
   const page = await context.newPage();
   const pageErrors = [];
   page.on('pageerror', (e) => pageErrors.push(e.message));
+  // Nothing may be logged as an error, the browser's "Failed to load resource: ... 422" of a
+  // validation answer included: ordinary problems are found without a failing request.
   page.on('console', (m) => {
-    // The 422s of the validation checks are expected; anything else logged as an error is not.
-    if (m.type() === 'error' && !m.text().startsWith('Failed to load resource')) {
-      pageErrors.push(`console: ${m.text()}`);
-    }
+    if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`);
   });
   try {
     await run(page);
+    await runUserTestFixes(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
     await page.screenshot({path: path.join(args.out, 'failure.png')}).catch(() => {});
@@ -107,7 +128,45 @@ async function main() {
     process.exit(1);
   }
   await browser.close();
+  if (failed) {
+    console.error(`FAIL: ${failed} checks failed, ${checks} passed`);
+    process.exit(1);
+  }
   console.log(`web e2e: ${checks} checks passed`);
+}
+
+// The page's helpers: positions on the timeline, strips by text, typing a prompt, waiting for
+// the validation to settle.
+async function helpers(page) {
+  const pps = await page.evaluate(() => window.stmc.view.pps);
+  // An element's box, retried: the editor re-renders its DOM when a validation answer arrives,
+  // so on a loaded machine a located element can be replaced just before it is measured.
+  const box = async (locator) => {
+    for (let i = 0; i < 50; ++i) {
+      const b = await locator.boundingBox({timeout: 2000}).catch(() => null);
+      if (b) return b;
+      await page.waitForTimeout(100);
+    }
+    throw new Error('no bounding box for ' + locator);
+  };
+  const lane = async (i) => box(page.locator('.tl-track .tl-lane').nth(i));
+  const xAt = (box, t) => box.x + 14 + t * pps;  // 14 px: the lane's padding before t = 0
+  // A strip by its own prompt text (not by a message on it, which may quote a neighbour's text).
+  const strip = (text) => page.locator('.strip').filter(
+      {has: page.locator('.strip-text').getByText(text, {exact: true})});
+  const handle = async (text, side) => {
+    const b = await box(strip(text));
+    return {x: side === 'left' ? b.x + 3 : b.x + b.width - 3, y: b.y + b.height / 2};
+  };
+  const typePrompt = async (text, {enter = true} = {}) => {
+    await page.waitForFunction(() => document.activeElement?.id === 'strip-text');
+    await page.keyboard.type(text);
+    if (enter) await page.keyboard.press('Enter');
+  };
+  const togglePart = (part) => page.click(`#strip-parts .part[data-part="${part}"]`);
+  const settle = () => page.waitForFunction(() => !window.stmc.app.validation.pending,
+                                            null, {timeout: 30000});
+  return {pps, box, lane, xAt, strip, handle, typePrompt, togglePart, settle};
 }
 
 async function run(page) {
@@ -129,34 +188,7 @@ async function run(page) {
   await page.click('#btn-add-track');
   check(await page.locator('.tl-track').count() === 3, '+ Track adds a track');
 
-  const pps = await page.evaluate(() => window.stmc.view.pps);
-  // An element's box, retried: the editor re-renders its DOM when a validation answer arrives,
-  // so on a loaded machine a located element can be replaced just before it is measured.
-  const box = async (locator) => {
-    for (let i = 0; i < 50; ++i) {
-      const b = await locator.boundingBox({timeout: 2000}).catch(() => null);
-      if (b) return b;
-      await page.waitForTimeout(100);
-    }
-    throw new Error('no bounding box for ' + locator);
-  };
-  const lane = async (i) => box(page.locator('.tl-track .tl-lane').nth(i));
-  const xAt = (box, t) => box.x + 14 + t * pps;  // 14 px: the lane's padding before t = 0
-  // A strip by its own prompt text (not by a message on it, which may quote a neighbour's text).
-  const strip = (text) => page.locator('.strip').filter(
-      {has: page.locator('.strip-text').getByText(text, {exact: true})});
-  const handle = async (text, side) => {
-    const b = await box(strip(text));
-    return {x: side === 'left' ? b.x + 3 : b.x + b.width - 3, y: b.y + b.height / 2};
-  };
-  const typePrompt = async (text) => {
-    await page.waitForFunction(() => document.activeElement?.id === 'strip-text');
-    await page.keyboard.type(text);
-    await page.keyboard.press('Enter');
-  };
-  const togglePart = (part) => page.click(`#strip-parts .part[data-part="${part}"]`);
-  const settle = () => page.waitForFunction(() => !window.stmc.app.validation.pending,
-                                            null, {timeout: 30000});
+  const {pps, box, lane, xAt, strip, handle, typePrompt, togglePart, settle} = await helpers(page);
 
   // 1. "walking forward" on track 1: double-click at 0.5 s (a 2 s strip), type, legs,
   //    drag its left edge to 0 and its right edge to 6 s.
@@ -177,14 +209,44 @@ async function run(page) {
   let sb = await box(strip('wave the right hand'));
   await drag(page, sb.x + sb.width / 2, sb.y + 10, sb.x + sb.width / 2 + 1.0 * pps, sb.y + 10);
 
-  // 3. A strip at 7 s on track 1, no text yet: the server's message shows on that strip.
+  // 3. A strip at 7 s on track 1, no text yet, after a gap (6 to 7 s): both problems are listed
+  //    (the server names only its first), in plain words, each on its strip and linked to it.
   b0 = await lane(0);
   await page.mouse.dblclick(xAt(b0, 7.0), b0.y + b0.height / 2);
   await settle();
-  const errStrip = page.locator('.strip.has-error');
-  check(await errStrip.count() === 1, 'a prompt without text is marked by the server\'s check');
-  const errMsg = await errStrip.locator('.strip-msg').textContent();
-  check(/text/i.test(errMsg), `the message is on the strip: "${errMsg}"`);
+  const untitled = strip('(type a prompt)');
+  check(await untitled.evaluate((e) => e.classList.contains('has-error')),
+        'a prompt without text is marked');
+  const errMsg = await untitled.locator('.strip-msg').textContent();
+  check(/text is empty/i.test(errMsg), `the message is on the strip: "${errMsg}"`);
+  const problems = await page.$$eval('#problems li.error', (lis) => lis.map((li) => ({
+    text: li.querySelector('.problem-link')?.textContent || '',
+    details: li.querySelector('.problem-details')?.textContent || ''})));
+  check(problems.length === 2, `both problems are listed (${JSON.stringify(problems)})`);
+  check(problems.some((p) => p.text.startsWith('Prompt 2 on Track 1: the text is empty') &&
+                             p.details === 'tracks[0].intervals[1].text'),
+        'the empty text in plain words, its API path on the details line');
+  check(problems.some((p) => /^Prompt 1 on Track 1: nothing plays from 6 s to 7 s/.test(p.text)),
+        'the gap in plain words');
+  check(problems.every((p) => !/tracks\[|timeline:|bytes|token/.test(p.text)),
+        'no API words in the messages');
+  await section('problems link to their strips', async () => {
+    await page.locator('#problems .problem-link', {hasText: 'nothing plays'}).click({timeout: 5000});
+    check(await page.textContent('.strip.selected .strip-text') === 'walking forward',
+          'a click on the gap\'s problem selects the prompt before the gap');
+    await page.locator('#problems .problem-link', {hasText: 'text is empty'}).click({timeout: 5000});
+    check(await page.evaluate(() => document.activeElement?.matches('.strip.selected') &&
+                                    document.activeElement.textContent.includes('(type a prompt)')),
+          'a click on the empty text\'s problem selects and focuses that prompt');
+  });
+  await strip('(type a prompt)').click();
+  //    Generate refuses while there are problems; the message goes once they are fixed.
+  await page.click('#btn-generate');
+  await page.waitForFunction(() => document.getElementById('progress').dataset.state === 'error');
+  check(await page.textContent('#progress-label') === 'fix the marked prompts' &&
+        /2 problems/.test(await page.textContent('#job-message').catch(() => '')),
+        'Generate with problems: "fix the marked prompts"');
+  await page.click('#strip-text');
   await typePrompt('running forward');
   await togglePart('legs');
   //    Drag it left by 1.3 s: it stops at the end of "walking forward" (6 s), no gap.
@@ -192,6 +254,9 @@ async function run(page) {
   await drag(page, sb.x + sb.width / 2, sb.y + 10, sb.x + sb.width / 2 - 1.3 * pps, sb.y + 10);
   await settle();
   check(await page.locator('.strip.has-error').count() === 0, 'no server errors left');
+  check(!/fix/.test(await page.textContent('#progress-label')) &&
+        await page.getAttribute('#progress', 'data-state') !== 'error',
+        `"fix the marked prompts" cleared once fixed (${await page.textContent('#progress-label')})`);
 
   // A body-part conflict is flagged on both strips, and cleared.
   await strip('wave the right hand').click();
@@ -255,12 +320,27 @@ async function run(page) {
   // ends at 3 and 5 s), the feet's skating in the status line.
   const seamMarks = await page.locator('.tl-ruler .tl-seam').count();
   check(seamMarks === 3, `the result's seams are marked on the ruler (${seamMarks})`);
-  check(/feet slide \d/.test(await page.textContent('#progress-label')),
-        'the status line gives the foot skating of the result');
+  // The result's message is readable in full (it wraps under the header), not cut off.
+  await section('the result message', async () => {
+    const msg = await page.$eval('#job-message', (e) => ({
+      text: e.textContent, hidden: e.hidden, sw: e.scrollWidth, cw: e.clientWidth,
+      sh: e.scrollHeight, ch: e.clientHeight}));
+    check(!msg.hidden && /feet slide \d/.test(msg.text),
+          `the result's message gives the foot skating (${msg.text})`);
+    check(msg.sw <= msg.cw + 1 && msg.sh <= msg.ch + 1,
+          `the result's message is shown in full (${msg.sw}x${msg.sh} in ${msg.cw}x${msg.ch})`);
+    check(!/tracks\[|timeline:/.test(msg.text), 'the result\'s notes in plain words');
+    const label = await page.$eval('#progress-label', (e) => [e.scrollWidth, e.clientWidth]);
+    check(label[0] <= label[1] + 1, `the progress label fits its box (${label})`);
+  });
 
   // The viewer draws the skeleton, and it moves while playing; so does the playhead.
-  await page.waitForTimeout(300);
-  const px1 = await skeletonPixels(page);
+  // (SwiftShader draws slowly on a loaded machine: the first frame is waited for.)
+  let px1 = await skeletonPixels(page);
+  for (let i = 0; i < 30 && (px1.blue <= 50 || px1.red <= 50); i++) {
+    await page.waitForTimeout(100);
+    px1 = await skeletonPixels(page);
+  }
   check(px1.blue > 50 && px1.red > 50,
         `viewer canvas shows the skeleton (${px1.blue} blue, ${px1.red} red px of ${px1.w}x${px1.h})`);
   const head1 = await box(page.locator('.tl-playhead'));
@@ -293,6 +373,24 @@ async function run(page) {
   const frames = Number((bvh.match(/Frames:\s*(\d+)/) || [])[1]);
   check(bvh.startsWith('HIERARCHY') && frames >= 150,
         `BVH download arrives (${dl.suggestedFilename()}, ${frames} frames)`);
+  // An edit makes the result stale: the viewer says so and the downloads are refused; undoing
+  // the edit makes it current again.
+  await section('a stale result', async () => {
+    check(await page.isHidden('#stale-note'), 'the new result is not marked out of date');
+    await strip('running forward').click();
+    await togglePart('head');
+    await page.waitForSelector('#stale-note', {state: 'visible', timeout: 3000});
+    check(await page.getAttribute('#dl-bvh', 'aria-disabled') === 'true',
+          'after an edit the downloads are marked out of date');
+    const gotDownload = page.waitForEvent('download', {timeout: 1000}).then(() => true, () => false);
+    await page.click('#dl-bvh', {force: true});  // force: Playwright skips aria-disabled links
+    check(!(await gotDownload) && /edited/.test(await page.textContent('#job-message')),
+          'a download of the out-of-date motion is refused, with the reason');
+    await page.keyboard.press('Control+z');
+    await page.waitForSelector('#stale-note', {state: 'hidden', timeout: 3000});
+    check(await page.getAttribute('#dl-bvh', 'aria-disabled') === 'false',
+          'undoing the edit makes the result current again');
+  });
   const [dl2] = await Promise.all([page.waitForEvent('download'),
                                    page.click('#btn-export-text')]);
   const txtPath = path.join(args.out, 'timeline.txt');
@@ -315,6 +413,241 @@ async function run(page) {
         'importing the text export restores the 3 prompts');
   check(await page.locator('.tl-track').count() === 2,
         'import puts overlapping prompts on separate tracks');
+}
+
+// A fresh page (empty local storage) at `viewport`, its console errors going to `errors`.
+async function freshPage(browser, errors, viewport = {width: 1400, height: 860}) {
+  const context = await browser.newContext({viewport});
+  const page = await context.newPage();
+  page.on('pageerror', (e) => errors.push(e.message));
+  page.on('console', (m) => {
+    if (m.type() === 'error') errors.push(`console: ${m.text()}`);
+  });
+  await page.goto(args.url + '/');
+  await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+  return page;
+}
+
+async function loadExample(page, label) {
+  await page.selectOption('#examples', {label});
+  await page.waitForFunction(() => !window.stmc.app.validation.pending, null, {timeout: 30000});
+}
+
+// The defects of the user test (issue 24), each checked on a fresh page.
+// The defects of the user test (issue 24), each checked on one fresh page (a page load is
+// slow under software WebGL); New or an example starts each check afresh.
+async function runUserTestFixes(browser, errors) {
+  const t0 = Date.now();
+  const page = await freshPage(browser, errors, {width: 800, height: 600});
+  // The header fits the window: nothing past an edge, the model badge and the Method menu whole.
+  await page.click('#options summary');
+  for (const [width, height] of [[800, 600], [1280, 800], [1920, 1080]]) {
+    await page.setViewportSize({width, height});
+    const r = await page.evaluate(() => {
+      const out = [];
+      const els = document.querySelectorAll('.topbar *');
+      for (const e of els) {
+        const b = e.getBoundingClientRect();
+        if (b.width === 0 || b.height === 0 || e.tagName === 'OPTION') continue;
+        if (b.left < -0.5 || b.right > innerWidth + 0.5 || b.top < -0.5 || b.bottom > innerHeight + 0.5) {
+          out.push(`${e.id || e.className || e.tagName} ${Math.round(b.left)}..${Math.round(b.right)}`);
+        }
+      }
+      const badge = document.getElementById('server-status');
+      if (badge.scrollWidth > badge.clientWidth + 1) out.push('model badge cut off');
+      // A select shows its option's text in its box less the arrow (about 24 px) and padding.
+      const g = document.createElement('canvas').getContext('2d');
+      for (const sel of document.querySelectorAll('.topbar select')) {
+        const st = getComputedStyle(sel);
+        g.font = `${st.fontWeight} ${st.fontSize} ${st.fontFamily}`;
+        // Examples… shows only its title; a setting shows whichever option is picked.
+        const shown = sel.id === 'examples' ? [sel.options[sel.selectedIndex]] : [...sel.options];
+        const need = Math.max(...shown.map((o) => g.measureText(o.text).width));
+        if (sel.clientWidth - 24 - parseFloat(st.paddingLeft) < need - 0.5) {
+          out.push(`${sel.id} shows ${Math.round(sel.clientWidth)} px of ${Math.round(need)} px text`);
+        }
+      }
+      return out;
+    });
+    check(r.length === 0, `at ${width}x${height} the whole header is in the window (${r.join('; ')})`);
+  }
+  await page.click('#options summary');
+  await page.setViewportSize({width: 1400, height: 860});
+
+  // Focus after a drag: typed text (no Enter), then a drag: Ctrl+Z undoes the move, not the
+  // typing, and Delete removes the strip.
+  await section('focus after a drag', async () => {
+    await page.click('#btn-new');
+    const {pps, box, lane, xAt, strip, typePrompt} = await helpers(page);
+    const b0 = await lane(0);
+    await page.mouse.dblclick(xAt(b0, 1.0), b0.y + b0.height / 2);
+    await typePrompt('walking', {enter: false});
+    const sb = await box(strip('walking'));
+    await drag(page, sb.x + sb.width / 2, sb.y + 10, sb.x + sb.width / 2 + 1.0 * pps, sb.y + 10);
+    const moved = await readTimeline(page);
+    check(moved.tracks[0].intervals[0].start === 2,
+          `the strip was dragged to 2 s (${moved.tracks[0].intervals[0].start})`);
+    check(await page.evaluate(() => document.activeElement?.classList.contains('strip')),
+          'after a drag the focus is on the strip, not in the text box');
+    await page.keyboard.press('Control+z');
+    const undone = (await readTimeline(page)).tracks[0].intervals[0];
+    check(undone.start === 1 && undone.text === 'walking',
+          `Ctrl+Z after the drag undoes the move, the text stays (${JSON.stringify(undone)})`);
+    await page.keyboard.press('Delete');
+    check(await page.locator('.strip').count() === 0, 'Delete after a drag removes the strip');
+  });
+
+  // Cues on the timeline: selection stronger than "under the playhead"; an error label inside
+  // its own row; the playhead not over the track names; a refused drop onto a full track.
+  await section('cues on the timeline', async () => {
+    await loadExample(page, 'Walk + wave');
+    const {box, xAt, strip, settle} = await helpers(page);  // after the example's zoom to fit
+    const ruler = await box(page.locator('.tl-ruler'));
+    await page.mouse.click(xAt(ruler, 4.0), ruler.y + ruler.height / 2);
+    await strip('walking forward').click();
+    const cue = await page.evaluate(() => {
+      const st = (e) => getComputedStyle(e);
+      const sel = document.querySelector('.strip.selected');
+      const act = document.querySelector('.strip.active:not(.selected)');
+      return {sel: [st(sel).outlineStyle, parseFloat(st(sel).outlineWidth)],
+              act: [st(act).outlineStyle, st(act).boxShadow]};
+    });
+    check(cue.sel[0] === 'solid' && cue.sel[1] >= 3 && cue.act[0] === 'none' &&
+          /inset/.test(cue.act[1]),
+          `the selected strip has the strongest cue (${JSON.stringify(cue)})`);
+
+    // An error label stays in its row.
+    await strip('walking forward').click();
+    await page.fill('#strip-text', '');
+    await page.locator('#strip-text').blur();
+    await settle();
+    const lab = await page.evaluate(() => {
+      const m = document.querySelector('.strip-msg');
+      const row = m.closest('.tl-row');
+      return {msg: m.getBoundingClientRect().bottom, row: row.getBoundingClientRect().bottom};
+    });
+    check(lab.msg <= lab.row + 0.5, `a strip's label stays inside its track (${JSON.stringify(lab)})`);
+
+    // Zoomed in and scrolled right, the playhead (at 4 s) is behind the track names: not drawn.
+    for (let i = 0; i < 4; i++) await page.click('#btn-zoom-in');
+    await page.evaluate(() => {
+      const v = window.stmc.view;
+      v.root.scrollLeft = v.x(v.playheadT) + 60;
+    });
+    // The scroll event comes before the next frame is drawn.
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const ph = await page.evaluate(() => {
+      const p = document.querySelector('.tl-playhead');
+      const head = document.querySelector('.tl-track .tl-head').getBoundingClientRect();
+      const b = p.getBoundingClientRect();
+      return {shown: getComputedStyle(p).display !== 'none', left: b.left, headRight: head.right};
+    });
+    check(!ph.shown || ph.left >= ph.headRight,
+          `the playhead is not drawn over the track names (${JSON.stringify(ph)})`);
+
+    // Drag the wave onto track 1 (full there) and 1 s right: refused, said, put back.
+    await loadExample(page, 'Walk + wave');
+    const wb = await box(strip('wave the right hand'));
+    const lb = await box(page.locator('.tl-track .tl-lane').nth(0));
+    await drag(page, wb.x + wb.width / 2, wb.y + 10, wb.x + wb.width / 2 + 70, lb.y + lb.height / 2);
+    const after = await readTimeline(page);
+    const wave = after.tracks[1]?.intervals[0];
+    check(after.tracks[0].intervals.length === 1 && wave && wave.text === 'wave the right hand' &&
+          wave.start === 3 && wave.end === 5,
+          `a drop onto a full track is refused: the strip stays (${JSON.stringify(after.tracks)})`);
+    const said = await page.textContent('#tl-status', {timeout: 2000}).catch(() => '');
+    check(/No room on locomotion/.test(said), `and the refusal is said (${said})`);
+  });
+
+  // Keyboard and screen readers: strips are one tab stop, the arrows move between them, Enter
+  // goes to the text; symbol buttons have names; live regions; a labelled canvas; no stray <li>.
+  await section('keyboard and screen readers', async () => {
+    await loadExample(page, 'Walk + wave');
+    const a11y = await page.evaluate(() => {
+      const out = [];
+      for (const b of document.querySelectorAll('button')) {
+        const name = b.getAttribute('aria-label') || b.textContent.trim();
+        if (!/[A-Za-z]{2}/.test(name)) out.push(`button "${b.textContent.trim()}" has no name`);
+      }
+      for (const li of document.querySelectorAll('li')) {
+        if (!['UL', 'OL'].includes(li.parentElement.tagName)) out.push(`<li> in <${li.parentElement.tagName}>`);
+      }
+      const live = (id) => document.getElementById(id).closest('[aria-live]');
+      if (!live('progress-label')) out.push('progress not live');
+      if (!live('problems')) out.push('problems not live');
+      if (!document.getElementById('viewer-canvas').getAttribute('aria-label')) out.push('canvas unlabelled');
+      const stops = [...document.querySelectorAll('.strip')].filter((s) => s.tabIndex === 0);
+      if (stops.length !== 1) out.push(`${stops.length} strip tab stops`);
+      return out;
+    });
+    check(a11y.length === 0, `names, live regions, canvas label, lists, one tab stop (${a11y.join('; ')})`);
+    await page.focus('.strip[tabindex="0"]');
+    const focusedText = () => page.evaluate(() => document.activeElement.querySelector('.strip-text')?.textContent);
+    const selectedText = () => page.evaluate(() => document.querySelector('.strip.selected .strip-text')?.textContent);
+    await page.keyboard.press('ArrowDown');
+    check(await focusedText() === 'wave the right hand' && await selectedText() === 'wave the right hand',
+          'ArrowDown selects and focuses the strip on the track below');
+    await page.keyboard.press('ArrowUp');
+    check(await focusedText() === 'walking forward' && await selectedText() === 'walking forward',
+          'ArrowUp goes back');
+    check(await page.evaluate(() => document.activeElement.getAttribute('aria-selected')) === 'true',
+          'the selected strip says so (aria-selected)');
+    await page.keyboard.press('Enter');
+    check(await page.evaluate(() => document.activeElement?.id) === 'strip-text',
+          'Enter on a strip goes to its text');
+    await page.keyboard.press('Escape');
+  });
+
+  // A word the model does not know: marked on the strip before Generate, with what to do; the
+  // text box has a limit; long texts are not repeated in full under the timeline.
+  await section('unknown words and long texts', async () => {
+    await page.click('#btn-new');
+    const {lane, xAt, typePrompt, togglePart, settle} = await helpers(page);
+    const b0 = await lane(0);
+    await page.mouse.dblclick(xAt(b0, 0), b0.y + b0.height / 2);
+    await typePrompt('play the theremin');
+    await togglePart('right arm');
+    await settle();
+    const w = await page.evaluate(() => ({
+      strip: document.querySelector('.strip .strip-msg.warning')?.textContent || '',
+      inspector: document.getElementById('strip-problems').textContent,
+      bar: document.getElementById('problems').textContent}));
+    check(/theremin/.test(w.strip), `the unknown word is on the strip before Generate (${w.strip})`);
+    check(/does not know/.test(w.inspector) && /describe the movement/.test(w.inspector),
+          `the inspector says what to do (${w.inspector})`);
+    check(/Prompt 1 on Track 1: The model does not know|Prompt 1 on Track 1: the model does not know/i
+              .test(w.bar), `the bar names the prompt (${w.bar})`);
+
+    await page.click('#strip-text');
+    await page.keyboard.press('Control+a');
+    const long = 'walk forward and wave '.repeat(60);  // 1320 characters
+    await page.keyboard.insertText(long);
+    const n = await page.$eval('#strip-text', (e) => e.value.length);
+    check(n === 1000, `the text box stops at the server's 1000 characters (${n})`);
+    await page.keyboard.press('Enter');
+    await settle();
+    const bar = await page.$eval('#problems', (e) => ({
+      sw: e.scrollWidth, cw: e.clientWidth,
+      longest: Math.max(0, ...[...e.querySelectorAll('li')].map((li) => li.textContent.length))}));
+    check(bar.sw <= bar.cw + 1 && bar.longest < 300,
+          `the bar under the timeline does not repeat the long text (${JSON.stringify(bar)})`);
+  });
+
+  // Pasted text: every bad line once, without the file's name.
+  await section('pasted text', async () => {
+    await page.click('#btn-import');
+    await page.fill('#import-text', 'walk # 0 # 2 # legs\nbad line\nrun # x # 3 # legs\n' +
+                                    'wave # 1 # 2 # Left Arm\n');
+    await page.click('#btn-import-go');
+    await page.waitForFunction(() => document.getElementById('import-error').textContent !== '');
+    const err = await page.textContent('#import-error');
+    const count = (re) => (err.match(re) || []).length;
+    check(count(/Line 2:/g) === 1 && count(/Line 3:/g) === 1 && count(/Line 4:/g) === 1 &&
+          count(/Line 1:/g) === 0 && !/timeline\.txt/.test(err) && /"Left Arm"/.test(err),
+          `every bad line of pasted text once (${err.replace(/\n/g, ' | ')})`);
+  });
+  await page.context().close();
+  console.log(`  (the user-test checks took ${((Date.now() - t0) / 1000).toFixed(1)} s)`);
 }
 
 main().catch((e) => {

@@ -4,7 +4,9 @@
 # 3-prompt timeline through the UI, checks the server's validation message on a strip and a
 # body-part conflict flag, generates (DDIM, few steps), checks the viewer canvas draws the
 # skeleton, that the playhead moves during playback, scrubbing, the BVH and timeline-text
-# downloads, and importing the text back.
+# downloads, and importing the text back; then the user test's defects (issue 24: layout,
+# messages, stale results, focus, cues, keyboard and ARIA, unknown words, import errors).
+# STMC_E2E_KEEP_GOING=1 reports every failed check instead of stopping at the first.
 # Args: path to the stmc binary, a scratch folder. Exit 77 (skip) without node, chromium, the
 # npm packages (npm ci --prefix web, done by scripts/setup.sh) or a model.
 # Model: $STMC_MODEL, else the shipped models/stmc-small.safetensors.

@@ -131,3 +131,63 @@ test('the option inputs take their limits from /api/health, not from the page', 
   assert.equal(later.max, '10');
   applyLimits(undefined, () => { throw new Error('no lookup without limits'); });
 });
+
+// The editor's own checks (web/js/timeline_checks.js) and the server's messages in plain words
+// (web/js/messages.js).
+import {checkTimeline, checkTimelineText, shortText, stripPlace} from '../../web/js/timeline_checks.js';
+import {plainMessage, plainNote, unknownWords} from '../../web/js/messages.js';
+
+test('checks: every problem, in plain words, with the API path', () => {
+  const tl = createTimeline(2);
+  const a = createStrip('', 0, 2);
+  const b = createStrip('walk', 3, 5);
+  const c = createStrip('', 4, 6);
+  tl.tracks[0].strips.push(a, b);
+  tl.tracks[1].strips.push(c);
+  const p = checkTimeline(tl);
+  assert.deepEqual(p.map((x) => [x.id, x.field, x.path]), [
+    [a.id, 'text', 'tracks[0].intervals[0].text'],
+    [c.id, 'text', 'tracks[1].intervals[0].text'],
+    [a.id, 'end', 'tracks[0].intervals[0].end'],  // the gap from 2 to 3 s, after "a"
+  ]);
+  assert.match(p[2].message, /nothing plays from 2 s to 3 s/);
+  assert.equal(stripPlace(tl, b.id), 'Prompt 2 on Track 1');
+  // A gap shorter than a frame (0.05 s at 20 fps) is none: the server works in frames.
+  b.start = 2.01;
+  a.text = 'x';
+  c.text = 'y';
+  assert.deepEqual(checkTimeline(tl), []);
+  assert.match(checkTimeline(tl, {overlap: 9})[0].message, /overlap .* 0 to 5 s/);
+  a.text = 'é'.repeat(501);  // 1002 bytes of UTF-8
+  assert.match(checkTimeline(tl)[0].message, /too long \(1002 characters; at most 1000\)/);
+  assert.equal(shortText('x'.repeat(50)).length, 40);
+});
+
+test('checks: every bad line of a text timeline, once', () => {
+  const bad = checkTimelineText('walk # 0 # 2 # legs\nbad line\nrun # x # 3 # legs\n' +
+                                'wave # 1 # 2 # Left Arm\n\njump # .5 # 1e1 # torso # left hand\n  \n');
+  assert.deepEqual(bad.map((b) => b.line), [2, 3, 4, 7]);
+  assert.match(bad[2].message, /"Left Arm" is unknown \(names are lower case: "left arm"\)/);
+});
+
+test('messages: the API places and units in plain words', () => {
+  const place = (i, j) => `Prompt ${j + 1} on Track ${i + 1}`;
+  assert.equal(plainMessage('timeline: tracks[0].intervals[1].text: the text is empty; write it', place),
+               'The text is empty; write it');
+  assert.equal(plainMessage('timeline: timeline 0: no interval covers frames 60 to 100, 3.0 s to 5.0 s ' +
+                            '(between "walk", timeline: tracks[0].intervals[0], and "run", ' +
+                            'timeline: tracks[1].intervals[0]): add one', place),
+               'Nothing plays from 3.0 s to 5.0 s (between "walk", Prompt 1 on Track 1, and "run", ' +
+               'Prompt 1 on Track 2): add one');
+  const w = "timeline: tracks[0].intervals[0]: 'play the theremin': unknown word(s) theremin (the " +
+            "model never saw them; they count as one 'unknown' token each)";
+  assert.match(plainMessage(w, place, 'play the theremin'), /^The model does not know the word "theremin"/);
+  assert.deepEqual(unknownWords(w), ['theremin']);
+  assert.match(plainMessage('timeline: tracks[0].intervals[0]: the text is 1001 bytes long; at most ' +
+                            '1000 are allowed (the text encoder reads 77 tokens)'),
+               /too long \(1001 characters; at most 1000\)/);
+  assert.equal(plainNote("body parts: timeline: tracks[1].intervals[0]: 'wave' -> right arm (p=0.98) " +
+                         '(write them in the timeline to override)', place),
+               'Prompt 1 on Track 2: body parts predicted from the text: right arm (98 % sure; ' +
+               'pick them in the inspector to choose)');
+});

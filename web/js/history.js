@@ -37,7 +37,6 @@ export function commit(what, {focusText = false} = {}) {
   try {
     localStorage.setItem(kStorageKey, JSON.stringify(toTimelineJson(app.tl).json));
   } catch (e) { /* private mode: no persistence */ }
-  if (app.result) app.result.stale = true;
   renderAll();
   if (focusText) $('strip-text')?.focus();
   scheduleValidate();

@@ -4,7 +4,9 @@ import {api, errorList} from './api.js';
 import {downloadBlob} from './dom.js';
 import {replaceTimeline} from './history.js';
 import {setProgress} from './jobs.js';
+import {plainMessage} from './messages.js';
 import {$, app} from './state.js';
+import {checkTimelineText} from './timeline_checks.js';
 import {fromTimelineJson, toTimelineJson} from './timeline_model.js';
 
 export async function exportText() {
@@ -43,10 +45,15 @@ export async function importContent(content, nameHint = '') {
       return false;
     }
   } else {
-    const res = await api.parseText(content);
-    if (!res.ok) {
-      err.textContent = errorList(res.data)
-          .map((e) => (e.line ? `line ${e.line}: ${e.message}` : e.message)).join('\n');
+    // Every bad line, once, from the editor's own reading; the server (which names only the
+    // first problem) reads what passes.
+    const bad = checkTimelineText(content);
+    const res = bad.length ? null : await api.parseText(content);
+    if (bad.length || !res.ok) {
+      const list = bad.length ? bad : errorList(res.data);
+      err.textContent = `${list.length} line${list.length === 1 ? '' : 's'} cannot be read:\n` +
+          list.map((e) => (e.line ? `Line ${e.line}: ${plainMessage(e.message)}` :
+                                    plainMessage(e.message))).join('\n');
       return false;
     }
     json = res.data.timelines ? res.data : res.data.timeline;

@@ -4,22 +4,22 @@ import {listItem} from './dom.js';
 import {commit} from './history.js';
 import {applyLimits} from './limits.js';
 import {$, app, ui} from './state.js';
+import {DEFAULT_LIMITS, shortText, utf8Bytes} from './timeline_checks.js';
 import {BODY_PARTS, findStrip, removeStrip, resizeStrip, roundTime} from './timeline_model.js';
 import {scheduleValidate} from './validation.js';
 
-// Selects strip `id` (null: none) without re-rendering the timeline.
-export function selectStrip(id) {
-  if (id === app.selectedId) return;
-  // Pressing a strip does not move the focus (its pointerdown is cancelled to allow dragging):
-  // blur the inspector's field so its pending edit is committed to the strip it belongs to.
-  const focused = document.activeElement;
-  if (focused && $('inspector').contains(focused)) focused.blur();
-  app.selectedId = id;
-  ui.view.selectedId = id;
-  for (const div of document.querySelectorAll('.strip')) {
-    div.classList.toggle('selected', div.dataset.id === id);
+// Selects strip `id` (null: none) without re-rendering the timeline; focus: also give the strip
+// the keyboard focus (a click on a problem, say).
+export function selectStrip(id, {focus = false} = {}) {
+  if (id !== app.selectedId) {
+    // Blur the inspector's field so its pending edit is committed to the strip it belongs to.
+    const focused = document.activeElement;
+    if (focused && $('inspector').contains(focused)) focused.blur();
+    app.selectedId = id;
+    ui.view.markSelected(id);
+    renderInspector();
   }
-  renderInspector();
+  if (focus && id) ui.view.focusStrip(id);
 }
 
 export function deleteSelectedStrip() {
@@ -45,6 +45,8 @@ export function renderInspector() {
         <li>Prompts on different tracks may overlap: each drives the <b>body parts</b> you pick
           (none: predicted from the text).</li>
         <li><b>Ctrl+wheel</b> zooms the time axis; click the ruler to move the playhead.</li>
+        <li><b>Tab</b> to the strips, then the <b>arrow keys</b> move between them and
+          <b>Enter</b> edits the text.</li>
         <li><b>Generate</b> sends the timeline to the server; the motion plays above.</li>
       </ul>`;
     return;
@@ -64,7 +66,8 @@ function buildStripForm(box, strip) {
     <h3>Prompt <span class="track-tag"></span></h3>
     <label class="field">Text
       <textarea id="strip-text" rows="2" placeholder="describe the motion, e.g. walking forward"
-        title="What this prompt does, in plain English"></textarea></label>
+        title="What this prompt does, in plain English"></textarea>
+      <span class="text-count" id="strip-text-count" aria-live="polite"></span></label>
     <div class="times">
       <label class="field" title="Start, seconds">Start (s)
         <input id="strip-start" type="number" step="0.1" min="0"></label>
@@ -79,7 +82,16 @@ function buildStripForm(box, strip) {
     <button id="btn-delete-strip" class="danger" title="Remove this prompt (Delete)">Delete prompt</button>`;
   applyLimits(app.health && app.health.limits, $);
   const text = $('strip-text');
+  // The server's limit is in bytes of UTF-8; the box counts characters, so it also stops typing
+  // past the byte limit (and the check names a longer pasted text).
+  const maxBytes = app.health?.limits?.max_text_bytes ?? DEFAULT_LIMITS.max_text_bytes;
+  text.maxLength = maxBytes;
+  const showCount = () => {
+    const n = utf8Bytes(text.value);
+    $('strip-text-count').textContent = n > maxBytes * 0.8 ? `${n} / ${maxBytes}` : '';
+  };
   text.addEventListener('input', () => {
+    showCount();
     strip.text = text.value.replace(/[\r\n]+/g, ' ');
     const div = document.querySelector(`.strip[data-id="${strip.id}"] .strip-text`);
     if (div) div.textContent = strip.text.trim() || '(type a prompt)';
@@ -138,14 +150,24 @@ export function renderInspectorFields() {
                                           'none picked: predicted from the text';
   const ul = $('strip-problems');
   ul.replaceChildren();
-  for (const e of a.errors || []) ul.appendChild(listItem(e, 'error'));
+  for (const p of [...(a.errors || []), ...(a.warnings || [])]) {
+    const item = listItem(p.text, p.cls);
+    if (p.details) {
+      const d = document.createElement('span');
+      d.className = 'problem-details';
+      d.textContent = p.details;
+      item.appendChild(d);
+    }
+    ul.appendChild(item);
+  }
   for (const c of a.conflicts || []) {
-    ul.appendChild(listItem(`Conflict: ${c.parts.join(', ')} also driven by "${c.other.text}" ` +
+    ul.appendChild(listItem(`Conflict: ${c.parts.join(', ')} also driven by "${shortText(c.other.text)}" ` +
                             `(track ${c.otherTrack + 1}) from ${c.from} to ${c.to} s. STMC gives the ` +
                             'part to the prompt with fewer parts (or the later one); untoggle one to ' +
                             'choose yourself.', 'conflict'));
   }
   if (a.sameTrack) {
-    ul.appendChild(listItem(`Overlaps "${a.sameTrack.text}" on the same track.`, 'conflict'));
+    ul.appendChild(listItem(`Overlaps "${shortText(a.sameTrack.text)}" on the same track.`,
+                            'conflict'));
   }
 }

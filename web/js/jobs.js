@@ -1,12 +1,17 @@
 // Generation jobs: submit the timeline and the Options (POST /api/jobs), poll the job for its
 // progress, cancel it, and load the finished motion into the viewer with its quality marks
-// (seams, weak prompts) and the download links.
+// (seams, weak prompts) and the download links; once the timeline is edited, the result is
+// marked stale and its downloads refused until it is generated again (or the edits undone).
 import {api, errorList} from './api.js';
+import {plainNote} from './messages.js';
 import {setPlaying} from './playback.js';
 import {renderAll} from './render.js';
 import {$, app, ui} from './state.js';
+import {stripPlace} from './timeline_checks.js';
 import {cloneTimeline, span, toTimelineJson} from './timeline_model.js';
-import {placeErrors} from './validation.js';
+import {hasErrors, localProblems, serverProblems} from './validation.js';
+
+const kFormats = ['bvh', 'glb', 'npz', 'json'];
 
 const kPollMs = 250;
 
@@ -28,11 +33,34 @@ function jobOptions() {
   return o;
 }
 
-// The header's progress box: bar fraction, label, state (idle, running, done, error).
-export function setProgress(fraction, label, state) {
-  $('progress-bar').style.width = `${Math.round(Math.max(0, Math.min(1, fraction)) * 100)}%`;
+// The header's progress box: bar fraction, a short label, state (idle, running, done, error);
+// `message`: the whole story (the result's summary and notes), on the line under the header;
+// `kind`: 'validation' for "fix the marked prompts", cleared once they are fixed.
+export function setProgress(fraction, label, state, {message = '', kind = ''} = {}) {
+  const pct = Math.round(Math.max(0, Math.min(1, fraction)) * 100);
+  $('progress-bar').style.width = `${pct}%`;
   $('progress-label').textContent = label;
   $('progress').dataset.state = state;
+  $('progress').dataset.kind = kind;
+  $('progress').setAttribute('aria-valuenow', String(pct));
+  $('progress').title = message || label;
+  const line = $('job-message');
+  line.textContent = message;
+  line.hidden = !message;
+  line.dataset.state = state;
+}
+
+// After the marked prompts were fixed: the "fix the marked prompts" goes.
+export function clearValidationProgress() {
+  if ($('progress').dataset.kind === 'validation') setProgress(0, 'ready', 'idle');
+}
+
+function refuseForProblems() {
+  const n = app.validation.problems.filter((p) => p.cls === 'error').length;
+  setProgress(0, 'fix the marked prompts', 'error', {
+    kind: 'validation',
+    message: `Fix the marked prompts first: ${n} problem${n === 1 ? '' : 's'}, listed under the ` +
+             'timeline (click one to select its prompt).'});
 }
 
 export async function generate() {
@@ -41,17 +69,24 @@ export async function generate() {
     setProgress(0, 'add a prompt first', 'error');
     return;
   }
+  // The editor's own checks first: what they find needs no request (and no 422).
+  const local = localProblems();
+  if (local.length) {
+    app.validation.problems = local;
+    renderAll();
+    refuseForProblems();
+    return;
+  }
   $('btn-generate').disabled = true;
   setProgress(0, 'submitting…', 'running');
   const res = await api.submit(json, jobOptions());
   if (!res.ok) {
     $('btn-generate').disabled = false;
     if (res.status === 422) {
-      const placed = placeErrors(errorList(res.data), refs);
-      app.validation.errorsById = placed.byId;
-      app.validation.global = placed.global;
+      app.validation.problems = serverProblems(errorList(res.data), refs);
       renderAll();
-      setProgress(0, 'fix the marked prompts', 'error');
+      if (hasErrors()) refuseForProblems();
+      else setProgress(0, plainNote(errorList(res.data)[0].message), 'error');
     } else if (res.status === 503) {
       setProgress(0, 'server busy (queue full): try again shortly', 'error');
     } else {
@@ -59,7 +94,8 @@ export async function generate() {
     }
     return;
   }
-  app.job = {id: res.data.id, refs, snapshot: cloneTimeline(app.tl), status: 'queued'};
+  app.job = {id: res.data.id, refs, snapshot: cloneTimeline(app.tl), status: 'queued',
+             key: timelineKey(app.tl)};
   $('btn-cancel').disabled = false;
   pollJob(app.job);
 }
@@ -95,11 +131,11 @@ async function pollJob(job) {
   setTimeout(() => pollJob(job), kPollMs);
 }
 
-function finishJob(label, state, fraction = 0) {
+function finishJob(label, state, fraction = 0, message = '') {
   app.job = null;
   $('btn-generate').disabled = false;
   $('btn-cancel').disabled = true;
-  setProgress(fraction, label, state);
+  setProgress(fraction, label, state, {message});
 }
 
 export async function cancelJob() {
@@ -128,25 +164,58 @@ async function loadResult(job, status) {
     return;
   }
   const offset = span(job.snapshot).start;
-  app.result = {id: job.id, offset, duration: viewer.duration, stale: false,
+  app.result = {id: job.id, offset, duration: viewer.duration, stale: false, key: job.key,
                 quality: qualityMarks(status.diagnostics, job.refs, offset)};
-  const notes = (status.notes || []).join(' · ');
-  finishJob(`done: ${viewer.nFrames} frames${app.result.quality.summary}${notes ? ` · ${notes}` : ''}`,
-            'done', 1);
-  renderAll();
-  $('viewer-hint').style.display = 'none';
-  for (const fmt of ['bvh', 'glb', 'npz', 'json']) {
+  const placeOf = (i, j) => (job.refs[i]?.[j] ? stripPlace(job.snapshot, job.refs[i][j]) : null);
+  const notes = (status.notes || []).map((n) => plainNote(n, placeOf));
+  const label = `done: ${viewer.nFrames} frames`;
+  finishJob(label, 'done', 1,
+            [`${label} (${(viewer.duration).toFixed(1)} s)${app.result.quality.summary}`, ...notes]
+                .join(' · '));
+  for (const fmt of kFormats) {
     const a = $(`dl-${fmt}`);
     a.href = api.resultUrl(job.id, fmt);
     a.download = `motion.${fmt}`;
     a.classList.remove('disabled');
   }
+  renderAll();
+  $('viewer-hint').style.display = 'none';
   $('btn-play').disabled = false;
   $('scrub').disabled = false;
   $('scrub').max = String(app.result.duration);
   if ($('chk-mesh').checked) loadMesh();
   app.playback.t = 0;
   setPlaying(true);
+}
+
+// What the result depends on: the prompts of each track (not the tracks' names).
+export function timelineKey(tl) {
+  return JSON.stringify(toTimelineJson(tl).json.tracks.map((t) => t.intervals));
+}
+
+// Marks the result stale (or fresh again, after an undo) and its downloads with it.
+export function renderResultState() {
+  const r = app.result;
+  if (!r) return;
+  r.stale = timelineKey(app.tl) !== r.key;
+  $('stale-note').hidden = !r.stale;
+  for (const fmt of kFormats) {
+    const a = $(`dl-${fmt}`);
+    a.classList.toggle('stale', r.stale);
+    a.setAttribute('aria-disabled', r.stale ? 'true' : 'false');
+    a.dataset.title ??= a.title;
+    a.title = r.stale ? 'The timeline was edited after this motion was generated: Generate ' +
+                        'again (or undo the edits) to download it' : a.dataset.title;
+  }
+}
+
+// A click on a download of a stale result: refused, with the reason.
+export function refuseStaleDownload(e) {
+  if (!app.result || !app.result.stale) return;
+  e.preventDefault();
+  setProgress(1, 'motion out of date', 'error', {
+    message: 'The timeline was edited after this motion was generated, so the download would ' +
+             'not match it: press Generate for the new motion, or undo the edits.'});
 }
 
 // The job's diagnostics (docs/cleanup.md) as marks: each prompt's evaluator score by strip id

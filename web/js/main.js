@@ -16,7 +16,7 @@ import {EXAMPLES} from './examples.js';
 import {commit, loadSavedTimeline, redo, replaceTimeline, startHistory, undo} from './history.js';
 import {exportJson, exportText, importContent} from './import_export.js';
 import {renderInspectorFields, selectStrip} from './inspector.js';
-import {cancelJob, generate, loadMesh} from './jobs.js';
+import {cancelJob, generate, loadMesh, refuseStaleDownload} from './jobs.js';
 import {applyLimits} from './limits.js';
 import {
   scrubToMotionTime, scrubToTimelineTime, showPlaybackTime, startPlaybackClock, togglePlaying,
@@ -42,6 +42,14 @@ function removeTrack(track) {
 function renameTrack(track, name) {
   track.name = name;
   commit('rename track');
+}
+
+// A passing note in the timeline's toolbar (a live region), e.g. why a drop was refused.
+let statusTimer = null;
+function showTimelineStatus(text) {
+  $('tl-status').textContent = text;
+  clearTimeout(statusTimer);
+  statusTimer = setTimeout(() => ($('tl-status').textContent = ''), 6000);
 }
 
 function wireHeader() {
@@ -82,6 +90,7 @@ function wireHeader() {
   });
 
   $('btn-generate').addEventListener('click', generate);
+  $('btn-regenerate').addEventListener('click', generate);
   $('btn-cancel').addEventListener('click', cancelJob);
   $('opt-mode').addEventListener('change', scheduleValidate);
   $('opt-overlap').addEventListener('change', scheduleValidate);
@@ -102,6 +111,9 @@ function wireTimelineToolbar() {
 function wireTransport() {
   const viewer = ui.viewer;
   $('btn-play').addEventListener('click', togglePlaying);
+  for (const fmt of ['bvh', 'glb', 'npz', 'json']) {
+    $(`dl-${fmt}`).addEventListener('click', refuseStaleDownload);
+  }
   $('scrub').addEventListener('input', () => scrubToMotionTime(Number($('scrub').value)));
   $('chk-follow').addEventListener('change', () => viewer.setFollow($('chk-follow').checked));
   $('chk-skeleton').addEventListener('change',
@@ -148,6 +160,9 @@ ui.view = new TimelineView($('timeline'), {
   onRemoveTrack: removeTrack,
   onRenameTrack: renameTrack,
   onDragging: () => renderInspectorFields(),
+  onDropRefused: (track, t) => showTimelineStatus(
+      `No room on ${track.name} at ${t.toFixed(1)} s: the prompt stays where it was.`),
+  onActivate: () => $('strip-text')?.focus(),
 });
 ui.viewer = new Viewer($('viewer'));
 

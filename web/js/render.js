@@ -3,6 +3,7 @@
 // problems bar, the undo buttons and the prompts under the playhead.
 import {canRedo, canUndo} from './history.js';
 import {renderInspector} from './inspector.js';
+import {renderResultState, timelineKey} from './jobs.js';
 import {highlightActiveStrips} from './playback.js';
 import {renderProblems} from './problems.js';
 import {$, app, ui} from './state.js';
@@ -11,14 +12,17 @@ import {findConflicts, findTrackOverlaps} from './timeline_model.js';
 // Sets the view's per-strip marks from the validation, the conflicts and the result.
 function annotateStrips() {
   const view = ui.view;
+  if (app.result) app.result.stale = timelineKey(app.tl) !== app.result.key;
   // The last result's marks, while the timeline is the one it was made from.
   const quality = app.result && !app.result.stale ? app.result.quality : null;
   const conflicts = findConflicts(app.tl, app.validation.predicted);
   const same = findTrackOverlaps(app.tl);
   const ann = new Map();
+  const byStrip = (cls, id) => app.validation.problems.filter((p) => p.cls === cls && p.id === id);
   for (const track of app.tl.tracks) {
     for (const s of track.strips) {
-      ann.set(s.id, {errors: app.validation.errorsById.get(s.id) || [],
+      ann.set(s.id, {errors: byStrip('error', s.id),
+                     warnings: byStrip('warning', s.id),
                      conflicts: conflicts.get(s.id) || [],
                      predicted: app.validation.predicted.get(s.id) || [],
                      sameTrack: same.get(s.id) || null,
@@ -40,4 +44,5 @@ export function renderAll() {
   $('btn-undo').disabled = !canUndo();
   $('btn-redo').disabled = !canRedo();
   highlightActiveStrips();
+  renderResultState();
 }

@@ -9,8 +9,9 @@ export const app = {
   history: [],
   historyIndex: -1,
   selectedId: null,
-  validation: {seq: 0, errorsById: new Map(), global: [], warnings: [], predicted: new Map(),
-               pending: false},
+  // problems: [{id (strip or null), cls (error, warning), text (plain), details (API path),
+  // label (short, for the strip), words (unknown to the model)}]
+  validation: {seq: 0, problems: [], predicted: new Map(), pending: false},
   job: null,      // {id, refs, snapshot, status}
   result: null,   // {id, offset, duration, stale}
   playback: {t: 0, playing: false, last: 0},

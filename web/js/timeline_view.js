@@ -2,7 +2,8 @@
 // playhead. Strips are dragged to move (also to another track), their edges dragged to resize,
 // snapping to the 0.1 s grid and to other strips' edges; Ctrl+wheel zooms the time axis.
 // The view owns no timeline state: it edits the model through timeline_model.js and tells the
-// app (onEdit) when an edit is committed.
+// app (onEdit) when an edit is committed. Strips are keyboard-focusable (one tab stop, the
+// selected strip: a roving tabindex); the arrow keys move the selection between strips.
 import {
   BODY_PART_SHORT, addStripAt, findStrip, moveStrip, resizeStrip, snapEdges, snapTime, span,
 } from './timeline_model.js';
@@ -14,7 +15,8 @@ const kDragPx = 3;          // movement before a press becomes a drag
 
 export class TimelineView {
   // root: the scrolling element; hooks: {timeline(), onEdit(what), onSelect(id), onScrub(t),
-  // onRemoveTrack(track), onRenameTrack(track, name)}
+  // onRemoveTrack(track), onRenameTrack(track, name), onDragging(), onDropRefused(track, t),
+  // onActivate(id) (Enter on a strip)}
   constructor(root, hooks) {
     this.root = root;
     this.hooks = hooks;
@@ -29,6 +31,7 @@ export class TimelineView {
     window.addEventListener('pointermove', (e) => this.onPointerMove(e));
     window.addEventListener('pointerup', (e) => this.onPointerUp(e));
     root.addEventListener('wheel', (e) => this.onWheel(e), {passive: false});
+    root.addEventListener('scroll', () => this.placePlayhead());
   }
 
   x(t) {
@@ -77,6 +80,9 @@ export class TimelineView {
 
   render() {
     const tl = this.hooks.timeline();
+    // A re-render replaces the strips: the focused one gets the focus back.
+    const focusedId = this.root.contains(document.activeElement) ?
+        document.activeElement.dataset?.id || null : null;
     const sp = span(tl);
     const visible = (this.root.clientWidth - HEAD_W - kPad) / this.pps;
     const len = Math.max(sp.end + 10, visible, 12);
@@ -130,11 +136,12 @@ export class TimelineView {
       name.className = 'tl-track-name';
       name.value = track.name;
       name.title = 'Track name (kept in the JSON export)';
-      name.setAttribute('aria-label', `name of track ${ti + 1}`);
+      name.setAttribute('aria-label', `Name of track ${ti + 1}`);
       name.addEventListener('change', () => this.hooks.onRenameTrack(track, name.value));
       const add = el('button', 'tl-btn tl-add-strip');
       add.textContent = '+';
       add.title = 'Add a prompt to this track (after its last strip)';
+      add.setAttribute('aria-label', `Add a prompt to ${track.name}`);
       add.addEventListener('click', () => {
         const last = track.strips.reduce((m, s) => Math.max(m, s.end), 0);
         const s = addStripAt(tl, track, last);
@@ -143,11 +150,15 @@ export class TimelineView {
       const del = el('button', 'tl-btn tl-del-track');
       del.textContent = '×';
       del.title = 'Remove this track and its strips';
+      del.setAttribute('aria-label', `Remove ${track.name}`);
       del.addEventListener('click', () => this.hooks.onRemoveTrack(track));
       head.append(name, add, del);
       const lane = el('div', 'tl-lane');
       lane.style.width = `${laneW}px`;
       lane.title = 'Double-click to add a prompt here';
+      lane.setAttribute('role', 'listbox');
+      lane.setAttribute('aria-label', `${track.name}: prompts`);
+      lane.setAttribute('aria-orientation', 'horizontal');
       lane.addEventListener('dblclick', (e) => {
         if (e.target !== lane) return;
         const t = snapTime(Math.max(0, this.tAt(e.clientX, lane)), [], 0).t;
@@ -158,6 +169,8 @@ export class TimelineView {
         if (e.target === lane) this.hooks.onSelect(null);
       });
       for (const s of track.strips) lane.appendChild(this.stripElement(s, track, lane));
+      // A strip's message sits under it, inside its own row (a taller one).
+      if (lane.querySelector('.strip-msg')) row.classList.add('has-msg');
       this.laneByTrack.set(track.id, lane);
       row.append(head, lane);
       inner.appendChild(row);
@@ -181,12 +194,78 @@ export class TimelineView {
     this.root.scrollLeft = scroll;
     this.placePlayhead();
     this.placeSnapLine();
+    this.updateTabStop();
+    if (focusedId) this.focusStrip(focusedId, {scroll: false});
+  }
+
+  // Marks strip `id` selected (null: none) without re-rendering.
+  markSelected(id) {
+    this.selectedId = id;
+    for (const div of this.root.querySelectorAll('.strip')) {
+      div.classList.toggle('selected', div.dataset.id === id);
+      div.setAttribute('aria-selected', div.dataset.id === id ? 'true' : 'false');
+    }
+    this.updateTabStop();
+  }
+
+  // One tab stop among the strips: the selected one, else the first.
+  updateTabStop() {
+    const divs = [...this.root.querySelectorAll('.strip')];
+    const stop = divs.find((d) => d.dataset.id === this.selectedId) || divs[0];
+    for (const d of divs) d.tabIndex = d === stop ? 0 : -1;
+  }
+
+  // scroll: bring the strip into view (keyboard navigation), not while it is dragged.
+  focusStrip(id, {scroll = true} = {}) {
+    const div = this.root.querySelector(`.strip[data-id="${id}"]`);
+    if (div) div.focus({preventScroll: !scroll});
+  }
+
+  // The strip an arrow key goes to from strip `id`: the next / previous on its track
+  // (Right / Left), the one nearest in time on the track below / above (Down / Up).
+  neighbour(id, key) {
+    const tl = this.hooks.timeline();
+    const ti = tl.tracks.findIndex((t) => t.strips.some((s) => s.id === id));
+    if (ti < 0) return null;
+    const cur = tl.tracks[ti].strips.find((s) => s.id === id);
+    if (key === 'ArrowLeft' || key === 'ArrowRight') {
+      const sorted = [...tl.tracks[ti].strips].sort((a, b) => a.start - b.start);
+      const k = sorted.indexOf(cur) + (key === 'ArrowRight' ? 1 : -1);
+      return sorted[k] ? sorted[k].id : null;
+    }
+    const mid = (cur.start + cur.end) / 2;
+    const dir = key === 'ArrowDown' ? 1 : -1;
+    for (let t = ti + dir; t >= 0 && t < tl.tracks.length; t += dir) {
+      const strips = tl.tracks[t].strips;
+      if (!strips.length) continue;
+      const dist = (s) => (mid >= s.start && mid <= s.end ? 0 : Math.min(Math.abs(s.start - mid),
+                                                                        Math.abs(s.end - mid)));
+      return strips.reduce((best, s) => (dist(s) < dist(best) ? s : best)).id;
+    }
+    return null;
+  }
+
+  onStripKey(e, id) {
+    if (e.key.startsWith('Arrow') && !e.ctrlKey && !e.metaKey && !e.altKey && !e.shiftKey) {
+      e.preventDefault();
+      const to = this.neighbour(id, e.key);
+      if (to) {
+        this.hooks.onSelect(to);
+        this.focusStrip(to);
+      }
+    } else if (e.key === 'Enter') {
+      e.preventDefault();
+      this.hooks.onActivate?.(id);
+    }
   }
 
   stripElement(s, track, lane) {
     const a = this.annotations.get(s.id) || {};
     const div = el('div', 'strip');
     div.dataset.id = s.id;
+    div.setAttribute('role', 'option');
+    div.setAttribute('aria-selected', s.id === this.selectedId ? 'true' : 'false');
+    div.tabIndex = -1;
     div.style.left = `${this.x(s.start)}px`;
     div.style.width = `${Math.max(4, (s.end - s.start) * this.pps)}px`;
     if (s.id === this.selectedId) div.classList.add('selected');
@@ -217,7 +296,8 @@ export class TimelineView {
     div.append(hl, body, hr);
 
     const msgs = [];
-    for (const e of a.errors || []) msgs.push(e);
+    for (const e of a.errors || []) msgs.push(e.label || e.text);
+    for (const w of a.warnings || []) msgs.push(w.label || w.text);
     for (const c of a.conflicts || []) {
       msgs.push(`${c.parts.join(', ')} also driven by "${c.other.text || '(no text)'}" ` +
                 `(track ${c.otherTrack + 1}) from ${c.from} to ${c.to} s` +
@@ -231,7 +311,9 @@ export class TimelineView {
                 `${q.reference_clips} ground-truth clips of similar texts`);
     }
     if (msgs.length) {
-      const badge = el('div', a.errors && a.errors.length ? 'strip-msg error' : 'strip-msg');
+      const kind = a.errors && a.errors.length ? ' error' :
+          a.warnings && a.warnings.length ? ' warning' : '';
+      const badge = el('div', `strip-msg${kind}`);
       badge.textContent = msgs[0] + (msgs.length > 1 ? ` (+${msgs.length - 1})` : '');
       div.appendChild(badge);
     }
@@ -241,6 +323,9 @@ export class TimelineView {
                  ...(scored && !q.weak ? [`evaluator score: percentile ${Math.round(q.percentile)}`] : []),
                  'Drag to move, drag the edges to resize, Delete to remove']
         .join('\n');
+    div.setAttribute('aria-label', `${s.text.trim() || 'prompt without text'}, ${s.start} to ` +
+                                   `${s.end} s${msgs.length ? `; ${msgs.join('; ')}` : ''}`);
+    div.addEventListener('keydown', (e) => this.onStripKey(e, s.id));
 
     div.addEventListener('pointerdown', (e) => {
       if (e.button !== 0) return;
@@ -248,8 +333,13 @@ export class TimelineView {
       e.stopPropagation();
       const mode = e.target === hl ? 'start' : e.target === hr ? 'end' : 'move';
       this.drag = {mode, id: s.id, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
-                   moved: false, lane};
+                   moved: false, lane, track0: track, refused: null};
+      // The press is cancelled (to drag), so the focus would stay where it was, e.g. in the
+      // text box, where Ctrl+Z and Delete would edit the text: it goes to the strip.
+      const focused = document.activeElement;
+      if (focused && focused !== document.body && !this.root.contains(focused)) focused.blur();
       this.hooks.onSelect(s.id);
+      this.focusStrip(s.id, {scroll: false});
     });
     return div;
   }
@@ -302,7 +392,11 @@ export class TimelineView {
         this.snapLineT = a.t;
       }
       const to = this.trackUnder(e.clientY) || found.track;
+      // Onto a track with no room there: refused (the strip stays on its track meanwhile, the
+      // lane is marked and the drop puts it back where it was).
+      d.refused = null;
       if (!moveStrip(tl, d.id, to, Math.max(0, start)) && to !== found.track) {
+        d.refused = {track: to, t: Math.max(0, start)};
         moveStrip(tl, d.id, found.track, Math.max(0, start));
       }
     } else {
@@ -312,6 +406,7 @@ export class TimelineView {
       resizeStrip(tl, d.id, d.mode, r.t);
     }
     this.render();
+    if (d.refused) this.laneByTrack.get(d.refused.track.id)?.classList.add('drop-refused');
     this.hooks.onDragging?.();
   }
 
@@ -321,6 +416,13 @@ export class TimelineView {
     if (!d) return;
     if (d.mode !== 'scrub' && d.moved) {
       this.snapLineT = null;
+      if (d.refused) {
+        const tl = this.hooks.timeline();
+        moveStrip(tl, d.id, d.track0, d.start0);
+        this.render();
+        this.hooks.onDropRefused?.(d.refused.track, d.refused.t);
+        return;
+      }
       this.hooks.onEdit(d.mode === 'move' ? 'move strip' : 'resize strip');
     }
   }
@@ -331,7 +433,11 @@ export class TimelineView {
   }
 
   placePlayhead() {
-    if (this.playhead) this.playhead.style.left = `${HEAD_W + this.x(this.playheadT)}px`;
+    if (!this.playhead) return;
+    const x = HEAD_W + this.x(this.playheadT);
+    this.playhead.style.left = `${x}px`;
+    // Scrolled behind the track-name column: not drawn over the names.
+    this.playhead.style.display = x < this.root.scrollLeft + HEAD_W ? 'none' : 'block';
   }
 
   placeSnapLine() {

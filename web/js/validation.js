@@ -1,10 +1,15 @@
-// Server validation: every edit sends the timeline to POST /api/plan (debounced); the answer's
-// errors are put on the strips they name, its predicted body parts and text warnings kept.
+// Validation: after every edit (debounced) the editor checks the timeline itself
+// (timeline_checks.js: every problem, and no request for the ordinary ones) and, when that
+// passes, asks the server (POST /api/plan) for its verdict, the predicted body parts and the
+// model's text warnings (unknown words). Problems are kept in plain words, each with the strip it
+// is about and the API's field path for the details line.
 import {api, errorList} from './api.js';
-import {overlapOption} from './jobs.js';
+import {clearValidationProgress, overlapOption} from './jobs.js';
+import {apiPlace, plainMessage, unknownWords} from './messages.js';
 import {renderAll} from './render.js';
 import {$, app} from './state.js';
-import {toTimelineJson} from './timeline_model.js';
+import {checkTimeline, stripPlace} from './timeline_checks.js';
+import {findStrip, toTimelineJson} from './timeline_model.js';
 
 const kValidateDelayMs = 350;
 
@@ -18,51 +23,66 @@ export function scheduleValidate() {
   validateTimer = setTimeout(validateNow, kValidateDelayMs);
 }
 
-// Puts a response's errors on the strips they name (track/interval index into the JSON sent).
-export function placeErrors(errors, refs) {
-  const byId = new Map();
-  const global = [];
-  for (const e of errors) {
-    const id = Number.isInteger(e.track) && Number.isInteger(e.interval) ?
-        refs[e.track]?.[e.interval] : undefined;
-    const msg = e.message;
-    if (id) {
-      if (!byId.has(id)) byId.set(id, []);
-      byId.get(id).push(msg);
-    } else {
-      global.push(msg);
-    }
-  }
-  return {byId, global};
+// The editor's own findings: [{id, cls: 'error', text, details}].
+export function localProblems() {
+  const fps = app.health?.model?.fps || 20;
+  return checkTimeline(app.tl, {limits: app.health?.limits, fps, overlap: overlapOption()})
+      .map((p) => ({id: p.id, cls: 'error', text: p.message, details: p.path}));
 }
+
+// The server's messages (errors of a 422, or the plan's warnings) as problems on the strips they
+// name: `refs[track][interval]` is the strip id of the JSON sent.
+export function serverProblems(messages, refs, cls = 'error') {
+  const placeOf = (i, j) => (refs[i]?.[j] ? stripPlace(app.tl, refs[i][j]) : null);
+  return messages.map((e) => {
+    const raw = typeof e === 'string' ? e : e.message;
+    const where = apiPlace(raw);
+    const track = Number.isInteger(e.track) ? e.track : where?.track;
+    const interval = Number.isInteger(e.interval) ? e.interval : where?.interval;
+    const id = Number.isInteger(track) && Number.isInteger(interval) ?
+        refs[track]?.[interval] || null : null;
+    const field = e.field || where?.field;
+    const details = id !== null ? `tracks[${track}].intervals[${interval}]${field ? `.${field}` : ''}` :
+        field ? field : 'timeline';
+    const found = id ? findStrip(app.tl, id) : null;
+    const words = unknownWords(raw);
+    return {id, cls, text: plainMessage(raw, placeOf, found ? found.strip.text.trim() : null),
+            details, raw, words,
+            label: words.length ? `the model does not know: ${words.join(', ')}` : null};
+  });
+}
+
+export const hasErrors = () => app.validation.problems.some((p) => p.cls === 'error');
 
 async function validateNow() {
   const v = app.validation;
   const seq = v.seq;
   const {json, refs} = toTimelineJson(app.tl);
   if (json.tracks.length === 0) {
-    Object.assign(v, {errorsById: new Map(), global: [], warnings: [], predicted: new Map(),
-                      pending: false});
+    Object.assign(v, {problems: [], predicted: new Map(), pending: false});
+    renderAll();
+    clearValidationProgress();
+    return;
+  }
+  const local = localProblems();
+  if (local.length) {
+    Object.assign(v, {problems: local, pending: false});
     renderAll();
     return;
   }
   const res = await api.plan(json, overlapOption(), $('opt-mode').value);
   if (seq !== v.seq) return;  // an edit came in meanwhile; its own check is scheduled
   v.pending = false;
-  v.predicted = new Map();
-  v.warnings = [];
   if (res.ok) {
-    v.errorsById = new Map();
-    v.global = [];
+    v.predicted = new Map();
     for (const b of res.data.bodyparts || []) {
       const id = refs[b.track]?.[b.interval];
       if (id) v.predicted.set(id, b.bodyparts || []);
     }
-    v.warnings = res.data.warnings || [];
+    v.problems = serverProblems(res.data.warnings || [], refs, 'warning');
   } else {
-    const placed = placeErrors(errorList(res.data), refs);
-    v.errorsById = placed.byId;
-    v.global = placed.global;
+    v.problems = serverProblems(errorList(res.data), refs);
   }
   renderAll();
+  if (!hasErrors()) clearValidationProgress();
 }

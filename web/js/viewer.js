@@ -46,6 +46,9 @@ export class Viewer {
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.canvas = this.renderer.domElement;
     this.canvas.id = 'viewer-canvas';
+    this.canvas.setAttribute('role', 'img');
+    this.canvas.setAttribute('aria-label', '3D view of the generated motion (drag to orbit, ' +
+                                           'scroll to zoom, right-drag to pan)');
     container.appendChild(this.canvas);
 
     this.scene = new THREE.Scene();
