@@ -645,9 +645,107 @@ async function runUserTestFixes(browser, errors) {
     check(count(/Line 2:/g) === 1 && count(/Line 3:/g) === 1 && count(/Line 4:/g) === 1 &&
           count(/Line 1:/g) === 0 && !/timeline\.txt/.test(err) && /"Left Arm"/.test(err),
           `every bad line of pasted text once (${err.replace(/\n/g, ' | ')})`);
+    await page.keyboard.press('Escape');
   });
+  await runEditingTools(page);
   await page.context().close();
   console.log(`  (the user-test checks took ${((Date.now() - t0) / 1000).toFixed(1)} s)`);
+}
+
+// Issue 24, item 4: several strips selected and moved together, copy / paste / duplicate,
+// nudging by a frame or 0.1 s, split at the playhead, snapping to frames or seconds.
+async function runEditingTools(page) {
+  const prompts = async () => (await readTimeline(page)).tracks.map((t) => t.intervals.map(
+      (i) => `${i.text.split(' ')[0]} ${i.start}-${i.end}`).join(', ')).join(' | ');
+  const scrubTo = async (t) => {
+    const {box, xAt} = await helpers(page);
+    const ruler = await box(page.locator('.tl-ruler'));
+    await page.mouse.click(xAt(ruler, t), ruler.y + ruler.height / 2);
+  };
+
+  await section('multi-select and group move', async () => {
+    await loadExample(page, 'Walk + wave');
+    const {pps, box, strip} = await helpers(page);
+    await strip('walking forward').click();
+    await strip('wave the right hand').click({modifiers: ['Shift']});
+    check(await page.locator('.strip.selected').count() === 2, 'Shift+click adds a strip to the selection');
+    const wb = await box(strip('walking forward'));
+    await drag(page, wb.x + wb.width / 2, wb.y + 10, wb.x + wb.width / 2 + 1.0 * pps, wb.y + 10);
+    check(await prompts() === 'walking 1-8 | wave 4-6',
+          `dragging one of two selected strips moves both by 1 s (${await prompts()})`);
+    await page.keyboard.press('Control+z');
+    check(await prompts() === 'walking 0-7 | wave 3-5', `one undo puts both back (${await prompts()})`);
+    await strip('wave the right hand').click({modifiers: ['Control']});
+    check(await page.locator('.strip.selected').count() === 1 &&
+          await page.textContent('.strip.selected .strip-text') === 'walking forward',
+          'Ctrl+click takes a strip out of the selection');
+  });
+
+  await section('copy, paste, duplicate', async () => {
+    await loadExample(page, 'Walk + wave');
+    await scrubTo(6);
+    const {strip} = await helpers(page);
+    await strip('wave the right hand').click();
+    await page.keyboard.press('Control+c');
+    await page.keyboard.press('Control+v');
+    check(await prompts() === 'walking 0-7 | wave 3-5, wave 6-8',
+          `Ctrl+C, Ctrl+V: a copy at the playhead, 6 s (${await prompts()})`);
+    await page.keyboard.press('Control+d');
+    check(await prompts() === 'walking 0-7 | wave 3-5, wave 6-8, wave 8-10',
+          `Ctrl+D: a copy of the selection right after it (${await prompts()})`);
+    const parts = (await readTimeline(page)).tracks[1].intervals.map((i) => i.bodyparts.join());
+    check(parts.length === 3 && parts.every((p) => p === 'right arm'), 'copies keep the body parts');
+  });
+
+  await section('nudge', async () => {
+    await loadExample(page, 'Walk + wave');
+    const {strip} = await helpers(page);
+    await strip('wave the right hand').click();
+    await page.keyboard.press('Alt+ArrowRight');
+    check(await prompts() === 'walking 0-7 | wave 3.05-5.05', `Alt+→ nudges by a frame (${await prompts()})`);
+    await page.keyboard.press('Alt+Shift+ArrowRight');
+    check(await prompts() === 'walking 0-7 | wave 3.15-5.15', `Alt+Shift+→ by 0.1 s (${await prompts()})`);
+    await page.keyboard.press('Alt+ArrowLeft');
+    check(await prompts() === 'walking 0-7 | wave 3.1-5.1', `Alt+← back a frame (${await prompts()})`);
+    await strip('walking forward').click();
+    await page.keyboard.press('Alt+ArrowLeft');
+    check(await prompts() === 'walking 0-7 | wave 3.1-5.1', 'a nudge stops at 0 s');
+  });
+
+  await section('split at the playhead', async () => {
+    await loadExample(page, 'Walk + wave');
+    await scrubTo(4);
+    const {strip} = await helpers(page);
+    await strip('walking forward').click();
+    await page.keyboard.press('k');
+    check(await prompts() === 'walking 0-4, walking 4-7 | wave 3-5',
+          `K splits the selected strip at the playhead (${await prompts()})`);
+    await page.keyboard.press('Control+z');
+    await page.click('#btn-split');
+    check(await prompts() === 'walking 0-4, walking 4-7 | wave 3-4, wave 4-5',
+          `Split with nothing selected splits the prompts under the playhead (${await prompts()})`);
+  });
+
+  await section('snapping to frames and seconds', async () => {
+    await loadExample(page, 'Walk + wave');
+    const {xAt, lane, handle} = await helpers(page);
+    const b1 = await lane(1);
+    // The handle is grabbed 3 px inside the edge: the drop is 3 px before the time wanted.
+    const dragEndTo = async (t) => {
+      const h = await handle('wave the right hand', 'right');
+      await drag(page, h.x, h.y, xAt(b1, t) - 3, h.y);
+      return (await readTimeline(page)).tracks[1].intervals[0].end;
+    };
+    let end = await dragEndTo(5.37);
+    check(end === 5.4, `the 0.1 s grid: 5.37 s -> ${end}`);
+    await page.selectOption('#snap-grid', 'frame');
+    end = await dragEndTo(5.57);
+    check(end === 5.55, `frames (0.05 s): 5.57 s -> ${end}`);
+    await page.selectOption('#snap-grid', '1');
+    end = await dragEndTo(5.37);
+    check(end === 5, `seconds: 5.37 s -> ${end}`);
+    await page.selectOption('#snap-grid', '0.1');
+  });
 }
 
 main().catch((e) => {

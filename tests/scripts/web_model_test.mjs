@@ -191,3 +191,38 @@ test('messages: the API places and units in plain words', () => {
                'Prompt 1 on Track 2: body parts predicted from the text: right arm (98 % sure; ' +
                'pick them in the inspector to choose)');
 });
+
+import {copyStrips, moveStrips, pasteStrips, splitStrip} from '../../web/js/timeline_model.js';
+
+test('group move: the shift closest to the wanted one where nothing collides', () => {
+  const tl = createTimeline(2);
+  const a = createStrip('a', 0, 2);
+  const b = createStrip('b', 3, 4);
+  const c = createStrip('c', 1, 2);
+  tl.tracks[0].strips.push(a, b);
+  tl.tracks[1].strips.push(c);
+  const from = new Map([[a.id, 0], [c.id, 1]]);
+  assert.equal(moveStrips(tl, [a.id, c.id], 0.5, from), 0.5);
+  assert.deepEqual([a.start, a.end, c.start, c.end], [0.5, 2.5, 1.5, 2.5]);
+  // "a" would run into "b" (3 s): it stops there, and "c" with it.
+  assert.equal(moveStrips(tl, [a.id, c.id], 1.5, from), 1);
+  assert.deepEqual([a.end, c.start], [3, 2]);
+  // Not before 0 s.
+  assert.equal(moveStrips(tl, [a.id, c.id], -5, from), 0);
+});
+
+test('copy, paste (on free tracks), split', () => {
+  const tl = createTimeline(2);
+  const a = createStrip('walk', 0, 4, ['legs']);
+  tl.tracks[0].strips.push(a);
+  const clip = copyStrips(tl, [a.id]);
+  const [p] = pasteStrips(tl, clip, 2);  // overlaps "walk" on track 0: goes to track 1
+  assert.deepEqual([p.start, p.end, p.text, p.bodyparts], [2, 6, 'walk', ['legs']]);
+  assert.equal(tl.tracks[1].strips[0], p);
+  const [q] = pasteStrips(tl, clip, 3);  // no room on either: a new track
+  assert.equal(tl.tracks.length, 3);
+  assert.equal(tl.tracks[2].strips[0], q);
+  const r = splitStrip(tl, a.id, 1.5);
+  assert.deepEqual([a.start, a.end, r.start, r.end, r.text], [0, 1.5, 1.5, 4, 'walk']);
+  assert.equal(splitStrip(tl, a.id, 1.45), null);  // too close to the end
+});

@@ -1,8 +1,8 @@
 // The undo history of the timeline and its copy in the browser's local storage: every committed
 // edit is a snapshot; undo() / redo() step through them.
-import {cloneTimeline, createTimeline, findStrip, fromTimelineJson, toTimelineJson}
-    from './timeline_model.js';
+import {cloneTimeline, createTimeline, fromTimelineJson, toTimelineJson} from './timeline_model.js';
 import {renderAll} from './render.js';
+import {pruneSelection, selectStrips} from './selection.js';
 import {$, app, ui} from './state.js';
 import {scheduleValidate} from './validation.js';
 
@@ -59,7 +59,7 @@ function stepHistory(delta) {
   if (i < 0 || i >= app.history.length) return;
   app.historyIndex = i;
   app.tl = cloneTimeline(app.history[i].tl);
-  if (app.selectedId && !findStrip(app.tl, app.selectedId)) app.selectedId = null;
+  pruneSelection();
   renderAll();
   scheduleValidate();
 }
@@ -67,7 +67,7 @@ function stepHistory(delta) {
 // A whole new timeline (New, an example, an import), undoable as one edit.
 export function replaceTimeline(tl, what) {
   app.tl = tl;
-  app.selectedId = null;
+  selectStrips([]);
   commit(what);
   ui.view.zoomToFit();
 }

@@ -1,33 +1,14 @@
 // The inspector: the selected strip's text, start and end, body-part toggles and its problems
 // (server errors, conflicts); without a selection, a short help.
 import {listItem} from './dom.js';
+import {deleteSelectedStrips} from './editing.js';
 import {commit} from './history.js';
 import {applyLimits} from './limits.js';
 import {$, app, ui} from './state.js';
 import {DEFAULT_LIMITS, shortText, utf8Bytes} from './timeline_checks.js';
-import {BODY_PARTS, findStrip, removeStrip, resizeStrip, roundTime} from './timeline_model.js';
+import {BODY_PARTS, findStrip, resizeStrip, roundTime} from './timeline_model.js';
 import {scheduleValidate} from './validation.js';
 
-// Selects strip `id` (null: none) without re-rendering the timeline; focus: also give the strip
-// the keyboard focus (a click on a problem, say).
-export function selectStrip(id, {focus = false} = {}) {
-  if (id !== app.selectedId) {
-    // Blur the inspector's field so its pending edit is committed to the strip it belongs to.
-    const focused = document.activeElement;
-    if (focused && $('inspector').contains(focused)) focused.blur();
-    app.selectedId = id;
-    ui.view.markSelected(id);
-    renderInspector();
-  }
-  if (focus && id) ui.view.focusStrip(id);
-}
-
-export function deleteSelectedStrip() {
-  if (!app.selectedId) return;
-  removeStrip(app.tl, app.selectedId);
-  app.selectedId = null;
-  commit('delete strip');
-}
 
 // Builds the inspector for the selected strip (only when the selection changed), then fills it.
 export function renderInspector() {
@@ -79,7 +60,7 @@ function buildStripForm(box, strip) {
       <div class="predicted-note" id="strip-predicted"></div>
     </div>
     <ul class="strip-problems" id="strip-problems"></ul>
-    <button id="btn-delete-strip" class="danger" title="Remove this prompt (Delete)">Delete prompt</button>`;
+    <button id="btn-delete-strip" class="danger" title="Remove the selected prompts (Delete)">Delete prompt</button>`;
   applyLimits(app.health && app.health.limits, $);
   const text = $('strip-text');
   // The server's limit is in bytes of UTF-8; the box counts characters, so it also stops typing
@@ -125,7 +106,7 @@ function buildStripForm(box, strip) {
     });
     parts.appendChild(b);
   }
-  $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrip());
+  $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrips());
 }
 
 // Fills the inspector's inputs from the selected strip (leaving the focused one as typed) and

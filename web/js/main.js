@@ -10,18 +10,22 @@
 //   jobs.js           submit / poll / cancel a generation, its progress, the result
 //   playback.js       play / pause / scrub, the playhead in step with the viewer
 //   import_export.js  the timeline as text or JSON, import from text or a file
+//   selection.js      the selected strips (several with Shift/Ctrl+click)
+//   editing.js        delete, copy / paste / duplicate, split, nudge the selection
 //   shortcuts.js      the keyboard shortcuts
 import {api} from './api.js';
 import {EXAMPLES} from './examples.js';
 import {commit, loadSavedTimeline, redo, replaceTimeline, startHistory, undo} from './history.js';
+import {splitAtPlayhead} from './editing.js';
 import {exportJson, exportText, importContent} from './import_export.js';
-import {renderInspectorFields, selectStrip} from './inspector.js';
+import {renderInspectorFields} from './inspector.js';
 import {cancelJob, generate, loadMesh, refuseStaleDownload} from './jobs.js';
 import {applyLimits} from './limits.js';
 import {
   scrubToMotionTime, scrubToTimelineTime, showPlaybackTime, startPlaybackClock, togglePlaying,
 } from './playback.js';
 import {renderAll} from './render.js';
+import {selectStrip} from './selection.js';
 import {installShortcuts} from './shortcuts.js';
 import {$, app, ui} from './state.js';
 import {createTimeline, createTrack, fromTimelineJson, toTimelineJson} from './timeline_model.js';
@@ -105,7 +109,11 @@ function wireTimelineToolbar() {
   $('btn-zoom-in').addEventListener('click', () => view.zoomBy(1.5));
   $('btn-zoom-out').addEventListener('click', () => view.zoomBy(1 / 1.5));
   $('btn-zoom-fit').addEventListener('click', () => view.zoomToFit());
-  $('chk-snap').addEventListener('change', () => (view.snap = $('chk-snap').checked));
+  $('snap-grid').addEventListener('change', () => {
+    const v = $('snap-grid').value;
+    view.snapGrid = v === 'off' ? null : v === 'frame' ? 1 / view.fps : Number(v);
+  });
+  $('btn-split').addEventListener('click', splitAtPlayhead);
 }
 
 function wireTransport() {
@@ -145,6 +153,7 @@ async function checkHealth() {
       (res.data.limits ? `\nlimits: ${res.data.limits.max_duration_s} s, ` +
                          `${res.data.limits.max_prompts} prompts per timeline` : '');
   if (m && typeof m.guidance === 'number') $('opt-guidance').placeholder = `model: ${m.guidance}`;
+  if (m && m.fps > 0) ui.view.fps = m.fps;
   applyLimits(res.data.limits, $);
   if (!m) {
     $('btn-generate').disabled = true;
@@ -155,7 +164,8 @@ async function checkHealth() {
 ui.view = new TimelineView($('timeline'), {
   timeline: () => app.tl,
   onEdit: (what, opts) => commit(what, opts),
-  onSelect: (id) => selectStrip(id),
+  onSelect: (id, opts) => selectStrip(id, opts),
+  selectedIds: () => app.selectedIds,
   onScrub: (t) => scrubToTimelineTime(t),
   onRemoveTrack: removeTrack,
   onRenameTrack: renameTrack,

@@ -2,7 +2,7 @@
 // words — the editor's and the server's errors, body-part conflicts, the model's text warnings —
 // each naming its strip ("Prompt 1 on Track 2") and selecting it on a click, with the API's
 // field path on a details line; or a line saying the server accepts the timeline.
-import {selectStrip} from './inspector.js';
+import {selectStrip} from './selection.js';
 import {$, app, ui} from './state.js';
 import {shortText, stripPlace} from './timeline_checks.js';
 import {roundTime, span} from './timeline_model.js';

@@ -37,6 +37,7 @@ function annotateStrips() {
 
 export function renderAll() {
   annotateStrips();
+  ui.view.selectedIds = app.selectedIds;
   ui.view.selectedId = app.selectedId;
   ui.view.render();
   renderInspector();

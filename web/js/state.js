@@ -8,7 +8,8 @@ export const app = {
   tl: null,
   history: [],
   historyIndex: -1,
-  selectedId: null,
+  selectedId: null,       // the primary selected strip (the inspector's)
+  selectedIds: new Set(),  // all selected strips
   // problems: [{id (strip or null), cls (error, warning), text (plain), details (API path),
   // label (short, for the strip), words (unknown to the model)}]
   validation: {seq: 0, problems: [], predicted: new Map(), pending: false},

@@ -287,3 +287,89 @@ export function activeStrips(tl, t) {
 export function cloneTimeline(tl) {
   return JSON.parse(JSON.stringify(tl));
 }
+
+// Moves the strips `ids` together by `dt` seconds from their starts in `from` (id -> start at
+// the drag's beginning), each on its own track: the applied shift is the one closest to `dt`
+// at which no moved strip overlaps a strip that stays or starts before 0 s (0 always works).
+// Returns the shift applied.
+export function moveStrips(tl, ids, dt, from) {
+  const group = new Set(ids);
+  const items = [];
+  for (const track of tl.tracks) {
+    const others = track.strips.filter((s) => !group.has(s.id));
+    for (const s of track.strips) {
+      if (!group.has(s.id)) continue;
+      const start0 = from.get(s.id) ?? s.start;
+      items.push({s, track, others, start0, dur: s.end - s.start});
+    }
+  }
+  const fits = (d) => items.every(({others, start0, dur}) => {
+    const a = start0 + d;
+    if (a < -kEps) return false;
+    return others.every((o) => a + dur <= o.start + kEps || a >= o.end - kEps);
+  });
+  // The candidates: dt itself, and the shifts at which a moved strip touches an obstacle or 0.
+  const cands = [dt, 0];
+  for (const {others, start0, dur} of items) {
+    cands.push(-start0);
+    for (const o of others) cands.push(o.end - start0, o.start - dur - start0);
+  }
+  let best = 0;
+  for (const c of cands) if (fits(c) && Math.abs(c - dt) < Math.abs(best - dt)) best = c;
+  for (const {s, track, start0, dur} of items) {
+    s.start = roundTime(start0 + best);
+    s.end = roundTime(start0 + best + dur);
+    sortTrack(track);
+  }
+  return best;
+}
+
+// Puts copies of `clip` ([{text, start, end, bodyparts, trackIndex}]) into the timeline, shifted
+// so the earliest starts at `at`: each on its own track index if it fits there, else on the
+// next track where it fits, else on a new track. Returns the new strips.
+export function pasteStrips(tl, clip, at) {
+  if (!clip.length) return [];
+  const shift = at - Math.min(...clip.map((c) => c.start));
+  const out = [];
+  for (const c of clip) {
+    const start = roundTime(Math.max(0, c.start + shift));
+    const end = roundTime(start + (c.end - c.start));
+    let ti = Math.min(c.trackIndex, tl.tracks.length - 1);
+    const free = (track) => track.strips.every((o) => end <= o.start + kEps || start >= o.end - kEps);
+    while (ti < tl.tracks.length && !free(tl.tracks[ti])) ti++;
+    if (ti === tl.tracks.length) tl.tracks.push(createTrack(ti));
+    const s = createStrip(c.text, start, end, c.bodyparts);
+    tl.tracks[ti].strips.push(s);
+    sortTrack(tl.tracks[ti]);
+    out.push(s);
+  }
+  return out;
+}
+
+// The strips `ids` as a clip for pasteStrips.
+export function copyStrips(tl, ids) {
+  const clip = [];
+  tl.tracks.forEach((track, trackIndex) => {
+    for (const s of track.strips) {
+      if (ids.includes(s.id)) {
+        clip.push({text: s.text, start: s.start, end: s.end, bodyparts: [...s.bodyparts], trackIndex});
+      }
+    }
+  });
+  return clip;
+}
+
+// Splits strip `id` at time t into two strips with its text and parts; null when t is not at
+// least MIN_DURATION_S inside it. Returns the new (right) strip.
+export function splitStrip(tl, id, t) {
+  const found = findStrip(tl, id);
+  if (!found) return null;
+  const {strip, track} = found;
+  t = roundTime(t);
+  if (t < strip.start + MIN_DURATION_S - kEps || t > strip.end - MIN_DURATION_S + kEps) return null;
+  const right = createStrip(strip.text, t, strip.end, strip.bodyparts);
+  strip.end = t;
+  track.strips.push(right);
+  sortTrack(track);
+  return right;
+}

@@ -1,11 +1,14 @@
 // The timeline editor's DOM: a time ruler, one row per track (header + lane of strips), a
 // playhead. Strips are dragged to move (also to another track), their edges dragged to resize,
-// snapping to the 0.1 s grid and to other strips' edges; Ctrl+wheel zooms the time axis.
+// snapping to a grid (0.1 s, frames or seconds) and to other strips' edges; Ctrl+wheel zooms the
+// time axis. Shift- or Ctrl-click adds a strip to the selection; dragging one of several
+// selected strips moves them together.
 // The view owns no timeline state: it edits the model through timeline_model.js and tells the
 // app (onEdit) when an edit is committed. Strips are keyboard-focusable (one tab stop, the
 // selected strip: a roving tabindex); the arrow keys move the selection between strips.
 import {
-  BODY_PART_SHORT, addStripAt, findStrip, moveStrip, resizeStrip, snapEdges, snapTime, span,
+  BODY_PART_SHORT, addStripAt, allStrips, findStrip, moveStrip, moveStrips, resizeStrip, snapTime,
+  span,
 } from './timeline_model.js';
 
 export const HEAD_W = 170;  // px, track header column
@@ -21,11 +24,13 @@ export class TimelineView {
     this.root = root;
     this.hooks = hooks;
     this.pps = 70;  // pixels per second
-    this.selectedId = null;
+    this.selectedId = null;        // the primary selected strip
+    this.selectedIds = new Set();  // every selected strip
     this.playheadT = 0;
     this.annotations = new Map();  // strip id -> {errors, conflicts, predicted, sameTrack}
     this.activeIds = new Set();
-    this.snap = true;
+    this.snapGrid = 0.1;  // seconds; null: no snapping
+    this.fps = 20;
     this.drag = null;
     this.snapLineT = null;
     window.addEventListener('pointermove', (e) => this.onPointerMove(e));
@@ -161,7 +166,7 @@ export class TimelineView {
       lane.setAttribute('aria-orientation', 'horizontal');
       lane.addEventListener('dblclick', (e) => {
         if (e.target !== lane) return;
-        const t = snapTime(Math.max(0, this.tAt(e.clientX, lane)), [], 0).t;
+        const t = snapTime(Math.max(0, this.tAt(e.clientX, lane)), [], 0, this.snapGrid || 0.001).t;
         const s = addStripAt(tl, track, t);
         if (s) this.commitNew(s);
       });
@@ -198,12 +203,14 @@ export class TimelineView {
     if (focusedId) this.focusStrip(focusedId, {scroll: false});
   }
 
-  // Marks strip `id` selected (null: none) without re-rendering.
-  markSelected(id) {
-    this.selectedId = id;
+  // Marks the strips `ids` selected, `primary` the inspector's, without re-rendering.
+  markSelected(ids, primary) {
+    this.selectedIds = new Set(ids);
+    this.selectedId = primary;
     for (const div of this.root.querySelectorAll('.strip')) {
-      div.classList.toggle('selected', div.dataset.id === id);
-      div.setAttribute('aria-selected', div.dataset.id === id ? 'true' : 'false');
+      const on = this.selectedIds.has(div.dataset.id);
+      div.classList.toggle('selected', on);
+      div.setAttribute('aria-selected', on ? 'true' : 'false');
     }
     this.updateTabStop();
   }
@@ -264,11 +271,11 @@ export class TimelineView {
     const div = el('div', 'strip');
     div.dataset.id = s.id;
     div.setAttribute('role', 'option');
-    div.setAttribute('aria-selected', s.id === this.selectedId ? 'true' : 'false');
+    div.setAttribute('aria-selected', this.selectedIds.has(s.id) ? 'true' : 'false');
     div.tabIndex = -1;
     div.style.left = `${this.x(s.start)}px`;
     div.style.width = `${Math.max(4, (s.end - s.start) * this.pps)}px`;
-    if (s.id === this.selectedId) div.classList.add('selected');
+    if (this.selectedIds.has(s.id)) div.classList.add('selected');
     if (this.activeIds.has(s.id)) div.classList.add('active');
     if (a.errors && a.errors.length) div.classList.add('has-error');
     if ((a.conflicts && a.conflicts.length) || a.sameTrack) div.classList.add('has-conflict');
@@ -332,14 +339,24 @@ export class TimelineView {
       e.preventDefault();
       e.stopPropagation();
       const mode = e.target === hl ? 'start' : e.target === hr ? 'end' : 'move';
-      this.drag = {mode, id: s.id, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
-                   moved: false, lane, track0: track, refused: null};
       // The press is cancelled (to drag), so the focus would stay where it was, e.g. in the
       // text box, where Ctrl+Z and Delete would edit the text: it goes to the strip.
       const focused = document.activeElement;
       if (focused && focused !== document.body && !this.root.contains(focused)) focused.blur();
-      this.hooks.onSelect(s.id);
+      const toggle = e.shiftKey || e.ctrlKey || e.metaKey;
+      // A press on one of several selected strips keeps them (to drag them together); a click
+      // without a drag then selects it alone.
+      const inGroup = !toggle && this.selectedIds.size > 1 && this.selectedIds.has(s.id);
+      if (!inGroup) this.hooks.onSelect(s.id, {toggle});
+      else this.hooks.onSelect(s.id, {toggle: false, keepGroup: true});
       this.focusStrip(s.id, {scroll: false});
+      const group = mode === 'move' && this.selectedIds.size > 1 && this.selectedIds.has(s.id) ?
+          [...this.selectedIds] : null;
+      if (toggle && !this.selectedIds.has(s.id)) return;  // taken out of the selection
+      this.drag = {mode, id: s.id, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
+                   moved: false, lane, track0: track, refused: null, group, inGroup,
+                   from: new Map(allStrips(this.hooks.timeline())
+                       .map(({strip}) => [strip.id, strip.start]))};
     });
     return div;
   }
@@ -373,10 +390,13 @@ export class TimelineView {
     const found = findStrip(tl, d.id);
     if (!found) return;
     const dt = (e.clientX - d.x0) / this.pps;
-    const useSnap = this.snap && !e.altKey;
+    const useSnap = this.snapGrid !== null && !e.altKey;
     const thr = useSnap ? kSnapPx / this.pps : 0;
-    const edges = useSnap ? snapEdges(tl, d.id, [this.playheadT]) : [];
-    const grid = useSnap ? undefined : 0.001;
+    // The edges of the strips that stay, 0 and the playhead: what a dragged edge snaps to.
+    const moving = new Set(d.group || [d.id]);
+    const edges = !useSnap ? [] : [0, this.playheadT, ...allStrips(tl)
+        .filter(({strip}) => !moving.has(strip.id)).flatMap(({strip}) => [strip.start, strip.end])];
+    const grid = useSnap ? this.snapGrid : 0.001;
     this.snapLineT = null;
     if (d.mode === 'move') {
       const dur = d.end0 - d.start0;
@@ -390,6 +410,13 @@ export class TimelineView {
         this.snapLineT = b.t;
       } else if (a.edge !== null) {
         this.snapLineT = a.t;
+      }
+      if (d.group) {
+        // Several strips: together, in time only, each on its track.
+        moveStrips(tl, d.group, Math.max(0, start) - d.start0, d.from);
+        this.render();
+        this.hooks.onDragging?.();
+        return;
       }
       const to = this.trackUnder(e.clientY) || found.track;
       // Onto a track with no room there: refused (the strip stays on its track meanwhile, the
@@ -423,7 +450,9 @@ export class TimelineView {
         this.hooks.onDropRefused?.(d.refused.track, d.refused.t);
         return;
       }
-      this.hooks.onEdit(d.mode === 'move' ? 'move strip' : 'resize strip');
+      this.hooks.onEdit(d.group ? 'move strips' : d.mode === 'move' ? 'move strip' : 'resize strip');
+    } else if (d.mode !== 'scrub' && d.inGroup) {
+      this.hooks.onSelect(d.id);
     }
   }
 
