@@ -79,9 +79,14 @@ export class Viewer {
 
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
+    // Drawn only when something changed (the camera, the frame, the scene): an idle viewer
+    // costs nothing, which matters under software WebGL.
+    this.dirty = true;
     this.renderer.setAnimationLoop(() => {
-      this.controls.update();
-      this.renderer.render(this.scene, this.camera);
+      if (this.controls.update() || this.dirty) {
+        this.renderer.render(this.scene, this.camera);
+        this.dirty = false;
+      }
     });
   }
 
@@ -93,6 +98,7 @@ export class Viewer {
     this.canvas.style.height = '100%';
     this.camera.aspect = w / h;
     this.camera.updateProjectionMatrix();
+    this.dirty = true;
   }
 
   // motion: the parsed motion JSON. Throws on a malformed one (the caller shows the message).
@@ -141,6 +147,7 @@ export class Viewer {
   }
 
   clearMotion() {
+    this.dirty = true;
     this.group.clear();
     this.motion = null;
     this.frames = null;
@@ -159,9 +166,13 @@ export class Viewer {
   setTime(t) {
     if (!this.frames) return;
     const f = Math.min(this.frames.length - 1, Math.max(0, Math.round(t * this.fps)));
-    if (this.mixer) this.mixer.setTime(Math.min(t, this.duration));
+    if (this.mixer) {
+      this.mixer.setTime(Math.min(t, this.duration));
+      this.dirty = true;
+    }
     if (f === this.frame) return;
     this.frame = f;
+    this.dirty = true;
     const pts = this.frames[f];
     const m = new THREE.Matrix4();
     const q = new THREE.Quaternion();
@@ -212,10 +223,12 @@ export class Viewer {
   setSkeletonVisible(on) {
     this.showSkeleton = on;
     if (this.skeleton) this.skeleton.visible = on;
+    this.dirty = true;
   }
 
   // The GLB export (ArrayBuffer) as a skinned mesh with its animation, or null to remove it.
   async setMeshData(buffer) {
+    this.dirty = true;
     if (this.mesh) {
       this.scene.remove(this.mesh);
       this.mesh = null;
@@ -225,6 +238,7 @@ export class Viewer {
     const gltf = await new GLTFLoader().parseAsync(buffer, '');
     this.mesh = gltf.scene;
     this.scene.add(this.mesh);
+    this.dirty = true;
     if (gltf.animations.length > 0) {
       this.mixer = new THREE.AnimationMixer(this.mesh);
       this.mixer.clipAction(gltf.animations[0]).play();
