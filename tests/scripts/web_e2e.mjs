@@ -602,7 +602,7 @@ async function runUserTestFixes(browser, errors) {
   // text box has a limit; long texts are not repeated in full under the timeline.
   await section('unknown words and long texts', async () => {
     await page.click('#btn-new');
-    const {lane, xAt, typePrompt, togglePart, settle} = await helpers(page);
+    const {lane, xAt, strip, typePrompt, togglePart, settle} = await helpers(page);
     const b0 = await lane(0);
     await page.mouse.dblclick(xAt(b0, 0), b0.y + b0.height / 2);
     await typePrompt('play the theremin');
@@ -617,6 +617,17 @@ async function runUserTestFixes(browser, errors) {
           `the inspector says what to do (${w.inspector})`);
     check(/Prompt 1 on Track 1: The model does not know|Prompt 1 on Track 1: the model does not know/i
               .test(w.bar), `the bar names the prompt (${w.bar})`);
+
+    // A new strip without text (found by the editor, no server check): the warning stays.
+    const b1 = await lane(1);
+    await page.mouse.dblclick(xAt(b1, 0), b1.y + b1.height / 2);
+    await settle();
+    check(/theremin/.test(await strip('play the theremin').locator('.strip-msg')
+                              .textContent({timeout: 3000}).catch(() => '')),
+          'the unknown word stays marked while another strip has no text yet');
+    await strip('(type a prompt)').click();
+    await page.keyboard.press('Delete');
+    await strip('play the theremin').click();
 
     await page.click('#strip-text');
     await page.keyboard.press('Control+a');

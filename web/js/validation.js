@@ -46,8 +46,8 @@ export function serverProblems(messages, refs, cls = 'error') {
         field ? field : 'timeline';
     const found = id ? findStrip(app.tl, id) : null;
     const words = unknownWords(raw);
-    return {id, cls, text: plainMessage(raw, placeOf, found ? found.strip.text.trim() : null),
-            details, raw, words,
+    const forText = found ? found.strip.text.trim() : null;
+    return {id, cls, text: plainMessage(raw, placeOf, forText), details, raw, words, forText,
             label: words.length ? `the model does not know: ${words.join(', ')}` : null};
   });
 }
@@ -66,7 +66,11 @@ async function validateNow() {
   }
   const local = localProblems();
   if (local.length) {
-    Object.assign(v, {problems: local, pending: false});
+    // The server is not asked: its last warnings stay for the strips whose text is unchanged
+    // (an unknown word elsewhere stays marked while a new strip has no text yet).
+    const kept = v.problems.filter((p) => p.cls === 'warning' && p.id &&
+                                          findStrip(app.tl, p.id)?.strip.text.trim() === p.forText);
+    Object.assign(v, {problems: [...local, ...kept], pending: false});
     renderAll();
     return;
   }
