@@ -131,3 +131,98 @@ test('the option inputs take their limits from /api/health, not from the page', 
   assert.equal(later.max, '10');
   applyLimits(undefined, () => { throw new Error('no lookup without limits'); });
 });
+
+// The editor's own checks (web/js/timeline_checks.js) and the server's messages in plain words
+// (web/js/messages.js).
+import {checkTimeline, checkTimelineText, shortText, stripPlace} from '../../web/js/timeline_checks.js';
+import {plainMessage, plainNote, unknownWords} from '../../web/js/messages.js';
+
+test('checks: every problem, in plain words, with the API path', () => {
+  const tl = createTimeline(2);
+  const a = createStrip('', 0, 2);
+  const b = createStrip('walk', 3, 5);
+  const c = createStrip('', 4, 6);
+  tl.tracks[0].strips.push(a, b);
+  tl.tracks[1].strips.push(c);
+  const p = checkTimeline(tl);
+  assert.deepEqual(p.map((x) => [x.id, x.field, x.path]), [
+    [a.id, 'text', 'tracks[0].intervals[0].text'],
+    [c.id, 'text', 'tracks[1].intervals[0].text'],
+    [a.id, 'end', 'tracks[0].intervals[0].end'],  // the gap from 2 to 3 s, after "a"
+  ]);
+  assert.match(p[2].message, /nothing plays from 2 s to 3 s/);
+  assert.equal(stripPlace(tl, b.id), 'Prompt 2 on Track 1');
+  // A gap shorter than a frame (0.05 s at 20 fps) is none: the server works in frames.
+  b.start = 2.01;
+  a.text = 'x';
+  c.text = 'y';
+  assert.deepEqual(checkTimeline(tl), []);
+  assert.match(checkTimeline(tl, {overlap: 9})[0].message, /overlap .* 0 to 5 s/);
+  a.text = 'é'.repeat(501);  // 1002 bytes of UTF-8
+  assert.match(checkTimeline(tl)[0].message, /too long \(1002 characters; at most 1000\)/);
+  assert.equal(shortText('x'.repeat(50)).length, 40);
+});
+
+test('checks: every bad line of a text timeline, once', () => {
+  const bad = checkTimelineText('walk # 0 # 2 # legs\nbad line\nrun # x # 3 # legs\n' +
+                                'wave # 1 # 2 # Left Arm\n\njump # .5 # 1e1 # torso # left hand\n  \n');
+  assert.deepEqual(bad.map((b) => b.line), [2, 3, 4, 7]);
+  assert.match(bad[2].message, /"Left Arm" is unknown \(names are lower case: "left arm"\)/);
+});
+
+test('messages: the API places and units in plain words', () => {
+  const place = (i, j) => `Prompt ${j + 1} on Track ${i + 1}`;
+  assert.equal(plainMessage('timeline: tracks[0].intervals[1].text: the text is empty; write it', place),
+               'The text is empty; write it');
+  assert.equal(plainMessage('timeline: timeline 0: no interval covers frames 60 to 100, 3.0 s to 5.0 s ' +
+                            '(between "walk", timeline: tracks[0].intervals[0], and "run", ' +
+                            'timeline: tracks[1].intervals[0]): add one', place),
+               'Nothing plays from 3.0 s to 5.0 s (between "walk", Prompt 1 on Track 1, and "run", ' +
+               'Prompt 1 on Track 2): add one');
+  const w = "timeline: tracks[0].intervals[0]: 'play the theremin': unknown word(s) theremin (the " +
+            "model never saw them; they count as one 'unknown' token each)";
+  assert.match(plainMessage(w, place, 'play the theremin'), /^The model does not know the word "theremin"/);
+  assert.deepEqual(unknownWords(w), ['theremin']);
+  assert.match(plainMessage('timeline: tracks[0].intervals[0]: the text is 1001 bytes long; at most ' +
+                            '1000 are allowed (the text encoder reads 77 tokens)'),
+               /too long \(1001 characters; at most 1000\)/);
+  assert.equal(plainNote("body parts: timeline: tracks[1].intervals[0]: 'wave' -> right arm (p=0.98) " +
+                         '(write them in the timeline to override)', place),
+               'Prompt 1 on Track 2: body parts predicted from the text: right arm (98 % sure; ' +
+               'pick them in the inspector to choose)');
+});
+
+import {copyStrips, moveStrips, pasteStrips, splitStrip} from '../../web/js/timeline_model.js';
+
+test('group move: the shift closest to the wanted one where nothing collides', () => {
+  const tl = createTimeline(2);
+  const a = createStrip('a', 0, 2);
+  const b = createStrip('b', 3, 4);
+  const c = createStrip('c', 1, 2);
+  tl.tracks[0].strips.push(a, b);
+  tl.tracks[1].strips.push(c);
+  const from = new Map([[a.id, 0], [c.id, 1]]);
+  assert.equal(moveStrips(tl, [a.id, c.id], 0.5, from), 0.5);
+  assert.deepEqual([a.start, a.end, c.start, c.end], [0.5, 2.5, 1.5, 2.5]);
+  // "a" would run into "b" (3 s): it stops there, and "c" with it.
+  assert.equal(moveStrips(tl, [a.id, c.id], 1.5, from), 1);
+  assert.deepEqual([a.end, c.start], [3, 2]);
+  // Not before 0 s.
+  assert.equal(moveStrips(tl, [a.id, c.id], -5, from), 0);
+});
+
+test('copy, paste (on free tracks), split', () => {
+  const tl = createTimeline(2);
+  const a = createStrip('walk', 0, 4, ['legs']);
+  tl.tracks[0].strips.push(a);
+  const clip = copyStrips(tl, [a.id]);
+  const [p] = pasteStrips(tl, clip, 2);  // overlaps "walk" on track 0: goes to track 1
+  assert.deepEqual([p.start, p.end, p.text, p.bodyparts], [2, 6, 'walk', ['legs']]);
+  assert.equal(tl.tracks[1].strips[0], p);
+  const [q] = pasteStrips(tl, clip, 3);  // no room on either: a new track
+  assert.equal(tl.tracks.length, 3);
+  assert.equal(tl.tracks[2].strips[0], q);
+  const r = splitStrip(tl, a.id, 1.5);
+  assert.deepEqual([a.start, a.end, r.start, r.end, r.text], [0, 1.5, 1.5, 4, 'walk']);
+  assert.equal(splitStrip(tl, a.id, 1.45), null);  // too close to the end
+});

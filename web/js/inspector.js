@@ -1,0 +1,154 @@
+// The inspector: the selected strip's text, start and end, body-part toggles and its problems
+// (server errors, conflicts); without a selection, a short help.
+import {listItem} from './dom.js';
+import {deleteSelectedStrips} from './editing.js';
+import {commit} from './history.js';
+import {applyLimits} from './limits.js';
+import {$, app, ui} from './state.js';
+import {DEFAULT_LIMITS, shortText, utf8Bytes} from './timeline_checks.js';
+import {BODY_PARTS, findStrip, resizeStrip, roundTime} from './timeline_model.js';
+import {scheduleValidate} from './validation.js';
+
+
+// Builds the inspector for the selected strip (only when the selection changed), then fills it.
+export function renderInspector() {
+  const box = $('inspector');
+  const found = app.selectedId ? findStrip(app.tl, app.selectedId) : null;
+  if (!found) {
+    box.dataset.strip = '';
+    box.innerHTML = `
+      <h3>Prompt</h3>
+      <p class="hint">Select a strip on the timeline to edit its text, times and body parts.</p>
+      <ul class="hint">
+        <li><b>Double-click</b> a track (or press its <b>+</b>) to add a prompt.</li>
+        <li><b>Drag</b> a strip to move it, its <b>edges</b> to resize; it snaps to 0.1 s and to
+          other strips' edges (hold Alt for free dragging).</li>
+        <li>Prompts on different tracks may overlap: each drives the <b>body parts</b> you pick
+          (none: predicted from the text).</li>
+        <li><b>Ctrl+wheel</b> zooms the time axis; click the ruler to move the playhead.</li>
+        <li><b>Tab</b> to the strips, then the <b>arrow keys</b> move between them and
+          <b>Enter</b> edits the text.</li>
+        <li><b>Generate</b> sends the timeline to the server; the motion plays above.</li>
+      </ul>`;
+    return;
+  }
+  const {strip, track} = found;
+  if (box.dataset.strip !== strip.id) {
+    buildStripForm(box, strip);
+  }
+  box.querySelector('.track-tag').textContent = `on ${track.name}`;
+  renderInspectorFields();
+}
+
+// The inspector's form for `strip`, its inputs editing that strip.
+function buildStripForm(box, strip) {
+  box.dataset.strip = strip.id;
+  box.innerHTML = `
+    <h3>Prompt <span class="track-tag"></span></h3>
+    <label class="field">Text
+      <textarea id="strip-text" rows="2" placeholder="describe the motion, e.g. walking forward"
+        title="What this prompt does, in plain English"></textarea>
+      <span class="text-count" id="strip-text-count" aria-live="polite"></span></label>
+    <div class="times">
+      <label class="field" title="Start, seconds">Start (s)
+        <input id="strip-start" type="number" step="0.1" min="0"></label>
+      <label class="field" title="End, seconds">End (s)
+        <input id="strip-end" type="number" step="0.1" min="0"></label>
+    </div>
+    <div class="field">Body parts
+      <div class="parts" id="strip-parts" title="The body parts this prompt drives; none: predicted from the text"></div>
+      <div class="predicted-note" id="strip-predicted"></div>
+    </div>
+    <ul class="strip-problems" id="strip-problems"></ul>
+    <button id="btn-delete-strip" class="danger" title="Remove the selected prompts (Delete)">Delete prompt</button>`;
+  applyLimits(app.health && app.health.limits, $);
+  const text = $('strip-text');
+  // The server's limit is in bytes of UTF-8; the box counts characters, so it also stops typing
+  // past the byte limit (and the check names a longer pasted text).
+  const maxBytes = app.health?.limits?.max_text_bytes ?? DEFAULT_LIMITS.max_text_bytes;
+  text.maxLength = maxBytes;
+  const showCount = () => {
+    const n = utf8Bytes(text.value);
+    $('strip-text-count').textContent = n > maxBytes * 0.8 ? `${n} / ${maxBytes}` : '';
+  };
+  text.addEventListener('input', () => {
+    showCount();
+    strip.text = text.value.replace(/[\r\n]+/g, ' ');
+    const div = document.querySelector(`.strip[data-id="${strip.id}"] .strip-text`);
+    if (div) div.textContent = strip.text.trim() || '(type a prompt)';
+    scheduleValidate();
+  });
+  text.addEventListener('change', () => commit('edit text'));
+  text.addEventListener('keydown', (e) => {
+    if (e.key === 'Enter') {
+      e.preventDefault();
+      text.blur();
+    }
+  });
+  for (const [id, edge] of [['strip-start', 'start'], ['strip-end', 'end']]) {
+    $(id).addEventListener('change', () => {
+      const v = Number($(id).value);
+      if (Number.isFinite(v)) resizeStrip(app.tl, strip.id, edge, roundTime(Math.max(0, v)));
+      commit(`edit ${edge}`);
+    });
+  }
+  const parts = $('strip-parts');
+  for (const p of BODY_PARTS) {
+    const b = document.createElement('button');
+    b.className = 'part';
+    b.dataset.part = p;
+    b.textContent = p;
+    b.title = `Toggle: this prompt drives the ${p}`;
+    b.addEventListener('click', () => {
+      const has = strip.bodyparts.includes(p);
+      strip.bodyparts = BODY_PARTS.filter((q) => (q === p ? !has : strip.bodyparts.includes(q)));
+      commit('body parts');
+    });
+    parts.appendChild(b);
+  }
+  $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrips());
+}
+
+// Fills the inspector's inputs from the selected strip (leaving the focused one as typed) and
+// lists its problems.
+export function renderInspectorFields() {
+  const found = app.selectedId ? findStrip(app.tl, app.selectedId) : null;
+  if (!found || $('inspector').dataset.strip !== found.strip.id) return;
+  const {strip} = found;
+  const text = $('strip-text');
+  if (document.activeElement !== text) text.value = strip.text;
+  for (const [id, v] of [['strip-start', strip.start], ['strip-end', strip.end]]) {
+    if (document.activeElement !== $(id)) $(id).value = v;
+  }
+  for (const b of $('strip-parts').children) {
+    const on = strip.bodyparts.includes(b.dataset.part);
+    b.classList.toggle('on', on);
+    b.setAttribute('aria-pressed', on ? 'true' : 'false');
+  }
+  const a = ui.view.annotations.get(strip.id) || {};
+  $('strip-predicted').textContent = strip.bodyparts.length ? '' :
+      a.predicted && a.predicted.length ? `none picked: predicted ${a.predicted.join(', ')}` :
+                                          'none picked: predicted from the text';
+  const ul = $('strip-problems');
+  ul.replaceChildren();
+  for (const p of [...(a.errors || []), ...(a.warnings || [])]) {
+    const item = listItem(p.text, p.cls);
+    if (p.details) {
+      const d = document.createElement('span');
+      d.className = 'problem-details';
+      d.textContent = p.details;
+      item.appendChild(d);
+    }
+    ul.appendChild(item);
+  }
+  for (const c of a.conflicts || []) {
+    ul.appendChild(listItem(`Conflict: ${c.parts.join(', ')} also driven by "${shortText(c.other.text)}" ` +
+                            `(track ${c.otherTrack + 1}) from ${c.from} to ${c.to} s. STMC gives the ` +
+                            'part to the prompt with fewer parts (or the later one); untoggle one to ' +
+                            'choose yourself.', 'conflict'));
+  }
+  if (a.sameTrack) {
+    ul.appendChild(listItem(`Overlaps "${shortText(a.sameTrack.text)}" on the same track.`,
+                            'conflict'));
+  }
+}
