@@ -119,6 +119,7 @@ async function main() {
   try {
     await run(page);
     await runUserTestFixes(browser, pageErrors);
+    await runMotionEdits(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
     await page.screenshot({path: path.join(args.out, 'failure.png')}).catch(() => {});
@@ -757,6 +758,194 @@ async function runEditingTools(page) {
     check(end === 5, `seconds: 5.37 s -> ${end}`);
     await page.selectOption('#snap-grid', '0.1');
   });
+}
+
+// Issue 22: editing a result. Every job is posted by the UI; the request body is read from the
+// browser's request, the motions from GET /api/jobs/<id>/result?format=json.
+async function runMotionEdits(browser, errors) {
+  const t0 = Date.now();
+  const page = await freshPage(browser, errors);
+  await page.click('#options summary');
+  await page.selectOption('#opt-sampler', 'ddim');
+  await page.fill('#opt-steps', args.steps);
+  await page.click('#options summary');
+  const motionOf = async (id) => (await fetch(`${args.url}/api/jobs/${id}/result?format=json`)).json();
+  // Clicks `button`, returns {body (the POST /api/jobs JSON), id} once the job's motion is shown.
+  const submit = async (button) => {
+    const [req] = await Promise.all([
+      page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/jobs'), {timeout: 10000}),
+      page.click(button)]);
+    const body = req.postDataJSON();
+    const res = await (await req.response()).json();
+    await page.waitForFunction((id) => window.stmc.app.result?.id === id ||
+                                       document.getElementById('progress').dataset.state === 'error',
+                               res.id, {timeout: 120000});
+    return {body, id: res.id, state: await page.getAttribute('#progress', 'data-state'),
+            message: await page.textContent('#job-message')};
+  };
+  const scrubTo = async (t) => {
+    const {box, xAt} = await helpers(page);
+    const ruler = await box(page.locator('.tl-ruler'));
+    await page.mouse.click(xAt(ruler, t), ruler.y + ruler.height / 2);
+  };
+
+  let base = null;
+  await section('lock and regenerate', async () => {
+    // Three strips: walking 0-2, walking 2-4 (split at 2 s), running 4-8.
+    await loadExample(page, 'Walk, then run');
+    await scrubTo(2);
+    const {strip, settle} = await helpers(page);
+    await strip('walking forward').click();
+    await page.keyboard.press('k');
+    check(await page.isDisabled('#btn-regen'), 'Regenerate is off before there is a result');
+    base = await submit('#btn-generate');
+    check(base.state === 'done', `the base job is done (${base.message})`);
+    const walks = page.locator('.strip').filter({hasText: 'walking forward'});
+    // Lock the first walk with its strip's lock, the run from the keyboard (L), the second walk
+    // stays unlocked.
+    await walks.nth(0).locator('.strip-lock').click();
+    await strip('running forward').click();
+    await page.keyboard.press('l');
+    const locks = await page.evaluate(() => window.stmc.app.tl.tracks[0].strips.map((s) => !!s.locked));
+    check(JSON.stringify(locks) === '[true,false,true]', `two of the three strips locked (${locks})`);
+    const lockUi = await page.evaluate(() => [...document.querySelectorAll('.strip-lock')].map(
+        (b) => `${b.getAttribute('aria-pressed')}:${b.getAttribute('aria-label')}`));
+    check(lockUi[0] === 'true:Unlock "walking forward"' && lockUi[1] === 'false:Lock "walking forward"' &&
+          lockUi[2] === 'true:Unlock "running forward"', `the locks say so (${lockUi.join(', ')})`);
+    check(await page.getAttribute('#strip-lock', 'aria-pressed') === 'true' &&
+          await page.isDisabled('#strip-text'),
+          'the inspector shows the lock; a locked prompt\'s text is not edited');
+    // A locked strip is not dragged.
+    const {box, pps} = await helpers(page);
+    const rb = await box(strip('running forward'));
+    await drag(page, rb.x + rb.width / 2, rb.y + 10, rb.x + rb.width / 2 + pps, rb.y + 10);
+    check((await readTimeline(page)).tracks[0].intervals[2].start === 4, 'a locked strip stays put');
+    // The unlocked one: a new text and seed, then Regenerate.
+    await walks.nth(1).click();
+    await page.click('#strip-text');
+    await page.keyboard.press('Control+a');
+    await page.keyboard.type('jumping on the spot');
+    await page.keyboard.press('Enter');
+    await page.click('#options summary');
+    await page.fill('#opt-seed', '7');
+    await page.click('#options summary');
+    await settle();
+    const edit = await submit('#btn-regen');
+    check(edit.state === 'done', `the regenerate job is done (${edit.message})`);
+    check(edit.body.options.base_job === base.id &&
+          JSON.stringify(edit.body.options.regenerate) === '[[2,4]]' && edit.body.options.seed === 7,
+          `Regenerate sends base_job and the unlocked strip's window (${JSON.stringify(edit.body.options)})`);
+    check(edit.body.timeline.tracks[0].intervals[1].text === 'jumping on the spot' &&
+          !JSON.stringify(edit.body.timeline).includes('locked'),
+          'with the edited text (and no editor-only keys)');
+    const [m0, m1] = [await motionOf(base.id), await motionOf(edit.id)];
+    const fps = m0.fps;
+    let same = 0;
+    let outside = 0;
+    let differ = 0;
+    for (let f = 0; f < Math.min(m0.n_frames, m1.n_frames); f++) {
+      const t = f / fps;
+      const eq = JSON.stringify([m0.joints[f], m0.rotations[f]]) ===
+                 JSON.stringify([m1.joints[f], m1.rotations[f]]);
+      if (t < 2 - 1e-6 || t > 4 + 1e-6) {
+        outside++;
+        if (eq) same++;
+      } else if (!eq) {
+        differ++;
+      }
+    }
+    check(m0.n_frames === m1.n_frames && outside > 100 && same === outside,
+          `the frames outside 2-4 s are the base's (${same} of ${outside}, ${m0.n_frames} / ${m1.n_frames} frames)`);
+    check(differ > 10, `frames inside 2-4 s changed (${differ} of ${2 * fps + 1})`);
+    // Everything locked: nothing to regenerate, said plainly, no job.
+    await strip('jumping on the spot').click();
+    await page.keyboard.press('l');
+    await page.click('#btn-regen');
+    check(await page.textContent('#progress-label') === 'nothing to regenerate' &&
+          /Every prompt is locked/.test(await page.textContent('#job-message')),
+          'Regenerate with every prompt locked is refused, with the reason');
+    await page.keyboard.press('Control+z');  // unlocked again
+    check((await readTimeline(page)).tracks[0].intervals[1].text === 'jumping on the spot' &&
+          await page.evaluate(() => !window.stmc.app.tl.tracks[0].strips[1].locked),
+          'Ctrl+Z undoes a lock');
+  });
+
+  await section('loop', async () => {
+    await page.click('#options summary');
+    await page.check('#opt-loop');
+    await page.click('#options summary');
+    check((await readTimeline(page)).loop === true, 'the loop option is in the timeline');
+    const job = await submit('#btn-generate');
+    check(job.body.timeline.loop === true && job.state === 'done',
+          `Generate sends "loop": true and the job succeeds (${job.message})`);
+    await page.click('#options summary');
+    await page.uncheck('#opt-loop');
+    await page.click('#options summary');
+  });
+
+  await section('pin pose', async () => {
+    await scrubTo(3);
+    const {strip} = await helpers(page);
+    await strip('running forward').click();
+    const shown = await page.evaluate(() => window.stmc.app.result.id);
+    await page.click('#btn-pin-pose');
+    const kfs = (await readTimeline(page)).constraints?.keyframes || [];
+    check(kfs.length === 1 && kfs[0].time === 3 && kfs[0].rotations.length === 22 &&
+          JSON.stringify(kfs[0].bodyparts) === '["legs"]',
+          `Pin pose adds a keyframe at 3 s for the strip's parts (${JSON.stringify(kfs.map((k) => [k.time, k.bodyparts]))})`);
+    // Its rotations are the shown motion's at that frame (quaternions as axis-angle).
+    const m = await motionOf(shown);
+    const q = m.rotations[Math.round(3 * m.fps)];
+    const err = Math.max(...q.map(([w, x, y, z], j) => {
+      const n = Math.hypot(x, y, z);
+      const a = 2 * Math.atan2(n, w);
+      const aa = n < 1e-12 ? [0, 0, 0] : [x / n * a, y / n * a, z / n * a];
+      return Math.max(...aa.map((v, i) => Math.abs(v - kfs[0].rotations[j][i])));
+    }));
+    check(err < 1e-9, `the keyframe holds the motion's pose at 3 s (max error ${err} rad)`);
+    check(await page.locator('.tl-track').nth(0).locator('.tl-keyframe').count() === 1,
+          'a keyframe marker on the strip\'s track');
+    const job = await submit('#btn-generate');
+    check(job.state === 'done' && job.body.timeline.constraints?.keyframes?.length === 1 &&
+          job.body.timeline.constraints.keyframes[0].time === 3,
+          `the keyframe is sent and the job succeeds (${job.message})`);
+    await page.click('.tl-keyframe');
+    check(await page.locator('.tl-keyframe').count() === 0 &&
+          !(await readTimeline(page)).constraints, 'a click on the marker removes the keyframe');
+  });
+
+  await section('waypoints', async () => {
+    await scrubTo(3);
+    await page.click('#btn-waypoint-mode');
+    check(await page.getAttribute('#btn-waypoint-mode', 'aria-pressed') === 'true', 'the waypoint mode is on');
+    const vb = await page.locator('#viewer-canvas').boundingBox();
+    const [cx, cy] = [vb.x + vb.width * 0.5, vb.y + vb.height * 0.8];
+    await page.mouse.click(cx, cy);
+    let wps = (await readTimeline(page)).constraints?.waypoints || [];
+    check(wps.length === 1 && wps[0].time === 3, `a click on the ground adds a waypoint at 3 s (${JSON.stringify(wps)})`);
+    const px = await page.evaluate(([x, y]) => window.stmc.viewer.project(x, y), [wps[0].x, wps[0].y]);
+    check(Math.hypot(px[0] - cx, px[1] - cy) < 3, `where the click was (${px.map(Math.round)} vs ${cx},${cy})`);
+    check(await page.evaluate(() => window.stmc.viewer.waypointGroup.children.length) === 3 &&
+          await page.locator('.tl-ruler .tl-waypoint').count() === 1,
+          'the viewer draws it (ring, post) and the path to it; a marker on the ruler');
+    const ok = await submit('#btn-generate');
+    check(ok.state === 'done' && ok.body.timeline.constraints?.waypoints?.[0]?.x === wps[0].x,
+          `the waypoint is sent and the job succeeds (${ok.message})`);
+    // One far from the start at 0.1 s is faster than 10 m/s: the server's refusal, plainly.
+    await page.click('.tl-ruler .tl-waypoint');
+    check(await page.locator('.tl-ruler .tl-waypoint').count() === 0, 'a click on its marker removes it');
+    await scrubTo(0.1);
+    await page.mouse.click(cx, vb.y + vb.height * 0.6);
+    wps = (await readTimeline(page)).constraints?.waypoints || [];
+    check(wps.length === 1 && Math.hypot(wps[0].x, wps[0].y) > 1.2, `a far waypoint at 0.1 s (${JSON.stringify(wps)})`);
+    const bad = await submit('#btn-generate');
+    check(bad.state === 'error' &&
+          /^The server refused the job: Waypoint 1: reaching it from the start takes \d+\.\d m\/s; at most 10 m\/s/.test(bad.message),
+          `too fast: the server's message in plain words (${bad.message})`);
+    await page.click('#btn-waypoint-mode');
+  });
+  await page.context().close();
+  console.log(`  (the editing checks took ${((Date.now() - t0) / 1000).toFixed(1)} s)`);
 }
 
 main().catch((e) => {

@@ -226,3 +226,40 @@ test('copy, paste (on free tracks), split', () => {
   assert.deepEqual([a.start, a.end, r.start, r.end, r.text], [0, 1.5, 1.5, 4, 'walk']);
   assert.equal(splitStrip(tl, a.id, 1.45), null);  // too close to the end
 });
+
+test('regenerate windows: unlocked strips less the locked ones; constraints and loop in the JSON', async () => {
+  const {regenerateWindows} = await import('../../web/js/timeline_model.js');
+  const {tl, walk, wave} = twoTracks();  // walking 0-7 (track 1), wave 3-5 (track 2)
+  assert.deepEqual(regenerateWindows(tl), [[0, 7]]);
+  walk.locked = true;
+  assert.deepEqual(regenerateWindows(tl), []);  // the wave's time is the walk's: kept
+  walk.locked = false;
+  wave.locked = true;
+  assert.deepEqual(regenerateWindows(tl), [[0, 3], [5, 7]]);
+  tl.loop = true;
+  tl.waypoints = [{id: 'w2', time: 4, x: 1, y: 2}, {id: 'w1', time: 2, x: 0.5, y: 1}];
+  tl.keyframes = [{id: 'k1', time: 3, rotations: [[0, 0, 0]], bodyparts: [], trackId: null}];
+  const {json} = toTimelineJson(tl);
+  assert.equal(json.loop, true);
+  assert.deepEqual(json.constraints, {
+    keyframes: [{time: 3, rotations: [[0, 0, 0]]}],
+    waypoints: [{time: 2, x: 0.5, y: 1}, {time: 4, x: 1, y: 2}]});
+  assert.ok(!JSON.stringify(json).includes('locked'));
+  const back = fromTimelineJson(json).tl;
+  assert.equal(back.loop, true);
+  assert.deepEqual(back.waypoints.map((w) => w.time), [2, 4]);
+  assert.equal(back.keyframes.length, 1);
+  // A keyframe naming a motion file has no pose in the editor: left out.
+  assert.equal(fromTimelineJson({tracks: [], constraints: {keyframes: [{time: 1, motion: 'a.json'}]}})
+      .tl.keyframes.length, 0);
+});
+
+test('messages: constraints and the waypoint speed in plain words', async () => {
+  const {plainNote} = await import('../../web/js/messages.js');
+  assert.equal(plainNote('timeline: constraints.waypoints[0]: reaching it from the start takes ' +
+                         '30.0666 m/s; at most 10 m/s is allowed (move it closer or later)'),
+               'Waypoint 1: reaching it from the start takes 30.1 m/s; at most 10 m/s is allowed ' +
+               '(move it closer or later)');
+  assert.match(plainNote('timeline: constraints.keyframes[1]: time 2 s is outside the regenerated ' +
+                         'windows'), /^Pose keyframe 2: time 2 s/);
+});

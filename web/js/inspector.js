@@ -2,6 +2,7 @@
 // (server errors, conflicts); without a selection, a short help.
 import {listItem} from './dom.js';
 import {deleteSelectedStrips} from './editing.js';
+import {setLocked} from './edits.js';
 import {commit} from './history.js';
 import {applyLimits} from './limits.js';
 import {$, app, ui} from './state.js';
@@ -59,6 +60,8 @@ function buildStripForm(box, strip) {
       <div class="parts" id="strip-parts" title="The body parts this prompt drives; none: predicted from the text"></div>
       <div class="predicted-note" id="strip-predicted"></div>
     </div>
+    <button id="strip-lock" class="lock-toggle" aria-pressed="false"
+      title="Locked: Regenerate keeps this prompt's frames (L)">Lock</button>
     <ul class="strip-problems" id="strip-problems"></ul>
     <button id="btn-delete-strip" class="danger" title="Remove the selected prompts (Delete)">Delete prompt</button>`;
   applyLimits(app.health && app.health.limits, $);
@@ -107,6 +110,7 @@ function buildStripForm(box, strip) {
     parts.appendChild(b);
   }
   $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrips());
+  $('strip-lock').addEventListener('click', () => setLocked([strip.id], !strip.locked));
 }
 
 // Fills the inspector's inputs from the selected strip (leaving the focused one as typed) and
@@ -120,7 +124,14 @@ export function renderInspectorFields() {
   for (const [id, v] of [['strip-start', strip.start], ['strip-end', strip.end]]) {
     if (document.activeElement !== $(id)) $(id).value = v;
   }
+  const lock = $('strip-lock');
+  lock.setAttribute('aria-pressed', strip.locked ? 'true' : 'false');
+  lock.textContent = strip.locked ? '🔒 Locked: Regenerate keeps it' : '🔓 Lock (keep on Regenerate)';
+  lock.setAttribute('aria-label', strip.locked ? 'Unlock this prompt' : 'Lock this prompt');
+  // A locked prompt's frames are the result's: its text, times and parts are not edited.
+  for (const id of ['strip-text', 'strip-start', 'strip-end']) $(id).disabled = !!strip.locked;
   for (const b of $('strip-parts').children) {
+    b.disabled = !!strip.locked;
     const on = strip.bodyparts.includes(b.dataset.part);
     b.classList.toggle('on', on);
     b.setAttribute('aria-pressed', on ? 'true' : 'false');

@@ -8,7 +8,7 @@ import {setPlaying} from './playback.js';
 import {renderAll} from './render.js';
 import {$, app, ui} from './state.js';
 import {stripPlace} from './timeline_checks.js';
-import {cloneTimeline, span, toTimelineJson} from './timeline_model.js';
+import {cloneTimeline, regenerateWindows, span, toTimelineJson} from './timeline_model.js';
 import {hasErrors, localProblems, serverProblems} from './validation.js';
 
 const kFormats = ['bvh', 'glb', 'npz', 'json'];
@@ -63,11 +63,42 @@ function refuseForProblems() {
              'timeline (click one to select its prompt).'});
 }
 
-export async function generate() {
+// Generate (regenerate: false) or Regenerate: a job on the shown result (options.base_job)
+// that replaces the time ranges of the strips that are not locked (options.regenerate) and
+// keeps every other frame, the locked strips' included. Its keyframes and waypoints outside
+// those ranges are left out (the base's frames are kept there; the server refuses them).
+export async function generate({regenerate = false} = {}) {
+  if (app.job) return;  // one at a time (Generate and Regenerate are off meanwhile)
   const {json, refs} = toTimelineJson(app.tl);
   if (json.tracks.length === 0) {
     setProgress(0, 'add a prompt first', 'error');
     return;
+  }
+  const options = jobOptions();
+  if (regenerate) {
+    if (!app.result) {
+      setProgress(0, 'generate first', 'error', {
+        message: 'Regenerate changes a generated motion: press Generate first, lock the ' +
+                 'prompts to keep, then Regenerate the others.'});
+      return;
+    }
+    const windows = regenerateWindows(app.tl);
+    if (!windows.length) {
+      setProgress(0, 'nothing to regenerate', 'error', {
+        message: 'Every prompt is locked (or covered by a locked one in time): unlock the ' +
+                 'prompts to regenerate (the lock on the strip or in the inspector, or L).'});
+      return;
+    }
+    options.base_job = app.result.id;
+    options.regenerate = windows;
+    const inside = (t) => windows.some(([a, b]) => t >= a - 1e-9 && t <= b + 1e-9);
+    if (json.constraints) {
+      for (const k of ['keyframes', 'waypoints']) {
+        if (json.constraints[k]) json.constraints[k] = json.constraints[k].filter((c) => inside(c.time));
+        if (json.constraints[k] && !json.constraints[k].length) delete json.constraints[k];
+      }
+      if (!Object.keys(json.constraints).length) delete json.constraints;
+    }
   }
   // The editor's own checks first: what they find needs no request (and no 422).
   const local = localProblems();
@@ -78,15 +109,23 @@ export async function generate() {
     return;
   }
   $('btn-generate').disabled = true;
+  $('btn-regen').disabled = true;
   setProgress(0, 'submitting…', 'running');
-  const res = await api.submit(json, jobOptions());
+  app.lastRequest = {timeline: json, options};
+  const res = await api.submit(json, options);
   if (!res.ok) {
     $('btn-generate').disabled = false;
+    $('btn-regen').disabled = !app.result;
     if (res.status === 422) {
       app.validation.problems = serverProblems(errorList(res.data), refs);
       renderAll();
-      if (hasErrors()) refuseForProblems();
-      else setProgress(0, plainNote(errorList(res.data)[0].message), 'error');
+      // A prompt's problem is marked on its strip; one of the timeline's (a waypoint too fast,
+      // a regenerated window) is said in full.
+      if (app.validation.problems.some((p) => p.cls === 'error' && p.id)) refuseForProblems();
+      else {
+        const msg = plainNote(errorList(res.data)[0].message);
+        setProgress(0, 'refused: see the message', 'error', {message: msg});
+      }
     } else if (res.status === 503) {
       setProgress(0, 'server busy (queue full): try again shortly', 'error');
     } else {
@@ -122,7 +161,8 @@ async function pollJob(job) {
     await loadResult(job, j);
     return;
   } else if (j.status === 'failed') {
-    finishJob(`failed: ${j.error || 'unknown error'}`, 'error');
+    const msg = plainNote(j.error || 'unknown error');
+    finishJob('failed: see the message', 'error', 0, `The server refused the job: ${msg}`);
     return;
   } else if (j.status === 'cancelled') {
     finishJob('cancelled', 'idle');
@@ -134,6 +174,7 @@ async function pollJob(job) {
 function finishJob(label, state, fraction = 0, message = '') {
   app.job = null;
   $('btn-generate').disabled = false;
+  $('btn-regen').disabled = !app.result;
   $('btn-cancel').disabled = true;
   setProgress(fraction, label, state, {message});
 }
@@ -190,7 +231,9 @@ async function loadResult(job, status) {
 
 // What the result depends on: the prompts of each track (not the tracks' names).
 export function timelineKey(tl) {
-  return JSON.stringify(toTimelineJson(tl).json.tracks.map((t) => t.intervals));
+  const {json} = toTimelineJson(tl);
+  return JSON.stringify([json.tracks.map((t) => t.intervals), json.loop || false,
+                         json.constraints || null]);
 }
 
 // Marks the result stale (or fresh again, after an undo) and its downloads with it.

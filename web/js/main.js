@@ -13,10 +13,14 @@
 //   selection.js      the selected strips (several with Shift/Ctrl+click)
 //   editing.js        delete, copy / paste / duplicate, split, nudge the selection
 //   shortcuts.js      the keyboard shortcuts
+//   edits.js          lock strips, pin a pose, root waypoints (Regenerate: jobs.js)
 import {api} from './api.js';
 import {EXAMPLES} from './examples.js';
 import {commit, loadSavedTimeline, redo, replaceTimeline, startHistory, undo} from './history.js';
 import {splitAtPlayhead} from './editing.js';
+import {
+  addWaypoint, pinPose, removeKeyframe, removeWaypoint, setLocked, setWaypointMode,
+} from './edits.js';
 import {exportJson, exportText, importContent} from './import_export.js';
 import {renderInspectorFields} from './inspector.js';
 import {cancelJob, generate, loadMesh, refuseStaleDownload} from './jobs.js';
@@ -93,8 +97,13 @@ function wireHeader() {
     $('import-file').value = '';
   });
 
-  $('btn-generate').addEventListener('click', generate);
-  $('btn-regenerate').addEventListener('click', generate);
+  $('btn-generate').addEventListener('click', () => generate());
+  $('btn-regenerate').addEventListener('click', () => generate());
+  $('btn-regen').addEventListener('click', () => generate({regenerate: true}));
+  $('opt-loop').addEventListener('change', () => {
+    app.tl.loop = $('opt-loop').checked;
+    commit($('opt-loop').checked ? 'loop on' : 'loop off');
+  });
   $('btn-cancel').addEventListener('click', cancelJob);
   $('opt-mode').addEventListener('change', scheduleValidate);
   $('opt-overlap').addEventListener('change', scheduleValidate);
@@ -126,6 +135,18 @@ function wireTransport() {
   $('chk-follow').addEventListener('change', () => viewer.setFollow($('chk-follow').checked));
   $('chk-skeleton').addEventListener('change',
                                      () => viewer.setSkeletonVisible($('chk-skeleton').checked));
+  $('btn-pin-pose').addEventListener('click', pinPose);
+  $('btn-waypoint-mode').addEventListener('click',
+                                          () => setWaypointMode(!app.waypointMode));
+  // In the waypoint mode a click (a press and release without a drag) on the ground adds a
+  // waypoint at the playhead time; a drag still orbits.
+  let press = null;
+  viewer.canvas.addEventListener('pointerdown', (e) => (press = {x: e.clientX, y: e.clientY}));
+  viewer.canvas.addEventListener('click', (e) => {
+    if (!app.waypointMode || !press || Math.hypot(e.clientX - press.x, e.clientY - press.y) > 4) return;
+    const p = viewer.groundAt(e.clientX, e.clientY);
+    if (p) addWaypoint(p[0], p[1]);
+  });
   $('chk-mesh').addEventListener('change', () => {
     if ($('chk-mesh').checked) loadMesh();
     else viewer.setMeshData(null);
@@ -173,6 +194,9 @@ ui.view = new TimelineView($('timeline'), {
   onDropRefused: (track, t) => showTimelineStatus(
       `No room on ${track.name} at ${t.toFixed(1)} s: the prompt stays where it was.`),
   onActivate: () => $('strip-text')?.focus(),
+  onToggleLock: (id) => setLocked([id]),
+  onRemoveKeyframe: removeKeyframe,
+  onRemoveWaypoint: removeWaypoint,
 });
 ui.viewer = new Viewer($('viewer'));
 

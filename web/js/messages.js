@@ -23,7 +23,10 @@ export function plainMessage(msg, placeOf = () => null, text = null) {
   s = s.replace(/^timeline\.txt:\d+:\s*/, '')
       .replace(/^(?:timeline: )?timeline \d+:\s*/, '')
       .replace(/^(?:timeline: )?tracks\[\d+\]\.intervals\[\d+\](?:\.\w+)?:\s*/, '')
-      .replace(/^options\.(\w+):\s*/, (_, k) => `the ${k} option (Options) `);
+      .replace(/^options\.(\w+)(?:\[\d+\])?:\s*/, (_, k) => `the ${k} option (Options) `)
+      .replace(/^(?:timeline: )?(?:timeline\.)?constraints\.(waypoints|keyframes)\[(\d+)\](?:\.\w+)?:\s*/,
+               (_, k, i) => `${k === 'waypoints' ? 'Waypoint' : 'Pose keyframe'} ${Number(i) + 1}: `)
+      .replace(/(\d+\.\d{2,}) m\/s/g, (_, v) => `${Number(v).toFixed(1)} m/s`);
   // A warning quotes the strip's whole text first: the strip already shows it.
   if (text !== null && s.startsWith(`'${text}': `)) s = s.slice(text.length + 4);
   else s = s.replace(/^'[^']*': /, '');

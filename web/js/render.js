@@ -46,4 +46,20 @@ export function renderAll() {
   $('btn-redo').disabled = !canRedo();
   highlightActiveStrips();
   renderResultState();
+  renderEditControls();
+}
+
+// The timeline-level edit controls: the loop option, Regenerate and Pin pose (with a result),
+// the waypoints in the viewer.
+let shownWaypoints = '';
+function renderEditControls() {
+  $('opt-loop').checked = !!app.tl.loop;
+  $('btn-regen').disabled = !app.result || !!app.job;
+  $('btn-pin-pose').disabled = !app.result;
+  const wps = app.tl.waypoints || [];
+  const key = JSON.stringify(wps);
+  if (key !== shownWaypoints) {
+    shownWaypoints = key;
+    ui.viewer.setWaypoints(wps);
+  }
 }

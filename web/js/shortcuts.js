@@ -1,12 +1,13 @@
 // The editor's keyboard shortcuts (none while typing in a field): Ctrl+Z / Ctrl+Shift+Z /
 // Ctrl+Y undo and redo; Delete or Backspace removes the selected strips; Ctrl+C / Ctrl+V /
 // Ctrl+D copy, paste at the playhead, duplicate; Ctrl+A selects every strip; K splits at the
-// playhead; Alt+←/→ nudges the selection by a frame, Alt+Shift+←/→ by 0.1 s; Space plays.
+// playhead; L locks / unlocks the selected strips; Alt+←/→ nudges the selection by a frame, Alt+Shift+←/→ by 0.1 s; Space plays.
 // (The plain arrows move between strips: timeline_view.js.)
 import {
   copySelectedStrips, deleteSelectedStrips, duplicateSelectedStrips, nudgeSelectedStrips,
   pasteAtPlayhead, selectAllStrips, splitAtPlayhead,
 } from './editing.js';
+import {toggleSelectedLock} from './edits.js';
 import {redo, undo} from './history.js';
 import {togglePlaying} from './playback.js';
 import {$, app} from './state.js';
@@ -46,6 +47,8 @@ export function installShortcuts() {
       deleteSelectedStrips();
     } else if (key === 'k') {
       splitAtPlayhead();
+    } else if (key === 'l') {
+      toggleSelectedLock();
     } else if (e.key === ' ') {
       e.preventDefault();
       togglePlaying();

@@ -30,7 +30,10 @@ export function roundTime(t) {
 export function createTimeline(nTracks = 2) {
   const tracks = [];
   for (let i = 0; i < nTracks; i++) tracks.push(createTrack(i));
-  return {name: '', overlap: null, tracks};
+  // loop: the end joins the start; keyframes: [{id, time, rotations (22 axis-angle triples),
+  // bodyparts ([] = whole body), trackId (the track its marker is drawn on)}]; waypoints:
+  // [{id, time, x, y}] (metres, the motion's frame). docs/timeline-format.md#constraints.
+  return {name: '', overlap: null, tracks, loop: false, keyframes: [], waypoints: []};
 }
 
 export function createTrack(i) {
@@ -227,7 +230,57 @@ export function toTimelineJson(tl) {
   const json = {tracks};
   if (tl.name) json.name = tl.name;
   if (tl.overlap !== null && tl.overlap !== undefined) json.overlap = tl.overlap;
+  if (tl.loop) json.loop = true;
+  const constraints = constraintsJson(tl);
+  if (constraints) json.constraints = constraints;
   return {json, refs};
+}
+
+// The timeline's pose keyframes and root waypoints as the JSON's "constraints" (both in time
+// order), or null when it has none.
+export function constraintsJson(tl) {
+  const kfs = [...(tl.keyframes || [])].sort((a, b) => a.time - b.time);
+  const wps = [...(tl.waypoints || [])].sort((a, b) => a.time - b.time);
+  if (!kfs.length && !wps.length) return null;
+  const out = {};
+  if (kfs.length) {
+    out.keyframes = kfs.map((k) => ({time: k.time, rotations: k.rotations,
+                                     ...(k.bodyparts?.length ? {bodyparts: k.bodyparts} : {})}));
+  }
+  if (wps.length) out.waypoints = wps.map((w) => ({time: w.time, x: w.x, y: w.y}));
+  return out;
+}
+
+// The time ranges a Regenerate replaces: those of the strips that are not locked, less those
+// of the locked strips (their frames are kept), merged, in time order; pieces shorter than a
+// frame are dropped. [[start, end], ...] in the timeline's seconds.
+export function regenerateWindows(tl, minS = 0.05) {
+  const merge = (ranges) => {
+    const out = [];
+    for (const [a, b] of [...ranges].sort((x, y) => x[0] - y[0])) {
+      if (out.length && a <= out[out.length - 1][1] + kEps) {
+        out[out.length - 1][1] = Math.max(out[out.length - 1][1], b);
+      } else {
+        out.push([a, b]);
+      }
+    }
+    return out;
+  };
+  const strips = allStrips(tl).map((x) => x.strip);
+  const open = merge(strips.filter((s) => !s.locked).map((s) => [s.start, s.end]));
+  const kept = merge(strips.filter((s) => s.locked).map((s) => [s.start, s.end]));
+  const out = [];
+  for (const [a0, b0] of open) {
+    let pieces = [[a0, b0]];
+    for (const [ka, kb] of kept) {
+      pieces = pieces.flatMap(([a, b]) => {
+        if (kb <= a + kEps || ka >= b - kEps) return [[a, b]];
+        return [[a, ka], [kb, b]].filter(([x, y]) => y > x + kEps);
+      });
+    }
+    out.push(...pieces);
+  }
+  return out.filter(([a, b]) => b - a >= minS - kEps).map(([a, b]) => [roundTime(a), roundTime(b)]);
 }
 
 // The editor model of a timeline JSON (as /api/timeline/parse returns it, or a .json file).
@@ -243,7 +296,20 @@ export function fromTimelineJson(json) {
     json = json.timelines[0];
   }
   if (!json || !Array.isArray(json.tracks)) throw new Error('not a timeline: "tracks" is missing');
-  const tl = {name: json.name || '', overlap: json.overlap ?? null, tracks: []};
+  const tl = {name: json.name || '', overlap: json.overlap ?? null, tracks: [],
+              loop: json.loop === true, keyframes: [], waypoints: []};
+  const c = json.constraints || {};
+  for (const k of c.keyframes || []) {
+    // A keyframe naming a motion file has no pose here (the server reads no files): left out.
+    if (!Array.isArray(k.rotations) || !Number.isFinite(Number(k.time))) continue;
+    tl.keyframes.push({id: newId('k'), time: roundTime(Number(k.time)), rotations: k.rotations,
+                       bodyparts: sortParts(k.bodyparts || []), trackId: null});
+  }
+  for (const w of c.waypoints || []) {
+    if (![w.time, w.x, w.y].every((v) => Number.isFinite(Number(v)))) continue;
+    tl.waypoints.push({id: newId('w'), time: roundTime(Number(w.time)), x: Number(w.x),
+                       y: Number(w.y)});
+  }
   json.tracks.forEach((t, i) => {
     const track = createTrack(i);
     if (t.name) track.name = t.name;

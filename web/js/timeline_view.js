@@ -19,7 +19,8 @@ const kDragPx = 3;          // movement before a press becomes a drag
 export class TimelineView {
   // root: the scrolling element; hooks: {timeline(), onEdit(what), onSelect(id), onScrub(t),
   // onRemoveTrack(track), onRenameTrack(track, name), onDragging(), onDropRefused(track, t),
-  // onActivate(id) (Enter on a strip)}
+  // onActivate(id) (Enter on a strip), onToggleLock(id), onRemoveKeyframe(id),
+  // onRemoveWaypoint(id)}
   constructor(root, hooks) {
     this.root = root;
     this.hooks = hooks;
@@ -123,7 +124,16 @@ export class TimelineView {
           (Number.isFinite(sm.trans) ? `, transition ${sm.trans.toFixed(2)} cm` : '');
       ruler.appendChild(m);
     }
+    // Root waypoints (timeline-level): a marker on the ruler each; a click removes it.
+    (tl.waypoints || []).forEach((w, i) => {
+      const m = this.markerButton('tl-waypoint', w.time,
+          `Remove waypoint ${i + 1} at ${w.time} s (x ${w.x} m, y ${w.y} m)`,
+          () => this.hooks.onRemoveWaypoint?.(w.id));
+      m.textContent = String(i + 1);
+      ruler.appendChild(m);
+    });
     ruler.addEventListener('pointerdown', (e) => {
+      if (e.target.closest('.tl-marker')) return;
       this.drag = {mode: 'scrub', lane: ruler};
       this.hooks.onScrub(Math.max(0, this.tAt(e.clientX, ruler)));
       e.preventDefault();
@@ -174,6 +184,15 @@ export class TimelineView {
         if (e.target === lane) this.hooks.onSelect(null);
       });
       for (const s of track.strips) lane.appendChild(this.stripElement(s, track, lane));
+      // Pose keyframes: a diamond on the track they were pinned from (else the first); a click
+      // removes it.
+      for (const k of tl.keyframes || []) {
+        const on = tl.tracks.some((t) => t.id === k.trackId) ? k.trackId : tl.tracks[0].id;
+        if (on !== track.id) continue;
+        lane.appendChild(this.markerButton('tl-keyframe', k.time,
+            `Remove the pose keyframe at ${k.time} s (${k.bodyparts.join(', ') || 'whole body'})`,
+            () => this.hooks.onRemoveKeyframe?.(k.id)));
+      }
       // A strip's message sits under it, inside its own row (a taller one).
       if (lane.querySelector('.strip-msg')) row.classList.add('has-msg');
       this.laneByTrack.set(track.id, lane);
@@ -266,6 +285,20 @@ export class TimelineView {
     }
   }
 
+  // A small button at time t (a keyframe or waypoint marker); `label` names what a click does.
+  markerButton(cls, t, label, onClick) {
+    const b = el('button', `tl-marker ${cls}`);
+    b.style.left = `${this.x(t)}px`;
+    b.title = label;
+    b.setAttribute('aria-label', label);
+    b.addEventListener('pointerdown', (e) => e.stopPropagation());
+    b.addEventListener('click', (e) => {
+      e.stopPropagation();
+      onClick();
+    });
+    return b;
+  }
+
   stripElement(s, track, lane) {
     const a = this.annotations.get(s.id) || {};
     const div = el('div', 'strip');
@@ -281,6 +314,7 @@ export class TimelineView {
     if ((a.conflicts && a.conflicts.length) || a.sameTrack) div.classList.add('has-conflict');
     if (!s.text.trim()) div.classList.add('no-text');
     if (a.quality && a.quality.weak) div.classList.add('weak-prompt');
+    if (s.locked) div.classList.add('locked');
 
     const body = el('div', 'strip-body');
     const text = el('div', 'strip-text');
@@ -295,12 +329,25 @@ export class TimelineView {
       parts.textContent = 'auto body parts';
       parts.classList.add('predicted');
     }
+    // The lock: a locked strip's frames are kept by Regenerate (and it is not dragged).
+    const lock = el('button', 'strip-lock');
+    lock.textContent = s.locked ? '🔒' : '🔓';
+    lock.tabIndex = -1;  // the strip is the tab stop; L (or the inspector) toggles from there
+    const lockName = `${s.locked ? 'Unlock' : 'Lock'} "${s.text.trim() || 'prompt without text'}"`;
+    lock.setAttribute('aria-label', lockName);
+    lock.setAttribute('aria-pressed', s.locked ? 'true' : 'false');
+    lock.title = `${lockName} (L): a locked prompt's frames are kept by Regenerate`;
+    lock.addEventListener('pointerdown', (e) => e.stopPropagation());
+    lock.addEventListener('click', (e) => {
+      e.stopPropagation();
+      this.hooks.onToggleLock?.(s.id);
+    });
     body.append(text, parts);
     const hl = el('div', 'strip-handle left');
     hl.title = 'Drag to change the start';
     const hr = el('div', 'strip-handle right');
     hr.title = 'Drag to change the end';
-    div.append(hl, body, hr);
+    div.append(hl, lock, body, hr);
 
     const msgs = [];
     for (const e of a.errors || []) msgs.push(e.label || e.text);
@@ -331,7 +378,8 @@ export class TimelineView {
                  'Drag to move, drag the edges to resize, Delete to remove']
         .join('\n');
     div.setAttribute('aria-label', `${s.text.trim() || 'prompt without text'}, ${s.start} to ` +
-                                   `${s.end} s${msgs.length ? `; ${msgs.join('; ')}` : ''}`);
+                                   `${s.end} s${s.locked ? ', locked' : ''}` +
+                                   `${msgs.length ? `; ${msgs.join('; ')}` : ''}`);
     div.addEventListener('keydown', (e) => this.onStripKey(e, s.id));
 
     div.addEventListener('pointerdown', (e) => {
@@ -353,6 +401,10 @@ export class TimelineView {
       const group = mode === 'move' && this.selectedIds.size > 1 && this.selectedIds.has(s.id) ?
           [...this.selectedIds] : null;
       if (toggle && !this.selectedIds.has(s.id)) return;  // taken out of the selection
+      // A locked strip (or a group with one) stays where it is: selected, not dragged.
+      if ((group || [s.id]).some((id) => findStrip(this.hooks.timeline(), id)?.strip.locked)) {
+        return;
+      }
       this.drag = {mode, id: s.id, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
                    moved: false, lane, track0: track, refused: null, group, inGroup,
                    from: new Map(allStrips(this.hooks.timeline())

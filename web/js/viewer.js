@@ -76,6 +76,10 @@ export class Viewer {
     this.mesh = null;
     this.group = new THREE.Group();
     this.scene.add(this.group);
+    // The timeline's root waypoints and the path through them (setWaypoints).
+    this.waypointGroup = new THREE.Group();
+    this.scene.add(this.waypointGroup);
+    this.waypoints = [];
 
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
@@ -214,6 +218,52 @@ export class Viewer {
       this.camera.position.add(d);
     }
     this.lastPelvis = pelvis;
+  }
+
+  // The root waypoints [{x, y}] (metres, the motion's frame, in time order): a ring and a
+  // post at each, and the planned path from the start (the origin) through them.
+  setWaypoints(wps) {
+    this.waypoints = wps.map((w) => ({x: w.x, y: w.y}));
+    this.waypointGroup.clear();
+    this.dirty = true;
+    if (!wps.length) return;
+    const mat = new THREE.MeshBasicMaterial({color: 0x3ee0c8});
+    const ring = new THREE.RingGeometry(0.07, 0.11, 24);
+    const post = new THREE.CylinderGeometry(0.012, 0.012, 0.5, 6);
+    for (const w of wps) {
+      const r = new THREE.Mesh(ring, mat);
+      r.rotation.x = -Math.PI / 2;
+      r.position.set(w.x, 0.006, -w.y);
+      const p = new THREE.Mesh(post, mat);
+      p.position.set(w.x, 0.25, -w.y);
+      this.waypointGroup.add(r, p);
+    }
+    const pts = [new THREE.Vector3(0, 0.006, 0), ...wps.map((w) => new THREE.Vector3(w.x, 0.006, -w.y))];
+    this.waypointGroup.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts),
+                                          new THREE.LineDashedMaterial({color: 0x3ee0c8, dashSize: 0.1,
+                                                                        gapSize: 0.06}))
+        .computeLineDistances());
+  }
+
+  // The point of the ground under the client pixel (clientX, clientY) as the motion's [x, y]
+  // (metres), or null when that ray misses the ground (above the horizon).
+  groundAt(clientX, clientY) {
+    const r = this.canvas.getBoundingClientRect();
+    const ndc = new THREE.Vector2((clientX - r.left) / r.width * 2 - 1,
+                                  -((clientY - r.top) / r.height) * 2 + 1);
+    const ray = new THREE.Raycaster();
+    ray.setFromCamera(ndc, this.camera);
+    const hit = new THREE.Vector3();
+    if (!ray.ray.intersectPlane(new THREE.Plane(new THREE.Vector3(0, 1, 0), 0), hit)) return null;
+    if (hit.distanceTo(this.camera.position) > 100) return null;
+    return [hit.x, -hit.z];
+  }
+
+  // The client pixel of the motion's ground point (x, y): the inverse of groundAt.
+  project(x, y) {
+    const v = new THREE.Vector3(x, 0, -y).project(this.camera);
+    const r = this.canvas.getBoundingClientRect();
+    return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
   }
 
   setFollow(on) {
