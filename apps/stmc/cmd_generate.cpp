@@ -45,6 +45,7 @@ struct GenerateCliOptions {
   std::string edit;        // --edit BASE: the motion to edit (docs/editing.md)
   std::string regenerate;  // --regenerate WINDOWS
   double edit_margin = 0.5;
+  std::string waypoint_method;  // empty: projection
 };
 
 // The constraints' outcome as JSON (the report) and as one line (stdout).
@@ -100,6 +101,7 @@ int run_generate(const GenerateCliOptions& o) {
   g.seed = o.seed;
   g.threads = o.threads;
   g.edit_margin_s = o.edit_margin;  // checked by the engine, with or without --edit
+  if (!o.waypoint_method.empty()) g.waypoint_method = parse_waypoint_method(o.waypoint_method);
   Timeline tl = app::pick_timeline(o.timeline, o.index);
   app::fill_body_parts(tl, o.files.bodyparts_model);
   if (!o.edit.empty()) {
@@ -185,6 +187,10 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--regenerate", o->regenerate,
                       "With --edit: what to regenerate, comma separated: START-END seconds "
                       "(2.5-4.0) or TRACK:INTERVAL indices (1:0)");
+      sub->add_option("--waypoint-method", o->waypoint_method,
+                      "How root waypoints are met (docs/editing.md): projection (default; the "
+                      "least change of the root velocities that reaches them, exact) or gradient "
+                      "(autograd steps on the waypoint loss)");
       sub->add_option("--edit-margin", o->edit_margin,
                       "With --edit: seconds inside each window over which the base's hold fades "
                       "(0.5; 0 to 10)");

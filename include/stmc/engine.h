@@ -68,6 +68,10 @@ SamplerKind parse_sampler_kind(const std::string& name);
 std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
 CropContext parse_crop_context(const std::string& name);
 std::string crop_context_name(CropContext context);
+enum class WaypointMethod { kProjection, kGradient };
+// "projection", "gradient" (GenerateOptions::waypoint_method); throws OptionError
+// ("waypoint_method").
+WaypointMethod parse_waypoint_method(const std::string& name);
 
 // Diagnostics: one denoiser prediction at diffusion step t (T−1 first), unnormalized features
 // [n_frames, n_features] row-major. `crop` indexes the timeline's plan crops (all_intervals: the
@@ -82,8 +86,6 @@ struct CropPrediction {
   int n_features = 0;
   const float* x0 = nullptr;
 };
-
-enum class WaypointMethod { kProjection, kGradient };
 
 // A time range of the timeline to regenerate (seconds, like the intervals), [start, end).
 struct EditWindow {
@@ -105,6 +107,16 @@ struct GenerateOptions;
 // "regenerate"). plan_generation checks them, so a server refuses a bad edit when submitted.
 std::vector<FrameSpan> edit_spans(const GenerateOptions& options, const Timeline& timeline,
                                   int max_t, double fps);
+
+// A timeline's constraints (docs/editing.md) against its plan of `max_t` frames at `fps` and an
+// edit's `spans` (edit_spans): keyframe and waypoint times inside the timeline (and inside the
+// regenerated windows of an edit), one keyframe per frame, each with a pose, waypoints in time
+// order and at most kMaxWaypointSpeed apart (the first from the start: the edit base's first
+// pelvis position, else the origin); loops and waypoints need an STMC-family mode.
+// Error(kInvalidInput) naming the constraint. plan_generation checks them; reading a keyframe's
+// motion file is left to the engine.
+void check_constraints(const Timeline& timeline, int max_t, double fps,
+                       const GenerateOptions& options, const std::vector<FrameSpan>& spans);
 
 struct GenerateOptions {
   GenerationMode mode = GenerationMode::kStmc;

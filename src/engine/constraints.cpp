@@ -17,15 +17,7 @@
 
 namespace stmc {
 
-namespace {
-
-std::string num_str(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 namespace engine {
 
@@ -67,7 +59,6 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
   double t0 = 0;
   for (size_t i = 0; i < tl.intervals.size(); ++i)
     t0 = i == 0 ? tl.intervals[i].start : std::min(t0, tl.intervals[i].start);
-  const double duration = max_t / fps;
   const auto frame_of = [&](double seconds) { return seconds_to_frame(seconds - t0, fps); };
 
   if (edit) {
@@ -91,23 +82,13 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
     rc.start_pos[0] = base.joints[0];
     rc.start_pos[1] = base.joints[1];
   }
-  const auto inside_spans = [&](int f) {
-    for (const FrameSpan& s : rc.spans)
-      if (f >= s.start && f < s.end) return true;
-    return false;
-  };
+  check_constraints(tl, max_t, fps, o, rc.spans);  // the request's rules (src/generation/)
 
   for (const PoseKeyframe& k : tl.keyframes) {
     const std::string at = (k.location.empty() ? std::string("keyframe") : k.location) + ": ";
     ResolvedKeyframe r;
     r.location = k.location;
     r.frame = frame_of(k.time);
-    if (!std::isfinite(k.time) || r.frame < 0 || r.frame >= max_t)
-      throw_invalid(at + "time " + num_str(k.time) + " s is outside the timeline (" + num_str(t0) +
-                    " to " + num_str(t0 + duration) + " s)");
-    if (edit && !inside_spans(r.frame))
-      throw_invalid(at + "time " + num_str(k.time) +
-                    " s is outside the regenerated windows (the base motion is kept there)");
     if (!k.motion.empty()) {
       const Motion src = load_motion_file(k.motion);
       if (src.n_frames < 2 || k.frame < 0 || k.frame >= src.n_frames)
@@ -119,46 +100,21 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
       r.values = pose_features_of_rotations(k.rotations);
       r.bones = motion::default_bone_lengths();
     } else {
-      throw_invalid(at + "give the pose as \"motion\" (+ \"frame\") or as \"rotations\" [22][3]");
+      throw_internal(at + "no pose (check_constraints lets none through)");
     }
     const BodyPartSet parts = k.bodyparts == 0 ? kAllBodyParts : k.bodyparts;
     for (int f : motion::body_part_set_feature_indices(parts))
       if (f > rifke::kVelHeading) r.features.push_back(f);  // pose features: not the root's
     for (int j = 1; j < kNumJoints; ++j)
       if (parts & body_part_bit(motion::joint_body_parts()[j])) r.joints.push_back(j);
-    for (const ResolvedKeyframe& other : rc.keyframes)
-      if (other.frame == r.frame)
-        throw_invalid(at + "another keyframe (" + other.location + ") is at the same frame " +
-                      std::to_string(r.frame) + "; merge them or move one");
     rc.keyframes.push_back(std::move(r));
   }
 
-  double prev_t = t0, prev_x = rc.start_pos[0], prev_y = rc.start_pos[1];
-  std::string prev = "the start";
   for (const RootWaypoint& w : tl.waypoints) {
-    const std::string at = (w.location.empty() ? std::string("waypoint") : w.location) + ": ";
     ResolvedWaypoint r;
     r.location = w.location;
     r.frame = frame_of(w.time);
     r.x = w.x, r.y = w.y, r.heading = w.heading;
-    if (!std::isfinite(w.time) || r.frame < 1 || r.frame >= max_t)
-      throw_invalid(at + "time " + num_str(w.time) + " s must be after the first frame and " +
-                    "inside the timeline (" + num_str(t0) + " to " + num_str(t0 + duration) +
-                    " s)");
-    if (edit && !inside_spans(r.frame))
-      throw_invalid(at + "time " + num_str(w.time) +
-                    " s is outside the regenerated windows (the base motion is kept there)");
-    if (!rc.waypoints.empty() && r.frame <= rc.waypoints.back().frame)
-      throw_invalid(at + "waypoints must be in time order, one per frame (" + prev +
-                    " is at the same or a later frame)");
-    const double dt = w.time - prev_t;
-    const double speed = std::hypot(w.x - prev_x, w.y - prev_y) / std::max(dt, 1e-9);
-    if (speed > kMaxWaypointSpeed)
-      throw_invalid(at + "reaching it from " + prev + " takes " + num_str(speed) +
-                    " m/s; at most " + num_str(kMaxWaypointSpeed) +
-                    " m/s is allowed (move it closer or later)");
-    prev_t = w.time, prev_x = w.x, prev_y = w.y;
-    prev = w.location.empty() ? "the previous waypoint" : w.location;
     rc.waypoints.push_back(r);
   }
   // An edit's windows end where the base goes on: their ends are waypoints too (the base's

@@ -17,7 +17,6 @@
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "stmc/error.h"
-#include "timeline/timeline_messages.h"
 
 namespace stmc {
 
@@ -207,10 +206,6 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
     constraints.push_back(
         engine::resolve_constraints(*tl, plans[i].max_t, fps(), options, edit && i == 0));
     any_constraint = any_constraint || constraints.back().any();
-    if (sinc && (constraints.back().loop || !constraints.back().waypoints.empty()))
-      throw_invalid(timeline::where_timeline(*tl) +
-                    "loops and waypoints need mode stmc, onetext or singletrack (not " +
-                    (options.mode == GenerationMode::kSinc ? "sinc" : "sinc-lerp") + ")");
   }
   if (options.threads > 0) engine::configure_torch_threads(options.threads);
 

@@ -68,6 +68,13 @@ std::string crop_context_name(CropContext context) {
   return context == CropContext::kOwn ? "own" : "shared";
 }
 
+WaypointMethod parse_waypoint_method(const std::string& name) {
+  if (name == "projection") return WaypointMethod::kProjection;
+  if (name == "gradient") return WaypointMethod::kGradient;
+  throw OptionError("waypoint_method",
+                    "unknown waypoint method '" + name + "' (expected projection or gradient)");
+}
+
 void validate_generate_options(const GenerateOptions& o, const GenerationLimits& limits) {
   const int T = limits.timesteps;
   const SamplerKind sampler = o.sampler.value_or(limits.default_sampler);

@@ -34,7 +34,9 @@ std::vector<Plan> plan_generation(const std::vector<Timeline>& timelines,
         max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), limits.crop_capacity);
     plans.push_back(build_plan(tl, po, ties));
     plans.back().timeline = std::make_shared<const Timeline>(written);
-    edit_spans(options, written, plans.back().max_t, limits.fps);  // the edit's rules, early
+    // The edit's and the constraints' rules, before any model work (a server: before queuing).
+    check_constraints(written, plans.back().max_t, limits.fps, options,
+                      edit_spans(options, written, plans.back().max_t, limits.fps));
   }
   return plans;
 }

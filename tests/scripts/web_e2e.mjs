@@ -938,10 +938,17 @@ async function runMotionEdits(browser, errors) {
     await page.mouse.click(cx, vb.y + vb.height * 0.6);
     wps = (await readTimeline(page)).constraints?.waypoints || [];
     check(wps.length === 1 && Math.hypot(wps[0].x, wps[0].y) > 1.2, `a far waypoint at 0.1 s (${JSON.stringify(wps)})`);
-    const bad = await submit('#btn-generate');
-    check(bad.state === 'error' &&
-          /^The server refused the job: Waypoint 1: reaching it from the start takes \d+\.\d m\/s; at most 10 m\/s/.test(bad.message),
-          `too fast: the server's message in plain words (${bad.message})`);
+    // The editor finds it itself (no request, so no 422 in the console), in the server's words.
+    let posted = 0;
+    const count = (r) => { if (r.method() === 'POST' && r.url().endsWith('/api/jobs')) posted++; };
+    page.on('request', count);
+    await page.click('#btn-generate');
+    await page.waitForFunction(() => document.getElementById('progress').dataset.state === 'error');
+    const listed = await page.$$eval('#problems li', (lis) => lis.map((li) => li.textContent));
+    page.off('request', count);
+    check(posted === 0 && listed.some((t) =>
+              /Waypoint 1: reaching it from the start takes \d+\.\d m\/s; at most 10 m\/s/.test(t)),
+          `too fast: listed in plain words, nothing sent (${posted} requests; ${listed.join(' | ')})`);
     await page.click('#btn-waypoint-mode');
   });
   await page.context().close();

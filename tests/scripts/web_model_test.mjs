@@ -263,3 +263,15 @@ test('messages: constraints and the waypoint speed in plain words', async () => 
   assert.match(plainNote('timeline: constraints.keyframes[1]: time 2 s is outside the regenerated ' +
                          'windows'), /^Pose keyframe 2: time 2 s/);
 });
+
+test('checks: a waypoint faster than 10 m/s from the one before', () => {
+  const tl = createTimeline(1);
+  tl.tracks[0].strips.push(createStrip('walk', 0, 6));
+  tl.waypoints = [{time: 2, x: 3, y: 4}, {time: 3, x: 3, y: 4.5}];  // 2.5 m/s, then 0.5 m/s
+  assert.deepEqual(checkTimeline(tl), []);
+  tl.waypoints.push({time: 3.5, x: 3, y: 10.5});  // 12 m/s from waypoint 2
+  const p = checkTimeline(tl);
+  assert.equal(p.length, 1);
+  assert.equal(p[0].message, 'Waypoint 3: reaching it from waypoint 2 takes 12.0 m/s; at most ' +
+                             '10 m/s is allowed (move it closer or later)');
+});

@@ -96,6 +96,10 @@ const std::vector<BadOption>& bad_options() {
       {"unknown crop context", [](GenerateOptions& g) { g.context = parse_crop_context("mine"); },
        "--context mine", R"({"context": "mine"})", "context",
        "unknown crop context 'mine' (expected shared or own)"},
+      {"unknown waypoint method",
+       [](GenerateOptions& g) { g.waypoint_method = parse_waypoint_method("spline"); },
+       "--waypoint-method spline", R"({"waypoint_method": "spline"})", "waypoint_method",
+       "unknown waypoint method 'spline' (expected projection or gradient)"},
       {"edit margin above the limit", [](GenerateOptions& g) { g.edit_margin_s = 11; },
        "--edit-margin 11", R"({"edit_margin": 11})", "edit_margin", "11 is not in [0, 10]"},
   };

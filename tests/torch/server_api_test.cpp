@@ -659,6 +659,19 @@ TEST_F(ServerFixture, EditRegeneratesAWindowOfAFinishedJob) {
   EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"("})"), "options.regenerate");  // nothing
   EXPECT_EQ(field_of(R"({"base_job": ")" + base + R"(", "regenerate": "1-2", "edit_margin": 11})"),
             "options.edit_margin");
+  // A waypoint too far to reach is refused at submission, not by the worker.
+  {
+    auto r = client().Post(
+        "/api/jobs",
+        R"({"timeline": {"tracks": [{"intervals": [{"text": "walk in a circle", "start": 0,
+            "end": 3, "bodyparts": ["legs"]}]}], "constraints": {"waypoints": [{"time": 0.5,
+            "x": 30, "y": 0}]}}})",
+        "application/json");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 422) << r->body;
+    EXPECT_NE(r->body.find("m/s is allowed"), std::string::npos) << r->body;
+    EXPECT_NE(r->body.find("waypoints[0]"), std::string::npos) << r->body;
+  }
   // A pose keyframe from a file on the server is refused; rotations are the API's way.
   auto r = client().Post(
       "/api/jobs",

@@ -7,6 +7,7 @@
 import {allStrips, span, toTimelineJson} from './timeline_model.js';
 
 const kEps = 1e-9;
+const kMaxWaypointSpeed = 10;  // m/s, the server's kMaxWaypointSpeed
 export const DEFAULT_LIMITS = {max_text_bytes: 1000, max_prompts: 64, max_duration_s: 600,
                                max_overlap_s: 5};
 
@@ -73,6 +74,18 @@ export function checkTimeline(tl, {limits = DEFAULT_LIMITS, fps = 20, overlap} =
       !(overlap >= 0 && overlap <= lim.max_overlap_s)) {
     add(null, '', `the overlap (Options) is ${overlap} s: it must be 0 to ${lim.max_overlap_s} s`);
   }
+  // Root waypoints: at most 10 m/s from the previous one (the first from the start, at the
+  // origin), as the server's check_constraints (docs/editing.md).
+  const wps = [...(tl.waypoints || [])].sort((a, b) => a.time - b.time);
+  let prev = {time: strips.length ? sp.start : 0, x: 0, y: 0, name: 'the start'};
+  wps.forEach((w, k) => {
+    const speed = Math.hypot(w.x - prev.x, w.y - prev.y) / Math.max(w.time - prev.time, 1e-9);
+    if (speed > kMaxWaypointSpeed) {
+      add(null, '', `Waypoint ${k + 1}: reaching it from ${prev.name} takes ${speed.toFixed(1)} ` +
+                    `m/s; at most ${kMaxWaypointSpeed} m/s is allowed (move it closer or later)`);
+    }
+    prev = {time: w.time, x: w.x, y: w.y, name: `waypoint ${k + 1}`};
+  });
   // Gaps: the server works in frames (int(fps * seconds)), so a gap shorter than a frame is none.
   const frame = (t) => Math.trunc(fps * t);
   let coveredTo = null;
