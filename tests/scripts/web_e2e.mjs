@@ -120,6 +120,7 @@ async function main() {
     await run(page);
     await runUserTestFixes(browser, pageErrors);
     await runMotionEdits(browser, pageErrors);
+    await runTakes(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
     await page.screenshot({path: path.join(args.out, 'failure.png')}).catch(() => {});
@@ -953,6 +954,106 @@ async function runMotionEdits(browser, errors) {
   });
   await page.context().close();
   console.log(`  (the editing checks took ${((Date.now() - t0) / 1000).toFixed(1)} s)`);
+}
+
+// Takes (issue 24, item 5): Generate again keeps the earlier results; flipping between them
+// changes the shown motion, the downloads and Regenerate's base; Keep and delete.
+async function runTakes(browser, errors) {
+  const t0 = Date.now();
+  const page = await freshPage(browser, errors);
+  await page.click('#options summary');
+  await page.selectOption('#opt-sampler', 'ddim');
+  await page.fill('#opt-steps', args.steps);
+  await page.click('#options summary');
+  await loadExample(page, 'Walk, then run');
+  const nTakes = () => page.evaluate(() => window.stmc.app.takes.length);
+  const submit = async (button) => {
+    const n = await nTakes();
+    const [req] = await Promise.all([
+      page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/jobs'), {timeout: 10000}),
+      page.click(button)]);
+    const res = await (await req.response()).json();
+    await page.waitForFunction((n) => window.stmc.app.takes.length > n && !window.stmc.app.job ||
+                                      document.getElementById('progress').dataset.state === 'error',
+                               n, {timeout: 120000});
+    return {body: req.postDataJSON(), id: res.id};
+  };
+  const shown = () => page.evaluate(() => ({id: window.stmc.app.result?.id,
+                                            frame: JSON.stringify(window.stmc.viewer.motion?.joints[40])}));
+  const labels = () => page.$$eval('#takes-list .take-show',
+                                   (bs) => bs.map((b) => `${b.textContent}${b.getAttribute('aria-pressed') === 'true' ? '*' : ''}`));
+  const motionOf = async (id) => (await fetch(`${args.url}/api/jobs/${id}/result?format=json`)).json();
+  const takes = {};
+  await section('takes', async () => {
+    check(await page.inputValue('#opt-seed') === '0' && !(await page.isChecked('#opt-seed-fixed')),
+          'the seed starts at 0, not fixed');
+    check(await page.isHidden('#takes'), 'no takes list before a result');
+    takes.a = await submit('#btn-generate');
+    check(takes.a.body.options.seed === 0 && await page.inputValue('#opt-seed') === '1',
+          `Generate sends seed 0 and the field moves on to 1 (${await page.inputValue('#opt-seed')})`);
+    takes.b = await submit('#btn-generate');
+    check(takes.b.body.options.seed === 1, `Generate again sends a new seed (${takes.b.body.options.seed})`);
+    let l = await labels();
+    check(JSON.stringify(l) === JSON.stringify(['Take 1 · seed 0', 'Take 2 · seed 1*']),
+          `two takes listed, the new one shown (${l.join(', ')})`);
+    const s2 = await shown();
+    check(s2.id === takes.b.id, 'the viewer shows take 2');
+    await page.click('#takes-list .take-show >> nth=0');
+    const s1 = await shown();
+    const [m1, m2] = [await motionOf(takes.a.id), await motionOf(takes.b.id)];
+    check(s1.id === takes.a.id && s1.frame !== s2.frame && s1.frame === JSON.stringify(m1.joints[40]) &&
+          s2.frame === JSON.stringify(m2.joints[40]),
+          'flipping to take 1 changes the shown motion (frame 40 is take 1\'s, not take 2\'s)');
+    check((await labels())[0].endsWith('*'), 'take 1 is marked as shown (aria-pressed)');
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#dl-json')]);
+    const dlPath = path.join(args.out, 'take1.json');
+    await dl.saveAs(dlPath);
+    const got = JSON.parse(fs.readFileSync(dlPath, 'utf8'));
+    check(JSON.stringify(got.joints[40]) === s1.frame && dl.suggestedFilename() === 'walk-then-run-take1.json',
+          `the download follows the shown take (${dl.suggestedFilename()}, frame 40 is take 1's)`);
+    check((await page.getAttribute('#dl-bvh', 'href')).includes(encodeURIComponent(takes.a.id)),
+          'so do the other downloads');
+    // The keyboard: → on a take's button shows the next one.
+    await page.focus('#takes-list .take-show >> nth=0');
+    await page.keyboard.press('ArrowRight');
+    check((await shown()).id === takes.b.id &&
+          await page.evaluate(() => document.activeElement.textContent) === 'Take 2 · seed 1',
+          'ArrowRight on the takes list shows take 2 and moves the focus there');
+    await page.keyboard.press('ArrowLeft');
+    check((await shown()).id === takes.a.id, 'ArrowLeft goes back to take 1');
+    check(await page.getAttribute('#takes', 'aria-label') === 'Takes' &&
+          await page.getAttribute('#takes-list .take-delete >> nth=0', 'aria-label') === 'Delete Take 1 · seed 0',
+          'the takes list and its delete buttons are labelled');
+    // Regenerate works on the shown take; with the seed fixed it stays.
+    await page.click('#options summary');
+    await page.check('#opt-seed-fixed');
+    await page.click('#options summary');
+    takes.c = await submit('#btn-regen');
+    check(takes.c.body.options.base_job === takes.a.id && takes.c.body.options.seed === 2 &&
+          await page.inputValue('#opt-seed') === '2',
+          `Regenerate's base_job is the shown take; a fixed seed stays (${JSON.stringify(takes.c.body.options)})`);
+    l = await labels();
+    check(l.length === 3 && l[2] === 'Take 3 · seed 2*', `the regenerated motion is take 3 (${l.join(', ')})`);
+    // Delete: the × of the shown take 3; Delete on take 2's button.
+    await page.click('#takes-list .take-delete >> nth=2');
+    l = await labels();
+    check(JSON.stringify(l) === JSON.stringify(['Take 1 · seed 0', 'Take 2 · seed 1*']) &&
+          (await shown()).id === takes.b.id, `× deletes a take, the next one is shown (${l.join(', ')})`);
+    await page.focus('#takes-list .take-show >> nth=1');
+    await page.keyboard.press('Delete');
+    l = await labels();
+    check(JSON.stringify(l) === JSON.stringify(['Take 1 · seed 0*']) && (await shown()).id === takes.a.id &&
+          await page.locator('.strip').count() === 2,
+          `Delete on a take's button deletes the take, not the strips (${l.join(', ')})`);
+    takes.d = await submit('#btn-generate');
+    await page.click('#takes-list .take-show >> nth=0');
+    await page.click('#btn-keep-take');
+    l = await labels();
+    check(JSON.stringify(l) === JSON.stringify(['Take 1 · seed 0*']) && (await shown()).id === takes.a.id,
+          `Keep deletes the other takes (${l.join(', ')})`);
+  });
+  await page.context().close();
+  console.log(`  (the takes checks took ${((Date.now() - t0) / 1000).toFixed(1)} s)`);
 }
 
 main().catch((e) => {

@@ -4,9 +4,9 @@
 // marked stale and its downloads refused until it is generated again (or the edits undone).
 import {api, errorList} from './api.js';
 import {plainNote} from './messages.js';
-import {setPlaying} from './playback.js';
 import {renderAll} from './render.js';
 import {$, app, ui} from './state.js';
+import {addTake} from './takes.js';
 import {stripPlace} from './timeline_checks.js';
 import {cloneTimeline, regenerateWindows, span, toTimelineJson} from './timeline_model.js';
 import {hasErrors, localProblems, serverProblems} from './validation.js';
@@ -31,6 +31,14 @@ function jobOptions() {
   if (num('opt-steps') !== undefined) o.steps = num('opt-steps');
   if (num('opt-seed') !== undefined) o.seed = num('opt-seed');
   return o;
+}
+
+// After a job is submitted with the Options' seed: unless the seed is fixed, the next one
+// (so Generate again gives another take; the field shows the seed the next Generate uses).
+function advanceSeed(options) {
+  if ($('opt-seed-fixed').checked || options.seed === undefined) return;
+  $('opt-seed').value = String(options.seed + 1);
+  $('opt-seed').dispatchEvent(new Event('change'));
 }
 
 // The header's progress box: bar fraction, a short label, state (idle, running, done, error);
@@ -134,7 +142,8 @@ export async function generate({regenerate = false} = {}) {
     return;
   }
   app.job = {id: res.data.id, refs, snapshot: cloneTimeline(app.tl), status: 'queued',
-             key: timelineKey(app.tl)};
+             key: timelineKey(app.tl), options};
+  advanceSeed(options);
   $('btn-cancel').disabled = false;
   pollJob(app.job);
 }
@@ -188,9 +197,8 @@ export async function cancelJob() {
   // The next poll sees "cancelled" (or "done" if it finished first).
 }
 
-// A done job's motion into the viewer; its downloads enabled; playback starts.
+// A done job's motion: a new take (takes.js), shown and played; its downloads enabled.
 async function loadResult(job, status) {
-  const viewer = ui.viewer;
   const res = await api.result(job.id, 'json');
   if (!res.ok) {
     finishJob(`could not fetch the motion: ${res.data.error}`, 'error');
@@ -199,34 +207,23 @@ async function loadResult(job, status) {
   let motion;
   try {
     motion = JSON.parse(res.text);
-    viewer.setMotion(motion);
+    ui.viewer.setMotion(motion);
   } catch (e) {
     finishJob(`bad motion: ${e.message}`, 'error');
     return;
   }
   const offset = span(job.snapshot).start;
-  app.result = {id: job.id, offset, duration: viewer.duration, stale: false, key: job.key,
-                quality: qualityMarks(status.diagnostics, job.refs, offset)};
   const placeOf = (i, j) => (job.refs[i]?.[j] ? stripPlace(job.snapshot, job.refs[i][j]) : null);
   const notes = (status.notes || []).map((n) => plainNote(n, placeOf));
-  const label = `done: ${viewer.nFrames} frames`;
+  const label = `done: ${ui.viewer.nFrames} frames`;
+  const quality = qualityMarks(status.diagnostics, job.refs, offset);
+  const {regenerate, base_job: base, ...options} = job.options;
+  addTake({id: job.id, seed: job.options.seed ?? null, options, motion, offset, key: job.key,
+           diagnostics: status.diagnostics || null, refs: job.refs,
+           ...(base ? {base_job: base, regenerate} : {})});
   finishJob(label, 'done', 1,
-            [`${label} (${(viewer.duration).toFixed(1)} s)${app.result.quality.summary}`, ...notes]
+            [`${label} (${(ui.viewer.duration).toFixed(1)} s)${quality.summary}`, ...notes]
                 .join(' · '));
-  for (const fmt of kFormats) {
-    const a = $(`dl-${fmt}`);
-    a.href = api.resultUrl(job.id, fmt);
-    a.download = `motion.${fmt}`;
-    a.classList.remove('disabled');
-  }
-  renderAll();
-  $('viewer-hint').style.display = 'none';
-  $('btn-play').disabled = false;
-  $('scrub').disabled = false;
-  $('scrub').max = String(app.result.duration);
-  if ($('chk-mesh').checked) loadMesh();
-  app.playback.t = 0;
-  setPlaying(true);
 }
 
 // What the result depends on: the prompts of each track (not the tracks' names).
@@ -264,7 +261,7 @@ export function refuseStaleDownload(e) {
 // The job's diagnostics (docs/cleanup.md) as marks: each prompt's evaluator score by strip id
 // (the diagnostics list the prompts in the order of the JSON sent, track by track), the seams
 // at their times on the editor's clock.
-function qualityMarks(d, refs, offset) {
+export function qualityMarks(d, refs, offset) {
   const byId = new Map();
   const seams = [];
   if (!d) return {byId, seams, summary: ''};

@@ -14,6 +14,7 @@
 //   editing.js        delete, copy / paste / duplicate, split, nudge the selection
 //   shortcuts.js      the keyboard shortcuts
 //   edits.js          lock strips, pin a pose, root waypoints (Regenerate: jobs.js)
+//   takes.js          the takes of Generate: flip between them, keep one, delete
 import {api} from './api.js';
 import {EXAMPLES} from './examples.js';
 import {commit, loadSavedTimeline, redo, replaceTimeline, startHistory, undo} from './history.js';
@@ -31,6 +32,7 @@ import {
 import {renderAll} from './render.js';
 import {selectStrip} from './selection.js';
 import {installShortcuts} from './shortcuts.js';
+import {downloadShown, keepShownTake} from './takes.js';
 import {$, app, ui} from './state.js';
 import {createTimeline, createTrack, fromTimelineJson, toTimelineJson} from './timeline_model.js';
 import {TimelineView} from './timeline_view.js';
@@ -105,6 +107,7 @@ function wireHeader() {
     commit($('opt-loop').checked ? 'loop on' : 'loop off');
   });
   $('btn-cancel').addEventListener('click', cancelJob);
+  $('btn-keep-take').addEventListener('click', keepShownTake);
   $('opt-mode').addEventListener('change', scheduleValidate);
   $('opt-overlap').addEventListener('change', scheduleValidate);
 }
@@ -130,6 +133,7 @@ function wireTransport() {
   $('btn-play').addEventListener('click', togglePlaying);
   for (const fmt of ['bvh', 'glb', 'npz', 'json']) {
     $(`dl-${fmt}`).addEventListener('click', refuseStaleDownload);
+    $(`dl-${fmt}`).addEventListener('click', (e) => downloadShown(e, fmt));
   }
   $('scrub').addEventListener('input', () => scrubToMotionTime(Number($('scrub').value)));
   $('chk-follow').addEventListener('change', () => viewer.setFollow($('chk-follow').checked));

@@ -14,7 +14,9 @@ export const app = {
   // label (short, for the strip), words (unknown to the model)}]
   validation: {seq: 0, problems: [], predicted: new Map(), pending: false},
   job: null,      // {id, refs, snapshot, status}
-  result: null,   // {id, offset, duration, stale}
+  result: null,   // {id, offset, duration, stale}: the shown take's
+  takes: [],      // [{n, id, seed, options, motion, offset, key, diagnostics, refs}] (takes.js)
+  shownTake: -1,
   playback: {t: 0, playing: false, last: 0},
   health: null,
 };
