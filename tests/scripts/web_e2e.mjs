@@ -1046,9 +1046,116 @@ async function runTakes(browser, errors) {
           await page.locator('.strip').count() === 2,
           `Delete on a take's button deletes the take, not the strips (${l.join(', ')})`);
     takes.d = await submit('#btn-generate');
+  });
+
+  // The project file: Save, a reload, Open in a fresh page, a broken file; local storage's limit.
+  let page2 = page;
+  await section('project', async () => {
+    const {strip} = await helpers(page);
+    await page.fill('#project-name', 'my walk');
+    await page.press('#project-name', 'Enter');
+    await page.locator('#project-name').blur();
+    const dlName = (await Promise.all([page.waitForEvent('download'), page.click('#dl-bvh')]))[0].suggestedFilename();
+    check(dlName === 'my-walk-take2.bvh', `downloads are named after the project (${dlName})`);
+    await strip('running forward').locator('.strip-lock').click();
+    await page.click('#options summary');
+    await page.check('#opt-loop');
+    await page.click('#options summary');
+    await page.click('#btn-pin-pose');  // a keyframe at the playhead
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-save-project')]);
+    const file = path.join(args.out, 'my-walk.stmc.json');
+    await dl.saveAs(file);
+    const saved = JSON.parse(fs.readFileSync(file, 'utf8'));
+    check(dl.suggestedFilename() === 'my-walk.stmc.json', `Save names the file after the project (${dl.suggestedFilename()})`);
+    check(saved.format === 'stmc-project' && saved.timeline.tracks[0].intervals.length === 2 &&
+          JSON.stringify(saved.locks) === '[[0,1]]' && saved.timeline.loop === true &&
+          saved.timeline.constraints?.keyframes?.length === 1 && saved.name === 'my walk',
+          `the file has the 2-strip timeline with its lock, loop and keyframe (${JSON.stringify(saved.locks)})`);
+    check(saved.options.sampler === 'ddim' && saved.options.steps === Number(args.steps) &&
+          saved.options.seed_fixed === true && saved.options.seed === 2,
+          `and the options (${JSON.stringify(saved.options)})`);
+    check(saved.takes.length === 2 && saved.takes[0].job_id === takes.a.id && saved.takes[1].job_id === takes.d.id &&
+          saved.takes[0].seed === 0 && saved.takes[1].seed === 2 && saved.takes[0].options.steps === Number(args.steps) &&
+          JSON.stringify(saved.takes[0].motion.joints[40]) === JSON.stringify((await motionOf(takes.a.id)).joints[40]),
+          'and both takes: job ids, seeds, options and the server\'s motion JSON');
+
+    // A reload: the same state.
+    const before = await page.evaluate(() => ({tl: window.stmc.timelineJson(), shown: window.stmc.app.result.id,
+                                               frame: JSON.stringify(window.stmc.viewer.motion.joints[40])}));
+    await page.reload();
+    await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    const after = await page.evaluate(() => ({tl: window.stmc.timelineJson(), shown: window.stmc.app.result?.id,
+                                              frame: JSON.stringify(window.stmc.viewer.motion?.joints[40]),
+                                              locks: window.stmc.app.tl.tracks[0].strips.map((x) => !!x.locked)}));
+    check(JSON.stringify(after.tl) === JSON.stringify(before.tl) && JSON.stringify(after.locks) === '[false,true]',
+          'after a reload the timeline is back (texts, times, loop, keyframe, name, the lock)');
+    check(await page.inputValue('#opt-sampler') === 'ddim' && await page.inputValue('#opt-steps') === args.steps &&
+          await page.inputValue('#opt-seed') === '2' && await page.isChecked('#opt-seed-fixed') &&
+          await page.inputValue('#project-name') === 'my walk', 'and the options and the name');
+    check(JSON.stringify(await labels()) === JSON.stringify(['Take 1 · seed 0', 'Take 2 · seed 2*']) &&
+          after.shown === before.shown && after.frame === before.frame,
+          `and the takes, the shown one in the viewer (${(await labels()).join(', ')})`);
+
+    // Open in a fresh page whose local storage holds 200 kB only: the takes are there and play;
+    // they do not fit in the storage, so a reload brings back the timeline and the options only.
+    const ctx = await browser.newContext({viewport: {width: 1400, height: 860}});
+    await ctx.addInitScript(() => {
+      const set = Storage.prototype.setItem;
+      Storage.prototype.setItem = function(k, v) {
+        if (String(v).length > 200000) throw new DOMException('quota', 'QuotaExceededError');
+        return set.call(this, k, v);
+      };
+    });
+    page2 = await ctx.newPage();
+    page2.on('pageerror', (e) => errors.push(e.message));
+    page2.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
+    await page2.goto(args.url + '/');
+    await page2.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    await page2.setInputFiles('#project-file', file);
+    await page2.waitForFunction(() => window.stmc.app.takes.length === 2, null, {timeout: 10000});
+    const t1 = await page2.evaluate(() => window.stmc.app.playback.t);
+    await page2.waitForTimeout(500);
+    const opened = await page2.evaluate(() => ({t: window.stmc.app.playback.t, playing: window.stmc.app.playback.playing,
+                                                shown: window.stmc.app.result?.id, strips: window.stmc.timelineJson().tracks[0].intervals.length,
+                                                frame: JSON.stringify(window.stmc.viewer.motion?.joints[40])}));
+    check(opened.shown === takes.d.id && opened.strips === 2 && opened.frame === before.frame,
+          'Open in a fresh page: the timeline and both takes, the saved shown take in the viewer');
+    check(opened.playing && opened.t > t1 && !(await page2.isDisabled('#btn-play')),
+          `and it plays (${t1.toFixed(2)} -> ${opened.t.toFixed(2)} s)`);
+    await page2.click('#takes-list .take-show >> nth=0');
+    check(await page2.evaluate(() => JSON.stringify(window.stmc.viewer.motion.joints[40])) ===
+          JSON.stringify(saved.takes[0].motion.joints[40]), 'its other take shows too');
+    check(/do not fit in the browser's storage/.test(await page2.textContent('#storage-note')) &&
+          await page2.isVisible('#storage-note'), 'the motions over the storage limit: said');
+    await page2.reload();
+    await page2.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    check(await page2.evaluate(() => window.stmc.app.takes.length) === 0 &&
+          await page2.evaluate(() => window.stmc.timelineJson().tracks[0].intervals.length) === 2 &&
+          await page2.inputValue('#opt-steps') === args.steps &&
+          /did not fit/.test(await page2.textContent('#job-message')),
+          `after a reload there: the timeline and options, no takes, and why (${await page2.textContent('#job-message')})`);
+    // A broken file: a plain message naming what is wrong, nothing changes.
+    const bad = JSON.parse(JSON.stringify(saved));
+    bad.takes[1].motion.joints = 'x';
+    const badFile = path.join(args.out, 'broken.stmc.json');
+    fs.writeFileSync(badFile, JSON.stringify(bad));
+    await page2.setInputFiles('#project-file', badFile);
+    await page2.waitForFunction(() => document.getElementById('progress').dataset.state === 'error');
+    const msg = await page2.textContent('#job-message');
+    check(/^"broken\.stmc\.json" cannot be opened: Take 2: the motion has no "joints"/.test(msg) &&
+          await page2.evaluate(() => window.stmc.app.takes.length) === 0,
+          `a broken file: a plain message naming what is wrong (${msg})`);
+    fs.writeFileSync(badFile, '{"format": "stmc-project", "version": 1, ');
+    await page2.setInputFiles('#project-file', badFile);
+    await page2.waitForFunction(() => /not JSON/.test(document.getElementById('job-message').textContent));
+    check(true, 'a file that is not JSON: said so');
+    await ctx.close();
+  });
+
+  await section('keep', async () => {
     await page.click('#takes-list .take-show >> nth=0');
     await page.click('#btn-keep-take');
-    l = await labels();
+    const l = await labels();
     check(JSON.stringify(l) === JSON.stringify(['Take 1 · seed 0*']) && (await shown()).id === takes.a.id,
           `Keep deletes the other takes (${l.join(', ')})`);
   });

@@ -6,6 +6,7 @@ import {
   activeStrips, addStripAt, createStrip, createTimeline, findConflicts, findTrackOverlaps,
   freeGap, fromTimelineJson, moveStrip, resizeStrip, roundTime, snapTime, toTimelineJson,
 } from '../../web/js/timeline_model.js';
+import {buildProject, parseProject, storeProject} from '../../web/js/project_model.js';
 
 function twoTracks() {
   const tl = createTimeline(2);
@@ -274,4 +275,86 @@ test('checks: a waypoint faster than 10 m/s from the one before', () => {
   assert.equal(p.length, 1);
   assert.equal(p[0].message, 'Waypoint 3: reaching it from waypoint 2 takes 12.0 m/s; at most ' +
                              '10 m/s is allowed (move it closer or later)');
+});
+
+// The project file (web/js/project_model.js).
+
+function projectFixture() {
+  const {tl, walk, wave} = twoTracks();
+  tl.name = 'my walk';
+  tl.loop = true;
+  wave.locked = true;
+  tl.keyframes.push({id: 'k1', time: 2, rotations: Array.from({length: 22}, () => [0, 0, 0]),
+                     bodyparts: ['legs'], trackId: null});
+  tl.waypoints.push({id: 'w1', time: 4, x: 1, y: 2});
+  const motion = {fps: 20, parents: [-1, 0], joints: [[[0, 0, 0], [0, 0, 1]], [[0, 1, 0], [0, 1, 1]]],
+                  rotations: [[], []]};
+  const take = {n: 3, id: 'job3', seed: 4, options: {mode: 'stmc', seed: 4}, motion, offset: 0,
+                timeline: toTimelineJson(tl).json, diagnostics: null};
+  const options = {mode: 'stmc', sampler: 'ddim', overlap: 0.5, guidance: null, steps: 10, seed: 5,
+                   seed_fixed: true};
+  return {tl, walk, wave, take, options};
+}
+
+test('project: the timeline (locks, loop, keyframes, waypoints), options and takes round-trip', () => {
+  const {tl, take, options} = projectFixture();
+  const p = buildProject(tl, options, [take], 0);
+  assert.deepEqual(p.locks, [[1, 0]]);
+  const back = parseProject(JSON.stringify(p));
+  assert.deepEqual(toTimelineJson(back.tl).json, toTimelineJson(tl).json);
+  assert.deepEqual(back.tl.tracks.map((t) => t.strips.map((s) => !!s.locked)), [[false], [true]]);
+  assert.equal(back.tl.waypoints.length, 1);
+  assert.equal(back.tl.keyframes.length, 1);
+  assert.deepEqual(back.options, options);
+  assert.equal(back.takes.length, 1);
+  assert.deepEqual([back.takes[0].id, back.takes[0].seed, back.takes[0].n], ['job3', 4, 3]);
+  assert.deepEqual(back.takes[0].motion, take.motion);
+  assert.equal(back.shown, 0);
+});
+
+test('project: a bad file says what is wrong', () => {
+  const {tl, take, options} = projectFixture();
+  const good = buildProject(tl, options, [take], 0);
+  const bad = (f) => {
+    const p = JSON.parse(JSON.stringify(good));
+    f(p);
+    return () => parseProject(JSON.stringify(p));
+  };
+  assert.throws(() => parseProject('{"format":'), /not JSON/);
+  assert.throws(() => parseProject(JSON.stringify(good.timeline)), /a timeline, not a project: open it with Import/);
+  assert.throws(bad((p) => delete p.format), /"format" should be "stmc-project"/);
+  assert.throws(bad((p) => (p.version = 9)), /newer editor \(version 9/);
+  assert.throws(bad((p) => (p.timeline.tracks[0].intervals[0].start = 'a')), /timeline cannot be read: tracks\[0\]\.intervals\[0\]/);
+  assert.throws(bad((p) => (p.locks = [[5, 0]])), /lock 1 names no prompt/);
+  assert.throws(bad((p) => (p.options.mode = 'x')), /option "mode"/);
+  assert.throws(bad((p) => (p.options.steps = -1)), /option "steps"/);
+  assert.throws(bad((p) => delete p.takes[0].job_id), /^Error: Take 1 has no "job_id"/);
+  assert.throws(bad((p) => (p.takes[0].seed = 1.5)), /Take 1: its "seed"/);
+  assert.throws(bad((p) => (p.takes[0].motion.joints = 'x')), /Take 1: the motion has no "joints"/);
+  assert.throws(bad((p) => (p.takes[0].motion.joints[1] = [[0, 0]])), /frame 2 of the motion's "joints"/);
+});
+
+test('project: over the storage limit the motions are left out, the timeline kept', () => {
+  const {tl, take, options} = projectFixture();
+  const p = buildProject(tl, options, [take], 0);
+  const store = (limit) => {
+    const items = new Map();
+    return {items, setItem: (k, v) => {
+      if (v.length > limit) throw new Error('QuotaExceededError');
+      items.set(k, v);
+    }};
+  };
+  const big = store(1e6);
+  assert.equal(storeProject(p, big, 'k').full, true);
+  assert.equal(parseProject(big.items.get('k')).takes.length, 1);
+  const small = store(JSON.stringify(p).length - 1);
+  const r = storeProject(p, small, 'k');
+  assert.equal(r.full, false);
+  assert.equal(r.chars, JSON.stringify(p).length);
+  const kept = JSON.parse(small.items.get('k'));
+  assert.equal(kept.takes_left_out, 1);
+  const back = parseProject(small.items.get('k'));
+  assert.equal(back.takes.length, 0);
+  assert.deepEqual(toTimelineJson(back.tl).json, toTimelineJson(tl).json);
+  assert.deepEqual(back.options, options);
 });

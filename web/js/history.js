@@ -1,6 +1,7 @@
 // The undo history of the timeline and its copy in the browser's local storage: every committed
 // edit is a snapshot; undo() / redo() step through them.
-import {cloneTimeline, createTimeline, fromTimelineJson, toTimelineJson} from './timeline_model.js';
+import {cloneTimeline, createTimeline, fromTimelineJson} from './timeline_model.js';
+import {saveProject} from './project.js';
 import {renderAll} from './render.js';
 import {pruneSelection, selectStrips} from './selection.js';
 import {$, app, ui} from './state.js';
@@ -9,7 +10,7 @@ import {scheduleValidate} from './validation.js';
 const kStorageKey = 'stmc-timeline-v1';
 const kMaxHistory = 200;
 
-// The timeline saved by the last session, else an empty one with two tracks.
+// The timeline saved by an older editor (before projects), else an empty one with two tracks.
 export function loadSavedTimeline() {
   try {
     const saved = localStorage.getItem(kStorageKey);
@@ -34,9 +35,7 @@ export function commit(what, {focusText = false} = {}) {
   app.history.push({what, tl: cloneTimeline(app.tl)});
   if (app.history.length > kMaxHistory) app.history.shift();
   app.historyIndex = app.history.length - 1;
-  try {
-    localStorage.setItem(kStorageKey, JSON.stringify(toTimelineJson(app.tl).json));
-  } catch (e) { /* private mode: no persistence */ }
+  saveProject();  // the project (timeline, options, takes) in local storage
   renderAll();
   if (focusText) $('strip-text')?.focus();
   scheduleValidate();

@@ -4,6 +4,7 @@ import {api, errorList} from './api.js';
 import {downloadBlob} from './dom.js';
 import {replaceTimeline} from './history.js';
 import {setProgress} from './jobs.js';
+import {fileBase} from './takes.js';
 import {plainMessage} from './messages.js';
 import {$, app} from './state.js';
 import {checkTimelineText} from './timeline_checks.js';
@@ -17,12 +18,12 @@ export async function exportText() {
     alert(`The timeline cannot be written as text: ${errorList(res.data)[0].message}`);
     return;
   }
-  downloadBlob('timeline.txt', new Blob([res.text], {type: 'text/plain'}));
+  downloadBlob(`${fileBase('timeline')}.txt`, new Blob([res.text], {type: 'text/plain'}));
 }
 
 export function exportJson() {
   const {json} = toTimelineJson(app.tl);
-  downloadBlob('timeline.json', new Blob([JSON.stringify(json, null, 2) + '\n'],
+  downloadBlob(`${fileBase('timeline')}.json`, new Blob([JSON.stringify(json, null, 2) + '\n'],
                                          {type: 'application/json'}));
 }
 

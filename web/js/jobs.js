@@ -6,6 +6,7 @@ import {api, errorList} from './api.js';
 import {plainNote} from './messages.js';
 import {renderAll} from './render.js';
 import {$, app, ui} from './state.js';
+import {keyOfTimelineJson} from './project_model.js';
 import {addTake} from './takes.js';
 import {stripPlace} from './timeline_checks.js';
 import {cloneTimeline, regenerateWindows, span, toTimelineJson} from './timeline_model.js';
@@ -219,6 +220,7 @@ async function loadResult(job, status) {
   const quality = qualityMarks(status.diagnostics, job.refs, offset);
   const {regenerate, base_job: base, ...options} = job.options;
   addTake({id: job.id, seed: job.options.seed ?? null, options, motion, offset, key: job.key,
+           timeline: toTimelineJson(job.snapshot).json,
            diagnostics: status.diagnostics || null, refs: job.refs,
            ...(base ? {base_job: base, regenerate} : {})});
   finishJob(label, 'done', 1,
@@ -228,9 +230,7 @@ async function loadResult(job, status) {
 
 // What the result depends on: the prompts of each track (not the tracks' names).
 export function timelineKey(tl) {
-  const {json} = toTimelineJson(tl);
-  return JSON.stringify([json.tracks.map((t) => t.intervals), json.loop || false,
-                         json.constraints || null]);
+  return keyOfTimelineJson(toTimelineJson(tl).json);
 }
 
 // Marks the result stale (or fresh again, after an undo) and its downloads with it.

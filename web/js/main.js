@@ -15,9 +15,11 @@
 //   shortcuts.js      the keyboard shortcuts
 //   edits.js          lock strips, pin a pose, root waypoints (Regenerate: jobs.js)
 //   takes.js          the takes of Generate: flip between them, keep one, delete
+//   project.js        Save / Open the project file, its copy in local storage
 import {api} from './api.js';
 import {EXAMPLES} from './examples.js';
-import {commit, loadSavedTimeline, redo, replaceTimeline, startHistory, undo} from './history.js';
+import {commit, loadSavedTimeline, redo, replaceTimeline, undo} from './history.js';
+import {openProjectText, restoreSavedProject, saveProject, saveProjectFile} from './project.js';
 import {splitAtPlayhead} from './editing.js';
 import {
   addWaypoint, pinPose, removeKeyframe, removeWaypoint, setLocked, setWaypointMode,
@@ -108,6 +110,22 @@ function wireHeader() {
   });
   $('btn-cancel').addEventListener('click', cancelJob);
   $('btn-keep-take').addEventListener('click', keepShownTake);
+  $('btn-save-project').addEventListener('click', saveProjectFile);
+  $('btn-open-project').addEventListener('click', () => $('project-file').click());
+  $('project-file').addEventListener('change', async () => {
+    const f = $('project-file').files[0];
+    if (!f) return;
+    openProjectText(await f.text(), f.name);
+    $('project-file').value = '';
+  });
+  $('project-name').addEventListener('change', () => {
+    app.tl.name = $('project-name').value.trim();
+    commit('rename project');
+  });
+  for (const id of ['opt-mode', 'opt-sampler', 'opt-overlap', 'opt-guidance', 'opt-steps',
+                    'opt-seed', 'opt-seed-fixed']) {
+    $(id).addEventListener('change', saveProject);
+  }
   $('opt-mode').addEventListener('change', scheduleValidate);
   $('opt-overlap').addEventListener('change', scheduleValidate);
 }
@@ -210,7 +228,7 @@ wireTransport();
 installShortcuts();
 window.addEventListener('resize', () => ui.view.render());
 
-startHistory(loadSavedTimeline());
+restoreSavedProject(loadSavedTimeline);
 renderAll();
 ui.view.zoomToFit();
 showPlaybackTime();

@@ -54,6 +54,7 @@ export function renderAll() {
 let shownWaypoints = '';
 function renderEditControls() {
   $('opt-loop').checked = !!app.tl.loop;
+  if (document.activeElement !== $('project-name')) $('project-name').value = app.tl.name || '';
   $('btn-regen').disabled = !app.result || !!app.job;
   $('btn-pin-pose').disabled = !app.result;
   const wps = app.tl.waypoints || [];

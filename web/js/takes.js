@@ -16,10 +16,10 @@ export const takeLabel = (t) => `Take ${t.n} · seed ${t.seed ?? 'model'}`;
 
 // The base name of the downloads: the project's name (the timeline's "name"; letters, digits,
 // - and _), else "motion".
-export function fileBase() {
+export function fileBase(fallback = 'motion') {
   const s = (app.tl?.name || '').trim().replace(/[^\p{L}\p{N}_-]+/gu, '-')
       .replace(/^-+|-+$/g, '');
-  return s || 'motion';
+  return s || fallback;
 }
 
 // Adds a finished job's take (and shows it). take: {id, seed, options, motion, offset, key,
