@@ -1148,7 +1148,11 @@ async function runTakes(browser, errors) {
     fs.writeFileSync(badFile, '{"format": "stmc-project", "version": 1, ');
     await page2.setInputFiles('#project-file', badFile);
     await page2.waitForFunction(() => /not JSON/.test(document.getElementById('job-message').textContent));
-    check(true, 'a file that is not JSON: said so');
+    const msg2 = await page2.textContent('#job-message');
+    const still = await page2.evaluate(() => window.stmc.timelineJson());
+    check(/^"broken\.stmc\.json" cannot be opened: it is not JSON \(/.test(msg2) &&
+          still.name === 'my walk' && still.tracks[0].intervals.length === 2,
+          `a file that is not JSON: said so, the timeline unchanged (${msg2})`);
     await ctx.close();
   });
 
