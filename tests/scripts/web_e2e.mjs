@@ -121,6 +121,7 @@ async function main() {
     await runUserTestFixes(browser, pageErrors);
     await runMotionEdits(browser, pageErrors);
     await runTakes(browser, pageErrors);
+    await runTracks(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
     await page.screenshot({path: path.join(args.out, 'failure.png')}).catch(() => {});
@@ -1171,3 +1172,55 @@ main().catch((e) => {
   console.error(`FAIL: ${e.stack || e.message}`);
   process.exit(1);
 });
+
+// Track header controls (issue 24): mute and solo decide which tracks go to the server (said on
+// the track), and a track moves up / down by keyboard, undoably.
+async function runTracks(browser, errors) {
+  const page = await freshPage(browser, errors);
+  await loadExample(page, 'Walk, look, punch (3 tracks)');
+  const sentNames = () => page.evaluate(() => window.stmc.sentJson().tracks.map((t) => t.name));
+  const names = () => page.$$eval('.tl-track .tl-track-name', (is) => is.map((i) => i.value));
+  await section('mute and solo', async () => {
+    check(JSON.stringify(await sentNames()) === '["legs","head","arms"]', 'every track is sent');
+    const plan = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/plan'),
+                                     {timeout: 10000});
+    await page.click('.tl-track >> nth=1 >> .tl-mute');
+    const body = (await plan).postDataJSON();
+    const planTracks = (body.timeline || body).tracks.map((t) => t.name);
+    check(JSON.stringify(planTracks) === '["legs","arms"]',
+          `/api/plan gets no muted track (${planTracks})`);
+    check(await page.getAttribute('.tl-track >> nth=1 >> .tl-mute', 'aria-pressed') === 'true',
+          'the mute button is pressed');
+    check(await page.locator('.tl-track >> nth=1 >> .tl-not-sent').innerText() === 'muted: not sent',
+          'the muted track says it is not sent');
+    check(JSON.stringify(await sentNames()) === '["legs","arms"]', 'the muted track is not sent');
+    check((await page.evaluate(() => window.stmc.timelineJson().tracks.length)) === 3,
+          'Export JSON keeps the muted track');
+    await page.click('.tl-track >> nth=2 >> .tl-solo');
+    check(JSON.stringify(await sentNames()) === '["arms"]', 'solo: only the soloed track is sent');
+    check(await page.locator('.tl-track >> nth=0 >> .tl-not-sent').innerText() === 'not soloed: not sent',
+          'a track that is not soloed says so');
+    await page.keyboard.press('Control+z');
+    await page.keyboard.press('Control+z');
+    check(JSON.stringify(await sentNames()) === '["legs","head","arms"]' &&
+          await page.locator('.tl-not-sent').count() === 0, 'undo takes back solo and mute');
+  });
+  await section('reorder tracks by keyboard', async () => {
+    check(await page.isDisabled('.tl-track >> nth=0 >> .tl-move-up') &&
+          await page.isDisabled('.tl-track >> nth=2 >> .tl-move-down'), 'no move past either end');
+    await page.focus('.tl-track >> nth=0 >> .tl-move-down');
+    await page.keyboard.press('Enter');
+    check(JSON.stringify(await names()) === '["head","legs","arms"]', 'Enter moves a track down');
+    check(await page.evaluate(() => document.activeElement.closest('.tl-track')
+                                    ?.querySelector('.tl-track-name').value) === 'legs',
+          'the focus stays with the moved track');
+    await page.keyboard.press('Enter');
+    check(JSON.stringify(await names()) === '["head","arms","legs"]', 'and again');
+    check(await page.evaluate(() => document.activeElement.classList.contains('tl-move-up')),
+          'at the bottom the focus goes to its up button');
+    check(JSON.stringify(await sentNames()) === '["head","arms","legs"]', 'the sent order follows');
+    await page.keyboard.press('Control+z');
+    check(JSON.stringify(await names()) === '["head","legs","arms"]', 'Ctrl+Z undoes a move');
+  });
+  await page.close();
+}

@@ -4,7 +4,8 @@ import test from 'node:test';
 import assert from 'node:assert/strict';
 import {
   activeStrips, addStripAt, createStrip, createTimeline, findConflicts, findTrackOverlaps,
-  freeGap, fromTimelineJson, moveStrip, resizeStrip, roundTime, snapTime, toTimelineJson,
+  freeGap, fromTimelineJson, moveStrip, moveTrack, resizeStrip, roundTime, sentTimeline, snapTime,
+  span, toTimelineJson,
 } from '../../web/js/timeline_model.js';
 import {buildProject, parseProject, storeProject} from '../../web/js/project_model.js';
 
@@ -357,4 +358,52 @@ test('project: over the storage limit the motions are left out, the timeline kep
   assert.equal(back.takes.length, 0);
   assert.deepEqual(toTimelineJson(back.tl).json, toTimelineJson(tl).json);
   assert.deepEqual(back.options, options);
+});
+
+test('mute and solo: what the timeline sent to the server contains', () => {
+  const tl = createTimeline(3);
+  tl.tracks[0].strips.push(createStrip('walking forward', 0, 4, ['legs']));
+  tl.tracks[1].strips.push(createStrip('wave the right hand', 1, 3, ['right arm']));
+  tl.tracks[2].strips.push(createStrip('nod the head', 2, 3, ['head']));
+  const sentTexts = () => toTimelineJson(tl, {sent: true}).json.tracks
+      .map((t) => t.intervals.map((i) => i.text).join(','));
+  assert.deepEqual(sentTexts(), ['walking forward', 'wave the right hand', 'nod the head']);
+  tl.tracks[1].muted = true;
+  assert.deepEqual(sentTexts(), ['walking forward', 'nod the head']);
+  // refs follow the tracks sent, so the server's tracks[1] is "nod the head".
+  assert.deepEqual(toTimelineJson(tl, {sent: true}).refs[1], [tl.tracks[2].strips[0].id]);
+  // Without {sent}, (Export JSON, the project) every track is kept.
+  assert.equal(toTimelineJson(tl).json.tracks.length, 3);
+  // Solo: only the soloed tracks; a muted one stays out even when soloed.
+  tl.tracks[2].solo = true;
+  assert.deepEqual(sentTexts(), ['nod the head']);
+  tl.tracks[1].solo = true;
+  assert.deepEqual(sentTexts(), ['nod the head']);
+  tl.tracks[1].muted = false;
+  assert.deepEqual(sentTexts(), ['wave the right hand', 'nod the head']);
+  tl.tracks[1].solo = tl.tracks[2].solo = false;
+  tl.tracks.forEach((t) => (t.muted = true));
+  assert.deepEqual(sentTexts(), []);
+  // The checks skip what is not sent: an empty text on a muted track is no problem.
+  tl.tracks.forEach((t) => (t.muted = false));
+  tl.tracks[0].strips[0].text = '';
+  assert.equal(checkTimeline(tl).filter((p) => p.field === 'text').length, 1);
+  tl.tracks[0].muted = true;
+  assert.equal(checkTimeline(tl).filter((p) => p.field === 'text').length, 0);
+  // The span of the sent timeline starts at the first sent strip (the motion's offset).
+  assert.equal(span(sentTimeline(tl)).start, 1);
+});
+
+test('moveTrack: up and down, refused at the ends; the sent order follows', () => {
+  const tl = createTimeline(3);
+  tl.tracks.forEach((t, i) => t.strips.push(createStrip(`p${i}`, i, i + 1)));
+  const [a, b, c] = tl.tracks.map((t) => t.id);
+  assert.equal(moveTrack(tl, a, -1), false);
+  assert.equal(moveTrack(tl, c, 1), false);
+  assert.equal(moveTrack(tl, c, -1), true);
+  assert.deepEqual(tl.tracks.map((t) => t.id), [a, c, b]);
+  assert.equal(moveTrack(tl, a, 1), true);
+  assert.deepEqual(tl.tracks.map((t) => t.id), [c, a, b]);
+  assert.deepEqual(toTimelineJson(tl, {sent: true}).json.tracks.map((t) => t.intervals[0].text),
+                   ['p2', 'p0', 'p1']);
 });

@@ -9,7 +9,8 @@ import {$, app, ui} from './state.js';
 import {keyOfTimelineJson} from './project_model.js';
 import {addTake} from './takes.js';
 import {stripPlace} from './timeline_checks.js';
-import {cloneTimeline, regenerateWindows, span, toTimelineJson} from './timeline_model.js';
+import {cloneTimeline, regenerateWindows, sentTimeline, span, toTimelineJson} from
+    './timeline_model.js';
 import {hasErrors, localProblems, serverProblems} from './validation.js';
 
 const kFormats = ['bvh', 'glb', 'npz', 'json'];
@@ -78,9 +79,10 @@ function refuseForProblems() {
 // those ranges are left out (the base's frames are kept there; the server refuses them).
 export async function generate({regenerate = false} = {}) {
   if (app.job) return;  // one at a time (Generate and Regenerate are off meanwhile)
-  const {json, refs} = toTimelineJson(app.tl);
+  const {json, refs} = toTimelineJson(app.tl, {sent: true});
   if (json.tracks.length === 0) {
-    setProgress(0, 'add a prompt first', 'error');
+    const muted = app.tl.tracks.some((t) => t.strips.length);
+    setProgress(0, muted ? 'every track with prompts is muted' : 'add a prompt first', 'error');
     return;
   }
   const options = jobOptions();
@@ -91,7 +93,7 @@ export async function generate({regenerate = false} = {}) {
                  'prompts to keep, then Regenerate the others.'});
       return;
     }
-    const windows = regenerateWindows(app.tl);
+    const windows = regenerateWindows(sentTimeline(app.tl));
     if (!windows.length) {
       setProgress(0, 'nothing to regenerate', 'error', {
         message: 'Every prompt is locked (or covered by a locked one in time): unlock the ' +
@@ -213,14 +215,14 @@ async function loadResult(job, status) {
     finishJob(`bad motion: ${e.message}`, 'error');
     return;
   }
-  const offset = span(job.snapshot).start;
+  const offset = span(sentTimeline(job.snapshot)).start;
   const placeOf = (i, j) => (job.refs[i]?.[j] ? stripPlace(job.snapshot, job.refs[i][j]) : null);
   const notes = (status.notes || []).map((n) => plainNote(n, placeOf));
   const label = `done: ${ui.viewer.nFrames} frames`;
   const quality = qualityMarks(status.diagnostics, job.refs, offset);
   const {regenerate, base_job: base, ...options} = job.options;
   addTake({id: job.id, seed: job.options.seed ?? null, options, motion, offset, key: job.key,
-           timeline: toTimelineJson(job.snapshot).json,
+           timeline: toTimelineJson(job.snapshot, {sent: true}).json,
            diagnostics: status.diagnostics || null, refs: job.refs,
            ...(base ? {base_job: base, regenerate} : {})});
   finishJob(label, 'done', 1,
@@ -230,7 +232,7 @@ async function loadResult(job, status) {
 
 // What the result depends on: the prompts of each track (not the tracks' names).
 export function timelineKey(tl) {
-  return keyOfTimelineJson(toTimelineJson(tl).json);
+  return keyOfTimelineJson(toTimelineJson(tl, {sent: true}).json);
 }
 
 // Marks the result stale (or fresh again, after an undo) and its downloads with it.

@@ -36,7 +36,9 @@ import {selectStrip} from './selection.js';
 import {installShortcuts} from './shortcuts.js';
 import {downloadShown, keepShownTake} from './takes.js';
 import {$, app, ui} from './state.js';
-import {createTimeline, createTrack, fromTimelineJson, toTimelineJson} from './timeline_model.js';
+import {
+  createTimeline, createTrack, fromTimelineJson, moveTrack, toTimelineJson,
+} from './timeline_model.js';
 import {TimelineView} from './timeline_view.js';
 import {scheduleValidate} from './validation.js';
 import {Viewer} from './viewer.js';
@@ -49,6 +51,28 @@ function removeTrack(track) {
   app.tl.tracks.splice(app.tl.tracks.indexOf(track), 1);
   if (app.tl.tracks.length === 0) app.tl.tracks.push(createTrack(0));
   commit('remove track');
+}
+
+// Mute or solo (key: 'muted' / 'solo') a track: what Generate and /api/plan get; undoable.
+function toggleTrack(track, key) {
+  track[key] = !track[key];
+  commit(`${track[key] ? '' : 'un'}${key === 'muted' ? 'mute' : 'solo'} track`);
+  focusTrackControl(track.id, key === 'muted' ? 'tl-mute' : 'tl-solo');
+}
+
+// Moves a track up (dir -1) or down (+1); the focus stays on the button pressed (or its
+// twin, at either end), so the keyboard can go on.
+function moveTrackBy(track, dir, cls) {
+  if (!moveTrack(app.tl, track.id, dir)) return;
+  commit('move track');
+  focusTrackControl(track.id, cls, cls === 'tl-move-up' ? 'tl-move-down' : 'tl-move-up');
+}
+
+function focusTrackControl(id, cls, other) {
+  const row = document.querySelector(`.tl-track[data-track="${id}"]`);
+  const b = row?.querySelector(`.${cls}`);
+  if (b && !b.disabled) b.focus();
+  else row?.querySelector(`.${other}`)?.focus();
 }
 
 function renameTrack(track, name) {
@@ -212,6 +236,8 @@ ui.view = new TimelineView($('timeline'), {
   onScrub: (t) => scrubToTimelineTime(t),
   onRemoveTrack: removeTrack,
   onRenameTrack: renameTrack,
+  onToggleTrack: toggleTrack,
+  onMoveTrack: moveTrackBy,
   onDragging: () => renderInspectorFields(),
   onDropRefused: (track, t) => showTimelineStatus(
       `No room on ${track.name} at ${t.toFixed(1)} s: the prompt stays where it was.`),
@@ -236,4 +262,5 @@ startPlaybackClock();
 checkHealth();
 // For the console and the browser test (which only reads it).
 window.stmc = {app, view: ui.view, viewer: ui.viewer,
-               timelineJson: () => toTimelineJson(app.tl).json};
+               timelineJson: () => toTimelineJson(app.tl).json,
+               sentJson: () => toTimelineJson(app.tl, {sent: true}).json};

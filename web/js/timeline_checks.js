@@ -4,7 +4,7 @@
 // ends before it starts, a text over the limit, too many prompts or seconds, a bad overlap.
 // The rules are the server's (docs/timeline-format.md "Validation", docs/api.md "Limits"); the
 // server still checks everything these pass. Pure functions, unit-tested under node.
-import {allStrips, span, toTimelineJson} from './timeline_model.js';
+import {allStrips, sentTimeline, span, toTimelineJson} from './timeline_model.js';
 
 const kEps = 1e-9;
 const kMaxWaypointSpeed = 10;  // m/s, the server's kMaxWaypointSpeed
@@ -42,6 +42,7 @@ export function shortText(text, max = 40) {
 // message (plain), path (the API's field path, for the details line)}], in time order.
 export function checkTimeline(tl, {limits = DEFAULT_LIMITS, fps = 20, overlap} = {}) {
   const lim = {...DEFAULT_LIMITS, ...(limits || {})};
+  tl = sentTimeline(tl);  // a muted track's strips are not sent, so not checked
   const {refs} = toTimelineJson(tl);
   const out = [];
   const add = (id, field, message) => {

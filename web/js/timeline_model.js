@@ -211,13 +211,37 @@ export function findConflicts(tl, predicted = new Map()) {
   return out;
 }
 
+// Whether `track`'s strips go to the server: not when it is muted, and, once any track is
+// soloed, only when it is soloed (and not muted).
+export function isTrackSent(tl, track) {
+  if (track.muted) return false;
+  return tl.tracks.some((t) => t.solo) ? !!track.solo : true;
+}
+
+// The timeline as the server gets it: the muted (or not soloed) tracks left out.
+export function sentTimeline(tl) {
+  return {...tl, tracks: tl.tracks.filter((t) => isTrackSent(tl, t))};
+}
+
+// Moves track `id` by `dir` (-1 up, +1 down); false at either end.
+export function moveTrack(tl, id, dir) {
+  const i = tl.tracks.findIndex((t) => t.id === id);
+  const j = i + dir;
+  if (i < 0 || j < 0 || j >= tl.tracks.length) return false;
+  const [t] = tl.tracks.splice(i, 1);
+  tl.tracks.splice(j, 0, t);
+  return true;
+}
+
 // The timeline JSON the server reads (docs/timeline-format.md §2). Empty tracks are left out
-// (a track needs intervals); `refs[i][j]` is the strip id of tracks[i].intervals[j], to put the
-// server's messages on the right strip.
-export function toTimelineJson(tl) {
+// (a track needs intervals), and with {sent: true} the muted / not soloed ones (what Generate,
+// Regenerate and /api/plan get; Export JSON and the project keep every track); `refs[i][j]`
+// is the strip id of tracks[i].intervals[j], to put the server's messages on the right strip.
+export function toTimelineJson(tl, {sent = false} = {}) {
   const tracks = [];
   const refs = [];
   for (const track of tl.tracks) {
+    if (sent && !isTrackSent(tl, track)) continue;
     if (track.strips.length === 0) continue;
     const strips = [...track.strips].sort((a, b) => a.start - b.start);
     tracks.push({

@@ -8,7 +8,7 @@
 // selected strip: a roving tabindex); the arrow keys move the selection between strips.
 import {
   BODY_PART_SHORT, addStripAt, allStrips, findStrip, moveStrip, moveStrips, resizeStrip, snapTime,
-  span,
+  isTrackSent, span,
 } from './timeline_model.js';
 
 export const HEAD_W = 170;  // px, track header column
@@ -167,12 +167,45 @@ export class TimelineView {
       del.title = 'Remove this track and its strips';
       del.setAttribute('aria-label', `Remove ${track.name}`);
       del.addEventListener('click', () => this.hooks.onRemoveTrack(track));
-      head.append(name, add, del);
+      // Mute / solo (what goes to the server) and the track's place (up / down), undoable.
+      const toggle = (cls, label, key, title) => {
+        const b = el('button', `tl-btn ${cls}`);
+        b.textContent = label;
+        b.title = title;
+        b.setAttribute('aria-label', `${key === 'muted' ? 'Mute' : 'Solo'} ${track.name}`);
+        b.setAttribute('aria-pressed', String(!!track[key]));
+        b.addEventListener('click', () => this.hooks.onToggleTrack?.(track, key));
+        return b;
+      };
+      const mute = toggle('tl-mute', 'M', 'muted', 'Mute: leave this track out of Generate');
+      const solo = toggle('tl-solo', 'S', 'solo', 'Solo: send only the soloed tracks');
+      const move = (cls, label, dir, what) => {
+        const b = el('button', `tl-btn ${cls}`);
+        b.textContent = label;
+        b.title = `Move this track ${what}`;
+        b.setAttribute('aria-label', `Move ${track.name} ${what}`);
+        b.disabled = ti + dir < 0 || ti + dir >= tl.tracks.length;
+        b.addEventListener('click', () => this.hooks.onMoveTrack?.(track, dir, cls));
+        return b;
+      };
+      const up = move('tl-move-up', '↑', -1, 'up');
+      const down = move('tl-move-down', '↓', 1, 'down');
+      head.append(name, mute, solo, up, down, add, del);
+      const sent = isTrackSent(tl, track);
+      let note = null;
+      if (!sent) {
+        row.classList.add('not-sent');
+        note = el('span', 'tl-not-sent');
+        note.textContent = track.muted ? 'muted: not sent' : 'not soloed: not sent';
+        head.title = `${track.name} is left out of the timeline sent to the server`;
+      }
       const lane = el('div', 'tl-lane');
       lane.style.width = `${laneW}px`;
       lane.title = 'Double-click to add a prompt here';
       lane.setAttribute('role', 'listbox');
-      lane.setAttribute('aria-label', `${track.name}: prompts`);
+      lane.setAttribute('aria-label', `${track.name}: prompts` +
+                        (sent ? '' : track.muted ? ' (muted: not sent)' : ' (not soloed: not sent)'));
+      if (note) lane.appendChild(note);
       lane.setAttribute('aria-orientation', 'horizontal');
       lane.addEventListener('dblclick', (e) => {
         if (e.target !== lane) return;

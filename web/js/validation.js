@@ -57,7 +57,7 @@ export const hasErrors = () => app.validation.problems.some((p) => p.cls === 'er
 async function validateNow() {
   const v = app.validation;
   const seq = v.seq;
-  const {json, refs} = toTimelineJson(app.tl);
+  const {json, refs} = toTimelineJson(app.tl, {sent: true});
   if (json.tracks.length === 0) {
     Object.assign(v, {problems: [], predicted: new Map(), pending: false});
     renderAll();
