@@ -1,5 +1,7 @@
 #include "engine/constraints.h"
 
+#include "generation/request_text.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -56,9 +58,7 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
   rc.max_t = max_t;
   rc.loop = tl.loop;
   rc.start_heading = rifke::kExtractJointsFirstAngle;
-  double t0 = 0;
-  for (size_t i = 0; i < tl.intervals.size(); ++i)
-    t0 = i == 0 ? tl.intervals[i].start : std::min(t0, tl.intervals[i].start);
+  const double t0 = generation::timeline_start(tl);
   const auto frame_of = [&](double seconds) { return seconds_to_frame(seconds - t0, fps); };
 
   if (edit) {

@@ -8,20 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "generation/request_text.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
 
 namespace stmc {
-
-namespace {
-
-std::string num_str(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
-}  // namespace
 
 void check_constraints(const Timeline& tl, int max_t, double fps, const GenerateOptions& o,
                        const std::vector<FrameSpan>& spans) {
@@ -30,9 +21,7 @@ void check_constraints(const Timeline& tl, int max_t, double fps, const Generate
     throw_invalid((tl.source.empty() ? std::string() : tl.source + ": ") +
                   "loops and waypoints need mode stmc, onetext or singletrack (not " +
                   (o.mode == GenerationMode::kSinc ? "sinc" : "sinc-lerp") + ")");
-  double t0 = 0;
-  for (size_t i = 0; i < tl.intervals.size(); ++i)
-    t0 = i == 0 ? tl.intervals[i].start : std::min(t0, tl.intervals[i].start);
+  const double t0 = generation::timeline_start(tl);
   const double duration = max_t / fps;
   const auto frame_of = [&](double seconds) { return seconds_to_frame(seconds - t0, fps); };
   const bool edit = o.edit_base != nullptr;
@@ -49,10 +38,11 @@ void check_constraints(const Timeline& tl, int max_t, double fps, const Generate
     const std::string at = (k.location.empty() ? std::string("keyframe") : k.location) + ": ";
     const int frame = std::isfinite(k.time) ? frame_of(k.time) : -1;
     if (frame < 0 || frame >= max_t)
-      throw_invalid(at + "time " + num_str(k.time) + " s is outside the timeline (" + num_str(t0) +
-                    " to " + num_str(t0 + duration) + " s)");
+      throw_invalid(at + "time " + generation::number_text(k.time) +
+                    " s is outside the timeline (" + generation::number_text(t0) + " to " +
+                    generation::number_text(t0 + duration) + " s)");
     if (edit && !inside_spans(frame))
-      throw_invalid(at + "time " + num_str(k.time) + outside_windows);
+      throw_invalid(at + "time " + generation::number_text(k.time) + outside_windows);
     if (k.motion.empty() && k.rotations.size() != static_cast<size_t>(kNumBodyJoints) * 3)
       throw_invalid(at + "give the pose as \"motion\" (+ \"frame\") or as \"rotations\" [22][3]");
     for (const auto& [other_frame, other] : keyframe_frames)
@@ -73,19 +63,20 @@ void check_constraints(const Timeline& tl, int max_t, double fps, const Generate
     const std::string at = (w.location.empty() ? std::string("waypoint") : w.location) + ": ";
     const int frame = std::isfinite(w.time) ? frame_of(w.time) : -1;
     if (frame < 1 || frame >= max_t)
-      throw_invalid(at + "time " + num_str(w.time) + " s must be after the first frame and " +
-                    "inside the timeline (" + num_str(t0) + " to " + num_str(t0 + duration) +
+      throw_invalid(at + "time " + generation::number_text(w.time) +
+                    " s must be after the first frame and " + "inside the timeline (" +
+                    generation::number_text(t0) + " to " + generation::number_text(t0 + duration) +
                     " s)");
     if (edit && !inside_spans(frame))
-      throw_invalid(at + "time " + num_str(w.time) + outside_windows);
+      throw_invalid(at + "time " + generation::number_text(w.time) + outside_windows);
     if (prev_frame >= 0 && frame <= prev_frame)
       throw_invalid(at + "waypoints must be in time order, one per frame (" + prev +
                     " is at the same or a later frame)");
     const double dt = w.time - prev_t;
     const double speed = std::hypot(w.x - prev_x, w.y - prev_y) / std::max(dt, 1e-9);
     if (speed > kMaxWaypointSpeed)
-      throw_invalid(at + "reaching it from " + prev + " takes " + num_str(speed) +
-                    " m/s; at most " + num_str(kMaxWaypointSpeed) +
+      throw_invalid(at + "reaching it from " + prev + " takes " + generation::number_text(speed) +
+                    " m/s; at most " + generation::number_text(kMaxWaypointSpeed) +
                     " m/s is allowed (move it closer or later)");
     prev_t = w.time, prev_x = w.x, prev_y = w.y, prev_frame = frame;
     prev = w.location.empty() ? "the previous waypoint" : w.location;

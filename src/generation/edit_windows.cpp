@@ -8,18 +8,13 @@
 #include <string>
 #include <vector>
 
+#include "generation/request_text.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
 
 namespace stmc {
 
 namespace {
-
-std::string num_str(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
 
 // A non-negative decimal number of seconds, all of `s`.
 bool parse_seconds(const std::string& s, double* out) {
@@ -101,13 +96,11 @@ std::vector<FrameSpan> edit_spans(const GenerateOptions& o, const Timeline& tl, 
   } catch (const Error& e) {
     throw OptionError("edit", std::string("the base motion: ") + e.what());
   }
-  double t0 = 0;
-  for (size_t i = 0; i < tl.intervals.size(); ++i)
-    t0 = i == 0 ? tl.intervals[i].start : std::min(t0, tl.intervals[i].start);
+  const double t0 = generation::timeline_start(tl);
   const double duration = max_t / fps;
   if (std::abs(base.fps - fps) > 1e-9)
-    throw OptionError("edit", "the base motion is at " + num_str(base.fps) +
-                                  " fps; the model's is " + num_str(fps) +
+    throw OptionError("edit", "the base motion is at " + generation::number_text(base.fps) +
+                                  " fps; the model's is " + generation::number_text(fps) +
                                   " (edit a motion stmc generated)");
   if (base.n_frames < 2)  // the features need two frames (velocities)
     throw OptionError("edit", "the base motion has " + std::to_string(base.n_frames) +
@@ -115,7 +108,7 @@ std::vector<FrameSpan> edit_spans(const GenerateOptions& o, const Timeline& tl, 
   if (base.n_frames > max_t)
     throw OptionError("edit", "the base motion has " + std::to_string(base.n_frames) +
                                   " frames but the timeline only " + std::to_string(max_t) + " (" +
-                                  num_str(duration) +
+                                  generation::number_text(duration) +
                                   " s); edit it with a timeline at least as long");
   if (o.regenerate.empty() && base.n_frames == max_t)
     throw OptionError("regenerate",
@@ -124,15 +117,16 @@ std::vector<FrameSpan> edit_spans(const GenerateOptions& o, const Timeline& tl, 
   std::vector<FrameSpan> spans;
   for (size_t k = 0; k < o.regenerate.size(); ++k) {
     const EditWindow& w = o.regenerate[k];
-    const std::string at = "window " + std::to_string(k + 1) + " (" + num_str(w.start) + "-" +
-                           num_str(w.end) + " s): ";
+    const std::string at = "window " + std::to_string(k + 1) + " (" +
+                           generation::number_text(w.start) + "-" + generation::number_text(w.end) +
+                           " s): ";
     if (!std::isfinite(w.start) || !std::isfinite(w.end) || !(w.start < w.end))
       throw OptionError("regenerate", at + "the start must be a finite time before the end");
     const int s = std::max(0, static_cast<int>(std::floor((w.start - t0) * fps + 1e-9)));
     const int e = std::min(max_t, static_cast<int>(std::ceil((w.end - t0) * fps - 1e-9)));
     if (s >= e)
-      throw OptionError("regenerate", at + "outside the timeline (" + num_str(t0) + " to " +
-                                          num_str(t0 + duration) + " s)");
+      throw OptionError("regenerate", at + "outside the timeline (" + generation::number_text(t0) +
+                                          " to " + generation::number_text(t0 + duration) + " s)");
     spans.push_back({s, e});
   }
   if (base.n_frames < max_t) spans.push_back({base.n_frames, max_t});

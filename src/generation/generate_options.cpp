@@ -5,22 +5,19 @@
 #include <cstdio>
 #include <string>
 
+#include "generation/request_text.h"
 #include "stmc/engine.h"
 
 namespace stmc {
 
 namespace {
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%g", v);
-  return buf;
-}
-
 // "V is not in [LO, HI]" unless V is a finite number in the interval.
 void check_range(const char* field, double v, double lo, double hi) {
   if (!std::isfinite(v) || v < lo || v > hi)
-    throw OptionError(field, number(v) + " is not in [" + number(lo) + ", " + number(hi) + "]");
+    throw OptionError(field, generation::number_text(v) + " is not in [" +
+                                 generation::number_text(lo) + ", " + generation::number_text(hi) +
+                                 "]");
 }
 
 }  // namespace

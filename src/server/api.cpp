@@ -324,21 +324,15 @@ ApiResponse Api::submit(const ApiRequest& r) const {
 }
 
 std::shared_ptr<const Motion> Api::finished_motion(const Json& id_json) const {
-  const auto field_error = [](const std::string& message) {
-    FieldError e;
-    e.field = "options.base_job";
-    e.message = "options.base_job: " + message;
-    return ApiError(422, e.message, {e});
-  };
-  if (!id_json.is_string()) throw field_error("must be a job id (a string)");
+  if (!id_json.is_string()) option_error("base_job", "must be a job id (a string)");
   const std::string id = id_json.get<std::string>();
   const auto s = queue_.find(id);
   if (!s)
-    throw field_error("no job " + id + " (unknown, or evicted: the server keeps the last " +
-                      std::to_string(queue_.limits().max_finished) + " finished jobs)");
+    option_error("base_job", "no job " + id + " (unknown, or evicted: the server keeps the last " +
+                                 std::to_string(queue_.limits().max_finished) + " finished jobs)");
   if (s->status != JobStatus::kDone || !s->motion)
-    throw field_error("job " + id + " is " + job_status_name(s->status) +
-                      "; an edit needs a finished (done) job");
+    option_error("base_job", "job " + id + " is " + job_status_name(s->status) +
+                                 "; an edit needs a finished (done) job");
   return s->motion;
 }
 

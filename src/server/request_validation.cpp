@@ -57,19 +57,6 @@ const char* json_type(const Json& j) {
   return "a value";
 }
 
-// The API's key for an option the engine names: the engine's edit base is options.base_job.
-std::string api_key(const std::string& field) {
-  return field == "edit" ? "base_job" : field;
-}
-
-[[noreturn]] void option_error(const std::string& engine_key, const std::string& message) {
-  const std::string key = api_key(engine_key);
-  FieldError e;
-  e.field = "options." + key;
-  e.message = "options." + key + ": " + message;
-  throw ApiError(422, e.message, {e});
-}
-
 double option_number(const Json& j, const std::string& key) {
   if (!j.is_number()) option_error(key, std::string("must be a number, not ") + json_type(j));
   return j.get<double>();
@@ -91,6 +78,19 @@ std::string option_string(const Json& j, const std::string& key) {
 }
 
 }  // namespace
+
+// The API's key for an option the engine names: the engine's edit base is options.base_job.
+static std::string api_key(const std::string& field) {
+  return field == "edit" ? "base_job" : field;
+}
+
+void option_error(const std::string& engine_key, const std::string& message) {
+  const std::string key = api_key(engine_key);
+  FieldError e;
+  e.field = "options." + key;
+  e.message = "options." + key + ": " + message;
+  throw ApiError(422, e.message, {e});
+}
 
 FieldError locate_error(const std::string& message) {
   FieldError e;

@@ -84,6 +84,9 @@ std::vector<AutofilledParts> autofill_body_parts(Timeline& timeline,
 // "switch_t", "context", "steps", "seed", "cleanup"}; all optional), checked against the model's
 // limits by the engine's rules (validate_generate_options). Sets *total_steps to the steps the job
 // will run. 422 with field "options.<key>" on a bad value.
+// 422 naming "options.<key>" with `message`; the engine's field "edit" is the API's "base_job".
+[[noreturn]] void option_error(const std::string& key, const std::string& message);
+
 GenerateOptions parse_generate_options(const nlohmann::json& options,
                                        const GenerationLimits& limits, int* total_steps);
 
