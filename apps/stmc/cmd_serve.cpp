@@ -39,6 +39,7 @@ struct ServeOptions {
   std::string web;
   int queue = 8;
   int keep = 32;
+  int max_body_mib = 8;
   int threads = 0;
   bool no_cleanup = false;
 };
@@ -85,6 +86,7 @@ int run_serve(const ServeOptions& o) {
   server::ApiConfig config;
   config.model_path = model_path;
   config.limits = engine.limits();
+  config.max_body_bytes = static_cast<size_t>(o.max_body_mib) << 20;
   // text_warnings only reads the model's vocabulary: safe beside the worker's generate().
   config.text_warnings = [&engine](const Timeline& tl) { return engine.text_warnings(tl); };
   std::optional<BodyPartAutofill> autofill;
@@ -180,6 +182,10 @@ STMC_REGISTER_COMMAND(
           ->check(CLI::Range(1, 10000));
       sub->add_option("--keep", o->keep, "Finished jobs kept in memory, oldest evicted (32)")
           ->check(CLI::Range(1, 10000));
+      sub->add_option("--max-body", o->max_body_mib,
+                      "Largest request body in MiB; more gets 413 (8: a motion of about 5 "
+                      "minutes for POST /api/export)")
+          ->check(CLI::Range(1, 1024));
       sub->add_flag("--no-cleanup", o->no_cleanup,
                     "Every job returns its motion as decoded (no one-skeleton fit, no foot "
                     "clean-up), whatever its \"cleanup\" option says");

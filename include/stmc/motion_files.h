@@ -17,6 +17,10 @@ namespace stmc {
 // file (naming the file and field).
 Motion load_motion_file(const std::string& path);
 
+// A motion JSON document held in memory (a client's copy of a result, for the server's
+// POST /api/export); Error(kFormat) naming `label` and the field, as load_motion_file.
+Motion parse_motion_json_text(const std::string& text, const std::string& label);
+
 // Checks each output path before any work: a known extension, an existing folder, no path
 // twice. Error(kInvalidInput) naming the path.
 void check_output_paths(const std::vector<std::string>& paths);

@@ -68,6 +68,10 @@ std::string serialize_motion(const Motion& motion, const std::string& format,
                    bones_from);
 }
 
+Motion parse_motion_json_text(const std::string& text, const std::string& label) {
+  return parse_motion_json(text, label);
+}
+
 Motion load_motion_file(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec))

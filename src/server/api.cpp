@@ -75,6 +75,26 @@ constexpr ResultFormat kResultFormats[] = {{"json", "application/json"},
                                            {"glb", "model/gltf-binary"},
                                            {"npz", "application/octet-stream"}};
 
+// The `format` query of a result (default json); 400 for another.
+const ResultFormat& result_format(const ApiRequest& r) {
+  const auto it = r.query.find("format");
+  const std::string format = it == r.query.end() ? "json" : it->second;
+  for (const auto& f : kResultFormats)
+    if (format == f.name) return f;
+  throw ApiError(400, "format=" + format + " is not one of json, bvh, glb, npz");
+}
+
+ApiResponse file_response(const Motion& motion, const ResultFormat& fmt, const Motion* bones_from) {
+  MotionWriteResult w;
+  ApiResponse out;
+  out.body = serialize_motion(motion, fmt.name, "motion", &w, bones_from);
+  out.content_type = fmt.content_type;
+  out.headers.emplace_back("Content-Disposition",
+                           std::string("attachment; filename=motion.") + fmt.name);
+  for (const auto& warning : w.warnings) out.headers.emplace_back("X-Stmc-Warning", warning);
+  return out;
+}
+
 }  // namespace
 
 struct Api::PreparedTimeline {
@@ -132,6 +152,10 @@ ApiResponse Api::route(const ApiRequest& r) const {
     if (p.size() == 2 && p[1] == "plan") {
       if (!post) method_not_allowed(r, "POST");
       return plan(r);
+    }
+    if (p.size() == 2 && p[1] == "export") {
+      if (!post) method_not_allowed(r, "POST");
+      return export_motion(r);
     }
     if (p[1] == "jobs") {
       if (p.size() == 2) {
@@ -351,13 +375,7 @@ ApiResponse Api::job_cancel(const std::string& id) const {
 }
 
 ApiResponse Api::job_result(const std::string& id, const ApiRequest& r) const {
-  const auto it = r.query.find("format");
-  const std::string format = it == r.query.end() ? "json" : it->second;
-  const ResultFormat* fmt = nullptr;
-  for (const auto& f : kResultFormats)
-    if (format == f.name) fmt = &f;
-  if (fmt == nullptr)
-    throw ApiError(400, "format=" + format + " is not one of json, bvh, glb, npz");
+  const ResultFormat& fmt = result_format(r);
   const auto s = queue_.find(id);
   if (!s) throw ApiError(404, "no job " + id);
   if (s->status != JobStatus::kDone) {
@@ -368,14 +386,17 @@ ApiResponse Api::job_result(const std::string& id, const ApiRequest& r) const {
               {"status", job_status_name(s->status)}};
     return json_response(409, j);
   }
-  MotionWriteResult w;
-  ApiResponse out;
-  out.body = serialize_motion(*s->motion, format, "motion", &w, s->skeleton_from.get());
-  out.content_type = fmt->content_type;
-  out.headers.emplace_back("Content-Disposition",
-                           std::string("attachment; filename=motion.") + fmt->name);
-  for (const auto& warning : w.warnings) out.headers.emplace_back("X-Stmc-Warning", warning);
-  return out;
+  return file_response(*s->motion, fmt, s->skeleton_from.get());
+}
+
+// The writers of a job's result, for a motion the client holds (a saved take whose job the
+// server no longer has): the body is motion JSON as GET .../result?format=json returns it.
+ApiResponse Api::export_motion(const ApiRequest& r) const {
+  const ResultFormat& fmt = result_format(r);
+  if (r.body.empty())
+    throw ApiError(400, "the body is empty; send a motion JSON (GET /api/jobs/<id>/result)");
+  const Motion motion = parse_motion_json_text(r.body, "motion");
+  return file_response(motion, fmt, nullptr);
 }
 
 }  // namespace stmc::server

@@ -33,9 +33,10 @@ struct ApiResponse {
   std::vector<std::pair<std::string, std::string>> headers;
 };
 
-// Request bodies larger than this are rejected with 413 (the largest valid timeline, 64 prompts
-// of 1000 bytes, is ~80 kB of JSON).
-inline constexpr size_t kDefaultMaxBodyBytes = 1 << 20;
+// Request bodies larger than this are rejected with 413 (`stmc serve --max-body`). The largest
+// valid timeline, 64 prompts of 1000 bytes, is ~80 kB of JSON; a motion JSON for POST
+// /api/export is ~1.3 kB a frame, so 8 MiB holds about 5 minutes at 20 fps.
+inline constexpr size_t kDefaultMaxBodyBytes = size_t(8) << 20;
 
 struct ApiConfig {
   std::string version = "0.1.0";
@@ -68,6 +69,7 @@ class Api {
   ApiResponse job_status(const std::string& id) const;
   ApiResponse job_cancel(const std::string& id) const;
   ApiResponse job_result(const std::string& id, const ApiRequest& request) const;
+  ApiResponse export_motion(const ApiRequest& request) const;
 
   // Parses "timeline", fills missing body parts, collects warnings (autofill and text).
   struct PreparedTimeline;

@@ -21,6 +21,7 @@
 #include <sstream>
 #include <thread>
 
+#include "io/npz.h"
 #include "model/mdm_denoiser.h"
 #include "model/model_file.h"
 #include "server/api.h"
@@ -591,6 +592,118 @@ TEST(ServeCommand, PrintsUrlAndStopsOnSignals) {
 // options.base_job + options.regenerate (docs/api.md): the finished job's motion is kept
 // outside the windows, frame for frame, in the motion JSON and in the BVH (written on the base's
 // bones); bad edits are refused at submission, naming the option.
+// POST /api/export: a client's copy of a result (its motion JSON) gives the same files as the
+// job's result, byte for byte, once the server no longer has the job; bad bodies are refused.
+TEST_F(ServerFixture, ExportWritesTheFilesOfAMotionJsonTheClientHolds) {
+  const std::string timeline = R"({"tracks": [{"intervals": [
+    {"text": "walk in a circle", "start": 0, "end": 1.5, "bodyparts": ["legs"]}]}]})";
+  const std::string id = submit(timeline, R"({"sampler": "ddim", "steps": 3, "seed": 7})");
+  ASSERT_EQ(wait_done(id)["status"], "done");
+  const auto result = [&](const char* format) {
+    auto r = client().Get(("/api/jobs/" + id + "/result?format=" + format).c_str());
+    EXPECT_TRUE(r && r->status == 200);
+    return r ? r->body : std::string();
+  };
+  // Re-dumped compactly (round-trip doubles), as a browser's JSON.stringify would send it.
+  const std::string motion = Json::parse(result("json")).dump();
+  ASSERT_LT(motion.size(), 64u * 1024) << "the fixture's body limit";
+  // The motion JSON's quaternions and joints have 6 decimals, so the files match the job's to
+  // that rounding: BVH numbers within 1e-3 (degrees, cm), GLB and npz in size and kind.
+  for (const char* format : {"bvh", "glb", "npz"}) {
+    auto r = client().Post((std::string("/api/export?format=") + format).c_str(), motion,
+                           "application/json");
+    ASSERT_TRUE(r);
+    ASSERT_EQ(r->status, 200) << format << ": " << r->body;
+    EXPECT_EQ(r->get_header_value("Content-Disposition"),
+              std::string("attachment; filename=motion.") + format);
+    const std::string want = result(format);
+    if (std::string(format) == "glb") {
+      // The JSON chunk's accessor min/max are text; the BIN chunk has the same length.
+      const auto bin_length = [](const std::string& glb) {
+        uint32_t json_len = 0, bin_len = 0;
+        if (glb.size() < 28) return uint32_t(0);
+        std::memcpy(&json_len, glb.data() + 12, 4);
+        if (glb.size() < 28 + size_t(json_len)) return uint32_t(0);
+        std::memcpy(&bin_len, glb.data() + 20 + json_len, 4);
+        return bin_len;
+      };
+      EXPECT_EQ(r->body.substr(0, 4), "glTF");
+      EXPECT_GT(bin_length(want), 0u);
+      EXPECT_EQ(bin_length(r->body), bin_length(want));
+      continue;
+    }
+    if (std::string(format) == "npz") {  // deflated: the same members, shapes and dtypes
+      const io::Npz got = io::Npz::parse(r->body), exp = io::Npz::parse(want);
+      ASSERT_EQ(got.names(), exp.names());
+      for (const auto& name : exp.names()) {
+        const io::NpyArray &x = got.get(name), &y = exp.get(name);
+        EXPECT_EQ(x.is_text, y.is_text) << name;
+        EXPECT_EQ(x.tensor.shape, y.tensor.shape) << name;
+        if (x.is_text || y.is_text) {
+          EXPECT_EQ(x.text, y.text) << name;
+          continue;
+        }
+        const std::vector<double> xv = x.tensor.to_f64(), yv = y.tensor.to_f64();
+        double worst = 0;
+        for (size_t i = 0; i < std::min(xv.size(), yv.size()); ++i)
+          worst = std::max(worst, std::abs(xv[i] - yv[i]));
+        EXPECT_LT(worst, 1e-4) << name;
+      }
+      continue;
+    }
+    std::istringstream got(r->body), exp(want);
+    std::string g, e;
+    int numbers = 0;
+    while (exp >> e) {
+      ASSERT_TRUE(got >> g) << "the exported BVH is shorter";
+      char* end = nullptr;
+      const double ev = std::strtod(e.c_str(), &end);
+      if (end != e.c_str() && *end == '\0') {
+        EXPECT_NEAR(std::strtod(g.c_str(), nullptr), ev, 1e-3) << "BVH token " << numbers;
+        ++numbers;
+      } else {
+        EXPECT_EQ(g, e);
+      }
+    }
+    EXPECT_FALSE(got >> g) << "the exported BVH is longer";
+    EXPECT_GT(numbers, 30 * 66);
+  }
+  // JSON (the default format) again: a quaternion that goes through the axis-angle poses may
+  // come back 1e-6 off; every other field is the same.
+  auto r = client().Post("/api/export", motion, "application/json");
+  ASSERT_TRUE(r);
+  ASSERT_EQ(r->status, 200);
+  EXPECT_EQ(r->get_header_value("Content-Type"), "application/json");
+  Json a = Json::parse(motion), b = Json::parse(r->body);
+  for (size_t t = 0; t < a["rotations"].size(); ++t)
+    for (size_t k = 0; k < a["rotations"][t].size(); ++k)
+      for (int c = 0; c < 4; ++c)
+        EXPECT_NEAR(a["rotations"][t][k][c].get<double>(), b["rotations"][t][k][c].get<double>(),
+                    1.5e-6)
+            << "frame " << t << " joint " << k;
+  a.erase("rotations");
+  b.erase("rotations");
+  EXPECT_EQ(a, b);
+  // Refused: an unknown format, an empty body, a broken motion (naming the field), a GET.
+  r = client().Post("/api/export?format=fbx", motion, "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  EXPECT_NE(body_json(r)["error"].get<std::string>().find("fbx"), std::string::npos);
+  r = client().Post("/api/export?format=bvh", "", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 400);
+  Json broken = Json::parse(motion);
+  broken["joints"][3] = {1, 2};
+  r = client().Post("/api/export?format=bvh", broken.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 422);
+  const std::string msg = body_json(r)["error"].get<std::string>();
+  EXPECT_NE(msg.find("joints[3]"), std::string::npos) << msg;
+  r = client().Get("/api/export?format=bvh");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 405);
+}
+
 TEST_F(ServerFixture, EditRegeneratesAWindowOfAFinishedJob) {
   const std::string opts = R"({"sampler": "ddim", "steps": 5, "seed": )";
   const std::string base = submit(kTimelineJson, opts + "3}");
