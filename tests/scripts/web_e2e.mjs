@@ -96,6 +96,26 @@ async function drag(page, x0, y0, x1, y1) {
 // The editor's timeline as the server will get it (read, never written).
 const readTimeline = (page) => page.evaluate(() => window.stmc.timelineJson());
 
+// An accessibility audit with axe-core (web/node_modules/axe-core, a devDependency): injected
+// into the page and run on the whole document in its present state. No rule is disabled; a
+// violation of impact "serious" or "critical" fails the check, each printed with its id,
+// impact and target nodes (the "moderate" and "minor" ones are printed only).
+const axePath = path.join(here, '../../web/node_modules/axe-core/axe.min.js');
+async function axeAudit(page, what) {
+  if (!(await page.evaluate(() => !!window.axe))) await page.addScriptTag({path: axePath});
+  const violations = await page.evaluate(async () => {
+    const r = await window.axe.run(document, {resultTypes: ['violations']});
+    return r.violations.map((v) => ({id: v.id, impact: v.impact, help: v.help,
+                                     targets: v.nodes.map((n) => n.target.join(' '))}));
+  });
+  for (const v of violations) {
+    console.log(`    axe ${v.impact} ${v.id} (${v.help}): ${v.targets.join(', ')}`);
+  }
+  const bad = violations.filter((v) => v.impact === 'serious' || v.impact === 'critical');
+  check(bad.length === 0, `axe: no serious or critical violations ${what}` +
+        (bad.length ? ` (${bad.map((v) => `${v.impact} ${v.id} on ${v.targets.join(', ')}`).join('; ')})` : ''));
+}
+
 async function main() {
   const health = await waitForServer(args.url, 60);
   check(health.status === 'ok' && health.model, `server up with a model (${health.model?.path})`);
@@ -183,6 +203,7 @@ async function run(page) {
   check(g.value === '' && g.placeholder === `model: ${health.model.guidance}`,
         `guidance field empty with the model's weight as placeholder (${JSON.stringify(g)})`);
   check(await page.isVisible('.tl-empty'), 'empty timeline shows the hint');
+  await axeAudit(page, 'at the start');
   const blank = await skeletonPixels(page);
   check(blank.w > 100 && blank.blue + blank.red < 20,
         `viewer has no skeleton before generating (${blank.blue + blank.red} coloured px)`);
@@ -234,6 +255,7 @@ async function run(page) {
         'the gap in plain words');
   check(problems.every((p) => !/tracks\[|timeline:|bytes|token/.test(p.text)),
         'no API words in the messages');
+  await axeAudit(page, 'with problems listed');
   await section('problems link to their strips', async () => {
     await page.locator('#problems .problem-link', {hasText: 'nothing plays'}).click({timeout: 5000});
     check(await page.textContent('.strip.selected .strip-text') === 'walking forward',
@@ -284,6 +306,7 @@ async function run(page) {
           `"${text}" is ${s}-${e} s on ${parts} (got ${JSON.stringify(iv)})`);
   }
   check(await page.getAttribute('#problems', 'data-state') === 'ok', 'the server accepts it');
+  await axeAudit(page, 'with the timeline built (a strip selected, its inspector shown)');
 
   // Zoom scales the strips; Delete removes the selected strip and Ctrl+Z brings it back.
   const w0 = (await box(strip('walking forward'))).width;
@@ -303,6 +326,7 @@ async function run(page) {
   await page.click('#options summary');
   await page.selectOption('#opt-sampler', 'ddim');
   await page.fill('#opt-steps', args.steps);
+  await axeAudit(page, 'with the Options panel open');
   await page.click('#options summary');
   await page.click('#btn-generate');
   const seen = new Set();
@@ -353,6 +377,7 @@ async function run(page) {
   const px2 = await skeletonPixels(page);
   check(head2.x > head1.x + 5, `playhead moves during playback (${head1.x} -> ${head2.x} px)`);
   check(px2.sig !== px1.sig, 'the skeleton moves during playback (canvas changed)');
+  await axeAudit(page, 'after a generation (playing, a take listed)');
 
   // Pause and scrub on the ruler to 4 s: walking and waving are active, running is not.
   await page.click('#btn-play');
@@ -811,10 +836,16 @@ async function runMotionEdits(browser, errors) {
     await page.keyboard.press('l');
     const locks = await page.evaluate(() => window.stmc.app.tl.tracks[0].strips.map((s) => !!s.locked));
     check(JSON.stringify(locks) === '[true,false,true]', `two of the three strips locked (${locks})`);
-    const lockUi = await page.evaluate(() => [...document.querySelectorAll('.strip-lock')].map(
-        (b) => `${b.getAttribute('aria-pressed')}:${b.getAttribute('aria-label')}`));
-    check(lockUi[0] === 'true:Unlock "walking forward"' && lockUi[1] === 'false:Lock "walking forward"' &&
-          lockUi[2] === 'true:Unlock "running forward"', `the locks say so (${lockUi.join(', ')})`);
+    // The strip's lock is a pointer's shortcut (hidden from screen readers: no control inside
+    // the strip's option); the strip's name says "locked".
+    const lockUi = await page.evaluate(() => [...document.querySelectorAll('.strip')].map((d) => {
+      const l = d.querySelector('.strip-lock');
+      return `${l.dataset.locked}:${l.getAttribute('aria-hidden')}:${l.title.split(' (')[0]}:` +
+             `${/, locked/.test(d.getAttribute('aria-label'))}`;
+    }));
+    check(lockUi[0] === 'true:true:Unlock "walking forward":true' &&
+          lockUi[1] === 'false:true:Lock "walking forward":false' &&
+          lockUi[2] === 'true:true:Unlock "running forward":true', `the locks say so (${lockUi.join(', ')})`);
     check(await page.getAttribute('#strip-lock', 'aria-pressed') === 'true' &&
           await page.isDisabled('#strip-text'),
           'the inspector shows the lock; a locked prompt\'s text is not edited');

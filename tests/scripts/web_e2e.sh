@@ -22,7 +22,8 @@ skip() { echo "SKIP: $*"; exit 77; }
 command -v node > /dev/null 2>&1 || skip "node is not installed (Debian: apt-get install nodejs npm)"
 [ -x "$chromium" ] || skip "no chromium at $chromium (Debian: apt-get install chromium)"
 [ -f "$root/web/node_modules/playwright-core/package.json" ] &&
-  [ -f "$root/web/node_modules/three/build/three.module.js" ] ||
+  [ -f "$root/web/node_modules/three/build/three.module.js" ] &&
+  [ -f "$root/web/node_modules/axe-core/axe.min.js" ] ||
   skip "the web app's npm packages are missing (run: npm ci --prefix web)"
 model=${STMC_MODEL:-$root/models/stmc-small.safetensors}
 [ -f "$model" ] || skip "no model: set STMC_MODEL or add models/stmc-small.safetensors"

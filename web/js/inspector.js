@@ -18,7 +18,7 @@ export function renderInspector() {
   if (!found) {
     box.dataset.strip = '';
     box.innerHTML = `
-      <h3>Prompt</h3>
+      <h2>Prompt</h2>
       <p class="hint">Select a strip on the timeline to edit its text, times and body parts.</p>
       <ul class="hint">
         <li><b>Double-click</b> a track (or press its <b>+</b>) to add a prompt.</li>
@@ -45,7 +45,7 @@ export function renderInspector() {
 function buildStripForm(box, strip) {
   box.dataset.strip = strip.id;
   box.innerHTML = `
-    <h3>Prompt <span class="track-tag"></span></h3>
+    <h2>Prompt <span class="track-tag"></span></h2>
     <label class="field">Text
       <textarea id="strip-text" rows="2" placeholder="describe the motion, e.g. walking forward"
         title="What this prompt does, in plain English"></textarea>

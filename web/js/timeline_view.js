@@ -11,7 +11,7 @@ import {
   isTrackSent, span,
 } from './timeline_model.js';
 
-export const HEAD_W = 170;  // px, track header column
+export const HEAD_W = 240;  // px, track header column (the name and six buttons)
 const kPad = 14;            // px between a lane's left border and t = 0
 const kSnapPx = 8;          // snapping distance to another edge, in pixels
 const kDragPx = 3;          // movement before a press becomes a drag
@@ -362,20 +362,22 @@ export class TimelineView {
       parts.textContent = 'auto body parts';
       parts.classList.add('predicted');
     }
-    // The lock: a locked strip's frames are kept by Regenerate (and it is not dragged).
-    const lock = el('button', 'strip-lock');
+    // The lock: a locked strip's frames are kept by Regenerate (and it is not dragged). A
+    // pointer's shortcut only, hidden from screen readers (a control inside the strip's option
+    // is a nested control): the strip's name says "locked", and L or the inspector's Lock
+    // button toggle it from the keyboard.
+    const lock = el('span', 'strip-lock');
     lock.textContent = s.locked ? '🔒' : '🔓';
-    lock.tabIndex = -1;  // the strip is the tab stop; L (or the inspector) toggles from there
+    lock.setAttribute('aria-hidden', 'true');
+    lock.dataset.locked = s.locked ? 'true' : 'false';
     const lockName = `${s.locked ? 'Unlock' : 'Lock'} "${s.text.trim() || 'prompt without text'}"`;
-    lock.setAttribute('aria-label', lockName);
-    lock.setAttribute('aria-pressed', s.locked ? 'true' : 'false');
     lock.title = `${lockName} (L): a locked prompt's frames are kept by Regenerate`;
     lock.addEventListener('pointerdown', (e) => e.stopPropagation());
     lock.addEventListener('click', (e) => {
       e.stopPropagation();
       this.hooks.onToggleLock?.(s.id);
     });
-    body.append(text, parts);
+    body.append(text, ' ', parts);  // the space: words apart for a screen reader's visible text
     const hl = el('div', 'strip-handle left');
     hl.title = 'Drag to change the start';
     const hr = el('div', 'strip-handle right');
@@ -402,7 +404,7 @@ export class TimelineView {
           a.warnings && a.warnings.length ? ' warning' : '';
       const badge = el('div', `strip-msg${kind}`);
       badge.textContent = msgs[0] + (msgs.length > 1 ? ` (+${msgs.length - 1})` : '');
-      div.appendChild(badge);
+      div.append(' ', badge);
     }
     div.title = [`${s.text || '(no text)'}`, `${s.start} – ${s.end} s`,
                  `body parts: ${s.bodyparts.join(', ') || 'predicted from the text'}`,
@@ -410,9 +412,13 @@ export class TimelineView {
                  ...(scored && !q.weak ? [`evaluator score: percentile ${Math.round(q.percentile)}`] : []),
                  'Drag to move, drag the edges to resize, Delete to remove']
         .join('\n');
-    div.setAttribute('aria-label', `${s.text.trim() || 'prompt without text'}, ${s.start} to ` +
-                                   `${s.end} s${s.locked ? ', locked' : ''}` +
-                                   `${msgs.length ? `; ${msgs.join('; ')}` : ''}`);
+    // The name starts with the strip's visible text (its prompt, parts and label, in that
+    // order), as a speech user says what they see.
+    const badgeText = div.querySelector('.strip-msg')?.textContent;
+    div.setAttribute('aria-label', [text.textContent, parts.textContent, badgeText].filter(Boolean)
+                                       .join(', ') +
+                                   `; ${s.start} to ${s.end} s${s.locked ? ', locked' : ''}` +
+                                   `${msgs.length > 1 ? `; ${msgs.slice(1).join('; ')}` : ''}`);
     div.addEventListener('keydown', (e) => this.onStripKey(e, s.id));
 
     div.addEventListener('pointerdown', (e) => {
