@@ -142,6 +142,7 @@ async function main() {
     await runMotionEdits(browser, pageErrors);
     await runTakes(browser, pageErrors);
     await runTracks(browser, pageErrors);
+    await runTransitions(browser, pageErrors);
     await runKeyboardOnly(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
@@ -1255,6 +1256,55 @@ async function runTracks(browser, errors) {
     check(JSON.stringify(await names()) === '["head","legs","arms"]', 'Ctrl+Z undoes a move');
   });
   await page.close();
+}
+
+// Per-strip blend-in / out (issue 24): the engine has one transition overlap for the whole
+// timeline, so the inspector shows the one that applies, read-only, says where it is set and
+// why; changing it in Options changes what the inspector shows, /api/plan and the job get.
+async function runTransitions(browser, errors) {
+  const page = await freshPage(browser, errors);
+  await loadExample(page, 'Walk, then run');
+  const {strip} = await helpers(page);
+  await section('blend in / out: the timeline\'s overlap', async () => {
+    await strip('running forward').click();
+    const shown = async () => ({value: await page.textContent('#strip-transition'),
+                                note: await page.textContent('#strip-transition-note')});
+    const t0 = await shown();
+    check(t0.value === '0.5 s (10 frames)' && /whole timeline, set in Options → Transition overlap/.test(t0.note) &&
+          /no blend-in or blend-out of its own/.test(t0.note),
+          `the inspector shows the blend that applies and where it is set (${t0.value}: ${t0.note})`);
+    check(await page.locator('#inspector .transition').locator('input, textarea, select').count() === 0 &&
+          await page.getAttribute('#strip-transition', 'aria-describedby') === 'strip-transition-note',
+          'read-only there (no field), the sentence describing it');
+    await page.click('#btn-edit-overlap');
+    check(await page.evaluate(() => document.getElementById('options').open &&
+                                    document.activeElement?.id === 'opt-overlap'),
+          '"Change in Options" opens Options at the overlap field');
+    const plan = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/plan'),
+                                     {timeout: 10000});
+    await page.keyboard.type('1');
+    await page.keyboard.press('Tab');
+    const t1 = await shown();
+    check(t1.value === '1 s (20 frames)', `an overlap of 1 s in Options: the inspector shows it (${t1.value})`);
+    const pb = (await plan).postDataJSON();
+    check(pb.overlap === 1, `and /api/plan gets it (${pb.overlap})`);
+    await page.selectOption('#opt-sampler', 'ddim');
+    await page.fill('#opt-steps', args.steps);
+    await page.click('#options summary');
+    const [req] = await Promise.all([
+      page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/jobs'), {timeout: 10000}),
+      page.click('#btn-generate')]);
+    const body = req.postDataJSON();
+    check(body.options.overlap === 1, `Generate sends the overlap (options.overlap ${body.options.overlap})`);
+    await page.waitForFunction(() => window.stmc.app.takes.length === 1 && !window.stmc.app.job ||
+                                     document.getElementById('progress').dataset.state === 'error',
+                               null, {timeout: 120000});
+    check(await page.getAttribute('#progress', 'data-state') === 'done',
+          `and the job with it is done (${await page.textContent('#job-message')})`);
+    await strip('walking forward').click();
+    check((await shown()).value === '1 s (20 frames)', 'every strip shows the same blend');
+  });
+  await page.context().close();
 }
 
 // The whole flow by keyboard only (issue 24): no pointer event after the page loads. Three

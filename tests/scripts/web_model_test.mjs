@@ -3,7 +3,7 @@
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  activeStrips, addStripAt, createStrip, createTimeline, findConflicts, findTrackOverlaps,
+  activeStrips, addStripAt, createStrip, createTimeline, effectiveOverlap, findConflicts, findTrackOverlaps,
   freeGap, fromTimelineJson, moveStrip, moveTrack, resizeStrip, roundTime, sentTimeline, snapTime,
   span, toTimelineJson,
 } from '../../web/js/timeline_model.js';
@@ -333,6 +333,16 @@ test('project: a bad file says what is wrong', () => {
   assert.throws(bad((p) => (p.takes[0].seed = 1.5)), /Take 1: its "seed"/);
   assert.throws(bad((p) => (p.takes[0].motion.joints = 'x')), /Take 1: the motion has no "joints"/);
   assert.throws(bad((p) => (p.takes[0].motion.joints[1] = [[0, 0]])), /frame 2 of the motion's "joints"/);
+});
+
+test('the blend that applies: the Options\' overlap, else the timeline\'s, else 0.5 s', () => {
+  const tl = createTimeline(1);
+  assert.deepEqual(effectiveOverlap(tl, 1.25), {seconds: 1.25, frames: 25, source: 'options'});
+  assert.deepEqual(effectiveOverlap(tl, 0), {seconds: 0, frames: 0, source: 'options'});
+  assert.deepEqual(effectiveOverlap(tl, undefined), {seconds: 0.5, frames: 10, source: 'default'});
+  tl.overlap = 0.35;
+  assert.deepEqual(effectiveOverlap(tl, null), {seconds: 0.35, frames: 7, source: 'timeline'});
+  assert.equal(effectiveOverlap(tl, 0.3, 30).frames, 9);
 });
 
 test('project: over the storage limit the motions are left out, the timeline kept', () => {

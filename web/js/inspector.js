@@ -7,7 +7,8 @@ import {commit} from './history.js';
 import {applyLimits} from './limits.js';
 import {$, app, ui} from './state.js';
 import {DEFAULT_LIMITS, shortText, utf8Bytes} from './timeline_checks.js';
-import {BODY_PARTS, findStrip, resizeStrip, roundTime} from './timeline_model.js';
+import {overlapOption} from './jobs.js';
+import {BODY_PARTS, effectiveOverlap, findStrip, resizeStrip, roundTime} from './timeline_model.js';
 import {scheduleValidate} from './validation.js';
 
 
@@ -60,6 +61,15 @@ function buildStripForm(box, strip) {
       <div class="parts" id="strip-parts" title="The body parts this prompt drives; none: predicted from the text"></div>
       <div class="predicted-note" id="strip-predicted"></div>
     </div>
+    <div class="field transition" role="group" aria-labelledby="strip-transition-title">
+      <span id="strip-transition-title">Blend in / out</span>
+      <div class="transition-row">
+        <output id="strip-transition" aria-labelledby="strip-transition-title"
+          aria-describedby="strip-transition-note"></output>
+        <button id="btn-edit-overlap" title="Open Options at the transition overlap, the blend of every prompt">Change in Options</button>
+      </div>
+      <p class="transition-note" id="strip-transition-note"></p>
+    </div>
     <button id="strip-lock" class="lock-toggle" aria-pressed="false"
       title="Locked: Regenerate keeps this prompt's frames (L)">Lock</button>
     <ul class="strip-problems" id="strip-problems"></ul>
@@ -111,6 +121,27 @@ function buildStripForm(box, strip) {
   }
   $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrips());
   $('strip-lock').addEventListener('click', () => setLocked([strip.id], !strip.locked));
+  $('btn-edit-overlap').addEventListener('click', () => {
+    $('options').open = true;
+    $('opt-overlap').focus();
+    $('opt-overlap').select();
+  });
+}
+
+// The blend that applies to `strip`: one transition overlap for the whole timeline (the
+// engine has no per-prompt blend-in / out), read-only here, set in Options.
+function renderTransition(strip) {
+  const o = effectiveOverlap(app.tl, overlapOption(), ui.view.fps);
+  const s = `${o.seconds} s`;
+  $('strip-transition').value = `${s} (${o.frames} frame${o.frames === 1 ? '' : 's'})`;
+  const from = o.source === 'options' ? '' : o.source === 'timeline' ?
+      ' (empty there, so the timeline\'s own "overlap" applies)' : ' (empty there, so the default applies)';
+  const short = strip.end - strip.start < o.seconds - 1e-9 ?
+      ` This prompt (${roundTime(strip.end - strip.start)} s) is shorter than the blend.` : '';
+  $('strip-transition-note').textContent =
+      `One for the whole timeline, set in Options → Transition overlap${from}: the engine ` +
+      'blends every change of prompt over the same overlap, so a prompt has no blend-in or ' +
+      'blend-out of its own.' + short;
 }
 
 // Fills the inspector's inputs from the selected strip (leaving the focused one as typed) and
@@ -136,6 +167,7 @@ export function renderInspectorFields() {
     b.classList.toggle('on', on);
     b.setAttribute('aria-pressed', on ? 'true' : 'false');
   }
+  renderTransition(strip);
   const a = ui.view.annotations.get(strip.id) || {};
   $('strip-predicted').textContent = strip.bodyparts.length ? '' :
       a.predicted && a.predicted.length ? `none picked: predicted ${a.predicted.join(', ')}` :

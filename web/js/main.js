@@ -152,6 +152,8 @@ function wireHeader() {
   }
   $('opt-mode').addEventListener('change', scheduleValidate);
   $('opt-overlap').addEventListener('change', scheduleValidate);
+  // The inspector shows the blend that applies (the overlap is the whole timeline's).
+  for (const ev of ['input', 'change']) $('opt-overlap').addEventListener(ev, renderInspectorFields);
 }
 
 function wireTimelineToolbar() {

@@ -6,6 +6,7 @@ import {downloadBlob} from './dom.js';
 import {replaceTimeline, startHistory} from './history.js';
 import {setProgress, timelineKey} from './jobs.js';
 import {buildProject, parseProject, storeProject} from './project_model.js';
+import {renderAll} from './render.js';
 import {$, app} from './state.js';
 import {clearResult, fileBase, renderTakes, showTake} from './takes.js';
 import {toTimelineJson} from './timeline_model.js';
@@ -79,6 +80,7 @@ function applyProject({tl, options, takes, shown}, {play, fresh = false, what = 
   }
   saveProject();
   renderTakes();
+  renderAll();  // the inspector's blend follows the Options' overlap
 }
 
 // At start: the project of the last session (or the timeline of an older editor's), else an

@@ -218,6 +218,20 @@ export function isTrackSent(tl, track) {
   return tl.tracks.some((t) => t.solo) ? !!track.solo : true;
 }
 
+// The transition overlap that applies to every prompt of `tl` (the engine has one for the
+// whole timeline, no per-prompt blend-in / out): the Options' field `option` (seconds, or
+// undefined / null when empty), else the timeline's own "overlap", else the server's 0.5 s
+// (docs/api.md). {seconds, frames (int(fps * overlap), as the planner counts them), source:
+// 'options' | 'timeline' | 'default'}.
+export const DEFAULT_OVERLAP_S = 0.5;
+export function effectiveOverlap(tl, option, fps = 20) {
+  const [seconds, source] = option !== undefined && option !== null && Number.isFinite(option) ?
+      [option, 'options'] :
+      tl && tl.overlap !== null && tl.overlap !== undefined ? [tl.overlap, 'timeline'] :
+      [DEFAULT_OVERLAP_S, 'default'];
+  return {seconds, frames: Math.floor(fps * seconds + 1e-9), source};
+}
+
 // The timeline as the server gets it: the muted (or not soloed) tracks left out.
 export function sentTimeline(tl) {
   return {...tl, tracks: tl.tracks.filter((t) => isTrackSent(tl, t))};
