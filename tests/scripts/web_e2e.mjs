@@ -1255,7 +1255,52 @@ async function runTracks(browser, errors) {
     await page.keyboard.press('Control+z');
     check(JSON.stringify(await names()) === '["head","legs","arms"]', 'Ctrl+Z undoes a move');
   });
-  await page.close();
+  // Mute and solo are kept in the project file and across reloads; an older file without them
+  // opens with every track sent.
+  await section('mute and solo saved', async () => {
+    await loadExample(page, 'Walk, look, punch (3 tracks)');
+    await page.click('.tl-track >> nth=0 >> .tl-mute');
+    await page.click('.tl-track >> nth=2 >> .tl-solo');
+    const state = () => page.evaluate(() => [...document.querySelectorAll('.tl-track')].map((r) =>
+        `${r.querySelector('.tl-track-name').value}:${r.querySelector('.tl-mute').getAttribute('aria-pressed')}` +
+        `:${r.querySelector('.tl-solo').getAttribute('aria-pressed')}:${r.querySelector('.tl-not-sent')?.textContent || 'sent'}`));
+    const want = JSON.stringify(['legs:true:false:muted: not sent', 'head:false:false:not soloed: not sent',
+                                 'arms:false:true:sent']);
+    check(JSON.stringify(await state()) === want && JSON.stringify(await sentNames()) === '["arms"]',
+          `legs muted, arms soloed (${(await state()).join(', ')})`);
+    await axeAudit(page, 'with a track muted and one soloed');
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-save-project')]);
+    const file = path.join(args.out, 'mute-solo.stmc.json');
+    await dl.saveAs(file);
+    const saved = JSON.parse(fs.readFileSync(file, 'utf8'));
+    check(JSON.stringify(saved.muted) === '[0]' && JSON.stringify(saved.solo) === '[2]',
+          `the project file has them ("muted": ${JSON.stringify(saved.muted)}, "solo": ${JSON.stringify(saved.solo)})`);
+    await page.reload();
+    await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    check(JSON.stringify(await state()) === want && JSON.stringify(await sentNames()) === '["arms"]',
+          `after a reload: the same mute and solo (${(await state()).join(', ')})`);
+    const other = await freshPage(browser, errors);
+    await other.setInputFiles('#project-file', file);
+    await other.waitForFunction(() => /project opened/.test(document.getElementById('progress-label').textContent));
+    const opened = await other.evaluate(() => [...document.querySelectorAll('.tl-track')].map((r) =>
+        `${r.querySelector('.tl-track-name').value}:${r.querySelector('.tl-mute').getAttribute('aria-pressed')}` +
+        `:${r.querySelector('.tl-solo').getAttribute('aria-pressed')}:${r.querySelector('.tl-not-sent')?.textContent || 'sent'}`));
+    check(JSON.stringify(opened) === want &&
+          JSON.stringify(await other.evaluate(() => window.stmc.sentJson().tracks.map((t) => t.name))) === '["arms"]',
+          `Open in a fresh page: the same mute and solo (${opened.join(', ')})`);
+    // An older editor's file (no "muted", "solo"): every track sent.
+    delete saved.muted;
+    delete saved.solo;
+    const oldFile = path.join(args.out, 'old.stmc.json');
+    fs.writeFileSync(oldFile, JSON.stringify(saved));
+    await other.setInputFiles('#project-file', oldFile);
+    await other.waitForFunction(() => /Opened "old\.stmc\.json"/.test(document.getElementById('job-message').textContent));
+    check(JSON.stringify(await other.evaluate(() => window.stmc.sentJson().tracks.map((t) => t.name))) ===
+          '["legs","head","arms"]' && await other.locator('.tl-mute[aria-pressed="true"], .tl-solo[aria-pressed="true"]').count() === 0,
+          'a project file without them (an older editor\'s) opens, every track sent');
+    await other.context().close();
+  });
+  await page.context().close();
 }
 
 // Per-strip blend-in / out (issue 24): the engine has one transition overlap for the whole

@@ -335,6 +335,27 @@ test('project: a bad file says what is wrong', () => {
   assert.throws(bad((p) => (p.takes[0].motion.joints[1] = [[0, 0]])), /frame 2 of the motion's "joints"/);
 });
 
+test('project: mute and solo round-trip by track place; older files without them open', () => {
+  const {tl, take, options} = projectFixture();
+  // An empty track between them: the places are those of timeline.tracks (empty ones dropped).
+  tl.tracks.splice(1, 0, {id: 'tE', name: 'empty', strips: [], muted: true});
+  tl.tracks[0].muted = true;
+  tl.tracks[2].solo = true;
+  const p = buildProject(tl, options, [take], 0);
+  assert.deepEqual([p.muted, p.solo], [[0], [1]]);
+  const back = parseProject(JSON.stringify(p));
+  assert.deepEqual(back.tl.tracks.map((t) => [!!t.muted, !!t.solo]), [[true, false], [false, true]]);
+  assert.deepEqual(sentTimeline(back.tl).tracks.map((t) => t.name), [tl.tracks[2].name]);
+  const old = JSON.parse(JSON.stringify(p));
+  delete old.muted;
+  delete old.solo;
+  const o = parseProject(JSON.stringify(old));
+  assert.deepEqual(o.tl.tracks.map((t) => [!!t.muted, !!t.solo]), [[false, false], [false, false]]);
+  assert.equal(o.tl.tracks[1].strips[0].locked, true);  // its locks still open
+  assert.throws(() => parseProject(JSON.stringify({...p, muted: [2]})), /a muted track \(2\) names no track/);
+  assert.throws(() => parseProject(JSON.stringify({...p, solo: 'x'})), /"solo" is not a list/);
+});
+
 test('the blend that applies: the Options\' overlap, else the timeline\'s, else 0.5 s', () => {
   const tl = createTimeline(1);
   assert.deepEqual(effectiveOverlap(tl, 1.25), {seconds: 1.25, frames: 25, source: 'options'});

@@ -22,9 +22,13 @@ export function buildProject(tl, options, takes, shown) {
   const locked = new Set(tl.tracks.flatMap((t) => t.strips.filter((s) => s.locked).map((s) => s.id)));
   const locks = [];
   refs.forEach((ids, i) => ids.forEach((id, j) => locked.has(id) && locks.push([i, j])));
+  // Mute and solo by the track's place in `timeline.tracks` (toTimelineJson keeps the tracks
+  // with strips, in order).
+  const kept = tl.tracks.filter((t) => t.strips.length);
+  const places = (key) => kept.flatMap((t, i) => (t[key] ? [i] : []));
   return {
     format: kProjectFormat, version: kProjectVersion, name: tl.name || '',
-    timeline: json, locks, options,
+    timeline: json, locks, muted: places('muted'), solo: places('solo'), options,
     takes: takes.map((t) => ({n: t.n, job_id: t.id, seed: t.seed ?? null, options: t.options,
                               timeline: t.timeline, offset: t.offset,
                               diagnostics: t.diagnostics ?? null, motion: t.motion})),
@@ -87,6 +91,17 @@ export function parseProject(text) {
     const s = Array.isArray(l) ? tl.tracks[l[0]]?.strips[l[1]] : null;
     if (!s) throw new Error(`lock ${k + 1} names no prompt of the timeline (${JSON.stringify(l)})`);
     s.locked = true;
+  }
+  // Mute and solo (track places in the timeline; a file of an older editor has none).
+  for (const [key, what] of [['muted', 'muted'], ['solo', 'soloed']]) {
+    if (p[key] === undefined) continue;
+    if (!Array.isArray(p[key])) throw new Error(`its "${key}" is not a list of track numbers`);
+    for (const i of p[key]) {
+      if (!Number.isInteger(i) || !tl.tracks[i]) {
+        throw new Error(`a ${what} track (${JSON.stringify(i)}) names no track of the timeline`);
+      }
+      tl.tracks[i][key] = true;
+    }
   }
   if (p.options !== undefined && !isObj(p.options)) throw new Error('its "options" are not an object');
   const options = optionsOf(p.options || {});
