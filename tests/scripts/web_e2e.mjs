@@ -2,8 +2,11 @@
 // playwright-core drives Debian's chromium headless. The timeline is built with clicks, drags
 // and typing only (no JSON injected); the app's state is only read, to check what the UI did.
 //   node web_e2e.mjs --url http://127.0.0.1:PORT --out DIR [--shots DIR] [--chromium PATH]
-//                    [--steps N]
+//                    [--steps N] [--stmc BIN --model FILE --web DIR]
+// With --stmc, --model and --web it starts a second server (a restarted one: none of the
+// first one's jobs) for the saved takes' downloads.
 // Exit 0 = passed, 1 = a check failed (the message and a screenshot in DIR say which).
+import {spawn} from 'node:child_process';
 import {createRequire} from 'node:module';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -141,6 +144,7 @@ async function main() {
     await runUserTestFixes(browser, pageErrors);
     await runMotionEdits(browser, pageErrors);
     await runTakes(browser, pageErrors);
+    await runRestartedServer(browser, pageErrors);
     await runTracks(browser, pageErrors);
     await runTransitions(browser, pageErrors);
     await runKeyboardOnly(browser, pageErrors);
@@ -1350,6 +1354,116 @@ async function runTransitions(browser, errors) {
     check((await shown()).value === '1 s (20 frames)', 'every strip shows the same blend');
   });
   await page.context().close();
+}
+
+// A saved take's downloads after a server restart (issue 24): generate, save the project, open
+// it on a second server (a restarted one: none of the first one's jobs): its BVH and GLB come
+// from POST /api/export with the take's motion JSON, after the job's own URL answered 404.
+async function runRestartedServer(browser, errors) {
+  if (!args.stmc) {
+    check(false, 'a second server for the restart test (--stmc, --model, --web)');
+    return;
+  }
+  const file = path.join(args.out, 'restart.stmc.json');
+  await section('generate and save a project', async () => {
+    const page = await freshPage(browser, errors);
+    await page.click('#options summary');
+    await page.selectOption('#opt-sampler', 'ddim');
+    await page.fill('#opt-steps', args.steps);
+    await page.click('#options summary');
+    await loadExample(page, 'Walk, then run');
+    await page.click('#btn-generate');
+    await page.waitForFunction(() => window.stmc.app.takes.length === 1 && !window.stmc.app.job ||
+                                     document.getElementById('progress').dataset.state === 'error',
+                               null, {timeout: 120000});
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-save-project')]);
+    await dl.saveAs(file);
+    await page.context().close();
+  });
+  const saved = JSON.parse(fs.readFileSync(file, 'utf8'));
+  const take = saved.takes[saved.shown];
+  check(saved.takes.length === 1 && take.motion.joints.length > 100,
+        `a project with a take saved (${take.motion.joints.length} frames, job ${take.job_id})`);
+  const srv = await startServer();
+  try {
+    const probe = await fetch(`${srv.url}/api/export?format=bvh`, {method: 'POST', body: '{}'});
+    const probeText = await probe.text();
+    if (probe.status === 404 && /no such endpoint/.test(probeText)) {
+      // An stmc older than POST /api/export: said plainly, not counted (STMC_E2E_REQUIRE_EXPORT=1
+      // makes it a failure).
+      const msg = `the server ${args.stmc} has no POST /api/export: the restarted-server download test needs a newer stmc`;
+      if (process.env.STMC_E2E_REQUIRE_EXPORT === '1') check(false, msg);
+      else console.log(`  SKIPPED  ${msg}`);
+      return;
+    }
+    const context = await browser.newContext({viewport: {width: 1400, height: 860}, acceptDownloads: true});
+    const page = await context.newPage();
+    page.on('pageerror', (e) => errors.push(e.message));
+    // The job's own URL answers 404 on this server (it has no such job): the one console error
+    // expected, as the browser logs every 4xx answer.
+    page.on('console', (m) => {
+      if (m.type() !== 'error') return;
+      if (/status of 404/.test(m.text()) && m.location().url.includes(`/api/jobs/${take.job_id}/result`)) return;
+      errors.push(`console: ${m.text()}`);
+    });
+    const answers = [];
+    page.on('response', (r) => {
+      const u = new URL(r.url());
+      if (u.pathname.startsWith('/api/jobs/') || u.pathname === '/api/export') {
+        answers.push(`${r.request().method()} ${u.pathname.replace(take.job_id, 'ID')}${u.search} ${r.status()}`);
+      }
+    });
+    await page.goto(srv.url + '/');
+    await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    await section('downloads of a saved take after a restart', async () => {
+      await page.setInputFiles('#project-file', file);
+      await page.waitForFunction(() => window.stmc.app.takes.length === 1, null, {timeout: 10000});
+      check(await page.evaluate(() => window.stmc.app.result?.id) === take.job_id,
+            `on a restarted server the saved project shows its take (job ${take.job_id}, unknown there)`);
+      const [dl] = await Promise.all([page.waitForEvent('download', {timeout: 20000}), page.click('#dl-bvh')]);
+      const bvhPath = path.join(args.out, 'restarted.bvh');
+      await dl.saveAs(bvhPath);
+      const bvh = fs.readFileSync(bvhPath, 'utf8');
+      const frames = Number((bvh.match(/Frames:\s*(\d+)/) || [])[1]);
+      const want = take.motion.n_frames ?? take.motion.joints.length;
+      check(bvh.startsWith('HIERARCHY') && /MOTION/.test(bvh) && frames === want && take.motion.joints.length === want,
+            `its BVH downloads, valid, with the take's ${want} frames (${dl.suggestedFilename()}: ${frames} frames)`);
+      const n = bvh.split('\n').filter((l) => /^-?\d/.test(l.trim())).length;
+      check(n === want, `one line of channels per frame (${n})`);
+      check(JSON.stringify(answers) === JSON.stringify(['GET /api/jobs/ID/result?format=bvh 404',
+                                                        'POST /api/export?format=bvh 200']),
+            `by the job first, then POST /api/export with the take's motion (${answers.join(', ')})`);
+      const [glb] = await Promise.all([page.waitForEvent('download', {timeout: 20000}), page.click('#dl-glb')]);
+      const glbPath = path.join(args.out, 'restarted.glb');
+      await glb.saveAs(glbPath);
+      check(fs.readFileSync(glbPath).subarray(0, 4).toString('latin1') === 'glTF',
+            `and its GLB (${glb.suggestedFilename()})`);
+    });
+    await context.close();
+  } finally {
+    srv.stop();
+  }
+}
+
+// Starts another `stmc serve` (a free port) like web_e2e.sh does; {url, stop}.
+function startServer() {
+  return new Promise((resolve, reject) => {
+    const p = spawn(args.stmc, ['serve', '--host', '127.0.0.1', '--port', '0', '--model', args.model,
+                                '--web', args.web], {stdio: ['ignore', 'pipe', 'pipe']});
+    let log = '';
+    const timer = setTimeout(() => { p.kill(); reject(new Error(`no URL from the second server: ${log}`)); }, 60000);
+    const read = (d) => {
+      log += d;
+      const m = log.match(/http:\/\/127\.0\.0\.1:\d+/);
+      if (m) {
+        clearTimeout(timer);
+        resolve({url: m[0], stop: () => p.kill()});
+      }
+    };
+    p.stdout.on('data', read);
+    p.stderr.on('data', read);
+    p.on('exit', (code) => { clearTimeout(timer); reject(new Error(`the second server exited (${code}): ${log}`)); });
+  });
 }
 
 // The whole flow by keyboard only (issue 24): no pointer event after the page loads. Three

@@ -46,8 +46,9 @@ done
 
 shots=()
 [ -n "${STMC_WEB_SCREENSHOTS:-}" ] && shots=(--shots "$STMC_WEB_SCREENSHOTS")
+# --stmc, --model, --web: the test starts a second server (a restarted one) itself.
 if ! node "$here/web_e2e.mjs" --url "$url" --out "$dir" \
-     --chromium "$chromium" "${shots[@]}"; then
+     --chromium "$chromium" --stmc "$stmc" --model "$model" --web "$root/web" "${shots[@]}"; then
   echo "--- server log ($dir/server.log) ---"
   tail -n 40 "$dir/server.log"
   echo "screenshot of the failure: $dir/failure.png"

@@ -42,6 +42,9 @@ export const api = {
   submit: (timeline, options) => request('POST', '/api/jobs', {timeline, options}),
   job: (id) => request('GET', `/api/jobs/${encodeURIComponent(id)}`),
   cancel: (id) => request('POST', `/api/jobs/${encodeURIComponent(id)}/cancel`),
+  // POST a motion JSON (as GET .../result?format=json answers it), get that file back: a take
+  // whose job the server no longer has (restarted; it keeps the last 32 jobs).
+  exportUrl: (format) => `/api/export?format=${format}`,
   resultUrl: (id, format) => `/api/jobs/${encodeURIComponent(id)}/result?format=${format}`,
   result: (id, format) => request('GET', `/api/jobs/${encodeURIComponent(id)}/result?format=${format}`),
 };

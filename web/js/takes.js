@@ -85,13 +85,42 @@ export async function downloadShown(e, fmt) {
     return;
   }
   try {
-    const r = await fetch(api.resultUrl(take.id, fmt));
-    if (!r.ok) throw new Error(r.status === 404 ? 'the server no longer has this job (it was ' +
-                                                  'restarted?): Generate it again' : `HTTP ${r.status}`);
-    downloadBlob(name, await r.blob());
+    downloadBlob(name, await fetchTakeFile(take, fmt));
   } catch (err) {
     setProgress(1, `could not download the ${fmt}`, 'error', {message: `The ${fmt} of ${takeLabel(take)}: ${err.message}`});
   }
+}
+
+// The take's file in `fmt`: from its job while the server has it, else (404: restarted or
+// evicted, 409: not a finished job there) exported from the take's own motion JSON by
+// POST /api/export. Throws an Error in plain words.
+async function fetchTakeFile(take, fmt) {
+  const failed = async (r) => {
+    const text = await r.text().catch(() => '');
+    try {
+      return JSON.parse(text).error || `HTTP ${r.status}`;
+    } catch (e) {
+      return `HTTP ${r.status}`;
+    }
+  };
+  let r;
+  try {
+    r = await fetch(api.resultUrl(take.id, fmt));
+    if (r.ok) return await r.blob();
+    if (r.status !== 404 && r.status !== 409) throw new Error(await failed(r));
+    r = await fetch(api.exportUrl(fmt), {method: 'POST', headers: {'Content-Type': 'application/json'},
+                                         body: JSON.stringify(take.motion)});
+  } catch (err) {
+    if (err instanceof TypeError) throw new Error(`the server is unreachable (${err.message})`);
+    throw err;
+  }
+  if (r.ok) return r.blob();
+  const why = await failed(r);
+  if (r.status === 404 && /no such endpoint/.test(why)) {
+    throw new Error('the server no longer has this job and is too old to export a saved take ' +
+                    '(no POST /api/export): Generate it again, or download the JSON');
+  }
+  throw new Error(`the server no longer has this job, and exporting the saved motion failed: ${why}`);
 }
 
 export function deleteTake(i) {
