@@ -397,7 +397,21 @@ async function run(page) {
         `active prompts at 4 s highlighted (${active.join(' | ')})`);
   check((await page.textContent('#active-prompts')).includes('wave the right hand'),
         'the viewer lists the active prompts');
-  if (args.shots) await page.screenshot({path: path.join(args.shots, 'web_editor.png')});
+  if (args.shots) {
+    await page.screenshot({path: path.join(args.shots, 'web_editor.png')});
+    // docs/web.md: the editor at three window sizes (Fit after each resize, as a user would),
+    // the wave selected: the inspector shows its text, times, parts and blend.
+    await strip('wave the right hand').click();
+    for (const [width, height] of [[800, 600], [1280, 800], [1920, 1080]]) {
+      await page.setViewportSize({width, height});
+      await page.click('#btn-zoom-fit');
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      await page.waitForTimeout(400);  // the viewer redraws at the new size
+      await page.screenshot({path: path.join(args.shots, `web_editor_${width}x${height}.png`)});
+    }
+    await page.setViewportSize({width: 1400, height: 860});
+    await page.click('#btn-zoom-fit');
+  }
 
   // Downloads: BVH of the motion and the timeline text.
   const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#dl-bvh')]);
