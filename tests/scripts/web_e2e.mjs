@@ -695,6 +695,7 @@ async function runUserTestFixes(browser, errors) {
   // Pasted text: every bad line once, without the file's name.
   await section('pasted text', async () => {
     await page.click('#btn-import');
+    await axeAudit(page, 'with the import dialog open');
     await page.fill('#import-text', 'walk # 0 # 2 # legs\nbad line\nrun # x # 3 # legs\n' +
                                     'wave # 1 # 2 # Left Arm\n');
     await page.click('#btn-import-go');
@@ -868,6 +869,7 @@ async function runMotionEdits(browser, errors) {
     check(await page.getAttribute('#strip-lock', 'aria-pressed') === 'true' &&
           await page.isDisabled('#strip-text'),
           'the inspector shows the lock; a locked prompt\'s text is not edited');
+    await axeAudit(page, 'with locked strips (and their inspector)');
     // A locked strip is not dragged.
     const {box, pps} = await helpers(page);
     const rb = await box(strip('running forward'));

@@ -5,7 +5,11 @@
 # body-part conflict flag, generates (DDIM, few steps), checks the viewer canvas draws the
 # skeleton, that the playhead moves during playback, scrubbing, the BVH and timeline-text
 # downloads, and importing the text back; then the user test's defects (issue 24: layout,
-# messages, stale results, focus, cues, keyboard and ARIA, unknown words, import errors).
+# messages, stale results, focus, cues, keyboard and ARIA, unknown words, import errors), the
+# editing tools, editing a result, takes and projects, a saved take's downloads from a second
+# (restarted) server it starts itself (hence --stmc, --model, --web), mute / solo (saved too),
+# the blend in the inspector, the keyboard-only flow, and axe-core audits of the page (no
+# serious or critical violation) in 8 states.
 # STMC_E2E_KEEP_GOING=1 reports every failed check instead of stopping at the first.
 # Args: path to the stmc binary, a scratch folder. Exit 77 (skip) without node, chromium, the
 # npm packages (npm ci --prefix web, done by scripts/setup.sh) or a model.

@@ -158,7 +158,7 @@ export function renderInspectorFields() {
   const lock = $('strip-lock');
   lock.setAttribute('aria-pressed', strip.locked ? 'true' : 'false');
   lock.textContent = strip.locked ? '🔒 Locked: Regenerate keeps it' : '🔓 Lock (keep on Regenerate)';
-  lock.setAttribute('aria-label', strip.locked ? 'Unlock this prompt' : 'Lock this prompt');
+  // Its name is its visible text (no aria-label that differs from it); aria-pressed the state.
   // A locked prompt's frames are the result's: its text, times and parts are not edited.
   for (const id of ['strip-text', 'strip-start', 'strip-end']) $(id).disabled = !!strip.locked;
   for (const b of $('strip-parts').children) {
