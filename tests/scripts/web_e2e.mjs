@@ -2,8 +2,11 @@
 // playwright-core drives Debian's chromium headless. The timeline is built with clicks, drags
 // and typing only (no JSON injected); the app's state is only read, to check what the UI did.
 //   node web_e2e.mjs --url http://127.0.0.1:PORT --out DIR [--shots DIR] [--chromium PATH]
-//                    [--steps N]
+//                    [--steps N] [--stmc BIN --model FILE --web DIR]
+// With --stmc, --model and --web it starts a second server (a restarted one: none of the
+// first one's jobs) for the saved takes' downloads.
 // Exit 0 = passed, 1 = a check failed (the message and a screenshot in DIR say which).
+import {spawn} from 'node:child_process';
 import {createRequire} from 'node:module';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -96,6 +99,26 @@ async function drag(page, x0, y0, x1, y1) {
 // The editor's timeline as the server will get it (read, never written).
 const readTimeline = (page) => page.evaluate(() => window.stmc.timelineJson());
 
+// An accessibility audit with axe-core (web/node_modules/axe-core, a devDependency): injected
+// into the page and run on the whole document in its present state. No rule is disabled; a
+// violation of impact "serious" or "critical" fails the check, each printed with its id,
+// impact and target nodes (the "moderate" and "minor" ones are printed only).
+const axePath = path.join(here, '../../web/node_modules/axe-core/axe.min.js');
+async function axeAudit(page, what) {
+  if (!(await page.evaluate(() => !!window.axe))) await page.addScriptTag({path: axePath});
+  const violations = await page.evaluate(async () => {
+    const r = await window.axe.run(document, {resultTypes: ['violations']});
+    return r.violations.map((v) => ({id: v.id, impact: v.impact, help: v.help,
+                                     targets: v.nodes.map((n) => n.target.join(' '))}));
+  });
+  for (const v of violations) {
+    console.log(`    axe ${v.impact} ${v.id} (${v.help}): ${v.targets.join(', ')}`);
+  }
+  const bad = violations.filter((v) => v.impact === 'serious' || v.impact === 'critical');
+  check(bad.length === 0, `axe: no serious or critical violations ${what}` +
+        (bad.length ? ` (${bad.map((v) => `${v.impact} ${v.id} on ${v.targets.join(', ')}`).join('; ')})` : ''));
+}
+
 async function main() {
   const health = await waitForServer(args.url, 60);
   check(health.status === 'ok' && health.model, `server up with a model (${health.model?.path})`);
@@ -121,7 +144,9 @@ async function main() {
     await runUserTestFixes(browser, pageErrors);
     await runMotionEdits(browser, pageErrors);
     await runTakes(browser, pageErrors);
+    await runRestartedServer(browser, pageErrors);
     await runTracks(browser, pageErrors);
+    await runTransitions(browser, pageErrors);
     await runKeyboardOnly(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
@@ -183,6 +208,7 @@ async function run(page) {
   check(g.value === '' && g.placeholder === `model: ${health.model.guidance}`,
         `guidance field empty with the model's weight as placeholder (${JSON.stringify(g)})`);
   check(await page.isVisible('.tl-empty'), 'empty timeline shows the hint');
+  await axeAudit(page, 'at the start');
   const blank = await skeletonPixels(page);
   check(blank.w > 100 && blank.blue + blank.red < 20,
         `viewer has no skeleton before generating (${blank.blue + blank.red} coloured px)`);
@@ -234,6 +260,7 @@ async function run(page) {
         'the gap in plain words');
   check(problems.every((p) => !/tracks\[|timeline:|bytes|token/.test(p.text)),
         'no API words in the messages');
+  await axeAudit(page, 'with problems listed');
   await section('problems link to their strips', async () => {
     await page.locator('#problems .problem-link', {hasText: 'nothing plays'}).click({timeout: 5000});
     check(await page.textContent('.strip.selected .strip-text') === 'walking forward',
@@ -284,6 +311,7 @@ async function run(page) {
           `"${text}" is ${s}-${e} s on ${parts} (got ${JSON.stringify(iv)})`);
   }
   check(await page.getAttribute('#problems', 'data-state') === 'ok', 'the server accepts it');
+  await axeAudit(page, 'with the timeline built (a strip selected, its inspector shown)');
 
   // Zoom scales the strips; Delete removes the selected strip and Ctrl+Z brings it back.
   const w0 = (await box(strip('walking forward'))).width;
@@ -303,6 +331,7 @@ async function run(page) {
   await page.click('#options summary');
   await page.selectOption('#opt-sampler', 'ddim');
   await page.fill('#opt-steps', args.steps);
+  await axeAudit(page, 'with the Options panel open');
   await page.click('#options summary');
   await page.click('#btn-generate');
   const seen = new Set();
@@ -353,6 +382,7 @@ async function run(page) {
   const px2 = await skeletonPixels(page);
   check(head2.x > head1.x + 5, `playhead moves during playback (${head1.x} -> ${head2.x} px)`);
   check(px2.sig !== px1.sig, 'the skeleton moves during playback (canvas changed)');
+  await axeAudit(page, 'after a generation (playing, a take listed)');
 
   // Pause and scrub on the ruler to 4 s: walking and waving are active, running is not.
   await page.click('#btn-play');
@@ -367,7 +397,21 @@ async function run(page) {
         `active prompts at 4 s highlighted (${active.join(' | ')})`);
   check((await page.textContent('#active-prompts')).includes('wave the right hand'),
         'the viewer lists the active prompts');
-  if (args.shots) await page.screenshot({path: path.join(args.shots, 'web_editor.png')});
+  if (args.shots) {
+    await page.screenshot({path: path.join(args.shots, 'web_editor.png')});
+    // docs/web.md: the editor at three window sizes (Fit after each resize, as a user would),
+    // the wave selected: the inspector shows its text, times, parts and blend.
+    await strip('wave the right hand').click();
+    for (const [width, height] of [[800, 600], [1280, 800], [1920, 1080]]) {
+      await page.setViewportSize({width, height});
+      await page.click('#btn-zoom-fit');
+      await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+      await page.waitForTimeout(400);  // the viewer redraws at the new size
+      await page.screenshot({path: path.join(args.shots, `web_editor_${width}x${height}.png`)});
+    }
+    await page.setViewportSize({width: 1400, height: 860});
+    await page.click('#btn-zoom-fit');
+  }
 
   // Downloads: BVH of the motion and the timeline text.
   const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#dl-bvh')]);
@@ -651,6 +695,7 @@ async function runUserTestFixes(browser, errors) {
   // Pasted text: every bad line once, without the file's name.
   await section('pasted text', async () => {
     await page.click('#btn-import');
+    await axeAudit(page, 'with the import dialog open');
     await page.fill('#import-text', 'walk # 0 # 2 # legs\nbad line\nrun # x # 3 # legs\n' +
                                     'wave # 1 # 2 # Left Arm\n');
     await page.click('#btn-import-go');
@@ -811,13 +856,20 @@ async function runMotionEdits(browser, errors) {
     await page.keyboard.press('l');
     const locks = await page.evaluate(() => window.stmc.app.tl.tracks[0].strips.map((s) => !!s.locked));
     check(JSON.stringify(locks) === '[true,false,true]', `two of the three strips locked (${locks})`);
-    const lockUi = await page.evaluate(() => [...document.querySelectorAll('.strip-lock')].map(
-        (b) => `${b.getAttribute('aria-pressed')}:${b.getAttribute('aria-label')}`));
-    check(lockUi[0] === 'true:Unlock "walking forward"' && lockUi[1] === 'false:Lock "walking forward"' &&
-          lockUi[2] === 'true:Unlock "running forward"', `the locks say so (${lockUi.join(', ')})`);
+    // The strip's lock is a pointer's shortcut (hidden from screen readers: no control inside
+    // the strip's option); the strip's name says "locked".
+    const lockUi = await page.evaluate(() => [...document.querySelectorAll('.strip')].map((d) => {
+      const l = d.querySelector('.strip-lock');
+      return `${l.dataset.locked}:${l.getAttribute('aria-hidden')}:${l.title.split(' (')[0]}:` +
+             `${/, locked/.test(d.getAttribute('aria-label'))}`;
+    }));
+    check(lockUi[0] === 'true:true:Unlock "walking forward":true' &&
+          lockUi[1] === 'false:true:Lock "walking forward":false' &&
+          lockUi[2] === 'true:true:Unlock "running forward":true', `the locks say so (${lockUi.join(', ')})`);
     check(await page.getAttribute('#strip-lock', 'aria-pressed') === 'true' &&
           await page.isDisabled('#strip-text'),
           'the inspector shows the lock; a locked prompt\'s text is not edited');
+    await axeAudit(page, 'with locked strips (and their inspector)');
     // A locked strip is not dragged.
     const {box, pps} = await helpers(page);
     const rb = await box(strip('running forward'));
@@ -1223,7 +1275,211 @@ async function runTracks(browser, errors) {
     await page.keyboard.press('Control+z');
     check(JSON.stringify(await names()) === '["head","legs","arms"]', 'Ctrl+Z undoes a move');
   });
-  await page.close();
+  // Mute and solo are kept in the project file and across reloads; an older file without them
+  // opens with every track sent.
+  await section('mute and solo saved', async () => {
+    await loadExample(page, 'Walk, look, punch (3 tracks)');
+    await page.click('.tl-track >> nth=0 >> .tl-mute');
+    await page.click('.tl-track >> nth=2 >> .tl-solo');
+    const state = () => page.evaluate(() => [...document.querySelectorAll('.tl-track')].map((r) =>
+        `${r.querySelector('.tl-track-name').value}:${r.querySelector('.tl-mute').getAttribute('aria-pressed')}` +
+        `:${r.querySelector('.tl-solo').getAttribute('aria-pressed')}:${r.querySelector('.tl-not-sent')?.textContent || 'sent'}`));
+    const want = JSON.stringify(['legs:true:false:muted: not sent', 'head:false:false:not soloed: not sent',
+                                 'arms:false:true:sent']);
+    check(JSON.stringify(await state()) === want && JSON.stringify(await sentNames()) === '["arms"]',
+          `legs muted, arms soloed (${(await state()).join(', ')})`);
+    await axeAudit(page, 'with a track muted and one soloed');
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-save-project')]);
+    const file = path.join(args.out, 'mute-solo.stmc.json');
+    await dl.saveAs(file);
+    const saved = JSON.parse(fs.readFileSync(file, 'utf8'));
+    check(JSON.stringify(saved.muted) === '[0]' && JSON.stringify(saved.solo) === '[2]',
+          `the project file has them ("muted": ${JSON.stringify(saved.muted)}, "solo": ${JSON.stringify(saved.solo)})`);
+    await page.reload();
+    await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    check(JSON.stringify(await state()) === want && JSON.stringify(await sentNames()) === '["arms"]',
+          `after a reload: the same mute and solo (${(await state()).join(', ')})`);
+    const other = await freshPage(browser, errors);
+    await other.setInputFiles('#project-file', file);
+    await other.waitForFunction(() => /project opened/.test(document.getElementById('progress-label').textContent));
+    const opened = await other.evaluate(() => [...document.querySelectorAll('.tl-track')].map((r) =>
+        `${r.querySelector('.tl-track-name').value}:${r.querySelector('.tl-mute').getAttribute('aria-pressed')}` +
+        `:${r.querySelector('.tl-solo').getAttribute('aria-pressed')}:${r.querySelector('.tl-not-sent')?.textContent || 'sent'}`));
+    check(JSON.stringify(opened) === want &&
+          JSON.stringify(await other.evaluate(() => window.stmc.sentJson().tracks.map((t) => t.name))) === '["arms"]',
+          `Open in a fresh page: the same mute and solo (${opened.join(', ')})`);
+    // An older editor's file (no "muted", "solo"): every track sent.
+    delete saved.muted;
+    delete saved.solo;
+    const oldFile = path.join(args.out, 'old.stmc.json');
+    fs.writeFileSync(oldFile, JSON.stringify(saved));
+    await other.setInputFiles('#project-file', oldFile);
+    await other.waitForFunction(() => /Opened "old\.stmc\.json"/.test(document.getElementById('job-message').textContent));
+    check(JSON.stringify(await other.evaluate(() => window.stmc.sentJson().tracks.map((t) => t.name))) ===
+          '["legs","head","arms"]' && await other.locator('.tl-mute[aria-pressed="true"], .tl-solo[aria-pressed="true"]').count() === 0,
+          'a project file without them (an older editor\'s) opens, every track sent');
+    await other.context().close();
+  });
+  await page.context().close();
+}
+
+// Per-strip blend-in / out (issue 24): the engine has one transition overlap for the whole
+// timeline, so the inspector shows the one that applies, read-only, says where it is set and
+// why; changing it in Options changes what the inspector shows, /api/plan and the job get.
+async function runTransitions(browser, errors) {
+  const page = await freshPage(browser, errors);
+  await loadExample(page, 'Walk, then run');
+  const {strip} = await helpers(page);
+  await section('blend in / out: the timeline\'s overlap', async () => {
+    await strip('running forward').click();
+    const shown = async () => ({value: await page.textContent('#strip-transition'),
+                                note: await page.textContent('#strip-transition-note')});
+    const t0 = await shown();
+    check(t0.value === '0.5 s (10 frames)' && /whole timeline, set in Options → Transition overlap/.test(t0.note) &&
+          /no blend-in or blend-out of its own/.test(t0.note),
+          `the inspector shows the blend that applies and where it is set (${t0.value}: ${t0.note})`);
+    check(await page.locator('#inspector .transition').locator('input, textarea, select').count() === 0 &&
+          await page.getAttribute('#strip-transition', 'aria-describedby') === 'strip-transition-note',
+          'read-only there (no field), the sentence describing it');
+    await page.click('#btn-edit-overlap');
+    check(await page.evaluate(() => document.getElementById('options').open &&
+                                    document.activeElement?.id === 'opt-overlap'),
+          '"Change in Options" opens Options at the overlap field');
+    const plan = page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/plan'),
+                                     {timeout: 10000});
+    await page.keyboard.type('1');
+    await page.keyboard.press('Tab');
+    const t1 = await shown();
+    check(t1.value === '1 s (20 frames)', `an overlap of 1 s in Options: the inspector shows it (${t1.value})`);
+    const pb = (await plan).postDataJSON();
+    check(pb.overlap === 1, `and /api/plan gets it (${pb.overlap})`);
+    await page.selectOption('#opt-sampler', 'ddim');
+    await page.fill('#opt-steps', args.steps);
+    await page.click('#options summary');
+    const [req] = await Promise.all([
+      page.waitForRequest((r) => r.method() === 'POST' && r.url().endsWith('/api/jobs'), {timeout: 10000}),
+      page.click('#btn-generate')]);
+    const body = req.postDataJSON();
+    check(body.options.overlap === 1, `Generate sends the overlap (options.overlap ${body.options.overlap})`);
+    await page.waitForFunction(() => window.stmc.app.takes.length === 1 && !window.stmc.app.job ||
+                                     document.getElementById('progress').dataset.state === 'error',
+                               null, {timeout: 120000});
+    check(await page.getAttribute('#progress', 'data-state') === 'done',
+          `and the job with it is done (${await page.textContent('#job-message')})`);
+    await strip('walking forward').click();
+    check((await shown()).value === '1 s (20 frames)', 'every strip shows the same blend');
+  });
+  await page.context().close();
+}
+
+// A saved take's downloads after a server restart (issue 24): generate, save the project, open
+// it on a second server (a restarted one: none of the first one's jobs): its BVH and GLB come
+// from POST /api/export with the take's motion JSON, after the job's own URL answered 404.
+async function runRestartedServer(browser, errors) {
+  if (!args.stmc) {
+    check(false, 'a second server for the restart test (--stmc, --model, --web)');
+    return;
+  }
+  const file = path.join(args.out, 'restart.stmc.json');
+  await section('generate and save a project', async () => {
+    const page = await freshPage(browser, errors);
+    await page.click('#options summary');
+    await page.selectOption('#opt-sampler', 'ddim');
+    await page.fill('#opt-steps', args.steps);
+    await page.click('#options summary');
+    await loadExample(page, 'Walk, then run');
+    await page.click('#btn-generate');
+    await page.waitForFunction(() => window.stmc.app.takes.length === 1 && !window.stmc.app.job ||
+                                     document.getElementById('progress').dataset.state === 'error',
+                               null, {timeout: 120000});
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-save-project')]);
+    await dl.saveAs(file);
+    await page.context().close();
+  });
+  const saved = JSON.parse(fs.readFileSync(file, 'utf8'));
+  const take = saved.takes[saved.shown];
+  check(saved.takes.length === 1 && take.motion.joints.length > 100,
+        `a project with a take saved (${take.motion.joints.length} frames, job ${take.job_id})`);
+  const srv = await startServer();
+  try {
+    const probe = await fetch(`${srv.url}/api/export?format=bvh`, {method: 'POST', body: '{}'});
+    const probeText = await probe.text();
+    if (probe.status === 404 && /no such endpoint/.test(probeText)) {
+      // An stmc older than POST /api/export: said plainly, not counted (STMC_E2E_REQUIRE_EXPORT=1
+      // makes it a failure).
+      const msg = `the server ${args.stmc} has no POST /api/export: the restarted-server download test needs a newer stmc`;
+      if (process.env.STMC_E2E_REQUIRE_EXPORT === '1') check(false, msg);
+      else console.log(`  SKIPPED  ${msg}`);
+      return;
+    }
+    const context = await browser.newContext({viewport: {width: 1400, height: 860}, acceptDownloads: true});
+    const page = await context.newPage();
+    page.on('pageerror', (e) => errors.push(e.message));
+    // The job's own URL answers 404 on this server (it has no such job): the one console error
+    // expected, as the browser logs every 4xx answer.
+    page.on('console', (m) => {
+      if (m.type() !== 'error') return;
+      if (/status of 404/.test(m.text()) && m.location().url.includes(`/api/jobs/${take.job_id}/result`)) return;
+      errors.push(`console: ${m.text()}`);
+    });
+    const answers = [];
+    page.on('response', (r) => {
+      const u = new URL(r.url());
+      if (u.pathname.startsWith('/api/jobs/') || u.pathname === '/api/export') {
+        answers.push(`${r.request().method()} ${u.pathname.replace(take.job_id, 'ID')}${u.search} ${r.status()}`);
+      }
+    });
+    await page.goto(srv.url + '/');
+    await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+    await section('downloads of a saved take after a restart', async () => {
+      await page.setInputFiles('#project-file', file);
+      await page.waitForFunction(() => window.stmc.app.takes.length === 1, null, {timeout: 10000});
+      check(await page.evaluate(() => window.stmc.app.result?.id) === take.job_id,
+            `on a restarted server the saved project shows its take (job ${take.job_id}, unknown there)`);
+      const [dl] = await Promise.all([page.waitForEvent('download', {timeout: 20000}), page.click('#dl-bvh')]);
+      const bvhPath = path.join(args.out, 'restarted.bvh');
+      await dl.saveAs(bvhPath);
+      const bvh = fs.readFileSync(bvhPath, 'utf8');
+      const frames = Number((bvh.match(/Frames:\s*(\d+)/) || [])[1]);
+      const want = take.motion.n_frames ?? take.motion.joints.length;
+      check(bvh.startsWith('HIERARCHY') && /MOTION/.test(bvh) && frames === want && take.motion.joints.length === want,
+            `its BVH downloads, valid, with the take's ${want} frames (${dl.suggestedFilename()}: ${frames} frames)`);
+      const n = bvh.split('\n').filter((l) => /^-?\d/.test(l.trim())).length;
+      check(n === want, `one line of channels per frame (${n})`);
+      check(JSON.stringify(answers) === JSON.stringify(['GET /api/jobs/ID/result?format=bvh 404',
+                                                        'POST /api/export?format=bvh 200']),
+            `by the job first, then POST /api/export with the take's motion (${answers.join(', ')})`);
+      const [glb] = await Promise.all([page.waitForEvent('download', {timeout: 20000}), page.click('#dl-glb')]);
+      const glbPath = path.join(args.out, 'restarted.glb');
+      await glb.saveAs(glbPath);
+      check(fs.readFileSync(glbPath).subarray(0, 4).toString('latin1') === 'glTF',
+            `and its GLB (${glb.suggestedFilename()})`);
+    });
+    await context.close();
+  } finally {
+    srv.stop();
+  }
+}
+
+// Starts another `stmc serve` (a free port) like web_e2e.sh does; {url, stop}.
+function startServer() {
+  return new Promise((resolve, reject) => {
+    const p = spawn(args.stmc, ['serve', '--host', '127.0.0.1', '--port', '0', '--model', args.model,
+                                '--web', args.web], {stdio: ['ignore', 'pipe', 'pipe']});
+    let log = '';
+    const timer = setTimeout(() => { p.kill(); reject(new Error(`no URL from the second server: ${log}`)); }, 60000);
+    const read = (d) => {
+      log += d;
+      const m = log.match(/http:\/\/127\.0\.0\.1:\d+/);
+      if (m) {
+        clearTimeout(timer);
+        resolve({url: m[0], stop: () => p.kill()});
+      }
+    };
+    p.stdout.on('data', read);
+    p.stderr.on('data', read);
+    p.on('exit', (code) => { clearTimeout(timer); reject(new Error(`the second server exited (${code}): ${log}`)); });
+  });
 }
 
 // The whole flow by keyboard only (issue 24): no pointer event after the page loads. Three

@@ -5,7 +5,11 @@
 # body-part conflict flag, generates (DDIM, few steps), checks the viewer canvas draws the
 # skeleton, that the playhead moves during playback, scrubbing, the BVH and timeline-text
 # downloads, and importing the text back; then the user test's defects (issue 24: layout,
-# messages, stale results, focus, cues, keyboard and ARIA, unknown words, import errors).
+# messages, stale results, focus, cues, keyboard and ARIA, unknown words, import errors), the
+# editing tools, editing a result, takes and projects, a saved take's downloads from a second
+# (restarted) server it starts itself (hence --stmc, --model, --web), mute / solo (saved too),
+# the blend in the inspector, the keyboard-only flow, and axe-core audits of the page (no
+# serious or critical violation) in 8 states.
 # STMC_E2E_KEEP_GOING=1 reports every failed check instead of stopping at the first.
 # Args: path to the stmc binary, a scratch folder. Exit 77 (skip) without node, chromium, the
 # npm packages (npm ci --prefix web, done by scripts/setup.sh) or a model.
@@ -22,7 +26,8 @@ skip() { echo "SKIP: $*"; exit 77; }
 command -v node > /dev/null 2>&1 || skip "node is not installed (Debian: apt-get install nodejs npm)"
 [ -x "$chromium" ] || skip "no chromium at $chromium (Debian: apt-get install chromium)"
 [ -f "$root/web/node_modules/playwright-core/package.json" ] &&
-  [ -f "$root/web/node_modules/three/build/three.module.js" ] ||
+  [ -f "$root/web/node_modules/three/build/three.module.js" ] &&
+  [ -f "$root/web/node_modules/axe-core/axe.min.js" ] ||
   skip "the web app's npm packages are missing (run: npm ci --prefix web)"
 model=${STMC_MODEL:-$root/models/stmc-small.safetensors}
 [ -f "$model" ] || skip "no model: set STMC_MODEL or add models/stmc-small.safetensors"
@@ -45,8 +50,9 @@ done
 
 shots=()
 [ -n "${STMC_WEB_SCREENSHOTS:-}" ] && shots=(--shots "$STMC_WEB_SCREENSHOTS")
+# --stmc, --model, --web: the test starts a second server (a restarted one) itself.
 if ! node "$here/web_e2e.mjs" --url "$url" --out "$dir" \
-     --chromium "$chromium" "${shots[@]}"; then
+     --chromium "$chromium" --stmc "$stmc" --model "$model" --web "$root/web" "${shots[@]}"; then
   echo "--- server log ($dir/server.log) ---"
   tail -n 40 "$dir/server.log"
   echo "screenshot of the failure: $dir/failure.png"

@@ -3,7 +3,7 @@
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import {
-  activeStrips, addStripAt, createStrip, createTimeline, findConflicts, findTrackOverlaps,
+  activeStrips, addStripAt, createStrip, createTimeline, effectiveOverlap, findConflicts, findTrackOverlaps,
   freeGap, fromTimelineJson, moveStrip, moveTrack, resizeStrip, roundTime, sentTimeline, snapTime,
   span, toTimelineJson,
 } from '../../web/js/timeline_model.js';
@@ -333,6 +333,37 @@ test('project: a bad file says what is wrong', () => {
   assert.throws(bad((p) => (p.takes[0].seed = 1.5)), /Take 1: its "seed"/);
   assert.throws(bad((p) => (p.takes[0].motion.joints = 'x')), /Take 1: the motion has no "joints"/);
   assert.throws(bad((p) => (p.takes[0].motion.joints[1] = [[0, 0]])), /frame 2 of the motion's "joints"/);
+});
+
+test('project: mute and solo round-trip by track place; older files without them open', () => {
+  const {tl, take, options} = projectFixture();
+  // An empty track between them: the places are those of timeline.tracks (empty ones dropped).
+  tl.tracks.splice(1, 0, {id: 'tE', name: 'empty', strips: [], muted: true});
+  tl.tracks[0].muted = true;
+  tl.tracks[2].solo = true;
+  const p = buildProject(tl, options, [take], 0);
+  assert.deepEqual([p.muted, p.solo], [[0], [1]]);
+  const back = parseProject(JSON.stringify(p));
+  assert.deepEqual(back.tl.tracks.map((t) => [!!t.muted, !!t.solo]), [[true, false], [false, true]]);
+  assert.deepEqual(sentTimeline(back.tl).tracks.map((t) => t.name), [tl.tracks[2].name]);
+  const old = JSON.parse(JSON.stringify(p));
+  delete old.muted;
+  delete old.solo;
+  const o = parseProject(JSON.stringify(old));
+  assert.deepEqual(o.tl.tracks.map((t) => [!!t.muted, !!t.solo]), [[false, false], [false, false]]);
+  assert.equal(o.tl.tracks[1].strips[0].locked, true);  // its locks still open
+  assert.throws(() => parseProject(JSON.stringify({...p, muted: [2]})), /a muted track \(2\) names no track/);
+  assert.throws(() => parseProject(JSON.stringify({...p, solo: 'x'})), /"solo" is not a list/);
+});
+
+test('the blend that applies: the Options\' overlap, else the timeline\'s, else 0.5 s', () => {
+  const tl = createTimeline(1);
+  assert.deepEqual(effectiveOverlap(tl, 1.25), {seconds: 1.25, frames: 25, source: 'options'});
+  assert.deepEqual(effectiveOverlap(tl, 0), {seconds: 0, frames: 0, source: 'options'});
+  assert.deepEqual(effectiveOverlap(tl, undefined), {seconds: 0.5, frames: 10, source: 'default'});
+  tl.overlap = 0.35;
+  assert.deepEqual(effectiveOverlap(tl, null), {seconds: 0.35, frames: 7, source: 'timeline'});
+  assert.equal(effectiveOverlap(tl, 0.3, 30).frames, 9);
 });
 
 test('project: over the storage limit the motions are left out, the timeline kept', () => {

@@ -7,7 +7,8 @@ import {commit} from './history.js';
 import {applyLimits} from './limits.js';
 import {$, app, ui} from './state.js';
 import {DEFAULT_LIMITS, shortText, utf8Bytes} from './timeline_checks.js';
-import {BODY_PARTS, findStrip, resizeStrip, roundTime} from './timeline_model.js';
+import {overlapOption} from './jobs.js';
+import {BODY_PARTS, effectiveOverlap, findStrip, resizeStrip, roundTime} from './timeline_model.js';
 import {scheduleValidate} from './validation.js';
 
 
@@ -18,7 +19,7 @@ export function renderInspector() {
   if (!found) {
     box.dataset.strip = '';
     box.innerHTML = `
-      <h3>Prompt</h3>
+      <h2>Prompt</h2>
       <p class="hint">Select a strip on the timeline to edit its text, times and body parts.</p>
       <ul class="hint">
         <li><b>Double-click</b> a track (or press its <b>+</b>) to add a prompt.</li>
@@ -45,7 +46,7 @@ export function renderInspector() {
 function buildStripForm(box, strip) {
   box.dataset.strip = strip.id;
   box.innerHTML = `
-    <h3>Prompt <span class="track-tag"></span></h3>
+    <h2>Prompt <span class="track-tag"></span></h2>
     <label class="field">Text
       <textarea id="strip-text" rows="2" placeholder="describe the motion, e.g. walking forward"
         title="What this prompt does, in plain English"></textarea>
@@ -59,6 +60,15 @@ function buildStripForm(box, strip) {
     <div class="field">Body parts
       <div class="parts" id="strip-parts" title="The body parts this prompt drives; none: predicted from the text"></div>
       <div class="predicted-note" id="strip-predicted"></div>
+    </div>
+    <div class="field transition" role="group" aria-labelledby="strip-transition-title">
+      <span id="strip-transition-title">Blend in / out</span>
+      <div class="transition-row">
+        <output id="strip-transition" aria-labelledby="strip-transition-title"
+          aria-describedby="strip-transition-note"></output>
+        <button id="btn-edit-overlap" title="Open Options at the transition overlap, the blend of every prompt">Change in Options</button>
+      </div>
+      <p class="transition-note" id="strip-transition-note"></p>
     </div>
     <button id="strip-lock" class="lock-toggle" aria-pressed="false"
       title="Locked: Regenerate keeps this prompt's frames (L)">Lock</button>
@@ -111,6 +121,27 @@ function buildStripForm(box, strip) {
   }
   $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrips());
   $('strip-lock').addEventListener('click', () => setLocked([strip.id], !strip.locked));
+  $('btn-edit-overlap').addEventListener('click', () => {
+    $('options').open = true;
+    $('opt-overlap').focus();
+    $('opt-overlap').select();
+  });
+}
+
+// The blend that applies to `strip`: one transition overlap for the whole timeline (the
+// engine has no per-prompt blend-in / out), read-only here, set in Options.
+function renderTransition(strip) {
+  const o = effectiveOverlap(app.tl, overlapOption(), ui.view.fps);
+  const s = `${o.seconds} s`;
+  $('strip-transition').value = `${s} (${o.frames} frame${o.frames === 1 ? '' : 's'})`;
+  const from = o.source === 'options' ? '' : o.source === 'timeline' ?
+      ' (empty there, so the timeline\'s own "overlap" applies)' : ' (empty there, so the default applies)';
+  const short = strip.end - strip.start < o.seconds - 1e-9 ?
+      ` This prompt (${roundTime(strip.end - strip.start)} s) is shorter than the blend.` : '';
+  $('strip-transition-note').textContent =
+      `One for the whole timeline, set in Options → Transition overlap${from}: the engine ` +
+      'blends every change of prompt over the same overlap, so a prompt has no blend-in or ' +
+      'blend-out of its own.' + short;
 }
 
 // Fills the inspector's inputs from the selected strip (leaving the focused one as typed) and
@@ -127,7 +158,7 @@ export function renderInspectorFields() {
   const lock = $('strip-lock');
   lock.setAttribute('aria-pressed', strip.locked ? 'true' : 'false');
   lock.textContent = strip.locked ? '🔒 Locked: Regenerate keeps it' : '🔓 Lock (keep on Regenerate)';
-  lock.setAttribute('aria-label', strip.locked ? 'Unlock this prompt' : 'Lock this prompt');
+  // Its name is its visible text (no aria-label that differs from it); aria-pressed the state.
   // A locked prompt's frames are the result's: its text, times and parts are not edited.
   for (const id of ['strip-text', 'strip-start', 'strip-end']) $(id).disabled = !!strip.locked;
   for (const b of $('strip-parts').children) {
@@ -136,6 +167,7 @@ export function renderInspectorFields() {
     b.classList.toggle('on', on);
     b.setAttribute('aria-pressed', on ? 'true' : 'false');
   }
+  renderTransition(strip);
   const a = ui.view.annotations.get(strip.id) || {};
   $('strip-predicted').textContent = strip.bodyparts.length ? '' :
       a.predicted && a.predicted.length ? `none picked: predicted ${a.predicted.join(', ')}` :
