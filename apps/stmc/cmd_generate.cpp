@@ -45,7 +45,7 @@ struct GenerateCliOptions {
   std::string edit;        // --edit BASE: the motion to edit (docs/editing.md)
   std::string regenerate;  // --regenerate WINDOWS
   double edit_margin = 0.5;
-  std::string waypoint_method;  // empty: projection
+  std::string waypoint_method;  // empty: reconstruction
 };
 
 // The constraints' outcome as JSON (the report) and as one line (stdout).
@@ -188,9 +188,11 @@ STMC_REGISTER_COMMAND(
                       "With --edit: what to regenerate, comma separated: START-END seconds "
                       "(2.5-4.0) or TRACK:INTERVAL indices (1:0)");
       sub->add_option("--waypoint-method", o->waypoint_method,
-                      "How root waypoints are met (docs/editing.md): projection (default; the "
-                      "least change of the root velocities that reaches them, exact) or gradient "
-                      "(autograd steps on the waypoint loss)");
+                      "How root waypoints are met (docs/editing.md): reconstruction (default; "
+                      "the state guided through the denoiser so the legs follow the path, then "
+                      "the projection: exact, least foot skating, ~2.5x the time), projection "
+                      "(the least change of the root velocities that reaches them, exact) or "
+                      "gradient (autograd steps on the waypoint loss)");
       sub->add_option("--edit-margin", o->edit_margin,
                       "With --edit: seconds inside each window over which the base's hold fades "
                       "(0.5; 0 to 10)");

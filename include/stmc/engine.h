@@ -68,9 +68,9 @@ SamplerKind parse_sampler_kind(const std::string& name);
 std::string sampler_kind_name(SamplerKind kind);  // the name parse_sampler_kind reads
 CropContext parse_crop_context(const std::string& name);
 std::string crop_context_name(CropContext context);
-enum class WaypointMethod { kProjection, kGradient };
-// "projection", "gradient" (GenerateOptions::waypoint_method); throws OptionError
-// ("waypoint_method").
+enum class WaypointMethod { kProjection, kGradient, kReconstruction };
+// "projection", "gradient", "reconstruction" (GenerateOptions::waypoint_method); throws
+// OptionError ("waypoint_method").
 WaypointMethod parse_waypoint_method(const std::string& name);
 
 // Diagnostics: one denoiser prediction at diffusion step t (T−1 first), unnormalized features
@@ -147,11 +147,16 @@ struct GenerateOptions {
   std::vector<EditWindow> regenerate;
   double edit_margin_s = 0.5;  // inside each window: the base's hold ramps from 1 to 0
   // Root waypoints (Timeline::waypoints), applied to the predicted x0 at every denoising step:
-  // kProjection (default) puts the decoded root on the waypoints exactly (closed form);
-  // kGradient takes `waypoint_steps` gradient steps on the waypoint loss through the
-  // differentiable root decoder (libtorch autograd). docs/editing.md compares them.
-  WaypointMethod waypoint_method = WaypointMethod::kProjection;
+  // kProjection puts the decoded root on the waypoints exactly (closed form); kGradient takes
+  // `waypoint_steps` gradient steps on the waypoint loss through the differentiable root
+  // decoder (libtorch autograd); kReconstruction (default) is the projection and, before each
+  // denoiser pass, a step of the state along the waypoint loss's gradient taken through the
+  // denoiser (the model then paces the legs to the path: less foot skating, ~2.5x the time);
+  // `waypoint_strength` of the loss removed per step to first order. docs/editing.md
+  // compares them.
+  WaypointMethod waypoint_method = WaypointMethod::kReconstruction;
   int waypoint_steps = 8;
+  double waypoint_strength = 1.0;
   // Pose keyframes (Timeline::keyframes): the pose is imputed at its frame and, fading out,
   // over this long on each side (so the motion leads into it); exact at the frame itself.
   double keyframe_spread_s = 0.5;

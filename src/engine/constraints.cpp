@@ -200,6 +200,38 @@ torch::Tensor guide_waypoints(const torch::Tensor& x0,
   return out;
 }
 
+torch::Tensor waypoint_loss(const torch::Tensor& x0,
+                            const std::vector<ResolvedConstraints>& constraints,
+                            const torch::Tensor& mean, const torch::Tensor& scale) {
+  const torch::Tensor m = mean.narrow(0, rifke::kVelXY, 3);    // [3]
+  const torch::Tensor sc = scale.narrow(0, rifke::kVelXY, 3);  // [3]
+  torch::Tensor loss = torch::zeros({}, x0.options());
+  for (size_t i = 0; i < constraints.size(); ++i) {
+    const ResolvedConstraints& rc = constraints[i];
+    if (rc.waypoints.empty()) continue;
+    const int64_t T = rc.max_t;
+    const torch::Tensor v =
+        x0[static_cast<int64_t>(i)].narrow(0, 0, T).narrow(1, rifke::kVelXY, 3) * sc + m;
+    const torch::Tensor vx = v.select(1, 0), vy = v.select(1, 1), dth = v.select(1, 2);
+    const torch::Tensor zero = torch::zeros({1}, v.options());
+    const torch::Tensor th =
+        rc.start_heading + torch::cat({zero, torch::cumsum(dth, 0).narrow(0, 0, T - 1)});
+    const torch::Tensor c = torch::cos(th), s = torch::sin(th);
+    const torch::Tensor px =
+        rc.start_pos[0] + torch::cat({zero, torch::cumsum(c * vx - s * vy, 0).narrow(0, 0, T - 1)});
+    const torch::Tensor py =
+        rc.start_pos[1] + torch::cat({zero, torch::cumsum(s * vx + c * vy, 0).narrow(0, 0, T - 1)});
+    for (const ResolvedWaypoint& w : rc.waypoints) {
+      loss = loss + (px[w.frame] - w.x).square() + (py[w.frame] - w.y).square();
+      if (w.heading) {
+        const torch::Tensor d = th[w.frame] - *w.heading;
+        loss = loss + torch::atan2(torch::sin(d), torch::cos(d)).square();
+      }
+    }
+  }
+  return loss;
+}
+
 torch::Tensor project_waypoints(const torch::Tensor& x0,
                                 const std::vector<ResolvedConstraints>& constraints,
                                 const torch::Tensor& mean, const torch::Tensor& scale,

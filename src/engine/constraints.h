@@ -74,6 +74,14 @@ torch::Tensor guide_waypoints(const torch::Tensor& x0,
                               const std::vector<ResolvedConstraints>& constraints,
                               const torch::Tensor& mean, const torch::Tensor& scale, int steps);
 
+// The waypoint loss of the combined x0 [S, T, F] (normalized), differentiable in it, for
+// reconstruction guidance: Σ over waypoints of |p(f_w) − target_w|² (m²) plus, with a heading,
+// the wrapped heading error² (rad²), the root path decoded from the velocity features (heading
+// and XY integrated, spec §6). A zero scalar when no timeline has waypoints.
+torch::Tensor waypoint_loss(const torch::Tensor& x0,
+                            const std::vector<ResolvedConstraints>& constraints,
+                            const torch::Tensor& mean, const torch::Tensor& scale);
+
 // The measured-better equivalent (docs/editing.md): the least-norm change of the XY (and, for
 // waypoints with a heading, the heading) velocities that puts the decoded root on every
 // waypoint, solved in closed form segment by segment (constant per frame between waypoints,

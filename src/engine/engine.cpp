@@ -328,6 +328,17 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
     so.loop_frames = std::max(1, static_cast<int>(std::lround(options.loop_seconds * fps())));
     bool any_waypoint = false;
     for (const auto& rc : constraints) any_waypoint = any_waypoint || !rc.waypoints.empty();
+    // Reconstruction guidance for the user's waypoints; an edit's window ends alone (anchors)
+    // keep the projection, which the seam measurements were made with (docs/results.md).
+    bool any_user_waypoint = false;
+    for (const auto& rc : constraints)
+      for (const auto& w : rc.waypoints) any_user_waypoint = any_user_waypoint || !w.anchor;
+    if (any_user_waypoint && options.waypoint_method == WaypointMethod::kReconstruction) {
+      so.state_guidance.loss = [&](const torch::Tensor& x0) {
+        return engine::waypoint_loss(x0, constraints, norm_mean, norm_scale);
+      };
+      so.state_guidance.strength = options.waypoint_strength;
+    }
     if (any_waypoint) {
       so.guide_x0 = [&](int, const torch::Tensor& x0) {
         if (options.waypoint_method == WaypointMethod::kGradient)

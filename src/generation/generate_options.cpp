@@ -68,8 +68,9 @@ std::string crop_context_name(CropContext context) {
 WaypointMethod parse_waypoint_method(const std::string& name) {
   if (name == "projection") return WaypointMethod::kProjection;
   if (name == "gradient") return WaypointMethod::kGradient;
-  throw OptionError("waypoint_method",
-                    "unknown waypoint method '" + name + "' (expected projection or gradient)");
+  if (name == "reconstruction") return WaypointMethod::kReconstruction;
+  throw OptionError("waypoint_method", "unknown waypoint method '" + name +
+                                           "' (expected projection, gradient or reconstruction)");
 }
 
 void validate_generate_options(const GenerateOptions& o, const GenerationLimits& limits) {

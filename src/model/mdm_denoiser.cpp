@@ -411,6 +411,12 @@ torch::Tensor MdmModel::forward(const sampler::DenoiserInput& in) {
   return module_->forward(in.x, in.mask, in.t, in.tx, in.tx_mask);
 }
 
+torch::Tensor MdmModel::forward_differentiable(const sampler::DenoiserInput& in) {
+  if (module_->is_training())
+    throw_internal("MdmModel::forward_differentiable: the module is in training mode");
+  return module_->forward_train(in.x, in.mask, in.t, in.tx, in.tx_mask);
+}
+
 torch::Tensor MdmModel::forward_debug(const sampler::DenoiserInput& in, MdmActivations* debug) {
   return module_->forward(in.x, in.mask, in.t, in.tx, in.tx_mask, debug);
 }

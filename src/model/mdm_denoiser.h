@@ -132,6 +132,8 @@ class MdmModel : public sampler::Denoiser {
   ModelFile to_model_file() const;
 
   torch::Tensor forward(const sampler::DenoiserInput& in) override;
+  // forward_train in eval mode (no dropout): differentiable in in.x, the weights frozen.
+  torch::Tensor forward_differentiable(const sampler::DenoiserInput& in) override;
   int n_features() const override { return module_->config().nfeats; }
   // The forward pass that also records the intermediate activations.
   torch::Tensor forward_debug(const sampler::DenoiserInput& in, MdmActivations* debug);

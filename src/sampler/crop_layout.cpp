@@ -192,6 +192,18 @@ torch::Tensor CropLayout::combine(const torch::Tensor& crops) const {
   return out;
 }
 
+torch::Tensor CropLayout::combine_differentiable(const torch::Tensor& crops) const {
+  const int64_t f = n_features_;
+  if (crops.dim() != 3 || crops.size(0) != n_crops() || crops.size(1) != max_len_ ||
+      crops.size(2) != f) {
+    throw_internal("CropLayout::combine_differentiable: unexpected crop batch shape");
+  }
+  const torch::Tensor rows = crops.reshape({-1, f}).index_select(0, comb_src_) * comb_w_;
+  return torch::zeros({static_cast<int64_t>(n_seq_) * n_frames_, f}, crops.options())
+      .index_add(0, comb_dst_, rows)
+      .view({n_seq_, n_frames_, f});
+}
+
 torch::Tensor CropLayout::lerp_transitions(const torch::Tensor& x) const {
   torch::Tensor out = x.clone();  // [S, T, F]
   for (const LerpWindow& win : lerp_) {

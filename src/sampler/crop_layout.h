@@ -48,6 +48,9 @@ class CropLayout {
   // crops [N, Lmax, F] -> x0 [n_seq, n_frames, F]: Σ bp_info − Σ bp_trans_info; frames that no
   // entry covers (>= max_t of a shorter timeline) are 0.
   torch::Tensor combine(const torch::Tensor& crops) const;
+  // The same sum in libtorch ops (index_add), differentiable in `crops`; combine() is the fast
+  // plain loop.
+  torch::Tensor combine_differentiable(const torch::Tensor& crops) const;
   // SINC-lerp (interpolate_intervals): in every bp_trans_info_lerp window [s, e) of D frames the
   // body part's features become x[s]·w + x[e−1]·(1 − w), w = linspace(1, 0, D), read from the
   // input and written to a copy. x [n_seq, n_frames, F] -> same.

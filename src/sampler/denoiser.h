@@ -20,6 +20,10 @@ class Denoiser {
   // The x0 prediction in normalized feature space, [B, L, F] float32. Values at padded frames
   // are unspecified. Must not keep references to the inputs.
   virtual torch::Tensor forward(const DenoiserInput& in) = 0;
+  // The same prediction, differentiable in in.x (libtorch autograd; the weights stay frozen),
+  // for reconstruction guidance (docs/editing.md). Error(kUnsupported) where a denoiser has
+  // none.
+  virtual torch::Tensor forward_differentiable(const DenoiserInput& in);
   virtual int n_features() const = 0;
 };
 

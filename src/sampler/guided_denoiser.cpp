@@ -1,6 +1,7 @@
 #include "sampler/guided_denoiser.h"
 
 #include <algorithm>
+#include <optional>
 #include <string>
 
 #include "stmc/error.h"
@@ -106,7 +107,12 @@ GuidedDenoiser::GuidedDenoiser(Denoiser& denoiser, const CropTexts& texts, std::
   lengths_t_ = to_i64(std::vector<int64_t>(lengths_.begin(), lengths_.end()));  // [N]
 }
 
-torch::Tensor GuidedDenoiser::operator()(const torch::Tensor& crops, int t) {
+torch::Tensor Denoiser::forward_differentiable(const DenoiserInput&) {
+  throw Error(ErrorCode::kUnsupported,
+              "this denoiser has no differentiable forward (reconstruction guidance needs one)");
+}
+
+torch::Tensor GuidedDenoiser::operator()(const torch::Tensor& crops, int t, bool differentiable) {
   const int64_t n = n_crops();
   if (crops.dim() != 3 || crops.size(0) != n) {
     throw_internal("GuidedDenoiser: crops must be [" + std::to_string(n) + ", L, F], got " +
@@ -116,7 +122,8 @@ torch::Tensor GuidedDenoiser::operator()(const torch::Tensor& crops, int t) {
   for (int len : lengths_) {
     if (len > l_max) throw_internal("GuidedDenoiser: crop batch shorter than a crop");
   }
-  torch::NoGradGuard no_grad;
+  std::optional<torch::NoGradGuard> no_grad;
+  if (!differentiable) no_grad.emplace();
   torch::Tensor cond = torch::zeros({n, l_max, f}, crops.options());    // [N, Lmax, F]
   torch::Tensor uncond = torch::zeros({n, l_max, f}, crops.options());  // [N, Lmax, F]
   for (const Packed& p : packed_) {
@@ -130,7 +137,8 @@ torch::Tensor GuidedDenoiser::operator()(const torch::Tensor& crops, int t) {
     in.t = torch::full({rows}, static_cast<int64_t>(t), torch::kInt64);  // [R]
     in.tx = p.tx;                                                        // [R, K, D]
     in.tx_mask = p.tx_mask;                                              // [R, K]
-    torch::Tensor out = denoiser_.forward(in);                           // [R, Lg, F]
+    torch::Tensor out = differentiable ? denoiser_.forward_differentiable(in)
+                                       : denoiser_.forward(in);  // [R, Lg, F]
     if (out.dim() != 3 || out.size(0) != rows || out.size(1) != p.length || out.size(2) != f) {
       throw_internal("denoiser returned " + shape_str(out) + " for an input " + shape_str(in.x));
     }

@@ -32,7 +32,9 @@ class GuidedDenoiser {
 
   // crops [N, Lmax, F] float32 (values beyond each length are ignored), t in 0..T-1.
   // Returns the guided x0 [N, Lmax, F], zero beyond each crop's length.
-  torch::Tensor operator()(const torch::Tensor& crops, int t);
+  // `differentiable`: through Denoiser::forward_differentiable, so the result carries autograd
+  // history back to `crops` (reconstruction guidance); otherwise under NoGradGuard.
+  torch::Tensor operator()(const torch::Tensor& crops, int t, bool differentiable = false);
 
   const std::vector<ForwardGroup>& groups() const { return groups_; }
   GroupingStats stats() const { return grouping_stats(groups_); }

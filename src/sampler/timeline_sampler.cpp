@@ -107,7 +107,7 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
 
   bool any_loop = false;
   for (bool l : options.loop) any_loop = any_loop || l;
-  if (sinc && (any_loop || options.guide_x0)) {
+  if (sinc && (any_loop || options.guide_x0 || options.state_guidance.loss)) {
     throw_invalid(std::string(sampling_mode_name(options.mode)) +
                   " mode: loops and root waypoints need the STMC sampler (mode stmc, onetext or "
                   "singletrack)");
@@ -147,6 +147,7 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
   // SINC: one x_t per crop [N, Lmax, F]; x0 = CFG(x_t) (p_sample on the crops).
   std::vector<int64_t> shape;
   X0Fn x0_fn;
+  X0Fn differentiable_x0;  // STMC: the state -> the combined x0 [S, T, F], with autograd
   // Own context (STMC): one flat state, the timeline [S, T, F] then every crop's own state
   // [N, Lmax, F]; the loops update both with the same rule (the own state's x0 is the crop's own
   // prediction). Everything else (loop crops, guidance, imputation) sees the timeline part.
@@ -157,23 +158,35 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
   const std::vector<int64_t> cr_shape = {layout.n_crops(), layout.max_crop_length(), n_features};
   if (!sinc) {
     shape = own_context ? std::vector<int64_t>{n_tl + n_cr} : seq_shape;
+    // The loop crops blended into the combine [S, T, F] (differentiable: through autograd).
+    auto blend_wrap = [&](const torch::Tensor& x, const torch::Tensor& combined, int t,
+                          bool differentiable) {
+      if (!wrap) return combined;
+      const int64_t f = n_features;
+      const int64_t n_loop = static_cast<int64_t>(loops.lengths.size());
+      const torch::Tensor xf = x.reshape({-1, f});
+      const torch::Tensor wx = xf.index_select(0, loops.src).view({n_loop, loops.l_max, f});
+      const torch::Tensor wx0 =
+          (*wrap)(wx, t, differentiable).reshape({-1, f}).index_select(0, loops.dst_pos);
+      const torch::Tensor flat = combined.reshape({-1, f});
+      const torch::Tensor cur = flat.index_select(0, loops.dst);
+      return flat.index_copy(0, loops.dst, cur + loops.weight * (wx0 - cur)).view(combined.sizes());
+    };
     // The crops' predictions -> the timeline's x0: the combine, the loop crops, the guidance.
-    auto finish = [&](const torch::Tensor& x, const torch::Tensor& crops_x0, int t) {
-      torch::Tensor combined = layout.combine(crops_x0);  // [S, T, F]
-      if (wrap) {
-        const int64_t f = n_features;
-        const int64_t n_loop = static_cast<int64_t>(loops.lengths.size());
-        const torch::Tensor xf = x.reshape({-1, f});
-        const torch::Tensor wx = xf.index_select(0, loops.src).view({n_loop, loops.l_max, f});
-        const torch::Tensor wx0 = (*wrap)(wx, t).reshape({-1, f}).index_select(0, loops.dst_pos);
-        torch::Tensor flat = combined.reshape({-1, f}).clone();
-        const torch::Tensor cur = flat.index_select(0, loops.dst);
-        flat.index_copy_(0, loops.dst, cur + loops.weight * (wx0 - cur));
-        combined = flat.view(combined.sizes());
-      }
+    auto finish = [&, blend_wrap](const torch::Tensor& x, const torch::Tensor& crops_x0, int t) {
+      torch::Tensor combined = blend_wrap(x, layout.combine(crops_x0), t, false);  // [S, T, F]
       if (options.guide_x0) combined = options.guide_x0(t, combined);
       if (options.on_x0) options.on_x0(t, crops_x0, combined);
       return combined;
+    };
+    // The model's combined x0 of a state, differentiable in it (reconstruction guidance).
+    differentiable_x0 = [&, blend_wrap](const torch::Tensor& state, int t) {
+      const torch::Tensor x = own_context ? state.narrow(0, 0, n_tl).view(seq_shape) : state;
+      const torch::Tensor crops = own_context
+                                      ? torch::where(layout.driven(), layout.crop(x),
+                                                     state.narrow(0, n_tl, n_cr).view(cr_shape))
+                                      : layout.crop(x);
+      return blend_wrap(x, layout.combine_differentiable(guided(crops, t, true)), t, true);
     };
     if (!own_context) {
       x0_fn = [&, finish](const torch::Tensor& x, int t) {
@@ -210,6 +223,24 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       if (!own_context) return state + weight * (noisy - state);
       const torch::Tensor x = state.narrow(0, 0, n_tl).view(seq_shape);
       return torch::cat({(x + weight * (noisy - x)).reshape({-1}), state.narrow(0, n_tl, n_cr)});
+    };
+  }
+  const StateGuidance& sg = options.state_guidance;
+  if (sg.loss) {
+    if (!(sg.strength > 0.0) || !std::isfinite(sg.strength))
+      throw_invalid("reconstruction guidance: strength must be > 0");
+    hooks.impute = [&, before = hooks.impute](int t, const torch::Tensor& state) {
+      torch::Tensor s = before ? before(t, state) : state;
+      if (t < sg.min_t) return s;
+      torch::AutoGradMode grad_mode(true);  // the loops run under NoGradGuard
+      const torch::Tensor xs = s.detach().requires_grad_(true);
+      const torch::Tensor loss = sg.loss(differentiable_x0(xs, t));
+      const double l = loss.item<double>();
+      if (!(l > 0.0) || !std::isfinite(l)) return s;
+      const torch::Tensor g = torch::autograd::grad({loss}, {xs})[0];
+      const double g2 = g.square().sum().item<double>();
+      if (!(g2 > 0.0) || !std::isfinite(g2)) return s;
+      return (s - static_cast<float>(sg.strength * l / g2) * g).detach();
     };
   }
   torch::Tensor x0 =

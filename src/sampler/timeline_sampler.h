@@ -49,6 +49,19 @@ struct Imputation {
   bool defined() const { return known.defined(); }
 };
 
+// Reconstruction guidance (docs/editing.md), STMC mode only. At every step t >= `min_t`,
+// before the denoiser's pass, the state moves against the gradient of `loss` (the combined x0
+// [S, T, F], normalized, as the model predicts it from the state: differentiable, through
+// Denoiser::forward_differentiable) by the step that would remove `strength` of the loss to
+// first order: x_t <- x_t − strength·L/|∇L|²·∇L. The model then reads the changed state, so
+// what it derives from other features (the root from the legs) follows. guide_x0 is not in
+// the loss.
+struct StateGuidance {
+  std::function<torch::Tensor(const torch::Tensor& x0)> loss;
+  double strength = 1.0;
+  int min_t = 0;
+};
+
 struct SamplerOptions {
   SamplingMode mode = SamplingMode::kStmc;
   Solver solver = Solver::kDdpm;
@@ -67,6 +80,7 @@ struct SamplerOptions {
   // STMC mode only: at every step t, the combined x0 [S, T, F] (normalized) -> a guided x0 of the
   // same shape (root waypoints; docs/editing.md). Called before the step's update.
   std::function<torch::Tensor(int t, const torch::Tensor& x0)> guide_x0;
+  StateGuidance state_guidance;  // STMC mode only: reconstruction guidance
   // STMC mode only, per timeline (empty: none): the end joins the start. A wrap crop over the
   // last and the first `loop_frames` frames (fewer for short timelines) is denoised with the
   // empty text, as a transition, and blended into the combine with a weight that peaks at the

@@ -309,7 +309,8 @@ TEST(Edit, KeyframeWaypointAndLoopConstraintsAreMet) {
   const Motion none = engine.generate(timeline(), o);
   const double free_miss = std::hypot(none.trans[20 * 3] - 0.5, none.trans[20 * 3 + 1] - 0.2);
   EXPECT_GT(free_miss, 0.05);
-  for (const auto method : {WaypointMethod::kProjection, WaypointMethod::kGradient}) {
+  for (const auto method :
+       {WaypointMethod::kProjection, WaypointMethod::kGradient, WaypointMethod::kReconstruction}) {
     o.waypoint_method = method;
     GenerateStats stats;
     const Motion m = engine.generate(tl, o, &stats);
@@ -318,14 +319,16 @@ TEST(Edit, KeyframeWaypointAndLoopConstraintsAreMet) {
     EXPECT_LT(r.keyframe_error_m[0], 1e-6);
     ASSERT_EQ(r.waypoint_error_m.size(), 2u);
     // The gradient steps only approach the waypoints (docs/editing.md); the projection is exact.
-    const double tol = method == WaypointMethod::kProjection ? 1e-4 : 0.5 * free_miss;
+    // Reconstruction ends with the projection, so it is exact too.
+    const bool exact = method != WaypointMethod::kGradient;
+    const double tol = exact ? 1e-4 : 0.5 * free_miss;
     EXPECT_LT(r.waypoint_error_m[0], tol);
-    if (method == WaypointMethod::kProjection) {
+    if (exact) {
       EXPECT_LT(r.waypoint_error_m[1], tol);
     }
     EXPECT_NEAR(m.trans[20 * 3], 0.5, tol);
-    // The heading at the second waypoint (projection only: the gradient's is approximate).
-    if (method == WaypointMethod::kProjection) {
+    // The heading at the second waypoint (exact methods only: the gradient's is approximate).
+    if (exact) {
       const double want = motion::smplrifke::kExtractJointsFirstAngle + M_PI / 2;
       EXPECT_NEAR(std::remainder(motion::motion_heading(m, 50) - want, 2 * M_PI), 0.0, 1e-4);
     }

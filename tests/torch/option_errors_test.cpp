@@ -99,7 +99,7 @@ const std::vector<BadOption>& bad_options() {
       {"unknown waypoint method",
        [](GenerateOptions& g) { g.waypoint_method = parse_waypoint_method("spline"); },
        "--waypoint-method spline", R"({"waypoint_method": "spline"})", "waypoint_method",
-       "unknown waypoint method 'spline' (expected projection or gradient)"},
+       "unknown waypoint method 'spline' (expected projection, gradient or reconstruction)"},
       {"edit margin above the limit", [](GenerateOptions& g) { g.edit_margin_s = 11; },
        "--edit-margin 11", R"({"edit_margin": 11})", "edit_margin", "11 is not in [0, 10]"},
   };

@@ -49,6 +49,12 @@ class ConstantDenoiser : public sampler::Denoiser {
 class MixingDenoiser : public sampler::Denoiser {
  public:
   torch::Tensor forward(const sampler::DenoiserInput& in) override;
+  // Its ops are differentiable as they are.
+  torch::Tensor forward_differentiable(const sampler::DenoiserInput& in) override {
+    ++grad_calls;
+    return forward(in);
+  }
+  int grad_calls = 0;
   int n_features() const override { return kFeatures; }
   int calls = 0;
 };

@@ -64,6 +64,69 @@ TEST(CropLayout, CombineOfCropsIsTheIdentityWithNetWeightOne) {
   EXPECT_EQ(back[1].narrow(0, 50, 110).abs().max().item<float>(), 0.0f);  // >= max_t
 }
 
+// The differentiable combine is the fast one's sum, and carries gradients back to the crops.
+TEST(CropLayout, DifferentiableCombineEqualsTheLoop) {
+  const auto features = test::load_bp_features();
+  const CropLayout layout({test::circle_arms_plan(), test::single_text_plan(50)}, features,
+                          kFeatures);
+  const torch::Tensor crops = layout.crop(torch::randn({2, 160, kFeatures}));
+  const torch::Tensor fast = layout.combine(crops);
+  torch::AutoGradMode grad_mode(true);
+  const torch::Tensor leaf = crops.clone().requires_grad_(true);
+  const torch::Tensor diff = layout.combine_differentiable(leaf);
+  EXPECT_LT(max_abs_diff(diff.detach(), fast), 1e-5);
+  const torch::Tensor g = torch::autograd::grad({diff.sum()}, {leaf})[0];
+  // d(sum)/d(crop entry) is the entry's net weight: 1 where a text drives it, 0 on padding.
+  EXPECT_EQ(g[0][0][0].item<float>(), 1.0f);
+  EXPECT_EQ(g[4].narrow(0, 50, 110).abs().max().item<float>(), 0.0f);
+}
+
+// Reconstruction guidance: the state moves along the loss's gradient through the denoiser, so
+// the final x0 meets a target the denoiser alone misses; refused in SINC modes, and a denoiser
+// without a differentiable forward says so.
+TEST(TimelineSampler, ReconstructionGuidanceReachesTheLossThroughTheDenoiser) {
+  const auto features = test::load_bp_features();
+  const std::vector<Plan> plans = {test::circle_arms_plan()};
+  const CropTexts texts = test::constant_texts({1, 2, 0.5f, 0.5f}, 0.5f);
+  // The target: feature 3's mean over frames 20..60 at 4 (the denoiser's own x0 is near 1).
+  const auto loss = [](const torch::Tensor& x0) {
+    return (x0[0].narrow(0, 20, 40).select(1, 3).mean() - 4.0).square();
+  };
+  double miss[2] = {0, 0};
+  for (int guided = 0; guided < 2; ++guided) {
+    test::MixingDenoiser den;
+    SamplerOptions opt;
+    opt.solver = Solver::kDdim;
+    opt.ddim_steps = 20;
+    if (guided) opt.state_guidance.loss = loss;
+    GoldenNoise noise(1);
+    const SampleResult r = sample_timelines(den, schedule(), plans, texts, features, noise, opt);
+    miss[guided] = loss(r.x0).item<double>();
+    EXPECT_EQ(den.grad_calls > 0, guided == 1);
+  }
+  EXPECT_GT(miss[0], 1.0);
+  EXPECT_LT(miss[1], 0.05 * miss[0]) << "unguided " << miss[0];
+
+  SamplerOptions sinc;
+  sinc.mode = SamplingMode::kSinc;
+  sinc.state_guidance.loss = loss;
+  test::MixingDenoiser den;
+  GoldenNoise noise(1);
+  EXPECT_THROW(sample_timelines(den, schedule(), {test::circle_arms_sinc_plan()},
+                                test::constant_texts({1, 2}, 0.5f), features, noise, sinc),
+               Error);
+  test::ConstantDenoiser flat;
+  SamplerOptions opt;
+  opt.state_guidance.loss = loss;
+  try {
+    sample_timelines(flat, schedule(), plans, texts, features, noise, opt);
+    ADD_FAILURE() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kUnsupported);
+    EXPECT_NE(std::string(e.what()).find("differentiable"), std::string::npos) << e.what();
+  }
+}
+
 // A denoiser returning a constant per crop: wherever one text covers a body part the output is
 // that constant; in a transition window it is text A + text B − transition (spec §3 step 4).
 TEST(TimelineSampler, StmcCombineIsExactWithConstantCrops) {

@@ -212,6 +212,17 @@ TEST(TrainForward, EqualsInferenceForwardInEvalMode) {
   std::printf("[ train   ] training vs inference forward: max |diff| %.2e\n", err);
   EXPECT_LT(err, 1e-5);
   EXPECT_GT(a.abs().max().item<double>(), 1e-2);  // not trivially zero
+  // The sampler's differentiable forward (reconstruction guidance): the same prediction, with
+  // gradients to the input and none to the frozen weights.
+  {
+    torch::AutoGradMode grad_mode(true);
+    stmc::sampler::DenoiserInput in{x.clone().requires_grad_(true), mask, t, tx, tx_mask};
+    const torch::Tensor y = m->forward_differentiable(in);
+    EXPECT_LT((y.detach() - a).abs().max().item<double>(), 1e-5);
+    const torch::Tensor g = torch::autograd::grad({y.square().sum()}, {in.x})[0];
+    EXPECT_GT(g.abs().max().item<double>(), 1e-4);
+    for (const auto& p : net->parameters()) EXPECT_FALSE(p.requires_grad());
+  }
   // Dropout is active in training mode and off in eval mode.
   net->train();
   const torch::Tensor d = net->forward_train(x, mask, t, tx, tx_mask);
