@@ -318,41 +318,78 @@ void restore_kept_frames(Motion& motion, const Motion& from, const std::vector<F
   }
 }
 
-void restore_keyframe_poses(Motion& cleaned, const Motion& decoded, const ResolvedConstraints& rc,
-                            int radius) {
-  if (rc.keyframes.empty() || cleaned.n_frames != decoded.n_frames) return;
+void restore_keyframe_poses(Motion& cleaned, const ResolvedConstraints& rc, int radius) {
+  if (rc.keyframes.empty()) return;
   const int T = cleaned.n_frames;
-  // Per frame and joint: the weight of the decoded rotation (the largest of the keyframes').
-  std::vector<double> w(static_cast<size_t>(T) * kNumBodyJoints, 0.0);
-  for (const ResolvedKeyframe& k : rc.keyframes) {
-    std::array<bool, kNumBodyJoints> take{};
-    for (int j : k.joints)  // the joint's own rotation (hands 22, 23 have none) and its parents'
-      for (int a = j < kNumBodyJoints ? j : motion::kSmplParents[j]; a >= 0;
-           a = motion::kSmplParents[a]) {
-        take[a] = true;
-        if (a == 0) break;
-      }
-    for (int d = -radius; d <= radius; ++d) {
-      const int t = k.frame + d;
-      if (t < 0 || t >= T) continue;
-      const double wd = 1.0 - static_cast<double>(std::abs(d)) / (radius + 1);
-      for (int j = 0; j < kNumBodyJoints; ++j)
-        if (take[j]) w[t * kNumBodyJoints + j] = std::max(w[t * kNumBodyJoints + j], wd);
-    }
-  }
+  constexpr int J = kNumBodyJoints;
+  const auto local = [&](int t, int j) {
+    const double* p = &cleaned.poses[(static_cast<size_t>(t) * J + j) * 3];
+    return motion::axis_angle_to_matrix({p[0], p[1], p[2]});
+  };
   bool any = false;
-  for (int t = 0; t < T; ++t)
-    for (int j = 0; j < kNumBodyJoints; ++j) {
-      const double wj = w[t * kNumBodyJoints + j];
-      if (wj <= 0) continue;
-      double* p = &cleaned.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3];
-      const double* q = &decoded.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3];
-      const motion::Vec3 r = motion::quat_to_axis_angle(
-          motion::quat_slerp(motion::axis_angle_to_quat({p[0], p[1], p[2]}),
-                             motion::axis_angle_to_quat({q[0], q[1], q[2]}), wj));
-      p[0] = r[0], p[1] = r[1], p[2] = r[2];
-      any = true;
+  for (const ResolvedKeyframe& k : rc.keyframes) {
+    const int tk = k.frame;
+    if (tk < 0 || tk >= T) continue;
+    // The constrained joints with a rotation (hands 22, 23 have none: their wrists do) and
+    // their ancestors.
+    std::array<bool, J> changed{};
+    for (int j : k.joints)
+      for (int a = j < J ? j : motion::kSmplParents[j]; a > 0; a = motion::kSmplParents[a])
+        changed[a] = true;
+    // The pose's rotations: its pelvis without its heading (as the decoder reads feature 4..9).
+    std::array<motion::Mat3, J> src, src_global, model, model_global, target_global;
+    for (int j = 0; j < J; ++j) {
+      src[j] = motion::rotation_6d_to_matrix(&k.values[rifke::kRot6d + 6 * j]);
+      model[j] = local(tk, j);
     }
+    const motion::Vec3 sz = motion::matrix_to_euler_zyx(src[0]);
+    src[0] = motion::rot_y(sz[1]) * motion::rot_x(sz[2]);
+    const motion::Vec3 mz = motion::matrix_to_euler_zyx(model[0]);
+    const motion::Mat3 heading = motion::rot_z(mz[0]);
+    for (int j = 0; j < J; ++j) {
+      const int p = motion::kSmplParents[j];
+      src_global[j] = j == 0 ? src[0] : src_global[p] * src[j];
+      model_global[j] = j == 0 ? model[0] : model_global[p] * model[j];
+    }
+    // New orientations at the keyframe, in the motion's own heading: the pelvis's tilt, the
+    // constrained joints and their ancestors take the pose's (so the constrained joints land
+    // where the pose has them, root-relative, whatever the skeleton); the pelvis's other
+    // children (the legs of an arm keyframe) keep their orientation in the world, so the feet
+    // stay nearly where they were; every other free joint keeps its local rotation.
+    target_global[0] = heading * src[0];
+    for (int j = 1; j < J; ++j) {
+      const int p = motion::kSmplParents[j];
+      if (changed[j])
+        target_global[j] = heading * src_global[j];
+      else if (p == 0)
+        target_global[j] = model_global[j];
+      else
+        target_global[j] = target_global[p] * model[j];
+    }
+    // Each joint's change of local rotation at the keyframe, faded in over `radius` frames on
+    // each side: R'(t) = slerp(I, Δ, w)·R(t).
+    std::array<motion::Quat, J> delta;
+    for (int j = 0; j < J; ++j) {
+      const int p = motion::kSmplParents[j];
+      const motion::Mat3 want =
+          j == 0 ? target_global[0] : motion::transpose(target_global[p]) * target_global[j];
+      delta[j] = motion::matrix_to_quat(want * motion::transpose(model[j]));
+    }
+    const motion::Quat identity = {1, 0, 0, 0};
+    for (int d = -radius; d <= radius; ++d) {
+      const int t = tk + d;
+      if (t < 0 || t >= T) continue;
+      const double w = 1.0 - static_cast<double>(std::abs(d)) / (radius + 1);
+      for (int j = 0; j < J; ++j) {
+        const motion::Mat3 r =
+            motion::quat_to_matrix(motion::quat_slerp(identity, delta[j], w)) * local(t, j);
+        const motion::Vec3 aa = motion::matrix_to_axis_angle(r);
+        double* p = &cleaned.poses[(static_cast<size_t>(t) * J + j) * 3];
+        p[0] = aa[0], p[1] = aa[1], p[2] = aa[2];
+      }
+    }
+    any = true;
+  }
   if (!any) return;
   const std::vector<double> rest =
       motion::rest_joints_from_lengths(motion::median_bone_lengths(cleaned.joints, T));

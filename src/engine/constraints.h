@@ -98,12 +98,13 @@ Motion finish_constrained(const float* feats, const ResolvedConstraints& rc, dou
 // Frames outside `spans` copied from `from` (the clean-up ran on the whole motion).
 void restore_kept_frames(Motion& motion, const Motion& from, const std::vector<FrameSpan>& spans);
 // After the clean-up (which refits one skeleton, smooths rotations and holds the feet, and so
-// moves a keyframe's pose by centimetres): at each keyframe the local rotations of its
-// constrained joints and their ancestors are `decoded`'s again (exact at the keyframe), blended
-// back to the cleaned ones over `radius` frames on each side (slerp); joints by FK on the
-// cleaned motion's skeleton.
-void restore_keyframe_poses(Motion& cleaned, const Motion& decoded, const ResolvedConstraints& rc,
-                            int radius);
+// moves a keyframe's pose by centimetres): at each keyframe the pelvis's tilt, the constrained
+// joints and their ancestors take the pose's orientations again in the motion's own heading, so
+// the constrained joints are where the pose has them, root-relative (a part keyframe turns the
+// torso to the pose's; the pelvis's free children keep their world orientation, so free legs
+// stay nearly planted); the change fades in over `radius` frames on each side (slerp); joints
+// by FK on the cleaned motion's skeleton.
+void restore_keyframe_poses(Motion& cleaned, const ResolvedConstraints& rc, int radius);
 // The keyframe and waypoint errors of the final motion.
 void measure_constraints(const Motion& motion, const ResolvedConstraints& rc,
                          ConstraintReport* report);

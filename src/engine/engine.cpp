@@ -21,8 +21,8 @@
 namespace stmc {
 
 namespace {
-// Frames on each side of a keyframe over which its decoded pose fades back into the cleaned
-// motion (engine::restore_keyframe_poses).
+// Frames on each side of a keyframe over which its pose fades back into the cleaned motion
+// (engine::restore_keyframe_poses).
 constexpr int kKeyframeRestoreFrames = 4;
 }  // namespace
 
@@ -375,16 +375,15 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
   std::vector<CleanupReport> cleanup;
   if (options.cleanup) {
     for (size_t i = 0; i < out.size(); ++i) {
-      // Keyframes stay exact: their poses are the decoded ones again after the clean-up.
-      const Motion decoded = constraints[i].keyframes.empty() ? Motion() : out[i];
-      // ... on the (first) keyframe's own skeleton, so its joints land where it put them.
+      // Keyframes stay exact: their poses are restored after the clean-up, on the (first)
+      // keyframe's own skeleton, so its joints land where it put them.
       CleanupOptions co = options.cleanup_options;
       if (!constraints[i].keyframes.empty() && !co.bone_lengths &&
           co.skeleton == SkeletonSource::kRotations)
         co.bone_lengths = constraints[i].keyframes.front().bones;
       cleanup.push_back(clean_motion(out[i], co));
       if (!constraints[i].keyframes.empty())
-        engine::restore_keyframe_poses(out[i], decoded, constraints[i], kKeyframeRestoreFrames);
+        engine::restore_keyframe_poses(out[i], constraints[i], kKeyframeRestoreFrames);
     }
   }
   for (size_t i = 0; i < plans.size(); ++i) {

@@ -361,6 +361,22 @@ TEST(Edit, KeyframeWaypointAndLoopConstraintsAreMet) {
     const auto want = motion::median_bone_lengths(clean.joints, clean.n_frames);
     const auto got = motion::median_bone_lengths(m.joints, m.n_frames);
     for (int j = 1; j < kNumJoints; ++j) EXPECT_NEAR(got[j], want[j], 1e-6) << "bone " << j;
+    // A keyframe of one body part: its joints are where the pose has them, root-relative,
+    // because the spine above the pelvis (and, for the legs and spine, the pelvis's tilt)
+    // turns to the pose's; the rest of the body keeps the model's pose away from the keyframe.
+    for (const char* part : {"left arm", "right arm", "legs", "spine", "head"}) {
+      const std::string one = R"({"tracks": [{"intervals": [
+          {"text": "walk in a circle", "start": 0, "end": 3, "bodyparts": ["legs"]}]}],
+        "constraints": {"keyframes": [{"time": 1.5, "motion": "clean.npz", "frame": 5,
+                                       "bodyparts": [")" +
+                              std::string(part) + R"("]}]}})";
+      core::write_file_atomic(dir + "/p.json", one);
+      GenerateStats ps;
+      const Motion pm = engine.generate(read_timelines_file(dir + "/p.json").at(0), c, &ps);
+      ASSERT_EQ(ps.constraints.at(0).keyframe_error_m.size(), 1u);
+      EXPECT_LT(ps.constraints[0].keyframe_error_m[0], 0.02) << part;
+      EXPECT_EQ(pm.n_frames, 60);
+    }
   }
   // A loop: the last frame is closer to the first than without the wrap crop.
   const auto gap = [](const Motion& m) {
