@@ -1,5 +1,7 @@
-// Edits of the selected strips: delete, copy / paste (at the playhead) / duplicate (right after
-// them), split at the playhead, nudge by a frame or 0.1 s. Each is one undoable edit.
+// Edits of the selected strips: delete, cut, copy / paste (at the playhead) / duplicate (right
+// after them), split at the playhead, nudge by a frame or 0.1 s. Each is one undoable edit; one
+// that would change a locked strip is refused as a whole (edits.js refuseLocked).
+import {refuseLocked} from './edits.js';
 import {commit} from './history.js';
 import {selectedIds, selectStrips} from './selection.js';
 import {app, ui} from './state.js';
@@ -11,10 +13,22 @@ let clipboard = [];
 
 export function deleteSelectedStrips() {
   const ids = selectedIds();
-  if (!ids.length) return;
+  if (!ids.length || refuseLocked(ids)) return;
   for (const id of ids) removeStrip(app.tl, id);
   selectStrips([]);
   commit(ids.length > 1 ? 'delete strips' : 'delete strip');
+}
+
+// Cut: copies the selected strips and removes them (one edit); refused, copying nothing, when
+// one is locked.
+export function cutSelectedStrips() {
+  const ids = selectedIds();
+  if (!ids.length || refuseLocked(ids)) return false;
+  clipboard = copyStrips(app.tl, ids);
+  for (const id of ids) removeStrip(app.tl, id);
+  selectStrips([]);
+  commit('cut');
+  return true;
 }
 
 export function copySelectedStrips() {
@@ -46,6 +60,7 @@ export function duplicateSelectedStrips() {
 export function splitAtPlayhead() {
   const t = ui.view.playheadT;
   const ids = selectedIds().length ? selectedIds() : activeStrips(app.tl, t).map((s) => s.id);
+  if (refuseLocked(ids)) return false;
   const right = ids.map((id) => splitStrip(app.tl, id, t)).filter(Boolean);
   if (!right.length) return false;
   selectStrips(right.map((s) => s.id));
@@ -56,7 +71,7 @@ export function splitAtPlayhead() {
 // Moves the selected strips by dt seconds (together; they stop at a neighbour or 0 s).
 export function nudgeSelectedStrips(dt) {
   const ids = selectedIds();
-  if (!ids.length) return;
+  if (!ids.length || refuseLocked(ids)) return;
   const from = new Map(allStrips(app.tl).map(({strip}) => [strip.id, strip.start]));
   if (moveStrips(app.tl, ids, dt, from) !== 0) commit('nudge');
 }

@@ -4,6 +4,7 @@
 // (jobs.js generate({regenerate: true})).
 import {commit} from './history.js';
 import {$, app, ui} from './state.js';
+import {stripPlace} from './timeline_checks.js';
 import {findStrip, newId, roundTime} from './timeline_model.js';
 
 // A unit quaternion (w, x, y, z; the motion JSON's rotations) as an axis-angle triple (rad).
@@ -22,6 +23,21 @@ export function setLocked(ids, on) {
   if (on === undefined) on = !strips.every((s) => s.locked);
   for (const s of strips) s.locked = on;
   commit(on ? 'lock' : 'unlock');
+}
+
+// A locked strip is changed by no edit (docs/web.md "Editing a result"): an edit of the strips
+// `ids` (a move, resize, split, delete, cut, the inspector's fields) that includes a locked one
+// is refused as a whole, before anything changes (so the undo history gets no entry), and the
+// timeline's status line says which prompt is locked and how to unlock it. True: refused.
+export function refuseLocked(ids) {
+  const locked = ids.map((id) => findStrip(app.tl, id)?.strip).filter((s) => s && s.locked);
+  if (!locked.length) return false;
+  const names = locked.map((s) => stripPlace(app.tl, s.id));
+  const others = ids.length > locked.length ? ' (nothing was changed)' : '';
+  say(names.length === 1 ? `${names[0]} is locked: unlock it (L) to change it${others}` :
+      `${names.slice(0, -1).join(', ')} and ${names[names.length - 1]} are locked: unlock ` +
+      `them (L) to change them${others}`);
+  return true;
 }
 
 export function toggleSelectedLock() {

@@ -2,7 +2,7 @@
 // (server errors, conflicts); without a selection, a short help.
 import {listItem} from './dom.js';
 import {deleteSelectedStrips} from './editing.js';
-import {setLocked} from './edits.js';
+import {refuseLocked, setLocked} from './edits.js';
 import {commit} from './history.js';
 import {applyLimits} from './limits.js';
 import {$, app, ui} from './state.js';
@@ -72,6 +72,8 @@ function buildStripForm(box, strip) {
     </div>
     <button id="strip-lock" class="lock-toggle" aria-pressed="false"
       title="Locked: Regenerate keeps this prompt's frames (L)">Lock</button>
+    <p class="locked-note" id="strip-locked-note" hidden>Locked: its text, times and body parts
+      are kept as they are; unlock it (L) to change them.</p>
     <ul class="strip-problems" id="strip-problems"></ul>
     <button id="btn-delete-strip" class="danger" title="Remove the selected prompts (Delete)">Delete prompt</button>`;
   applyLimits(app.health && app.health.limits, $);
@@ -84,14 +86,19 @@ function buildStripForm(box, strip) {
     const n = utf8Bytes(text.value);
     $('strip-text-count').textContent = n > maxBytes * 0.8 ? `${n} / ${maxBytes}` : '';
   };
+  // A locked strip's fields are read-only (its parts' toggles aria-disabled): a key that would
+  // type, a paste or a toggle is refused, the status line saying why; nothing is committed.
   text.addEventListener('input', () => {
+    if (strip.locked) return;
     showCount();
     strip.text = text.value.replace(/[\r\n]+/g, ' ');
     const div = document.querySelector(`.strip[data-id="${strip.id}"] .strip-text`);
     if (div) div.textContent = strip.text.trim() || '(type a prompt)';
     scheduleValidate();
   });
-  text.addEventListener('change', () => commit('edit text'));
+  text.addEventListener('change', () => {
+    if (!strip.locked) commit('edit text');
+  });
   text.addEventListener('keydown', (e) => {
     if (e.key === 'Enter') {
       e.preventDefault();
@@ -100,6 +107,7 @@ function buildStripForm(box, strip) {
   });
   for (const [id, edge] of [['strip-start', 'start'], ['strip-end', 'end']]) {
     $(id).addEventListener('change', () => {
+      if (strip.locked) return;
       const v = Number($(id).value);
       if (Number.isFinite(v)) resizeStrip(app.tl, strip.id, edge, roundTime(Math.max(0, v)));
       commit(`edit ${edge}`);
@@ -113,11 +121,29 @@ function buildStripForm(box, strip) {
     b.textContent = p;
     b.title = `Toggle: this prompt drives the ${p}`;
     b.addEventListener('click', () => {
+      if (refuseLocked([strip.id])) return;
       const has = strip.bodyparts.includes(p);
       strip.bodyparts = BODY_PARTS.filter((q) => (q === p ? !has : strip.bodyparts.includes(q)));
       commit('body parts');
     });
     parts.appendChild(b);
+  }
+  for (const id of ['strip-text', 'strip-start', 'strip-end']) {
+    const field = $(id);
+    field.addEventListener('keydown', (e) => {
+      if (!strip.locked || e.ctrlKey || e.metaKey || e.altKey) return;
+      const types = e.key.length === 1 || e.key === 'Backspace' || e.key === 'Delete' ||
+          (field.type === 'number' && (e.key === 'ArrowUp' || e.key === 'ArrowDown'));
+      if (types) {
+        e.preventDefault();
+        refuseLocked([strip.id]);
+      }
+    });
+    field.addEventListener('paste', (e) => {
+      if (!strip.locked) return;
+      e.preventDefault();
+      refuseLocked([strip.id]);
+    });
   }
   $('btn-delete-strip').addEventListener('click', () => deleteSelectedStrips());
   $('strip-lock').addEventListener('click', () => setLocked([strip.id], !strip.locked));
@@ -159,10 +185,12 @@ export function renderInspectorFields() {
   lock.setAttribute('aria-pressed', strip.locked ? 'true' : 'false');
   lock.textContent = strip.locked ? '🔒 Locked: Regenerate keeps it' : '🔓 Lock (keep on Regenerate)';
   // Its name is its visible text (no aria-label that differs from it); aria-pressed the state.
-  // A locked prompt's frames are the result's: its text, times and parts are not edited.
-  for (const id of ['strip-text', 'strip-start', 'strip-end']) $(id).disabled = !!strip.locked;
+  // A locked prompt's frames are the result's: its text, times and parts are not edited. They
+  // stay focusable (read-only, aria-disabled), so a try says why instead of doing nothing.
+  for (const id of ['strip-text', 'strip-start', 'strip-end']) $(id).readOnly = !!strip.locked;
+  $('strip-locked-note').hidden = !strip.locked;
   for (const b of $('strip-parts').children) {
-    b.disabled = !!strip.locked;
+    b.setAttribute('aria-disabled', strip.locked ? 'true' : 'false');
     const on = strip.bodyparts.includes(b.dataset.part);
     b.classList.toggle('on', on);
     b.setAttribute('aria-pressed', on ? 'true' : 'false');

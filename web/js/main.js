@@ -22,7 +22,8 @@ import {commit, loadSavedTimeline, redo, replaceTimeline, undo} from './history.
 import {openProjectText, restoreSavedProject, saveProject, saveProjectFile} from './project.js';
 import {splitAtPlayhead} from './editing.js';
 import {
-  addWaypoint, pinPose, removeKeyframe, removeWaypoint, setLocked, setWaypointMode,
+  addWaypoint, pinPose, refuseLocked, removeKeyframe, removeWaypoint, say, setLocked,
+  setWaypointMode,
 } from './edits.js';
 import {exportJson, exportText, importContent} from './import_export.js';
 import {renderInspectorFields} from './inspector.js';
@@ -44,6 +45,8 @@ import {scheduleValidate} from './validation.js';
 import {Viewer} from './viewer.js';
 
 function removeTrack(track) {
+  // A track with a locked strip stays (the strip would go with it).
+  if (refuseLocked(track.strips.map((s) => s.id))) return;
   if (track.strips.length && !confirm(`Remove "${track.name}" and its ${track.strips.length} ` +
                                       'prompt(s)?')) {
     return;
@@ -78,14 +81,6 @@ function focusTrackControl(id, cls, other) {
 function renameTrack(track, name) {
   track.name = name;
   commit('rename track');
-}
-
-// A passing note in the timeline's toolbar (a live region), e.g. why a drop was refused.
-let statusTimer = null;
-function showTimelineStatus(text) {
-  $('tl-status').textContent = text;
-  clearTimeout(statusTimer);
-  statusTimer = setTimeout(() => ($('tl-status').textContent = ''), 6000);
 }
 
 function wireHeader() {
@@ -241,10 +236,11 @@ ui.view = new TimelineView($('timeline'), {
   onToggleTrack: toggleTrack,
   onMoveTrack: moveTrackBy,
   onDragging: () => renderInspectorFields(),
-  onDropRefused: (track, t) => showTimelineStatus(
+  onDropRefused: (track, t) => say(
       `No room on ${track.name} at ${t.toFixed(1)} s: the prompt stays where it was.`),
   onActivate: () => $('strip-text')?.focus(),
   onToggleLock: (id) => setLocked([id]),
+  onLockedEdit: (ids) => refuseLocked(ids),
   onRemoveKeyframe: removeKeyframe,
   onRemoveWaypoint: removeWaypoint,
 });

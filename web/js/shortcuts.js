@@ -1,10 +1,10 @@
 // The editor's keyboard shortcuts (none while typing in a field): Ctrl+Z / Ctrl+Shift+Z /
-// Ctrl+Y undo and redo; Delete or Backspace removes the selected strips; Ctrl+C / Ctrl+V /
-// Ctrl+D copy, paste at the playhead, duplicate; Ctrl+A selects every strip; K splits at the
+// Ctrl+Y undo and redo; Delete or Backspace removes the selected strips; Ctrl+C / Ctrl+X /
+// Ctrl+V / Ctrl+D copy, cut, paste at the playhead, duplicate; Ctrl+A selects every strip; K splits at the
 // playhead; L locks / unlocks the selected strips; Alt+←/→ nudges the selection by a frame, Alt+Shift+←/→ by 0.1 s; Space plays.
 // (The plain arrows move between strips: timeline_view.js.)
 import {
-  copySelectedStrips, deleteSelectedStrips, duplicateSelectedStrips, nudgeSelectedStrips,
+  copySelectedStrips, cutSelectedStrips, deleteSelectedStrips, duplicateSelectedStrips, nudgeSelectedStrips,
   pasteAtPlayhead, selectAllStrips, splitAtPlayhead,
 } from './editing.js';
 import {toggleSelectedLock} from './edits.js';
@@ -28,6 +28,9 @@ export function installShortcuts() {
       return;
     } else if (ctrl && key === 'c') {
       if (copySelectedStrips()) e.preventDefault();
+    } else if (ctrl && key === 'x') {
+      e.preventDefault();
+      cutSelectedStrips();
     } else if (ctrl && key === 'v') {
       e.preventDefault();
       pasteAtPlayhead();

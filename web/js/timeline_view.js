@@ -19,8 +19,8 @@ const kDragPx = 3;          // movement before a press becomes a drag
 export class TimelineView {
   // root: the scrolling element; hooks: {timeline(), onEdit(what), onSelect(id), onScrub(t),
   // onRemoveTrack(track), onRenameTrack(track, name), onDragging(), onDropRefused(track, t),
-  // onActivate(id) (Enter on a strip), onToggleLock(id), onRemoveKeyframe(id),
-  // onRemoveWaypoint(id)}
+  // onActivate(id) (Enter on a strip), onToggleLock(id), onLockedEdit(ids) (a drag of a locked
+  // strip, refused), onRemoveKeyframe(id), onRemoveWaypoint(id)}
   constructor(root, hooks) {
     this.root = root;
     this.hooks = hooks;
@@ -440,11 +440,11 @@ export class TimelineView {
       const group = mode === 'move' && this.selectedIds.size > 1 && this.selectedIds.has(s.id) ?
           [...this.selectedIds] : null;
       if (toggle && !this.selectedIds.has(s.id)) return;  // taken out of the selection
-      // A locked strip (or a group with one) stays where it is: selected, not dragged.
-      if ((group || [s.id]).some((id) => findStrip(this.hooks.timeline(), id)?.strip.locked)) {
-        return;
-      }
-      this.drag = {mode, id: s.id, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
+      // A locked strip (or a group with one) stays where it is: selected, not dragged; a drag
+      // (past kDragPx) is refused as a whole, once, with the reason (onLockedEdit).
+      const ids = group || [s.id];
+      const locked = ids.some((id) => findStrip(this.hooks.timeline(), id)?.strip.locked);
+      this.drag = {mode, id: s.id, locked, ids, x0: e.clientX, y0: e.clientY, start0: s.start, end0: s.end,
                    moved: false, lane, track0: track, refused: null, group, inGroup,
                    from: new Map(allStrips(this.hooks.timeline())
                        .map(({strip}) => [strip.id, strip.start]))};
@@ -476,6 +476,11 @@ export class TimelineView {
       return;
     }
     if (!d.moved && Math.hypot(e.clientX - d.x0, e.clientY - d.y0) < kDragPx) return;
+    if (d.locked) {
+      if (!d.moved) this.hooks.onLockedEdit?.(d.ids);
+      d.moved = true;
+      return;
+    }
     d.moved = true;
     const tl = this.hooks.timeline();
     const found = findStrip(tl, d.id);
@@ -532,6 +537,10 @@ export class TimelineView {
     const d = this.drag;
     this.drag = null;
     if (!d) return;
+    if (d.locked) {
+      if (!d.moved && d.inGroup) this.hooks.onSelect(d.id);
+      return;
+    }
     if (d.mode !== 'scrub' && d.moved) {
       this.snapLineT = null;
       if (d.refused) {
