@@ -438,3 +438,19 @@ test('moveTrack: up and down, refused at the ends; the sent order follows', () =
   assert.deepEqual(toTimelineJson(tl, {sent: true}).json.tracks.map((t) => t.intervals[0].text),
                    ['p2', 'p0', 'p1']);
 });
+
+test('locks in the timeline JSON: "locked" with {locks: true} only, read back by import', () => {
+  const {tl, wave} = twoTracks();
+  wave.locked = true;
+  // What the server gets (and the default) has no "locked": its reader refuses the key.
+  assert.ok(!JSON.stringify(toTimelineJson(tl).json).includes('locked'));
+  assert.ok(!JSON.stringify(toTimelineJson(tl, {sent: true}).json).includes('locked'));
+  const {json} = toTimelineJson(tl, {locks: true});
+  assert.equal(json.tracks[1].intervals[0].locked, true);
+  assert.ok(!('locked' in json.tracks[0].intervals[0]));
+  const back = fromTimelineJson(JSON.parse(JSON.stringify(json))).tl;
+  assert.deepEqual(back.tracks.map((t) => t.strips.map((s) => !!s.locked)), [[false], [true]]);
+  // Only a literal true locks (a string or 1 from another tool does not).
+  json.tracks[0].intervals[0].locked = 'yes';
+  assert.equal(fromTimelineJson(json).tl.tracks[0].strips[0].locked, undefined);
+});

@@ -21,8 +21,10 @@ export async function exportText() {
   downloadBlob(`${fileBase('timeline')}.txt`, new Blob([res.text], {type: 'text/plain'}));
 }
 
+// The timeline JSON with the locks (`"locked": true` on a locked interval: the editor's key,
+// read back by Import; the server's reader refuses it, so requests never carry it).
 export function exportJson() {
-  const {json} = toTimelineJson(app.tl);
+  const {json} = toTimelineJson(app.tl, {locks: true});
   downloadBlob(`${fileBase('timeline')}.json`, new Blob([JSON.stringify(json, null, 2) + '\n'],
                                          {type: 'application/json'}));
 }

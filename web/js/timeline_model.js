@@ -251,7 +251,9 @@ export function moveTrack(tl, id, dir) {
 // (a track needs intervals), and with {sent: true} the muted / not soloed ones (what Generate,
 // Regenerate and /api/plan get; Export JSON and the project keep every track); `refs[i][j]`
 // is the strip id of tracks[i].intervals[j], to put the server's messages on the right strip.
-export function toTimelineJson(tl, {sent = false} = {}) {
+// {locks: true} (Export JSON only) adds `"locked": true` to a locked strip's interval: the
+// editor's own key, which the server refuses (422 "unknown key"), so no request carries it.
+export function toTimelineJson(tl, {sent = false, locks = false} = {}) {
   const tracks = [];
   const refs = [];
   for (const track of tl.tracks) {
@@ -261,7 +263,8 @@ export function toTimelineJson(tl, {sent = false} = {}) {
     tracks.push({
       name: track.name,
       intervals: strips.map((s) => ({text: s.text.trim(), start: s.start, end: s.end,
-                                     bodyparts: s.bodyparts})),
+                                     bodyparts: s.bodyparts,
+                                     ...(locks && s.locked ? {locked: true} : {})})),
     });
     refs.push(strips.map((s) => s.id));
   }
@@ -357,7 +360,9 @@ export function fromTimelineJson(json) {
       if (!Number.isFinite(start) || !Number.isFinite(end)) {
         throw new Error(`tracks[${i}].intervals[${j}]: start and end must be numbers of seconds`);
       }
-      track.strips.push(createStrip(String(iv.text ?? ''), start, end, iv.bodyparts || []));
+      const strip = createStrip(String(iv.text ?? ''), start, end, iv.bodyparts || []);
+      if (iv.locked === true) strip.locked = true;  // the editor's export (toTimelineJson locks)
+      track.strips.push(strip);
     });
     sortTrack(track);
     tl.tracks.push(track);
