@@ -806,6 +806,135 @@ async function runEditingTools(page) {
     check(end === 5, `seconds: 5.37 s -> ${end}`);
     await page.selectOption('#snap-grid', '0.1');
   });
+
+  // A locked strip is changed by no edit, whatever the input; each try is refused with the
+  // reason in the status line and leaves the timeline and the undo history as they were. A
+  // group with a locked strip is refused as a whole (docs/web.md). Unlocking makes them work.
+  await section('a locked strip refuses every edit', async () => {
+    await loadExample(page, 'Walk + wave');
+    await scrubTo(4);
+    const {pps, box, strip, handle, settle} = await helpers(page);
+    await strip('wave the right hand').click();
+    await page.keyboard.press('l');
+    const state = () => page.evaluate(() => JSON.stringify([window.stmc.timelineJson(),
+        window.stmc.app.history.length, window.stmc.app.historyIndex,
+        window.stmc.app.tl.tracks.map((t) => t.strips.map((x) => !!x.locked))]));
+    const before = await state();
+    const said = /Prompt 1 on arms is locked: unlock it \(L\) to change it/;
+    const refused = async (what, act, re = said) => {
+      await page.evaluate(() => (document.getElementById('tl-status').textContent = ''));
+      await act();
+      const status = await page.textContent('#tl-status');
+      const after = await state();
+      check(after === before && re.test(status), `locked: ${what} is refused (${status || 'nothing said'})` +
+            (after === before ? '' : `, but the timeline or history changed: ${after}`));
+    };
+    const onStrip = () => strip('wave the right hand').click();
+    await refused('Alt+→', async () => { await onStrip(); await page.keyboard.press('Alt+ArrowRight'); });
+    await refused('Alt+Shift+←', () => page.keyboard.press('Alt+Shift+ArrowLeft'));
+    await refused('K (split at the playhead)', () => page.keyboard.press('k'));
+    await refused('the Split button', () => page.click('#btn-split'));
+    await refused('Delete', async () => { await onStrip(); await page.keyboard.press('Delete'); });
+    await refused('Backspace', () => page.keyboard.press('Backspace'));
+    await refused('Ctrl+X (cut)', () => page.keyboard.press('Control+x'));
+    await refused('a drag', async () => {
+      const b = await box(strip('wave the right hand'));
+      await drag(page, b.x + b.width / 2, b.y + 10, b.x + b.width / 2 + pps, b.y + 10);
+    });
+    await refused('a drag of its right edge', async () => {
+      const h = await handle('wave the right hand', 'right');
+      await drag(page, h.x, h.y, h.x + pps, h.y);
+    });
+    await refused('typing in its text', async () => {
+      await page.click('#strip-text');
+      await page.keyboard.type('x');
+    });
+    await refused('typing its start', async () => {
+      await page.click('#strip-start');
+      await page.keyboard.press('Backspace');
+      await page.keyboard.type('1');
+      await page.keyboard.press('Enter');
+    });
+    await refused('a body-part toggle', () => page.click('#strip-parts .part[data-part="head"]', {force: true}));
+    await refused('the inspector\'s Delete prompt', () => page.click('#btn-delete-strip'));
+    check(await page.getAttribute('#strip-parts .part[data-part="head"]', 'aria-disabled') === 'true' &&
+          await page.isVisible('#strip-locked-note'),
+          'the inspector says the locked prompt is not edited (read-only fields, aria-disabled parts, a note)');
+    await refused('removing its track', () => page.click('.tl-track >> nth=1 >> .tl-del-track'));
+    // A group with the locked strip: refused as a whole (the unlocked strip does not move).
+    const group = /Prompt 1 on arms is locked: unlock it \(L\) to change it \(nothing was changed\)/;
+    await refused('Alt+→ on a group with it', async () => {
+      await strip('walking forward').click();
+      await strip('wave the right hand').click({modifiers: ['Shift']});
+      await page.keyboard.press('Alt+ArrowRight');
+    }, group);
+    await refused('a drag of a group with it', async () => {
+      const b = await box(strip('walking forward'));
+      await drag(page, b.x + b.width / 2, b.y + 10, b.x + b.width / 2 + pps, b.y + 10);
+    }, group);
+    await refused('Delete on a group with it', () => page.keyboard.press('Delete'), group);
+    // Unlocked (L), the edits work again; locked and unlocked by the inspector's button too.
+    await onStrip();
+    await page.keyboard.press('l');
+    await page.keyboard.press('Alt+ArrowRight');
+    check(await prompts() === 'walking 0-7 | wave 3.05-5.05', `unlocked (L), Alt+→ nudges it (${await prompts()})`);
+    await page.keyboard.press('l');
+    await page.click('#strip-lock');
+    await page.click('#strip-text');
+    await page.keyboard.press('End');
+    await page.keyboard.type(' high');
+    await page.keyboard.press('Enter');
+    await settle();
+    check((await readTimeline(page)).tracks[1].intervals[0].text === 'wave the right hand high',
+          'unlocked by the inspector\'s Lock button, its text is edited again');
+    await strip('wave the right hand high').click();
+    await page.keyboard.press('Delete');
+    check(await prompts() === 'walking 0-7', `and Delete removes it (${await prompts()})`);
+  });
+
+  // Locks in the timeline JSON: Export JSON writes `"locked": true` on a locked interval and
+  // Import reads it back; no request to the server carries it (its reader refuses the key).
+  await section('locks in the timeline JSON', async () => {
+    const bodies = [];
+    const refusals = [];
+    const onReq = (r) => { if (r.method() === 'POST' && r.url().includes('/api/')) bodies.push(`${new URL(r.url()).pathname} ${r.postData() || ''}`); };
+    const onRes = (r) => { if (r.url().includes('/api/') && r.status() === 422) refusals.push(r.url()); };
+    page.on('request', onReq);
+    page.on('response', onRes);
+    try {
+      await loadExample(page, 'Walk + wave');
+      const {strip, settle} = await helpers(page);
+      await strip('wave the right hand').click();
+      await page.keyboard.press('l');
+      await settle();
+      const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#btn-export-json')]);
+      const jsonPath = path.join(args.out, 'locked-timeline.json');
+      await dl.saveAs(jsonPath);
+      const exported = JSON.parse(fs.readFileSync(jsonPath, 'utf8'));
+      check(exported.tracks[1].intervals[0].locked === true && !('locked' in exported.tracks[0].intervals[0]),
+            `Export JSON writes "locked": true on the locked interval only (${JSON.stringify(exported.tracks.map((t) => t.intervals.map((i) => i.locked ?? null)))})`);
+      await page.click('#btn-new');
+      await settle();
+      await page.click('#btn-import');
+      await page.setInputFiles('#import-file', jsonPath);
+      await page.waitForFunction(() => window.stmc.app.tl.tracks.some((t) => t.strips.length), null, {timeout: 10000});
+      await settle();
+      const locks = await page.evaluate(() => window.stmc.app.tl.tracks.map((t) => t.strips.map((x) => !!x.locked)));
+      check(JSON.stringify(locks) === '[[false],[true]]' &&
+            /, locked/.test(await strip('wave the right hand').getAttribute('aria-label')),
+            `imported back, the strip is locked again (${JSON.stringify(locks)})`);
+      await strip('wave the right hand').click();
+      await page.keyboard.press('Delete');
+      check(await prompts() === 'walking 0-7 | wave 3-5', 'and refuses a Delete');
+      await Promise.all([page.waitForEvent('download'), page.click('#btn-export-text')]);
+      await settle();
+      check(bodies.length > 0 && bodies.every((b) => !b.includes('"locked"')) && refusals.length === 0,
+            `no request to the server carries "locked" (${bodies.length} POSTs: ${[...new Set(bodies.map((b) => b.split(' ')[0]))].join(', ')}; ${refusals.length} refused)`);
+    } finally {
+      page.off('request', onReq);
+      page.off('response', onRes);
+    }
+  });
 }
 
 // Issue 22: editing a result. Every job is posted by the UI; the request body is read from the
@@ -867,14 +996,16 @@ async function runMotionEdits(browser, errors) {
           lockUi[1] === 'false:true:Lock "walking forward":false' &&
           lockUi[2] === 'true:true:Unlock "running forward":true', `the locks say so (${lockUi.join(', ')})`);
     check(await page.getAttribute('#strip-lock', 'aria-pressed') === 'true' &&
-          await page.isDisabled('#strip-text'),
+          !(await page.isEditable('#strip-text')),
           'the inspector shows the lock; a locked prompt\'s text is not edited');
     await axeAudit(page, 'with locked strips (and their inspector)');
     // A locked strip is not dragged.
     const {box, pps} = await helpers(page);
     const rb = await box(strip('running forward'));
     await drag(page, rb.x + rb.width / 2, rb.y + 10, rb.x + rb.width / 2 + pps, rb.y + 10);
-    check((await readTimeline(page)).tracks[0].intervals[2].start === 4, 'a locked strip stays put');
+    check((await readTimeline(page)).tracks[0].intervals[2].start === 4 &&
+          /Prompt 3 on locomotion is locked: unlock it \(L\) to change it/.test(await page.textContent('#tl-status')),
+          `a locked strip stays put, and the status says why (${await page.textContent('#tl-status')})`);
     // The unlocked one: a new text and seed, then Regenerate.
     await walks.nth(1).click();
     await page.click('#strip-text');
