@@ -1196,8 +1196,15 @@ async function runTakes(browser, errors) {
     const got = JSON.parse(fs.readFileSync(dlPath, 'utf8'));
     check(JSON.stringify(got.joints[40]) === s1.frame && dl.suggestedFilename() === 'walk-then-run-take1.json',
           `the download follows the shown take (${dl.suggestedFilename()}, frame 40 is take 1's)`);
-    check((await page.getAttribute('#dl-bvh', 'href')).includes(encodeURIComponent(takes.a.id)),
-          'so do the other downloads');
+    // The downloads are buttons (no href to copy or middle-click past the export fallback);
+    // the BVH one fetches the shown take's job.
+    const bvhGet = page.waitForRequest((r) => r.url().includes('/result?format=bvh'), {timeout: 10000});
+    const [bvhDl] = await Promise.all([page.waitForEvent('download'), page.click('#dl-bvh')]);
+    check((await bvhGet).url().includes(`/api/jobs/${encodeURIComponent(takes.a.id)}/`) &&
+          bvhDl.suggestedFilename() === 'walk-then-run-take1.bvh' &&
+          await page.evaluate(() => document.querySelectorAll('[href*="/api/jobs/"]').length) === 0 &&
+          await page.evaluate(() => document.getElementById('dl-bvh').tagName) === 'BUTTON',
+          `so do the other downloads: buttons, no href to a job (${bvhDl.suggestedFilename()})`);
     // The keyboard: → on a take's button shows the next one.
     await page.focus('#takes-list .take-show >> nth=0');
     await page.keyboard.press('ArrowRight');
@@ -1580,6 +1587,13 @@ async function runRestartedServer(browser, errors) {
       check(JSON.stringify(answers) === JSON.stringify(['GET /api/jobs/ID/result?format=bvh 404',
                                                         'POST /api/export?format=bvh 200']),
             `by the job first, then POST /api/export with the take's motion (${answers.join(', ')})`);
+      // Nothing on the page links to a job this server does not have (a copied or middle-clicked
+      // link would bypass the export fallback): the downloads are buttons.
+      const jobLinks = await page.evaluate(() => [...document.querySelectorAll('[href]')]
+          .map((e) => e.getAttribute('href')).filter((h) => h.includes('/api/jobs/')));
+      check(jobLinks.length === 0 && await page.evaluate(() =>
+                ['bvh', 'glb', 'npz', 'json'].every((f) => document.getElementById(`dl-${f}`).tagName === 'BUTTON')),
+            `no element's href points at a job of the first server (${jobLinks.join(', ') || 'none'}): the downloads are buttons`);
       const [glb] = await Promise.all([page.waitForEvent('download', {timeout: 20000}), page.click('#dl-glb')]);
       const glbPath = path.join(args.out, 'restarted.glb');
       await glb.saveAs(glbPath);
@@ -1692,7 +1706,7 @@ async function runKeyboardOnly(browser, errors) {
     check(await nTakes() === 2 &&
           (await page.evaluate(() => window.stmc.timelineJson().tracks.flatMap((t) => t.intervals)
               .length)) === 3, 'after the reload: the three strips and two takes');
-    await tabTo('#dl-bvh[href]');
+    await tabTo('#dl-bvh:enabled');
     const [dl] = await Promise.all([page.waitForEvent('download'), key('Enter')]);
     const bvhPath = path.join(args.out, 'keyboard.bvh');
     await dl.saveAs(bvhPath);

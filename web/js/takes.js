@@ -57,19 +57,14 @@ export function showTake(i, {play = false} = {}) {
   saveProject();
 }
 
-// The download links of the shown take, named after the project and the take.
+// The download buttons of the shown take (off without one). They are buttons, not links to
+// the job's URL: every way of downloading (a click, Enter, Space) goes through downloadShown,
+// so a job the server no longer has falls back to POST /api/export, and no href names a job
+// (a copied or middle-clicked link would bypass that).
 export function renderDownloads() {
   const take = app.takes?.[app.shownTake];
   for (const fmt of kFormats) {
-    const a = $(`dl-${fmt}`);
-    if (!take) {
-      a.removeAttribute('href');
-      a.classList.add('disabled');
-      continue;
-    }
-    a.href = api.resultUrl(take.id, fmt);
-    a.download = `${fileBase()}-take${take.n}.${fmt}`;
-    a.classList.remove('disabled');
+    $(`dl-${fmt}`).disabled = !take;
   }
 }
 
