@@ -285,6 +285,36 @@ TEST(Cleanup, RotationSmoothingRemovesJitterAndKeepsSteadyTurns) {
   }
 }
 
+// A loop (wrap): the smoothing reads across the seam, so the last frame takes in the first and
+// the first the last; without wrap the ends see only themselves on their outer side.
+TEST(Cleanup, LoopSmoothingWrapsAroundTheSeam) {
+  auto make = [] {
+    Motion m = standing_motion(40, 0.0);
+    for (int t = 0; t < m.n_frames; ++t) {
+      double* p = &m.poses[(static_cast<size_t>(t) * kNumBodyJoints + 18) * 3];
+      p[0] = t == 0 ? 0.6 : 0.2, p[1] = 0, p[2] = 0;  // the left elbow: frame 0 differs
+    }
+    return m;
+  };
+  CleanupOptions o;
+  o.feet = false;
+  Motion open = make(), loop = make();
+  clean_motion(open, o);
+  o.wrap = true;
+  clean_motion(loop, o);
+  const auto elbow = [](const Motion& m, int t) {
+    return m.poses[(static_cast<size_t>(t) * kNumBodyJoints + 18) * 3];
+  };
+  const int last = open.n_frames - 1;
+  EXPECT_NEAR(elbow(open, last), 0.2, 1e-9);  // its neighbours are 0.2 and itself
+  EXPECT_NEAR(elbow(loop, last), 0.3, 2e-3);  // 0.25·0.2 + 0.5·0.2 + 0.25·0.6
+  // Frame 0: 0.25·0.2 + 0.5·0.6 + 0.25·0.2 = 0.4 with the wrap; 0.25·0.6 + 0.5·0.6 + 0.25·0.2 =
+  // 0.5 without (its outer neighbour is itself).
+  EXPECT_NEAR(elbow(loop, 0), 0.4, 2e-3);
+  EXPECT_NEAR(elbow(open, 0), 0.5, 2e-3);
+  for (int t = 2; t + 2 < open.n_frames; ++t) EXPECT_NEAR(elbow(loop, t), elbow(open, t), 1e-12);
+}
+
 TEST(Cleanup, RejectsBadOptionsAndMotions) {
   Motion m = standing_motion(20, 0.0);
   CleanupOptions o;

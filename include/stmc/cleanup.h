@@ -55,6 +55,10 @@ struct CleanupOptions {
   // faster than release_speed) is raised to contact_height + 1 cm (docs/cleanup.md).
   bool clearance = true;
   double blend_s = 0.2;  // the hold fades in and out over this long before and after a contact
+  // A loop (Timeline::loop; the engine sets it): the rotation smoothing wraps around the seam
+  // (frame 0's neighbour is the last frame), and a contact that touches either end is kept
+  // however short (it goes on across the seam).
+  bool wrap = false;
 };
 
 // One held contact: joint 7/8 (heel: the ankle joint) or 10/11 (toe: the foot joint) held at

@@ -378,6 +378,7 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
       // Keyframes stay exact: their poses are restored after the clean-up, on the (first)
       // keyframe's own skeleton, so its joints land where it put them.
       CleanupOptions co = options.cleanup_options;
+      co.wrap = co.wrap || constraints[i].loop;  // a loop's smoothing and contacts wrap
       if (!constraints[i].keyframes.empty() && !co.bone_lengths &&
           co.skeleton == SkeletonSource::kRotations)
         co.bone_lengths = constraints[i].keyframes.front().bones;

@@ -55,7 +55,7 @@ Vec3 joint_at(const std::vector<double>& joints, int t, int j) {
 // [1 2 1] / 4 filter: it removes the decoded rotations' frame-to-frame jitter and keeps a
 // rotation at constant angular speed (to first order).
 Body one_skeleton(const Motion& m, SkeletonSource source, double smoothing,
-                  const std::optional<std::array<double, kNumJoints>>& bone_lengths) {
+                  const std::optional<std::array<double, kNumJoints>>& bone_lengths, bool wrap) {
   Body b;
   b.trans = m.trans;
   if (source == SkeletonSource::kFitJoints) {
@@ -69,7 +69,7 @@ Body one_skeleton(const Motion& m, SkeletonSource source, double smoothing,
   b.globals.resize(static_cast<size_t>(m.n_frames));
   const double smooth = smoothing;
   auto local_q = [&](int t, int j) {
-    t = std::clamp(t, 0, m.n_frames - 1);
+    t = wrap ? (t + m.n_frames) % m.n_frames : std::clamp(t, 0, m.n_frames - 1);
     const double* p = &m.poses[(static_cast<size_t>(t) * kNumBodyJoints + j) * 3];
     return motion::axis_angle_to_quat({p[0], p[1], p[2]});
   };
@@ -176,6 +176,10 @@ constexpr double kReachFactor = 0.995;      // of thigh + shin: the straightest 
 std::vector<Run> detect_runs(const std::vector<Vec3>& p, double fps, double ref,
                              const CleanupOptions& o) {
   const int n = static_cast<int>(p.size());
+  // A loop's contact at either end goes on across the seam: kept however short.
+  const auto long_enough = [&](int b, int e) {
+    return e - b >= std::max(1, o.min_contact_frames) || (o.wrap && e > b && (b == 0 || e == n));
+  };
   std::vector<Run> seeds;
   bool in = false;
   Run cur;
@@ -190,7 +194,7 @@ std::vector<Run> detect_runs(const std::vector<Vec3>& p, double fps, double ref,
     if (keep && !in) cur.begin = t;
     if (!keep && in) {
       cur.end = t;
-      if (cur.end - cur.begin >= std::max(1, o.min_contact_frames)) seeds.push_back(cur);
+      if (long_enough(cur.begin, cur.end)) seeds.push_back(cur);
     }
     in = keep;
   }
@@ -246,7 +250,7 @@ std::vector<Run> detect_runs(const std::vector<Vec3>& p, double fps, double ref,
       while (t < g.run.end && !near(t)) ++t;
       const int b = t;
       while (t < g.run.end && near(t)) ++t;
-      if (t - b >= std::max(1, o.min_contact_frames)) runs.push_back({b, t, anchor});
+      if (long_enough(b, t)) runs.push_back({b, t, anchor});
     }
   }
   return runs;
@@ -254,7 +258,8 @@ std::vector<Run> detect_runs(const std::vector<Vec3>& p, double fps, double ref,
 
 // The runs cut to the frames where keep(run, t) holds (pieces of at least min_contact_frames).
 template <typename Keep>
-std::vector<Run> keep_frames(const std::vector<Run>& runs, const CleanupOptions& o, Keep keep) {
+std::vector<Run> keep_frames(const std::vector<Run>& runs, const CleanupOptions& o, int n,
+                             Keep keep) {
   std::vector<Run> out;
   for (const Run& r : runs) {
     int t = r.begin;
@@ -262,7 +267,8 @@ std::vector<Run> keep_frames(const std::vector<Run>& runs, const CleanupOptions&
       while (t < r.end && !keep(r, t)) ++t;
       const int b = t;
       while (t < r.end && keep(r, t)) ++t;
-      if (t - b >= std::max(1, o.min_contact_frames)) out.push_back({b, t, r.anchor});
+      if (t - b >= std::max(1, o.min_contact_frames) || (o.wrap && t > b && (b == 0 || t == n)))
+        out.push_back({b, t, r.anchor});
     }
   }
   return out;
@@ -404,11 +410,12 @@ void clean_feet(Body& b, double fps, const CleanupOptions& o, CleanupReport& rep
     auto reachable = [&](const Vec3& ankle, int t) {
       return motion::norm(ankle - joint_at(joints, t, kHip[s])) <= reach[s];
     };
-    const auto heel_runs = keep_frames(detect_runs(heel, fps, heel_ref, o), o,
+    const int n_frames = static_cast<int>(heel.size());
+    const auto heel_runs = keep_frames(detect_runs(heel, fps, heel_ref, o), o, n_frames,
                                        [&](const Run& r, int t) { return reachable(r.anchor, t); });
-    auto toe_runs = keep_frames(detect_runs(toe, fps, toe_ref, o), o, [&](const Run& r, int t) {
-      return reachable(heel[t] + (r.anchor - toe[t]), t);
-    });
+    auto toe_runs = keep_frames(
+        detect_runs(toe, fps, toe_ref, o), o, n_frames,
+        [&](const Run& r, int t) { return reachable(heel[t] + (r.anchor - toe[t]), t); });
     // Where a toe's contact overlaps a heel's, its anchor is put a foot's length from the
     // heel's anchor (each is a mean over its own frames, so they need not be), on the line
     // between them: the rigid foot then reaches both.
@@ -616,8 +623,8 @@ CleanupReport clean_motion(Motion& motion, const CleanupOptions& options) {
       if (!std::isfinite((*options.bone_lengths)[j]) || !((*options.bone_lengths)[j] >= 0))
         throw_invalid("clean-up options: bone_lengths[" + std::to_string(j) +
                       "] must be a finite length >= 0");
-  Body body =
-      one_skeleton(motion, options.skeleton, options.rotation_smoothing, options.bone_lengths);
+  Body body = one_skeleton(motion, options.skeleton, options.rotation_smoothing,
+                           options.bone_lengths, options.wrap);
   rep.one_skeleton = true;
   const auto fk = motion::skeleton_positions(body.globals, body.trans, body.offsets);
   for (int t = 0; t < motion.n_frames; ++t)
