@@ -74,6 +74,18 @@ TEST(TimelineJson, RoundTripMttAndOrder) {
   expect_same_intervals(read_timelines_file(dir + "/x.txt")[0], tls[0], "x.txt");
 }
 
+// The web editor's strip lock ("locked": true, docs/web.md) is read and has no effect.
+TEST(TimelineJson, EditorLocksAreAcceptedAndIgnored) {
+  const std::string plain = R"({"tracks": [{"intervals": [
+      {"text": "walk", "start": 0, "end": 5, "bodyparts": ["legs"]}]}]})";
+  std::string locked = plain;
+  locked.replace(locked.find("\"bodyparts\""), 0, "\"locked\": true, ");
+  const auto a = parse_timelines(plain, "a.json"), b = parse_timelines(locked, "b.json");
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(b.size(), 1u);
+  expect_same_intervals(b[0], a[0], "locked");
+}
+
 TEST(TimelineJson, ErrorsNameThePath) {
   const std::string head =
       R"({"tracks": [{"intervals": [{"text": "walk", "start": 0, "end": 5, "bodyparts": ["legs"]}]}, {"intervals": [)";
@@ -95,6 +107,8 @@ TEST(TimelineJson, ErrorsNameThePath) {
        "tracks[1].intervals[0].text: the text is empty"},
       {R"({"text": 5, "start": 1, "end": 3}]}]})", "tracks[1].intervals[0].text: must be a string"},
       {R"({"text": "a", "start": 1, "end": 3, "index": 0}]}]})", "some intervals have \"index\""},
+      {R"({"text": "a", "start": 1, "end": 3, "locked": "yes"}]}]})",
+       "tracks[1].intervals[0].locked: must be true or false, not a string"},
   };
   for (const Case& c : cases) {
     const std::string m = json_error(head + c.body);

@@ -239,7 +239,7 @@ class Reader {
   TimelineInterval interval(const Json& j, const std::string& ip, int track,
                             std::vector<int>* order) const {
     if (!j.is_object()) fail(ip, std::string("an interval must be an object, not ") + type_name(j));
-    check_keys(j, ip, {"text", "start", "end", "bodyparts", "index"});
+    check_keys(j, ip, {"text", "start", "end", "bodyparts", "index", "locked"});
     TimelineInterval it;
     it.text = std::string(core::py_strip(string(require(j, "text", ip), ip + ".text")));
     if (it.text.empty()) fail(ip + ".text", "the text is empty; write what the body should do");
@@ -266,6 +266,10 @@ class Reader {
       }
       index = static_cast<int>(std::min<int64_t>(ix.get<int64_t>(), 1 << 30));
     }
+    // The web editor's lock on a strip (docs/web.md): kept in its exported JSON, read and
+    // checked here, with no effect on generation.
+    if (j.contains("locked") && !j["locked"].is_boolean())
+      fail(ip + ".locked", std::string("must be true or false, not ") + type_name(j["locked"]));
     order->push_back(index);
     it.track = track;
     it.location = label_ + ": " + ip;
