@@ -201,7 +201,23 @@ MdmDenoiserImpl::MdmDenoiserImpl(const MdmConfig& config) : config_(config) {
   for (auto& p : parameters()) p.set_requires_grad(false);
 }
 
-torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const torch::Tensor& h,
+void MdmDenoiserImpl::set_bf16(bool on) {
+  bf16_layers_.clear();
+  if (!on) return;
+  torch::NoGradGuard no_grad;
+  const auto bf16_t = [](const torch::Tensor& w) { return w.to(torch::kBFloat16).t(); };
+  for (const auto& layer : layers_) {
+    Bf16Weights w;
+    w.in_proj_t = bf16_t(layer->self_attn->in_proj_weight);
+    w.out_proj_t = bf16_t(layer->self_attn->out_proj->weight);
+    w.linear1_t = bf16_t(layer->linear1->weight);
+    w.linear2_t = bf16_t(layer->linear2->weight);
+    bf16_layers_.push_back(std::move(w));
+  }
+}
+
+torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const Bf16Weights* bf16,
+                                             const torch::Tensor& h,
                                              const std::vector<AttentionGroup>& groups) const {
   const int64_t d = config_.latent_dim, n_heads = config_.num_heads, dh = d / n_heads;
   const int64_t m = h.size(0);
@@ -209,7 +225,14 @@ torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const to
   // Self-attention block on LN1(h), all tokens at once: [M, 3D] = [q | k | v].
   const torch::Tensor a =
       torch::layer_norm(h, {d}, layer->norm1->weight, layer->norm1->bias, kLayerNormEps);
-  const torch::Tensor qkv = torch::addmm(sa->in_proj_bias, a, sa->in_proj_weight.t());
+  // bf16: the product in bfloat16 (float32 accumulation, rounded to bf16), widened to float32
+  // before the bias. Every mixed op converts explicitly: libtorch 1.13's mixed bf16/f32
+  // elementwise ops are not vectorized (add(bf16, f32) on [1400, 2048]: 162 ms against 0.4 ms).
+  const auto bf16_mm = [](const torch::Tensor& x, const torch::Tensor& w_t) {
+    return torch::mm(x.to(torch::kBFloat16), w_t).to(torch::kFloat32);
+  };
+  const torch::Tensor qkv = bf16 ? bf16_mm(a, bf16->in_proj_t).add_(sa->in_proj_bias)
+                                 : torch::addmm(sa->in_proj_bias, a, sa->in_proj_weight.t());
   torch::Tensor ctx = torch::empty({m, d}, h.options());  // [M, D] heads concatenated
   const double scale = 1.0 / std::sqrt(static_cast<double>(dh));
   const SgemmFn gemm = blas_sgemm();
@@ -239,6 +262,17 @@ torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const to
       ctx.index_copy_(0, g.rows, o);
     else
       ctx.narrow(0, g.offset, gn * n).copy_(o);
+  }
+  if (bf16) {
+    // The residual stream, the biases and GELU stay float32.
+    torch::Tensor out = bf16_mm(ctx, bf16->out_proj_t).add_(h);
+    out.add_(sa->out_proj->bias);
+    const torch::Tensor b =
+        torch::layer_norm(out, {d}, layer->norm2->weight, layer->norm2->bias, kLayerNormEps);
+    const torch::Tensor f = torch::gelu(bf16_mm(b, bf16->linear1_t).add_(layer->linear1->bias));
+    out.add_(bf16_mm(f, bf16->linear2_t));
+    out.add_(layer->linear2->bias);
+    return out;
   }
   torch::Tensor out = torch::addmm(h, ctx, sa->out_proj->weight.t());  // h + SA(LN1 h)
   out.add_(sa->out_proj->bias);
@@ -311,8 +345,8 @@ torch::Tensor MdmDenoiserImpl::forward(const torch::Tensor& x, const torch::Tens
     debug->xseq = xseq;
     debug->layers.clear();
   }
-  for (const auto& layer : layers_) {
-    h = encoder_layer(layer, h, groups);
+  for (size_t i = 0; i < layers_.size(); ++i) {
+    h = encoder_layer(layers_[i], bf16_layers_.empty() ? nullptr : &bf16_layers_[i], h, groups);
     if (debug) debug->layers.push_back(unpack(h));
   }
 

@@ -88,12 +88,27 @@ class MdmDenoiserImpl : public torch::nn::Module {
                               const torch::Tensor& t, const torch::Tensor& tx,
                               const torch::Tensor& tx_mask);
 
+  // bf16 GEMMs (stmc::Precision::kBf16): the transformer layers' QKV, out-projection and
+  // feed-forward products take bfloat16 activations and weights and accumulate in float32
+  // (libtorch's bf16 matmul, which is oneDNN's on CPUs with AVX512-BF16; its product is rounded
+  // to bf16, then widened); the residual stream, the biases, the layer norms, GELU, attention,
+  // the embeddings and the output layer stay float32. Switching on
+  // makes bfloat16 copies of those weights (after changing the weights, switch off and on again);
+  // switching off drops them, and forward() is then the float32 path, bit for bit.
+  void set_bf16(bool on);
+  bool bf16() const { return !bf16_layers_.empty(); }
+
   const MdmConfig& config() const { return config_; }
   // The float32 sinusoidal table [max_len, D] (not a parameter: the reference does not save it).
   const torch::Tensor& pe() const { return pe_; }
 
  private:
-  torch::Tensor encoder_layer(const EncoderLayer& layer, const torch::Tensor& h,
+  // A layer's bfloat16 weights as transposed views ([in, out]) for mm.
+  struct Bf16Weights {
+    torch::Tensor in_proj_t, out_proj_t, linear1_t, linear2_t;
+  };
+  torch::Tensor encoder_layer(const EncoderLayer& layer, const Bf16Weights* bf16,
+                              const torch::Tensor& h,
                               const std::vector<AttentionGroup>& groups) const;
 
   MdmConfig config_;
@@ -104,6 +119,7 @@ class MdmDenoiserImpl : public torch::nn::Module {
   torch::nn::Linear skel_embedding_{nullptr};
   torch::nn::Linear time_lin0_{nullptr}, time_lin2_{nullptr};
   std::vector<EncoderLayer> layers_;
+  std::vector<Bf16Weights> bf16_layers_;  // one per layer while bf16 is on, else empty
   torch::nn::Linear to_skel_layer_{nullptr};
   torch::Tensor pe_;
 };
@@ -147,6 +163,9 @@ class MdmModel : public sampler::Denoiser {
   const MdmConfig& config() const { return module_->config(); }
   MdmDenoiser& module() { return module_; }
   int64_t n_parameters() const;
+  // MdmDenoiserImpl::set_bf16 (the engine's GenerateOptions::precision).
+  void set_bf16(bool on) { module_->set_bf16(on); }
+  bool bf16() const { return module_->bf16(); }
 
  private:
   explicit MdmModel(const MdmConfig& config);
