@@ -40,6 +40,7 @@ struct RunArgs {
   std::string context;            // empty: the model's
   std::optional<double> overlap;  // unset: the timeline's, else 0.5 s
   std::string skeleton;           // empty: fit
+  std::string precision = "fp32";
 };
 
 void print_retrieval(const std::string& data, const std::string& evaluator_path,
@@ -82,6 +83,7 @@ int run_run(RunArgs& a) {
   o.switch_t = a.switch_t;
   if (!a.context.empty()) o.context = parse_crop_context(a.context);
   o.overlap_s = a.overlap;
+  o.precision = parse_precision(a.precision);
   if (!a.skeleton.empty()) {
     o.cleanup_options.skeleton = parse_skeleton_source(a.skeleton);
     if (!o.cleanup) o.cleanup_options.feet = false;  // the skeleton alone, measured apart
@@ -188,6 +190,9 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--out", rn->opt.out_dir,
                   "cache and results folder (default eval_out/<benchmark>); rerun to resume");
   run->add_option("--threads", rn->opt.threads, "libtorch threads")->capture_default_str();
+  run->add_option("--precision", rn->precision,
+                  "the denoiser's GEMMs: fp32 or bf16 (needs AVX512-BF16 or AMX; cached apart)")
+      ->capture_default_str();
 
   return [ta, train, ra, retr, rn, run, ca, cal]() -> int {
     if (train->parsed()) return run_train(*ta);

@@ -46,6 +46,7 @@ struct GenerateCliOptions {
   std::string regenerate;  // --regenerate WINDOWS
   double edit_margin = 0.5;
   std::string waypoint_method;  // empty: projection
+  std::string precision = "fp32";
 };
 
 // The constraints' outcome as JSON (the report) and as one line (stdout).
@@ -100,6 +101,7 @@ int run_generate(const GenerateCliOptions& o) {
   app::apply_sampling(o.sampling, g);
   g.seed = o.seed;
   g.threads = o.threads;
+  g.precision = parse_precision(o.precision);
   g.edit_margin_s = o.edit_margin;  // checked by the engine, with or without --edit
   if (!o.waypoint_method.empty()) g.waypoint_method = parse_waypoint_method(o.waypoint_method);
   Timeline tl = app::pick_timeline(o.timeline, o.index);
@@ -191,6 +193,10 @@ STMC_REGISTER_COMMAND(
                       "How root waypoints are met (docs/editing.md): projection (default; the "
                       "least change of the root velocities that reaches them, exact) or gradient "
                       "(autograd steps on the waypoint loss)");
+      sub->add_option("--precision", o->precision,
+                      "The denoiser's GEMMs: fp32 (default) or bf16 (bfloat16 products with "
+                      "float32 accumulation, faster; needs a CPU with AVX512-BF16 or AMX; "
+                      "docs/performance.md)");
       sub->add_option("--edit-margin", o->edit_margin,
                       "With --edit: seconds inside each window over which the base's hold fades "
                       "(0.5; 0 to 10)");

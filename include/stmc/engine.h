@@ -72,6 +72,16 @@ enum class WaypointMethod { kProjection, kGradient };
 // "projection", "gradient" (GenerateOptions::waypoint_method); throws OptionError
 // ("waypoint_method").
 WaypointMethod parse_waypoint_method(const std::string& name);
+// The arithmetic of the denoiser's Linear layers (GenerateOptions::precision). kFp32: float32
+// throughout (the reference's numbers, the default). kBf16: the transformer layers' GEMMs (QKV,
+// out-projection, feed-forward) take bfloat16 inputs and weights with float32 accumulation
+// (oneDNN through libtorch); the residual stream, layer norms, attention and the embeddings
+// stay float32. Only on a CPU with AVX512-BF16 or AMX-BF16: elsewhere validate_generate_options
+// refuses kBf16 ("precision"). docs/performance.md measures it.
+enum class Precision { kFp32, kBf16 };
+// "fp32", "bf16"; throws OptionError ("precision") listing them.
+Precision parse_precision(const std::string& name);
+std::string precision_name(Precision precision);
 
 // Diagnostics: one denoiser prediction at diffusion step t (T−1 first), unnormalized features
 // [n_frames, n_features] row-major. `crop` indexes the timeline's plan crops (all_intervals: the
@@ -130,6 +140,7 @@ struct GenerateOptions {
   uint64_t seed = 0;                   // noise and SINC tie-breaks; same seed, same motion
   int threads = 0;                     // intra-op threads; 0 keeps the current setting
   bool reference_noise = false;  // the golden Irwin–Hall generator (conformance) instead of N(0,1)
+  Precision precision = Precision::kFp32;  // the denoiser's GEMMs (see Precision)
   std::function<void(int step, int total)> progress;
   const std::atomic<bool>* cancel = nullptr;  // set it to stop: Error(kCancelled)
   // Called at every step for every crop (and the combine) when set; slows sampling down.
@@ -188,7 +199,8 @@ struct GenerationLimits {
 
 // Checks every option against a model's limits before any work: overlap in
 // [0, kMaxOverlapSeconds], guidance in [0, kMaxGuidance], switch_t in 1..T-1, steps in 0..T, and
-// exactly T steps (or 0) for the samplers that run every step. Throws OptionError.
+// exactly T steps (or 0) for the samplers that run every step, and bf16 precision only on a CPU
+// with bf16 instructions (core/cpu_features.h). Throws OptionError.
 void validate_generate_options(const GenerateOptions& options, const GenerationLimits& limits);
 // The denoising steps a valid request runs: T for the DDPM samplers, else steps (0: T).
 int generation_steps(const GenerateOptions& options, const GenerationLimits& limits);

@@ -208,6 +208,10 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
     any_constraint = any_constraint || constraints.back().any();
   }
   if (options.threads > 0) engine::configure_torch_threads(options.threads);
+  // The denoiser's GEMM precision (validated above: bf16 only where the CPU has it); its bf16
+  // weights are made on the first bf16 request and kept while requests stay bf16.
+  const bool bf16 = options.precision == Precision::kBf16;
+  if (impl_->model->bf16() != bf16) impl_->model->set_bf16(bf16);
 
   // Text tokens per crop: the crop's text for cond, "" for uncond (and for transitions, both).
   std::vector<std::string> texts;

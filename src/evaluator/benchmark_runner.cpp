@@ -94,6 +94,7 @@ std::string cache_signature(const BenchmarkRunOptions& o, const std::string& met
   // Only the non-reference context is named, so that earlier caches stay valid.
   if (*o.context != CropContext::kShared && method != "sinc" && method != "sinc-lerp")
     j["context"] = crop_context_name(*o.context);
+  if (o.precision != Precision::kFp32) j["precision"] = precision_name(o.precision);  // likewise
   return j.dump();
 }
 
@@ -287,6 +288,7 @@ std::vector<MethodRun> method_runs(const BenchmarkRunOptions& o, const Engine& e
     m.options.switch_t = o.switch_t;
     m.options.context = o.context;
     m.options.steps = o.steps;
+    m.options.precision = o.precision;
     m.options.cleanup = false;  // cached as decoded; cleaned when scored, when asked for
     engine.validate(m.options);
     m.dir = o.out_dir + "/" + name;

@@ -46,6 +46,7 @@ struct BenchmarkRunOptions {
   bool cleanup = false;
   CleanupOptions cleanup_options;
   int threads = 1;
+  Precision precision = Precision::kFp32;  // GenerateOptions::precision
   // done, total, what: called before each generation and once at the end.
   std::function<void(int, int, const std::string&)> progress;
 };

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <string>
 
+#include "core/cpu_features.h"
 #include "generation/request_text.h"
 #include "stmc/engine.h"
 
@@ -72,6 +73,16 @@ WaypointMethod parse_waypoint_method(const std::string& name) {
                     "unknown waypoint method '" + name + "' (expected projection or gradient)");
 }
 
+Precision parse_precision(const std::string& name) {
+  if (name == "fp32") return Precision::kFp32;
+  if (name == "bf16") return Precision::kBf16;
+  throw OptionError("precision", "unknown precision '" + name + "' (expected fp32 or bf16)");
+}
+
+std::string precision_name(Precision precision) {
+  return precision == Precision::kBf16 ? "bf16" : "fp32";
+}
+
 void validate_generate_options(const GenerateOptions& o, const GenerationLimits& limits) {
   const int T = limits.timesteps;
   const SamplerKind sampler = o.sampler.value_or(limits.default_sampler);
@@ -92,6 +103,10 @@ void validate_generate_options(const GenerateOptions& o, const GenerationLimits&
     throw OptionError("steps", "the " + sampler_kind_name(sampler) + " sampler runs all " +
                                    std::to_string(T) + " steps of the model; " +
                                    std::to_string(o.steps) + " steps need the ddim sampler");
+  if (o.precision == Precision::kBf16 && !core::cpu_has_bf16())
+    throw OptionError("precision",
+                      "bf16 needs a CPU with AVX512-BF16 or AMX-BF16 instructions, which this "
+                      "one lacks; use fp32");
 }
 
 int generation_steps(const GenerateOptions& o, const GenerationLimits& limits) {

@@ -244,7 +244,7 @@ GenerateOptions parse_generate_options(const Json& options, const GenerationLimi
   }
   check_keys(options, "options",
              {"mode", "overlap", "guidance", "sampler", "switch_t", "context", "steps", "seed",
-              "cleanup", "base_job", "regenerate", "edit_margin", "waypoint_method"});
+              "cleanup", "base_job", "regenerate", "edit_margin", "waypoint_method", "precision"});
   // The JSON types here; the values' rules are the engine's (validate_generate_options), whose
   // reasons follow the key: "options.steps: 7 is not in 0..10 (...)".
   try {
@@ -275,6 +275,8 @@ GenerateOptions parse_generate_options(const Json& options, const GenerationLimi
     if (options.contains("waypoint_method"))
       g.waypoint_method =
           parse_waypoint_method(option_string(options["waypoint_method"], "waypoint_method"));
+    if (options.contains("precision"))
+      g.precision = parse_precision(option_string(options["precision"], "precision"));
     if (options.contains("edit_margin"))
       g.edit_margin_s = option_number(options["edit_margin"], "edit_margin");
     validate_generate_options(g, limits);
