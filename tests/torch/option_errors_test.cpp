@@ -100,6 +100,9 @@ const std::vector<BadOption>& bad_options() {
        [](GenerateOptions& g) { g.waypoint_method = parse_waypoint_method("spline"); },
        "--waypoint-method spline", R"({"waypoint_method": "spline"})", "waypoint_method",
        "unknown waypoint method 'spline' (expected projection or gradient)"},
+      {"unknown precision", [](GenerateOptions& g) { g.precision = parse_precision("fp16"); },
+       "--precision fp16", R"({"precision": "fp16"})", "precision",
+       "unknown precision 'fp16' (expected fp32 or bf16)"},
       {"edit margin above the limit", [](GenerateOptions& g) { g.edit_margin_s = 11; },
        "--edit-margin 11", R"({"edit_margin": 11})", "edit_margin", "11 is not in [0, 10]"},
   };
