@@ -212,6 +212,7 @@ void MdmDenoiserImpl::set_bf16(bool on) {
     w.out_proj_t = bf16_t(layer->self_attn->out_proj->weight);
     w.linear1_t = bf16_t(layer->linear1->weight);
     w.linear2_t = bf16_t(layer->linear2->weight);
+    w.linear1_bias = layer->linear1->bias.to(torch::kBFloat16);
     bf16_layers_.push_back(std::move(w));
   }
 }
@@ -264,13 +265,16 @@ torch::Tensor MdmDenoiserImpl::encoder_layer(const EncoderLayer& layer, const Bf
       ctx.narrow(0, g.offset, gn * n).copy_(o);
   }
   if (bf16) {
-    // The residual stream, the biases and GELU stay float32.
+    // The residual stream stays float32. The feed-forward's hidden [M, ff] stays bf16 from
+    // linear1's product through its bias and GELU into linear2 (two fewer passes over the
+    // largest activation; x0 relative error 3.3e-3 against 3.1e-3 with it widened, full size).
     torch::Tensor out = bf16_mm(ctx, bf16->out_proj_t).add_(h);
     out.add_(sa->out_proj->bias);
     const torch::Tensor b =
         torch::layer_norm(out, {d}, layer->norm2->weight, layer->norm2->bias, kLayerNormEps);
-    const torch::Tensor f = torch::gelu(bf16_mm(b, bf16->linear1_t).add_(layer->linear1->bias));
-    out.add_(bf16_mm(f, bf16->linear2_t));
+    const torch::Tensor f =
+        torch::gelu(torch::mm(b.to(torch::kBFloat16), bf16->linear1_t).add_(bf16->linear1_bias));
+    out.add_(torch::mm(f, bf16->linear2_t).to(torch::kFloat32));
     out.add_(layer->linear2->bias);
     return out;
   }

@@ -91,8 +91,9 @@ class MdmDenoiserImpl : public torch::nn::Module {
   // bf16 GEMMs (stmc::Precision::kBf16): the transformer layers' QKV, out-projection and
   // feed-forward products take bfloat16 activations and weights and accumulate in float32
   // (libtorch's bf16 matmul, which is oneDNN's on CPUs with AVX512-BF16; its product is rounded
-  // to bf16, then widened); the residual stream, the biases, the layer norms, GELU, attention,
-  // the embeddings and the output layer stay float32. Switching on
+  // to bf16); the feed-forward's hidden layer stays bf16 (its bias and GELU in bf16), the other
+  // products are widened to float32: the residual stream, the other biases, the layer norms,
+  // attention, the embeddings and the output layer are float32. Switching on
   // makes bfloat16 copies of those weights (after changing the weights, switch off and on again);
   // switching off drops them, and forward() is then the float32 path, bit for bit.
   void set_bf16(bool on);
@@ -103,9 +104,9 @@ class MdmDenoiserImpl : public torch::nn::Module {
   const torch::Tensor& pe() const { return pe_; }
 
  private:
-  // A layer's bfloat16 weights as transposed views ([in, out]) for mm.
+  // A layer's bfloat16 weights as transposed views ([in, out]) for mm, and linear1's bias.
   struct Bf16Weights {
-    torch::Tensor in_proj_t, out_proj_t, linear1_t, linear2_t;
+    torch::Tensor in_proj_t, out_proj_t, linear1_t, linear2_t, linear1_bias;
   };
   torch::Tensor encoder_layer(const EncoderLayer& layer, const Bf16Weights* bf16,
                               const torch::Tensor& h,
