@@ -4,6 +4,7 @@
 //   unset OPENBLAS_CORETYPE OPENBLAS_L2_SIZE   # the sandbox exports them; they skew BLAS
 //   build/bench/denoiser_bench [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning]
 //                              [--profile PREFIX]   (operator trace per case: PREFIX.K.json)
+//                              [--precision fp32,bf16]   (the model's GEMMs; each, same run)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <torch/csrc/autograd/profiler_legacy.h>
 
 #include "bench_common.h"
+#include "core/cpu_features.h"
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/mdm_denoiser.h"
@@ -57,6 +59,7 @@ int main(int argc, char** argv) {
   std::vector<int> threads = {1, 2};
   bool small_only = false, no_malloc_tuning = false;
   std::string profile;  // chrome://tracing file of 3 forwards per case (operator times)
+  std::vector<std::string> precisions = {"fp32"};
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--reps") && i + 1 < argc)
       reps = std::atoi(argv[++i]);
@@ -66,14 +69,27 @@ int main(int argc, char** argv) {
       no_malloc_tuning = true;
     else if (!std::strcmp(argv[i], "--profile") && i + 1 < argc)
       profile = argv[++i];
-    else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
+    else if (!std::strcmp(argv[i], "--precision") && i + 1 < argc) {
+      precisions.clear();
+      for (char* s = std::strtok(argv[++i], ","); s; s = std::strtok(nullptr, ",")) {
+        if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16")) {
+          std::fprintf(stderr, "error: --precision: unknown precision '%s' (fp32 or bf16)\n", s);
+          return 2;
+        }
+        if (!std::strcmp(s, "bf16") && !stmc::core::cpu_has_bf16()) {
+          std::fprintf(stderr, "error: --precision: bf16 needs a CPU with AVX512-BF16 or AMX\n");
+          return 2;
+        }
+        precisions.push_back(s);
+      }
+    } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
       threads.clear();
       for (char* s = std::strtok(argv[++i], ","); s; s = std::strtok(nullptr, ","))
         threads.push_back(std::atoi(s));
     } else {
       std::fprintf(stderr,
                    "usage: %s [--reps N] [--threads 1,2] [--small-only] [--no-malloc-tuning] "
-                   "[--profile TRACE.json]\n",
+                   "[--profile TRACE.json] [--precision fp32,bf16]\n",
                    argv[0]);
       return 2;
     }
@@ -124,6 +140,29 @@ int main(int argc, char** argv) {
       std::printf("  %-20s attention in place on BLAS (%s): %.1f ms/forward; torch bmm: %.1f ms\n",
                   c.name, stmc::model::blas_attention_available() ? "on" : "unavailable", t * 1e3,
                   t_torch_attn * 1e3);
+      // The other precisions (bf16 GEMMs), timed in turn with fp32 again, and the x0 error.
+      const torch::Tensor y32 = model->forward(in);
+      for (const std::string& p : precisions) {
+        if (p == "fp32") continue;
+        model->set_bf16(true);
+        const torch::Tensor y = model->forward(in);  // warm-up: oneDNN's primitives
+        std::vector<double> tp, t32;
+        for (int r = 0; r < reps; ++r) {
+          model->set_bf16(true);
+          tp.push_back(median_time(1, [&] { model->forward(in); }));
+          model->set_bf16(false);
+          t32.push_back(median_time(1, [&] { model->forward(in); }));
+        }
+        std::sort(tp.begin(), tp.end());
+        std::sort(t32.begin(), t32.end());
+        const double tm = tp[tp.size() / 2], t32m = t32[t32.size() / 2];
+        const double rel = ((y - y32).norm() / y32.norm()).item<double>();
+        std::printf(
+            "  %-20s %s GEMMs: %.1f ms/forward against fp32 %.1f ms (alternating, %d reps): "
+            "x%.2f; x0 relative error %.2e\n",
+            c.name, p.c_str(), tm * 1e3, t32m * 1e3, reps, t32m / tm, rel);
+        model->set_bf16(false);
+      }
       if (!profile.empty()) {
         const std::string path = profile + "." + std::to_string(&c - cases.data()) + ".json";
         {

@@ -10,6 +10,8 @@
 //   build/bench/sampler_bench [--timelines N] [--steps S] [--threads 1,2] [--small-only]
 //                             [--full-only] [--small-timelines N] [--small-steps S]
 //                             [--model FILE]   (instead of the random models; N, S of --small-*)
+//                             [--precision fp32,bf16]   (each, interleaved per timeline)
+//                             [--stmc-only]    (the STMC by-length variant only)
 //
 // With --steps S < 100 only the first S steps run (the loop is cancelled after S); the time per
 // step is the median over steps 2..S (step 1 also builds the crop packing) and the time per
@@ -27,6 +29,7 @@
 #include <vector>
 
 #include "bench_common.h"
+#include "core/cpu_features.h"
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/glove_text_encoder.h"
@@ -185,6 +188,8 @@ int main(int argc, char** argv) {
   bool small_only = false, full_only = false;
   std::string mtt = "../shared/golden/mtt/MTT.txt";
   std::string model_path;
+  std::vector<std::string> precisions = {"fp32"};
+  bool stmc_only = false;
   if (const char* g = std::getenv("STMC_GOLDEN_DIR")) mtt = std::string(g) + "/mtt/MTT.txt";
   for (int i = 1; i < argc; ++i) {
     static char zero[] = "0";
@@ -205,7 +210,22 @@ int main(int argc, char** argv) {
       small_only = true;
     else if (!std::strcmp(argv[i], "--full-only"))
       full_only = true;
-    else if (!std::strcmp(argv[i], "--threads")) {
+    else if (!std::strcmp(argv[i], "--stmc-only"))
+      stmc_only = true;
+    else if (!std::strcmp(argv[i], "--precision")) {
+      precisions.clear();
+      for (char* s = std::strtok(next(), ","); s; s = std::strtok(nullptr, ",")) {
+        if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16")) {
+          std::fprintf(stderr, "error: --precision: unknown precision '%s' (fp32 or bf16)\n", s);
+          return 2;
+        }
+        if (!std::strcmp(s, "bf16") && !stmc::core::cpu_has_bf16()) {
+          std::fprintf(stderr, "error: --precision: bf16 needs a CPU with AVX512-BF16 or AMX\n");
+          return 2;
+        }
+        precisions.push_back(s);
+      }
+    } else if (!std::strcmp(argv[i], "--threads")) {
       threads.clear();
       for (char* s = std::strtok(next(), ","); s; s = std::strtok(nullptr, ","))
         threads.push_back(std::atoi(s));
@@ -213,7 +233,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: %s [--timelines N] [--steps S] [--small-timelines N] "
                    "[--small-steps S] [--threads 1,2] [--small-only] [--full-only] [--mtt FILE] "
-                   "[--model FILE]\n",
+                   "[--model FILE] [--precision fp32,bf16] [--stmc-only]\n",
                    argv[0]);
       return 2;
     }
@@ -285,7 +305,8 @@ int main(int argc, char** argv) {
       }
 
       // Warm-up (first allocations, OpenBLAS buffers): one short run, not timed.
-      {
+      for (const std::string& p : precisions) {  // oneDNN's bf16 primitives too
+        model->set_bf16(p == "bf16");
         Bench w = b;
         w.steps = 1;
         run_one(w, plans_stmc[0], stmc::sampler::SamplingMode::kStmc,
@@ -309,37 +330,52 @@ int main(int argc, char** argv) {
       };
       std::printf("  %s: %d MTT timelines, %d of %d steps run per timeline\n", c.name.c_str(), n,
                   b.steps, b.schedule.timesteps());
-      // Timelines outer, variants inner, so that load drifts hit every variant alike.
-      double step[4] = {}, tl[4] = {}, flops[4] = {}, first[4] = {}, fshare[4] = {};
-      long long real[4] = {}, padded[4] = {}, fw[4] = {};
+      // Timelines outer, variants and precisions inner, so that load drifts hit them alike.
+      const int n_v = stmc_only ? 1 : 4, n_p = static_cast<int>(precisions.size());
+      const int n_vp = n_v * n_p;  // index p * n_v + v
+      std::vector<double> step(n_vp), tl(n_vp), flops(n_vp), first(n_vp), fshare(n_vp);
+      std::vector<long long> real(n_vp), padded(n_vp), fw(n_vp);
       for (int i = 0; i < n; ++i) {
-        for (int v = 0; v < 4; ++v) {
-          const RunResult r =
-              run_one(b, (*variants[v].plans)[i], variants[v].mode, variants[v].policy);
-          step[v] += r.step_s, tl[v] += r.timeline_s, flops[v] += r.flops_per_step;
-          first[v] += r.setup_first_s, fshare[v] += r.forward_share;
-          real[v] += r.batching.real_frames, padded[v] += r.batching.padded_frames;
-          fw[v] += r.batching.forwards;
+        for (int v = 0; v < n_v; ++v) {
+          for (int p = 0; p < n_p; ++p) {
+            model->set_bf16(precisions[p] == "bf16");
+            const int k = p * n_v + v;
+            const RunResult r =
+                run_one(b, (*variants[v].plans)[i], variants[v].mode, variants[v].policy);
+            step[k] += r.step_s, tl[k] += r.timeline_s, flops[k] += r.flops_per_step;
+            first[k] += r.setup_first_s, fshare[k] += r.forward_share;
+            real[k] += r.batching.real_frames, padded[k] += r.batching.padded_frames;
+            fw[k] += r.batching.forwards;
+          }
         }
       }
-      double total_step[4];
-      for (int v = 0; v < 4; ++v) {
-        total_step[v] = step[v];
-        const double waste = padded[v] > 0 ? double(padded[v] - real[v]) / padded[v] : 0.0;
-        std::printf(
-            "    %s: %7.1f ms/step (mean over timelines; first step %.1f ms), %6.2f s/timeline "
-            "(100 steps), %.2f GFLOP/step -> %.1f GFLOP/s (%.0f%% of sgemm), %.0f%% of the time "
-            "in forwards, %.2f forwards/step, padded-frame waste %.1f%% (%lld real, %lld padded "
-            "frames/step summed)\n",
-            variants[v].name, 1e3 * step[v] / n, 1e3 * first[v] / n, tl[v] / n, flops[v] / n / 1e9,
-            flops[v] / step[v] / 1e9, 100.0 * flops[v] / step[v] / 1e9 / sq, 100.0 * fshare[v] / n,
-            double(fw[v]) / n, 100.0 * waste, real[v], padded[v]);
+      for (int p = 0; p < n_p; ++p) {
+        for (int v = 0; v < n_v; ++v) {
+          const int k = p * n_v + v;
+          const double waste = padded[k] > 0 ? double(padded[k] - real[k]) / padded[k] : 0.0;
+          std::printf(
+              "    %s %s: %7.1f ms/step (mean over timelines; first step %.1f ms), %6.2f "
+              "s/timeline (100 steps), %.2f GFLOP/step -> %.1f GFLOP/s (%.0f%% of sgemm), %.0f%% "
+              "of the time in forwards, %.2f forwards/step, padded-frame waste %.1f%% (%lld "
+              "real, %lld padded frames/step summed)\n",
+              variants[v].name, precisions[p].c_str(), 1e3 * step[k] / n, 1e3 * first[k] / n,
+              tl[k] / n, flops[k] / n / 1e9, flops[k] / step[k] / 1e9,
+              100.0 * flops[k] / step[k] / 1e9 / sq, 100.0 * fshare[k] / n, double(fw[k]) / n,
+              100.0 * waste, real[k], padded[k]);
+        }
       }
       std::fflush(stdout);
-      std::printf("    STMC/SINC time (by-length): %.3f; (single batch): %.3f\n",
-                  total_step[0] / total_step[2], total_step[1] / total_step[3]);
-      std::printf("    single batch / by-length time: stmc %.3f, sinc %.3f\n",
-                  total_step[1] / total_step[0], total_step[3] / total_step[2]);
+      for (int p = 0; p < n_p && n_v == 4; ++p) {
+        const double* ts = &step[p * n_v];
+        std::printf("    %s STMC/SINC time (by-length): %.3f; (single batch): %.3f\n",
+                    precisions[p].c_str(), ts[0] / ts[2], ts[1] / ts[3]);
+        std::printf("    %s single batch / by-length time: stmc %.3f, sinc %.3f\n",
+                    precisions[p].c_str(), ts[1] / ts[0], ts[3] / ts[2]);
+      }
+      for (int p = 1; p < n_p; ++p)
+        for (int v = 0; v < n_v; ++v)
+          std::printf("    %s: %s / %s time per step: %.3f\n", variants[v].name,
+                      precisions[0].c_str(), precisions[p].c_str(), step[v] / step[p * n_v + v]);
     }
   }
   return 0;
