@@ -140,14 +140,17 @@ async function main() {
     if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`);
   });
   try {
-    await run(page);
-    await runUserTestFixes(browser, pageErrors);
-    await runMotionEdits(browser, pageErrors);
-    await runTakes(browser, pageErrors);
-    await runRestartedServer(browser, pageErrors);
-    await runTracks(browser, pageErrors);
-    await runTransitions(browser, pageErrors);
-    await runKeyboardOnly(browser, pageErrors);
+    // --only sizes: just the user flows at the three sizes (for work on the layout).
+    if (args.only !== 'sizes') {
+      await run(page);
+      await runUserTestFixes(browser, pageErrors);
+      await runMotionEdits(browser, pageErrors);
+      await runTakes(browser, pageErrors);
+      await runRestartedServer(browser, pageErrors);
+      await runTracks(browser, pageErrors);
+      await runTransitions(browser, pageErrors);
+    }
+    await runSizes(browser, pageErrors);
     check(pageErrors.length === 0, `no errors in the page (${pageErrors.join(' | ')})`);
   } catch (e) {
     await page.screenshot({path: path.join(args.out, 'failure.png')}).catch(() => {});
@@ -162,6 +165,104 @@ async function main() {
     process.exit(1);
   }
   console.log(`web e2e: ${checks} checks passed`);
+}
+
+// The window sizes the user flows (the mouse flow and the keyboard-only flow) run at; the rest
+// of the suite runs at 1400x860 only.
+const SIZES = [[800, 600], [1280, 800], [1920, 1080]];
+
+// What of the elements matching `sels` cannot be seen: an element is fine when it lies inside
+// every clipping ancestor (overflow hidden / clip) and the window, or inside a scroll container
+// (overflow auto / scroll) that itself shows at least min(its size, 24 px) and is fine in turn
+// (it can be scrolled into view); one shown now must not be covered by another element at its
+// middle. A hidden element (display none) is skipped when `optional`.
+async function unreachable(page, sels, {optional = false} = {}) {
+  return page.evaluate(({sels, optional}) => {
+    const out = [];
+    const name = (e) => e.id ? `#${e.id}` : `${e.tagName.toLowerCase()}.${[...e.classList].join('.')}`;
+    for (const sel of sels) {
+      const els = [...document.querySelectorAll(sel)];
+      if (!els.length && !optional) out.push(`${sel}: none`);
+      for (const e of els) {
+        // A closed <details>' content is not shown (Chromium still gives it a box).
+        if (e.closest('details:not([open]) > :not(summary)')) continue;
+        const r = e.getBoundingClientRect();
+        if (r.width === 0 && r.height === 0) {
+          if (!optional) out.push(`${sel}: not shown`);
+          continue;
+        }
+        // The part that must be visible, per axis: [lo, hi].
+        let x = [r.left, r.right];
+        let y = [r.top, r.bottom];
+        const bad = [];
+        const fits = (a, lo, hi, what, axis) => {
+          if (a[0] < lo - 1 || a[1] > hi + 1) {
+            bad.push(`${axis} ${Math.round(a[0])}..${Math.round(a[1])} outside ${what} ` +
+                     `${Math.round(lo)}..${Math.round(hi)}`);
+          }
+        };
+        for (let a = e.parentElement; a && a !== document.body && a !== document.documentElement;
+             a = a.parentElement) {
+          const st = getComputedStyle(a);
+          if (st.position === 'fixed') break;
+          const b = a.getBoundingClientRect();
+          for (const [axis, ov, lo, hi] of [['x', st.overflowX, b.left, b.right],
+                                            ['y', st.overflowY, b.top, b.bottom]]) {
+            if (ov === 'visible') continue;
+            const cur = axis === 'x' ? x : y;
+            if (ov === 'auto' || ov === 'scroll') {
+              // Reachable by scrolling this box: from now on the box must be seen (part of it).
+              const need = Math.min(cur[1] - cur[0], 24);
+              if (hi - lo < need - 1) bad.push(`${axis}: ${name(a)} shows ${Math.round(hi - lo)} px`);
+              const next = [lo, Math.min(hi, lo + Math.max(need, 1))];
+              if (axis === 'x') x = next; else y = next;
+            } else {
+              fits(cur, lo, hi, name(a), axis);
+            }
+          }
+        }
+        fits(x, 0, innerWidth, 'the window', 'x');
+        fits(y, 0, innerHeight, 'the window', 'y');
+        // Shown now (not scrolled away): its middle is not covered by another element.
+        const cx = (r.left + r.right) / 2;
+        const cy = (r.top + r.bottom) / 2;
+        let inView = cx >= 0 && cx < innerWidth && cy >= 0 && cy < innerHeight;
+        for (let a = e.parentElement; inView && a && a !== document.body; a = a.parentElement) {
+          const st = getComputedStyle(a);
+          const b = a.getBoundingClientRect();
+          if (st.overflowX !== 'visible' && (cx < b.left || cx >= b.right)) inView = false;
+          if (st.overflowY !== 'visible' && (cy < b.top || cy >= b.bottom)) inView = false;
+        }
+        const hit = inView && document.elementFromPoint(cx, cy);
+        if (!bad.length && inView && hit && !e.contains(hit) && !hit.contains(e)) {
+          bad.push(`covered by ${name(hit)}`);
+        }
+        if (bad.length) out.push(`${sel} (${name(e)}): ${bad.join(', ')}`);
+      }
+    }
+    return out;
+  }, {sels, optional});
+}
+
+// Strips, their texts and messages start right of the track-name column (after Fit, nothing
+// scrolled sideways), and a strip's text is not covered by anything else.
+async function stripOverlaps(page) {
+  return page.evaluate(() => {
+    const out = [];
+    const head = document.querySelector('.tl-track .tl-head').getBoundingClientRect();
+    for (const s of document.querySelectorAll('.strip')) {
+      for (const e of [s, ...s.querySelectorAll('.strip-text, .strip-parts, .strip-msg')]) {
+        const r = e.getBoundingClientRect();
+        if (r.width && r.left < head.right - 0.5) {
+          out.push(`${e.className} "${s.textContent.slice(0, 20)}" at ${Math.round(r.left)} < ${Math.round(head.right)}`);
+        }
+      }
+      const t = s.querySelector('.strip-text').getBoundingClientRect();
+      const hit = document.elementFromPoint(t.left + Math.min(8, t.width / 2), t.top + t.height / 2);
+      if (!hit || !s.contains(hit)) out.push(`"${s.textContent.slice(0, 20)}" covered by ${hit?.className}`);
+    }
+    return out;
+  });
 }
 
 // The page's helpers: positions on the timeline, strips by text, typing a prompt, waiting for
@@ -1627,10 +1728,125 @@ function startServer() {
   });
 }
 
+// The mouse flow at one window size (SIZES): a fresh page, three strips on three tracks built
+// with double-clicks, typing and the inspector's part buttons, the Options (DDIM, few steps),
+// Generate, play, scrub, the four motion downloads. At each step the controls it uses must be
+// in the window or reachable by scrolling, the inspector and the Options panel too, and the
+// strips must not run under the track-name column.
+async function runMouseFlow(browser, errors, [width, height]) {
+  const at = `at ${width}x${height}`;
+  const context = await browser.newContext({viewport: {width, height}, acceptDownloads: true});
+  const page = await context.newPage();
+  page.on('pageerror', (e) => errors.push(e.message));
+  page.on('console', (m) => { if (m.type() === 'error') errors.push(`console: ${m.text()}`); });
+  await page.goto(args.url + '/');
+  await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
+  const seen = async (sels, what, opts) => {
+    const bad = await unreachable(page, sels, opts);
+    check(bad.length === 0, `${at} ${what} (${bad.join('; ')})`);
+  };
+  await section(`mouse flow ${at}`, async () => {
+    await seen(['.topbar button', '.topbar select', '.topbar input:not([hidden])', '#options summary',
+                '#btn-add-track', '#btn-zoom-fit', '#btn-zoom-in', '#btn-zoom-out', '#snap-grid',
+                '#btn-split', '#btn-play', '#scrub', '.downloads .dl', '.tl-track .tl-head button',
+                '.tl-track .tl-track-name', '.tl-track .tl-lane', '#inspector'],
+               'every control of the empty editor is in the window or scrollable to');
+    await page.click('#btn-add-track');
+    const {lane, xAt, typePrompt, togglePart, settle} = await helpers(page);
+    // Scrolled into view first (the timeline scrolls up and down at a small size; only
+    // vertically: the lane starts at 0 s, right of the sticky track names), as a user would.
+    const laneAt = async (i) => {
+      await page.evaluate((i) => {
+        const root = document.getElementById('timeline');
+        const r = document.querySelectorAll('.tl-track .tl-lane')[i].getBoundingClientRect();
+        const c = root.getBoundingClientRect();
+        const ruler = document.querySelector('.tl-ruler-row').offsetHeight;
+        if (r.bottom > c.top + root.clientHeight) root.scrollTop += r.bottom - c.top - root.clientHeight;
+        else if (r.top < c.top + ruler) root.scrollTop -= c.top + ruler - r.top;
+      }, i);
+      return lane(i);
+    };
+    const add = async (i, t, text, part) => {
+      const b = await laneAt(i);
+      if (t === null) await page.locator('.tl-track .tl-add-strip').nth(i).click();
+      else await page.mouse.dblclick(xAt(b, t), b.y + b.height / 2);
+      await typePrompt(text);
+      await seen(['#inspector #strip-text', '#strip-parts .part'],
+                 `the inspector of "${text}" is in the window or scrollable to`);
+      await togglePart(part);
+    };
+    await add(0, 0.0, 'walking forward', 'legs');
+    // The second on Track 1 by its + button (after its last strip: 2 s), not a double-click
+    // on the first strip's end.
+    await add(0, null, 'running forward', 'legs');
+    await add(2, 1.0, 'wave the right hand', 'right arm');
+    await settle();
+    // (An empty track is left out of the timeline sent.)
+    const ivs = (await readTimeline(page)).tracks.map((t) => t.intervals.map((i) =>
+        `${i.text} ${i.start}-${i.end}`).join(','));
+    check(JSON.stringify(ivs) === '["walking forward 0-2,running forward 2-4","wave the right hand 1-3"]' &&
+          await page.getAttribute('#problems', 'data-state') === 'ok',
+          `${at} three strips built with the mouse, accepted (${ivs.join(' | ')})`);
+    await page.click('#btn-zoom-fit');
+    const over = await stripOverlaps(page);
+    check(over.length === 0, `${at} strips and their labels clear of the track names (${over.join('; ')})`);
+    await seen(['.strip', '.strip .strip-text'], 'every strip is in the window or scrollable to');
+    await page.click('#options summary');
+    await seen(['.options-panel', '.options-panel input', '.options-panel select'],
+               'the Options panel is in the window or scrollable to');
+    await page.selectOption('#opt-sampler', 'ddim');
+    await page.fill('#opt-steps', args.steps);
+    await page.click('#options summary');
+    await page.click('#btn-generate');
+    await page.waitForFunction(() => ['done', 'error'].includes(
+        document.getElementById('progress').dataset.state), null, {timeout: 240000});
+    check(await page.getAttribute('#progress', 'data-state') === 'done',
+          `${at} generated (${await page.textContent('#progress-label')})`);
+    await seen(['#btn-play', '#scrub', '.downloads .dl', '.take-show', '#btn-keep-take',
+                '.tl-ruler'], 'the transport, downloads and takes are in the window or scrollable to');
+    // Playing (it starts by itself): the time moves; pause; scrub on the ruler to 1 s.
+    // (Waited for: software WebGL draws slowly on a loaded machine.)
+    const t1 = Number(await page.inputValue('#scrub'));
+    await page.waitForFunction((t1) => Number(document.getElementById('scrub').value) !== t1, t1,
+                               {timeout: 5000}).catch(() => {});
+    const t2 = Number(await page.inputValue('#scrub'));
+    await page.click('#btn-play');
+    check(t2 !== t1, `${at} it plays (${t1} -> ${t2} s)`);
+    const h = await helpers(page);  // after Fit: its pixels per second
+    const ruler = await h.box(page.locator('.tl-ruler'));
+    await page.mouse.click(h.xAt(ruler, 1.0), ruler.y + ruler.height / 2);
+    check(Math.abs(Number(await page.inputValue('#scrub')) - 1.0) < 0.06,
+          `${at} a click on the ruler scrubs to 1 s (${await page.inputValue('#scrub')})`);
+    for (const [id, magic] of [['bvh', 'HIERARCHY'], ['glb', 'glTF'], ['npz', 'PK'], ['json', '{']]) {
+      const [dl] = await Promise.all([page.waitForEvent('download'), page.click(`#dl-${id}`)]);
+      const file = path.join(args.out, `mouse-${width}.${id}`);
+      await dl.saveAs(file);
+      const head = fs.readFileSync(file).subarray(0, magic.length).toString('latin1');
+      check(head === magic, `${at} ${id} download (${dl.suggestedFilename()}, starts "${head}")`);
+    }
+    await page.screenshot({path: path.join(args.out, `mouse-${width}x${height}.png`)});
+    // The inspector of a selected strip, scrolled to its end, is whole or scrollable.
+    await page.locator('.strip', {hasText: 'wave the right hand'}).click();
+    await seen(['#inspector button', '#inspector input', '#inspector textarea',
+                '#inspector select'], 'every control of the inspector is in the window or scrollable to',
+               {optional: true});
+  });
+  await context.close();
+}
+
+// The user flows at each window size (SIZES), each on fresh pages.
+async function runSizes(browser, errors) {
+  for (const size of SIZES) {
+    await runMouseFlow(browser, errors, size);
+    await runKeyboardOnly(browser, errors, size);
+  }
+}
+
 // The whole flow by keyboard only (issue 24): no pointer event after the page loads. Three
 // strips, two takes, Save, reload, BVH — with Tab, Enter, typing and the shortcuts.
-async function runKeyboardOnly(browser, errors) {
-  const context = await browser.newContext({viewport: {width: 1400, height: 860},
+async function runKeyboardOnly(browser, errors, [width, height]) {
+  const at = `at ${width}x${height}`;
+  const context = await browser.newContext({viewport: {width, height},
                                             acceptDownloads: true});
   // Counts every real pointer press, on every load of the page.
   await context.addInitScript(() => {
@@ -1644,10 +1860,17 @@ async function runKeyboardOnly(browser, errors) {
   await page.goto(args.url + '/');
   await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
   const key = (k) => page.keyboard.press(k);
-  // Tab (wrapping round the page) until the focus is on `sel`.
+  // Tab (wrapping round the page) until the focus is on `sel`; the focused control must then
+  // be in the window or scrollable to (each one's problems are gathered in `hidden`).
+  const hidden = [];
   const tabTo = async (sel) => {
     for (let i = 0; i < 400; i++) {
-      if (await page.evaluate((sel) => !!document.activeElement?.matches(sel), sel)) return;
+      if (await page.evaluate((sel) => !!document.activeElement?.matches(sel), sel)) {
+        await page.evaluate(() => document.activeElement.setAttribute('data-e2e-focus', ''));
+        hidden.push(...await unreachable(page, ['[data-e2e-focus]']).then((r) => r.map((x) => `${sel}: ${x}`)));
+        await page.evaluate(() => document.querySelector('[data-e2e-focus]')?.removeAttribute('data-e2e-focus'));
+        return;
+      }
       await key('Tab');
     }
     throw new Error(`Tab never reached ${sel}`);
@@ -1671,7 +1894,7 @@ async function runKeyboardOnly(browser, errors) {
                                n, {timeout: 120000});
   };
   const pointerDowns = () => page.evaluate(() => window.__pointerDowns);
-  await section('keyboard only: build, generate twice, save, reload, BVH', async () => {
+  await section(`keyboard only ${at}: build, generate twice, save, reload, BVH`, async () => {
     await addPrompt('Track 1', 'walking forward');
     await addPrompt('Track 1', 'running forward');
     await addPrompt('Track 2', 'wave the right hand');
@@ -1679,7 +1902,7 @@ async function runKeyboardOnly(browser, errors) {
     const texts = await page.evaluate(() => window.stmc.timelineJson().tracks
         .map((t) => t.intervals.map((i) => i.text).join(',')));
     check(JSON.stringify(texts) === '["walking forward,running forward","wave the right hand"]',
-          `three strips typed in by keyboard (${texts.join(' | ')})`);
+          `${at} three strips typed in by keyboard (${texts.join(' | ')})`);
     // Options: DDIM with few steps, by keyboard (a closed select steps with the arrows).
     await tabTo('#options summary');
     await key('Enter');
@@ -1688,31 +1911,33 @@ async function runKeyboardOnly(browser, errors) {
     await tabTo('#opt-steps');
     await page.keyboard.type(args.steps);
     check(await page.inputValue('#opt-sampler') === 'ddim' &&
-          await page.inputValue('#opt-steps') === args.steps, 'options set by keyboard');
+          await page.inputValue('#opt-steps') === args.steps, `${at} options set by keyboard`);
     await generate();
     await generate();
-    check(await nTakes() === 2, `two takes generated by keyboard (${await nTakes()})`);
+    check(await nTakes() === 2, `${at} two takes generated by keyboard (${await nTakes()})`);
     await tabTo('#btn-save-project');
     const [saved] = await Promise.all([page.waitForEvent('download'), key('Enter')]);
-    const savedPath = path.join(args.out, 'keyboard.stmc.json');
+    const savedPath = path.join(args.out, `keyboard-${width}.stmc.json`);
     await saved.saveAs(savedPath);
     const project = JSON.parse(fs.readFileSync(savedPath, 'utf8'));
     check(saved.suggestedFilename() === 'untitled.stmc.json' && project.takes?.length === 2,
-          `Save by keyboard: ${saved.suggestedFilename()} with ${project.takes?.length} takes`);
-    check(await pointerDowns() === 0, 'no pointer press before the reload');
+          `${at} Save by keyboard: ${saved.suggestedFilename()} with ${project.takes?.length} takes`);
+    check(await pointerDowns() === 0, `${at} no pointer press before the reload`);
     await page.reload();
     await page.waitForSelector('#server-status[data-state="ok"]', {timeout: 15000});
     await settle();
     check(await nTakes() === 2 &&
           (await page.evaluate(() => window.stmc.timelineJson().tracks.flatMap((t) => t.intervals)
-              .length)) === 3, 'after the reload: the three strips and two takes');
+              .length)) === 3, `${at} after the reload: the three strips and two takes`);
     await tabTo('#dl-bvh:enabled');
     const [dl] = await Promise.all([page.waitForEvent('download'), key('Enter')]);
-    const bvhPath = path.join(args.out, 'keyboard.bvh');
+    const bvhPath = path.join(args.out, `keyboard-${width}.bvh`);
     await dl.saveAs(bvhPath);
     check(fs.readFileSync(bvhPath, 'utf8').startsWith('HIERARCHY'),
-          `BVH exported by keyboard (${dl.suggestedFilename()})`);
-    check(await pointerDowns() === 0, 'no pointer press after the reload');
+          `${at} BVH exported by keyboard (${dl.suggestedFilename()})`);
+    check(await pointerDowns() === 0, `${at} no pointer press after the reload`);
+    check(hidden.length === 0, `${at} every control the keyboard reached was in the window or ` +
+          `scrollable to (${hidden.join('; ')})`);
   });
   await context.close();
 }
