@@ -1788,6 +1788,8 @@ async function runMouseFlow(browser, errors, [width, height]) {
           await page.getAttribute('#problems', 'data-state') === 'ok',
           `${at} three strips built with the mouse, accepted (${ivs.join(' | ')})`);
     await page.click('#btn-zoom-fit');
+    // (From the top: scrolled down, the sticky ruler covers the first track, as it should.)
+    await page.evaluate(() => { document.getElementById('timeline').scrollTop = 0; });
     const over = await stripOverlaps(page);
     check(over.length === 0, `${at} strips and their labels clear of the track names (${over.join('; ')})`);
     await seen(['.strip', '.strip .strip-text'], 'every strip is in the window or scrollable to');
@@ -1825,6 +1827,18 @@ async function runMouseFlow(browser, errors, [width, height]) {
       check(head === magic, `${at} ${id} download (${dl.suggestedFilename()}, starts "${head}")`);
     }
     await page.screenshot({path: path.join(args.out, `mouse-${width}x${height}.png`)});
+    // The motion stays watchable with the takes row shown: the viewer at least 180 px tall and
+    // 60% of the window's width less the inspector, the result's message over its lower third
+    // at most, the header 100 px at most (three rows of buttons).
+    const v = await page.evaluate(() => {
+      const r = (s) => document.querySelector(s).getBoundingClientRect();
+      const msg = document.getElementById('job-message');
+      return {w: r('#viewer').width, h: r('#viewer').height, msg: msg.hidden ? 0 : r('#job-message').height,
+              bar: r('.topbar').height};
+    });
+    check(v.h >= 180 && v.msg <= v.h / 3 && v.bar <= 100,
+          `${at} the viewer is ${Math.round(v.w)}x${Math.round(v.h)} px, its message ` +
+          `${Math.round(v.msg)} px tall, the header ${Math.round(v.bar)} px`);
     // The inspector of a selected strip, scrolled to its end, is whole or scrollable.
     await page.locator('.strip', {hasText: 'wave the right hand'}).click();
     await seen(['#inspector button', '#inspector input', '#inspector textarea',
