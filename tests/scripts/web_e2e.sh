@@ -8,8 +8,10 @@
 # messages, stale results, focus, cues, keyboard and ARIA, unknown words, import errors), the
 # editing tools, editing a result, takes and projects, a saved take's downloads from a second
 # (restarted) server it starts itself (hence --stmc, --model, --web), mute / solo (saved too),
-# the blend in the inspector, the keyboard-only flow, and axe-core audits of the page (no
-# serious or critical violation) in 8 states.
+# the blend in the inspector, the mouse flow and the keyboard-only flow each at 800x600,
+# 1280x800 and 1920x1080 (every control they use in the window or scrollable to; the rest
+# runs at 1400x860), and axe-core audits of the page (no serious or critical violation) in 8
+# states.
 # STMC_E2E_KEEP_GOING=1 reports every failed check instead of stopping at the first.
 # Args: path to the stmc binary, a scratch folder. Exit 77 (skip) without node, chromium, the
 # npm packages (npm ci --prefix web, done by scripts/setup.sh) or a model.
