@@ -4,6 +4,7 @@
 #include <torch/torch.h>
 
 #include <chrono>
+#include <memory>
 
 #include "core/malloc_tuning.h"
 #include "engine/constraints.h"
@@ -24,6 +25,8 @@ namespace {
 // Frames on each side of a keyframe over which its pose fades back into the cleaned motion
 // (engine::restore_keyframe_poses).
 constexpr int kKeyframeRestoreFrames = 4;
+// Reconstruction guidance holds the root over the last 1/this of the diffusion steps.
+constexpr int kWaypointRootHoldDivisor = 10;
 }  // namespace
 
 struct Engine::Impl {
@@ -344,11 +347,24 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
       so.state_guidance.strength = options.waypoint_strength;
     }
     if (any_waypoint) {
-      so.guide_x0 = [&](int, const torch::Tensor& x0) {
+      // Reconstruction: over the last tenth of the diffusion steps the root features are the
+      // last projected ones; the model's own root drifts from the path there (measured:
+      // docs/editing.md), and following it would make the projection move the root again.
+      const int hold_below =
+          so.state_guidance.loss ? impl_->schedule.timesteps() / kWaypointRootHoldDivisor : 0;
+      so.guide_x0 = [&, hold_below, last = std::make_shared<torch::Tensor>()](
+                        int t, const torch::Tensor& x0) {
         if (options.waypoint_method == WaypointMethod::kGradient)
           return engine::guide_waypoints(x0, constraints, norm_mean, norm_scale,
                                          options.waypoint_steps);
-        return engine::project_waypoints(x0, constraints, norm_mean, norm_scale, 1.0);
+        torch::Tensor in = x0;
+        if (t < hold_below && last->defined()) {
+          in = x0.clone();
+          in.narrow(2, motion::smplrifke::kVelXY, 3)
+              .copy_(last->narrow(2, motion::smplrifke::kVelXY, 3));
+        }
+        *last = engine::project_waypoints(in, constraints, norm_mean, norm_scale, 1.0);
+        return *last;
       };
     }
   }
