@@ -5,9 +5,13 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <string>
 #include <vector>
 
 #include <torch/torch.h>
+
+#include "core/cpu_features.h"
 
 namespace stmc::bench {
 
@@ -47,6 +51,24 @@ inline void warn_if_openblas_env() {
     std::fprintf(stderr,
                  "warning: OPENBLAS_CORETYPE/OPENBLAS_L2_SIZE are set; unset them for "
                  "representative numbers\n");
+}
+
+// --precision's comma-separated list ("fp32,bf16", modified by strtok) into `out`; false, with
+// the message on stderr, for an unknown name or bf16 on a CPU without it.
+inline bool parse_precisions(char* list, std::vector<std::string>* out) {
+  out->clear();
+  for (char* s = std::strtok(list, ","); s; s = std::strtok(nullptr, ",")) {
+    if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16")) {
+      std::fprintf(stderr, "error: --precision: unknown precision '%s' (fp32 or bf16)\n", s);
+      return false;
+    }
+    if (!std::strcmp(s, "bf16") && !stmc::core::cpu_has_bf16()) {
+      std::fprintf(stderr, "error: --precision: bf16 needs a CPU with AVX512-BF16 or AMX\n");
+      return false;
+    }
+    out->push_back(s);
+  }
+  return true;
 }
 
 }  // namespace stmc::bench

@@ -16,7 +16,6 @@
 #include <torch/csrc/autograd/profiler_legacy.h>
 
 #include "bench_common.h"
-#include "core/cpu_features.h"
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/mdm_denoiser.h"
@@ -70,18 +69,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--profile") && i + 1 < argc)
       profile = argv[++i];
     else if (!std::strcmp(argv[i], "--precision") && i + 1 < argc) {
-      precisions.clear();
-      for (char* s = std::strtok(argv[++i], ","); s; s = std::strtok(nullptr, ",")) {
-        if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16")) {
-          std::fprintf(stderr, "error: --precision: unknown precision '%s' (fp32 or bf16)\n", s);
-          return 2;
-        }
-        if (!std::strcmp(s, "bf16") && !stmc::core::cpu_has_bf16()) {
-          std::fprintf(stderr, "error: --precision: bf16 needs a CPU with AVX512-BF16 or AMX\n");
-          return 2;
-        }
-        precisions.push_back(s);
-      }
+      if (!stmc::bench::parse_precisions(argv[++i], &precisions)) return 2;
     } else if (!std::strcmp(argv[i], "--threads") && i + 1 < argc) {
       threads.clear();
       for (char* s = std::strtok(argv[++i], ","); s; s = std::strtok(nullptr, ","))

@@ -29,7 +29,6 @@
 #include <vector>
 
 #include "bench_common.h"
-#include "core/cpu_features.h"
 #include "core/malloc_tuning.h"
 #include "engine/torch_runtime.h"
 #include "model/glove_text_encoder.h"
@@ -213,18 +212,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--stmc-only"))
       stmc_only = true;
     else if (!std::strcmp(argv[i], "--precision")) {
-      precisions.clear();
-      for (char* s = std::strtok(next(), ","); s; s = std::strtok(nullptr, ",")) {
-        if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16")) {
-          std::fprintf(stderr, "error: --precision: unknown precision '%s' (fp32 or bf16)\n", s);
-          return 2;
-        }
-        if (!std::strcmp(s, "bf16") && !stmc::core::cpu_has_bf16()) {
-          std::fprintf(stderr, "error: --precision: bf16 needs a CPU with AVX512-BF16 or AMX\n");
-          return 2;
-        }
-        precisions.push_back(s);
-      }
+      if (!stmc::bench::parse_precisions(next(), &precisions)) return 2;
     } else if (!std::strcmp(argv[i], "--threads")) {
       threads.clear();
       for (char* s = std::strtok(next(), ","); s; s = std::strtok(nullptr, ","))
