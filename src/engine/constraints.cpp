@@ -148,6 +148,29 @@ ResolvedConstraints resolve_constraints(const Timeline& tl, int max_t, double fp
   return rc;
 }
 
+namespace {
+
+// The decoder's root path (spec §6) of the velocities v [T, 3] (vx, vy in the heading frame,
+// dθ) from the timeline's start: θ_t = θ_0 + Σ_{s<t} dθ_s, p_t = p_0 + Σ_{s<t} Rz(θ_s) v_s.
+// `hold_heading`: the positions take θ detached (no gradient through it).
+std::array<torch::Tensor, 3> root_path(const torch::Tensor& v, const ResolvedConstraints& rc,
+                                       bool hold_heading) {
+  const int64_t T = v.size(0);
+  const torch::Tensor vx = v.select(1, 0), vy = v.select(1, 1), dth = v.select(1, 2);
+  const torch::Tensor zero = torch::zeros({1}, v.options());
+  const torch::Tensor th =
+      rc.start_heading + torch::cat({zero, torch::cumsum(dth, 0).narrow(0, 0, T - 1)});
+  const torch::Tensor h = hold_heading ? th.detach() : th;
+  const torch::Tensor c = torch::cos(h), s = torch::sin(h);
+  const torch::Tensor px =
+      rc.start_pos[0] + torch::cat({zero, torch::cumsum(c * vx - s * vy, 0).narrow(0, 0, T - 1)});
+  const torch::Tensor py =
+      rc.start_pos[1] + torch::cat({zero, torch::cumsum(s * vx + c * vy, 0).narrow(0, 0, T - 1)});
+  return {th, px, py};
+}
+
+}  // namespace
+
 torch::Tensor guide_waypoints(const torch::Tensor& x0,
                               const std::vector<ResolvedConstraints>& constraints,
                               const torch::Tensor& mean, const torch::Tensor& scale, int steps) {
@@ -166,19 +189,9 @@ torch::Tensor guide_waypoints(const torch::Tensor& x0,
     torch::AutoGradMode grad_mode(true);
     for (int k = 0; k < steps; ++k) {
       v.requires_grad_(true);
-      const torch::Tensor vx = v.select(1, 0), vy = v.select(1, 1), dth = v.select(1, 2);
-      // θ_t = θ_0 + Σ_{s<t} dθ_s; p_t = p_0 + Σ_{s<t} Rz(θ_s) v_s (the decoder, spec §6).
-      const torch::Tensor zero = torch::zeros({1}, v.options());
-      const torch::Tensor th =
-          rc.start_heading + torch::cat({zero, torch::cumsum(dth, 0).narrow(0, 0, T - 1)});
       // The position loss moves the XY velocities only: through the heading its gradient has
       // the lever arm of the whole path behind it, and steps on it would swing the path about.
-      const torch::Tensor c = torch::cos(th.detach()), s = torch::sin(th.detach());
-      const torch::Tensor wx = c * vx - s * vy, wy = s * vx + c * vy;
-      const torch::Tensor px =
-          rc.start_pos[0] + torch::cat({zero, torch::cumsum(wx, 0).narrow(0, 0, T - 1)});
-      const torch::Tensor py =
-          rc.start_pos[1] + torch::cat({zero, torch::cumsum(wy, 0).narrow(0, 0, T - 1)});
+      const auto [th, px, py] = root_path(v, rc, true);
       torch::Tensor loss = torch::zeros({}, v.options());
       for (const ResolvedWaypoint& w : rc.waypoints) {
         const double inv = 1.0 / (2.0 * w.frame);
@@ -212,15 +225,7 @@ torch::Tensor waypoint_loss(const torch::Tensor& x0,
     const int64_t T = rc.max_t;
     const torch::Tensor v =
         x0[static_cast<int64_t>(i)].narrow(0, 0, T).narrow(1, rifke::kVelXY, 3) * sc + m;
-    const torch::Tensor vx = v.select(1, 0), vy = v.select(1, 1), dth = v.select(1, 2);
-    const torch::Tensor zero = torch::zeros({1}, v.options());
-    const torch::Tensor th =
-        rc.start_heading + torch::cat({zero, torch::cumsum(dth, 0).narrow(0, 0, T - 1)});
-    const torch::Tensor c = torch::cos(th), s = torch::sin(th);
-    const torch::Tensor px =
-        rc.start_pos[0] + torch::cat({zero, torch::cumsum(c * vx - s * vy, 0).narrow(0, 0, T - 1)});
-    const torch::Tensor py =
-        rc.start_pos[1] + torch::cat({zero, torch::cumsum(s * vx + c * vy, 0).narrow(0, 0, T - 1)});
+    const auto [th, px, py] = root_path(v, rc, false);
     for (const ResolvedWaypoint& w : rc.waypoints) {
       loss = loss + (px[w.frame] - w.x).square() + (py[w.frame] - w.y).square();
       if (w.heading) {

@@ -179,26 +179,31 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       if (options.on_x0) options.on_x0(t, crops_x0, combined);
       return combined;
     };
+    // The timeline part of a state, and what the crops read from it: their crops of the
+    // timeline where they drive it and (own context) their own state elsewhere.
+    auto timeline_of = [&](const torch::Tensor& state) {
+      return own_context ? state.narrow(0, 0, n_tl).view(seq_shape) : state;
+    };
+    auto crops_of = [&, timeline_of](const torch::Tensor& state) {
+      const torch::Tensor c = layout.crop(timeline_of(state));
+      return own_context
+                 ? torch::where(layout.driven(), c, state.narrow(0, n_tl, n_cr).view(cr_shape))
+                 : c;
+    };
     // The model's combined x0 of a state, differentiable in it (reconstruction guidance).
-    differentiable_x0 = [&, blend_wrap](const torch::Tensor& state, int t) {
-      const torch::Tensor x = own_context ? state.narrow(0, 0, n_tl).view(seq_shape) : state;
-      const torch::Tensor crops = own_context
-                                      ? torch::where(layout.driven(), layout.crop(x),
-                                                     state.narrow(0, n_tl, n_cr).view(cr_shape))
-                                      : layout.crop(x);
-      return blend_wrap(x, layout.combine_differentiable(guided(crops, t, true)), t, true);
+    differentiable_x0 = [&, blend_wrap, timeline_of, crops_of](const torch::Tensor& state, int t) {
+      return blend_wrap(timeline_of(state),
+                        layout.combine_differentiable(guided(crops_of(state), t, true)), t, true);
     };
     if (!own_context) {
-      x0_fn = [&, finish](const torch::Tensor& x, int t) {
-        return finish(x, guided(layout.crop(x), t), t);  // [S, T, F]
+      x0_fn = [&, finish, crops_of](const torch::Tensor& x, int t) {
+        return finish(x, guided(crops_of(x), t), t);  // [S, T, F]
       };
     } else {
-      x0_fn = [&, finish](const torch::Tensor& state, int t) {
-        const torch::Tensor x = state.narrow(0, 0, n_tl).view(seq_shape);
-        const torch::Tensor own = state.narrow(0, n_tl, n_cr).view(cr_shape);
-        const torch::Tensor crops_x0 =
-            guided(torch::where(layout.driven(), layout.crop(x), own), t);
-        return torch::cat({finish(x, crops_x0, t).reshape({-1}), crops_x0.reshape({-1})});
+      x0_fn = [&, finish, timeline_of, crops_of](const torch::Tensor& state, int t) {
+        const torch::Tensor crops_x0 = guided(crops_of(state), t);
+        return torch::cat(
+            {finish(timeline_of(state), crops_x0, t).reshape({-1}), crops_x0.reshape({-1})});
       };
     }
   } else {
@@ -231,7 +236,6 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       throw_invalid("reconstruction guidance: strength must be > 0");
     hooks.impute = [&, before = hooks.impute](int t, const torch::Tensor& state) {
       torch::Tensor s = before ? before(t, state) : state;
-      if (t < sg.min_t) return s;
       torch::AutoGradMode grad_mode(true);  // the loops run under NoGradGuard
       const torch::Tensor xs = s.detach().requires_grad_(true);
       const torch::Tensor loss = sg.loss(differentiable_x0(xs, t));

@@ -49,8 +49,8 @@ struct Imputation {
   bool defined() const { return known.defined(); }
 };
 
-// Reconstruction guidance (docs/editing.md), STMC mode only. At every step t >= `min_t`,
-// before the denoiser's pass, the state moves against the gradient of `loss` (the combined x0
+// Reconstruction guidance (docs/editing.md), STMC mode only. At every step, before the
+// denoiser's pass, the state moves against the gradient of `loss` (the combined x0
 // [S, T, F], normalized, as the model predicts it from the state: differentiable, through
 // Denoiser::forward_differentiable) by the step that would remove `strength` of the loss to
 // first order: x_t <- x_t − strength·L/|∇L|²·∇L. The model then reads the changed state, so
@@ -59,7 +59,6 @@ struct Imputation {
 struct StateGuidance {
   std::function<torch::Tensor(const torch::Tensor& x0)> loss;
   double strength = 1.0;
-  int min_t = 0;
 };
 
 struct SamplerOptions {
