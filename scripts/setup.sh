@@ -15,6 +15,8 @@ pkgs=(
   liblzma-dev          # .xz decompression: the GloVe word vectors (../shared/text/*.txt.xz)
   libicu-dev           # Unicode (ICU): the CLIP tokenizer's letter/number classes and lowercasing
   libtorch-dev         # the denoiser, sampler and trainer (libtorch 1.13, CPU)
+  libgloo-dev          # headers of libtorch's c10d Gloo backend (`--distributed` training and evaluation)
+  libassimp-dev        # FBX and glTF animation import for `stmc data build` (Open Asset Import Library)
   libcpp-httplib-dev   # the API tests' HTTP client (`stmc serve` has its own server)
   libopenblas0-pthread # fast BLAS for libtorch (without it libtorch uses reference BLAS, ~100x slower)
   python3-numpy        # the real npz client in the tests (not used at run time)
