@@ -65,10 +65,16 @@ target_link_libraries(stmc_render PUBLIC stmc_core PRIVATE PkgConfig::CAIRO GIF:
 option(STMC_WITH_TORCH "Build the libtorch model, sampler and engine" ON)
 if(STMC_WITH_TORCH)
   find_package(Torch REQUIRED)              # Debian: libtorch-dev (1.13, CPU)
-  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train evaluator)
+  stmc_module_sources(STMC_TORCH_SOURCES model sampler engine train evaluator dist)
   add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
   target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})
+  # src/dist: libtorch's c10d (TCPStore, ProcessGroupGloo). Its Gloo header needs USE_C10D_GLOO
+  # and the Gloo headers and library it was built with.
+  find_library(GLOO_LIBRARY gloo REQUIRED)       # Debian: libgloo-dev
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/dist/group.cpp
+                              PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO=1)
+  target_link_libraries(stmc_torch PUBLIC ${GLOO_LIBRARY})
   target_compile_definitions(stmc_torch PUBLIC STMC_WITH_TORCH=1)
   # libtorch's headers are most of a torch file's compile time (18 of 30 s for a test file on a
   # 2-core VM): parsed once per target into a precompiled header.

@@ -1,11 +1,13 @@
 // `stmc train --data DIR --config FILE --out DIR [--resume] [--init-from CKPT] [--stats FILE]
-// [--threads N] [--max-steps N] [--max-minutes M]`: trains the MDM-SMPL denoiser on a `stmc data
-// build` folder (docs/training.md). Progress goes to stderr; the output folder holds the checkpoint
-// (replaced atomically), the exported EMA model file and the loss history.
+// [--threads N] [--max-steps N] [--max-minutes M] [--distributed]`: trains the MDM-SMPL denoiser on
+// a `stmc data build` folder (docs/training.md). Progress goes to stderr; the output folder holds
+// the checkpoint (replaced atomically), the exported EMA model file and the loss history.
 #ifdef STMC_WITH_TORCH
 #include <iostream>
+#include <memory>
 
 #include "command.h"
+#include "dist/group.h"
 #include "engine/torch_runtime.h"
 #include "stmc/error.h"
 #include "train/train_loop.h"
@@ -19,6 +21,9 @@ struct TrainArgs {
   int threads = 1;
   int64_t max_steps = -1;
   double max_minutes = 0;
+  bool distributed = false;
+  double dist_timeout = 1800;
+  std::string dist_backend = "gloo";
 };
 
 STMC_REGISTER_COMMAND(
@@ -45,6 +50,13 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--max-minutes", a->max_minutes,
                       "stop and checkpoint after this much wall time")
           ->check(CLI::NonNegativeNumber);
+      sub->add_flag("--distributed", a->distributed,
+                    "data-parallel over the ranks of RANK, WORLD_SIZE, MASTER_ADDR and "
+                    "MASTER_PORT (torchrun, srun; docs/distributed.md)");
+      sub->add_option("--dist-timeout", a->dist_timeout,
+                      "seconds a rank waits for the others before it fails (default 1800)")
+          ->check(CLI::PositiveNumber);
+      sub->add_option("--dist-backend", a->dist_backend, "c10d backend (gloo)");
       return [a] {
         using namespace stmc;
         if (a->config.empty() && !a->resume)
@@ -53,19 +65,33 @@ STMC_REGISTER_COMMAND(
             a->config.empty() ? train::checkpoint_config(train::checkpoint_path(a->out))
                               : train::TrainConfig::load(a->config);
         engine::configure_torch_threads(a->threads);
-        std::cerr << "train: loading " << a->data << " ..." << std::endl;
+        std::unique_ptr<dist::Group> group;
+        if (a->distributed) {
+          const dist::LaunchEnv env = dist::launch_env_from_environment();
+          dist::GroupOptions go;
+          go.timeout_s = a->dist_timeout;
+          go.backend = a->dist_backend;
+          group = dist::Group::connect(env, go);
+          std::cerr << "train: " << group->where() << " joined at " << env.master_addr << ":"
+                    << env.master_port << std::endl;
+        }
+        const bool root = !group || group->is_root();
+        if (root) std::cerr << "train: loading " << a->data << " ..." << std::endl;
         const train::TrainingSet data =
             train::TrainingSet::load_dir(a->data, cfg.model.n_text_tokens, 1, a->stats);
-        std::cerr << "train: " << data.fingerprint() << ", " << a->threads << " threads"
-                  << std::endl;
+        if (root)
+          std::cerr << "train: " << data.fingerprint() << ", " << a->threads << " threads"
+                    << std::endl;
         train::RunOptions opt;
         opt.out_dir = a->out;
         opt.resume = a->resume;
         opt.init_from = a->init_from;
         opt.max_steps = a->max_steps;
         opt.max_minutes = a->max_minutes;
-        opt.log = &std::cerr;
+        opt.log = root ? &std::cerr : nullptr;
+        opt.group = group.get();
         const train::RunResult r = train::run_training(cfg, data, opt);
+        if (!root) return app::kExitOk;
         if (r.trained == 0) {
           std::printf(
               "steps %lld  (already reached: no step trained, files written again)  "

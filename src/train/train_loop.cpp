@@ -7,6 +7,7 @@
 #include <ostream>
 
 #include "core/file_util.h"
+#include "dist/group.h"
 #include "stmc/error.h"
 
 namespace stmc::train {
@@ -50,32 +51,53 @@ std::string checkpoint_path(const std::string& out_dir) {
   return out_dir + "/checkpoint.safetensors";
 }
 
-RunResult run_training(const TrainConfig& config, const TrainingSet& data, const RunOptions& opt) {
-  if (opt.out_dir.empty()) throw_invalid("train: --out is required");
-  const std::string ckpt = checkpoint_path(opt.out_dir);
+namespace {
+
+// The out folder's checks (rank 0's disk); an empty string when they pass.
+std::string check_out_dir(const RunOptions& opt, const std::string& ckpt) {
   namespace fs = std::filesystem;
+  if (opt.out_dir.empty()) return "train: --out is required";
   if (opt.resume && !fs::exists(ckpt))
-    throw_invalid("train --resume: " + ckpt + " does not exist (start without --resume)");
+    return "train --resume: " + ckpt + " does not exist (start without --resume)";
   if (!opt.resume && fs::exists(ckpt))
-    throw_invalid("train: " + ckpt +
-                  " exists; pass --resume to continue it or choose another --out");
+    return "train: " + ckpt + " exists; pass --resume to continue it or choose another --out";
   if (!opt.init_from.empty() && opt.resume)
-    throw_invalid("train: --init-from starts a new run; --resume continues one (not both)");
+    return "train: --init-from starts a new run; --resume continues one (not both)";
   if (!opt.init_from.empty() && !fs::exists(opt.init_from))
-    throw_invalid("train --init-from: " + opt.init_from + " does not exist");
+    return "train --init-from: " + opt.init_from + " does not exist";
   std::error_code ec;
   fs::create_directories(opt.out_dir, ec);
-  if (ec) throw Error(ErrorCode::kIo, opt.out_dir + ": cannot create the folder: " + ec.message());
+  if (ec) return opt.out_dir + ": cannot create the folder: " + ec.message();
+  return "";
+}
+
+}  // namespace
+
+RunResult run_training(const TrainConfig& config, const TrainingSet& data, const RunOptions& opt) {
+  dist::Group* group = opt.group;
+  const bool root = !group || group->is_root();
+  const std::string ckpt = checkpoint_path(opt.out_dir);
+  std::string problem = root ? check_out_dir(opt, ckpt) : "";
+  if (group) group->broadcast_bytes(problem, 0, "rank 0's check of --out");
+  if (!problem.empty()) throw_invalid(problem);
 
   Trainer tr(config, data);
-  if (opt.resume) tr.load_checkpoint(ckpt);
-  if (!opt.init_from.empty()) {
+  if (group) tr.set_distributed(group);
+  if (root && opt.resume) tr.load_checkpoint(ckpt);
+  if (root && !opt.init_from.empty()) {
     tr.load_checkpoint(opt.init_from, /*fine_tune=*/true);
     if (opt.log)
       *opt.log << "train: fine-tuning from " << opt.init_from << " (step " << tr.steps_done()
                << ") on " << data.label << std::endl;
   }
-  core::write_file_atomic(opt.out_dir + "/config.json", config.to_json().dump(2) + "\n");
+  if (group) {
+    // Every rank starts from rank 0's whole state (weights, EMA, AdamW, streams, loader), so a
+    // resume needs the checkpoint on rank 0's disk only.
+    std::string state = root ? tr.checkpoint_bytes() : std::string();
+    group->broadcast_bytes(state, 0, "sending rank 0's training state");
+    if (!root) tr.load_checkpoint_bytes(state, "rank 0's training state");
+  }
+  if (root) core::write_file_atomic(opt.out_dir + "/config.json", config.to_json().dump(2) + "\n");
   const int64_t target = opt.max_steps > 0 ? opt.max_steps : config.max_steps;
   auto log = [&](const std::string& line) {
     if (opt.log) *opt.log << line << std::endl;
@@ -89,7 +111,22 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
                   config.batch_size, static_cast<long long>(tr.steps_done()),
                   static_cast<long long>(target));
     log(buf);
+    if (group) {
+      std::snprintf(buf, sizeof buf,
+                    "train: data-parallel over %d ranks (%s), %.2f MB of gradients all-reduced "
+                    "per step",
+                    group->world(), group->backend().c_str(),
+                    static_cast<double>(tr.bytes_all_reduced_per_step()) / 1e6);
+      log(buf);
+    }
   }
+  // The time budget: rank 0's clock decides for every rank.
+  auto out_of_time = [&](double seconds) {
+    if (!(opt.max_minutes > 0)) return false;
+    std::vector<double> spent = {root && seconds >= opt.max_minutes * 60.0 ? 1.0 : 0.0};
+    if (group) group->allreduce_max(spent, "the time budget");
+    return spent[0] > 0;
+  };
 
   const int64_t first_step = tr.steps_done();
   const Clock::time_point run_start = Clock::now();
@@ -100,7 +137,7 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
   ValLoss val;
   bool validated_now = false;
   while (tr.steps_done() < target) {
-    if (opt.max_minutes > 0 && since(run_start) >= opt.max_minutes * 60.0) {
+    if (out_of_time(since(run_start))) {
       log("train: the time budget of " + std::to_string(opt.max_minutes) + " min is spent");
       break;
     }
@@ -147,14 +184,14 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
       }
       log(by_t);
     }
-    if (k % config.checkpoint_every == 0) write_outputs(tr, opt.out_dir);
+    if (root && k % config.checkpoint_every == 0) write_outputs(tr, opt.out_dir);
   }
   if (!validated_now && loss_n > 0) {
     val = tr.validate();
     tr.history().push_back({tr.steps_done(), tr.seconds(), loss_sum / static_cast<double>(loss_n),
                             val.model, val.ema, val.ema_by_t});
   }
-  write_outputs(tr, opt.out_dir);
+  if (root) write_outputs(tr, opt.out_dir);
   log("train: checkpoint " + ckpt + ", model " + opt.out_dir + "/model.safetensors");
   return {tr.steps_done(), tr.steps_done() - first_step, val, tr.seconds()};
 }

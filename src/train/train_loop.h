@@ -14,6 +14,10 @@
 #include "train/trainer.h"
 #include "train/training_set.h"
 
+namespace stmc::dist {
+class Group;
+}
+
 namespace stmc::train {
 
 struct RunOptions {
@@ -24,6 +28,10 @@ struct RunOptions {
   int64_t max_steps = -1;       // > 0 overrides config.max_steps (the total, not the increment)
   double max_minutes = 0;       // > 0: stop (and checkpoint) after this much wall time in this run
   std::ostream* log = nullptr;  // progress lines (nullptr: quiet)
+  // Data-parallel (docs/distributed.md): this process is one rank of `group`. Rank 0 checks and
+  // reads the out folder, sends its training state to the others, logs and writes every file;
+  // the others only train. The time budget is rank 0's.
+  dist::Group* group = nullptr;
 };
 
 struct RunResult {

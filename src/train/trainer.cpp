@@ -6,9 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <mutex>
 #include <numeric>
 
+#include "dist/gradient_reducer.h"
+#include "dist/group.h"
 #include "model/mdm_denoiser.h"
 #include "sampler/noise_schedule.h"
 #include "stmc/error.h"
@@ -25,6 +28,8 @@ constexpr const char* kCheckpointFormat = "stmc-train-checkpoint";
 constexpr int kCheckpointVersion = 1;
 // Seeds derived from config.seed for the independent streams.
 constexpr uint64_t kTorchStream = 0x5EEDull, kValStream = 0xFA11ull;
+// Dropout masks of a distributed rank: one stream per (step, rank), seeded from these.
+constexpr uint64_t kDropoutStream = 0xD809ull;
 
 io::TensorData to_data(const torch::Tensor& t) {
   const torch::Tensor c = t.detach().to(torch::kFloat32).contiguous();
@@ -88,6 +93,8 @@ struct Trainer::State {
   std::vector<TrainBatch> val_batches;
   std::vector<int64_t> val_t;
   LossOptions loss;
+  dist::Group* group = nullptr;
+  std::unique_ptr<dist::GradientReducer> reducer;
 };
 
 Trainer::Trainer(const TrainConfig& config, const TrainingSet& data) {
@@ -159,6 +166,51 @@ std::vector<HistoryEntry>& Trainer::history() {
   return s_->history;
 }
 
+namespace {
+
+// Rows of `specs` sorted by length (stable): the micro-batch and the shard order.
+std::vector<int> rows_by_length(const std::vector<CropSpec>& specs) {
+  std::vector<int> order(specs.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int c) {
+    return specs[static_cast<size_t>(a)].length < specs[static_cast<size_t>(c)].length;
+  });
+  return order;
+}
+
+// The loss sum of `rows` (sorted by length) of the batch, cut into k consecutive chunks, each
+// padded only to its own longest crop, each divided by `n` and backpropagated; `before_last` runs
+// before the last chunk's backward. Returns the sum of the chunks' losses.
+double chunked_backward(model::MdmDenoiserImpl& net, const TrainingSet& data,
+                        const std::vector<CropSpec>& specs, const std::vector<int>& rows, int k,
+                        const torch::Tensor& t, const torch::Tensor& noise, double n,
+                        const TextStats& text, int n_tokens, const sampler::NoiseSchedule& sched,
+                        const LossOptions& lo, const std::function<void()>& before_last) {
+  const int n_rows = static_cast<int>(rows.size());
+  k = std::max(1, std::min(k, n_rows));
+  double value = 0;
+  for (int q = 0; q < k; ++q) {
+    const int lo_i = q * n_rows / k, hi_i = (q + 1) * n_rows / k;
+    if (hi_i <= lo_i) continue;
+    std::vector<CropSpec> part;
+    std::vector<int64_t> idx;
+    for (int i = lo_i; i < hi_i; ++i) {
+      part.push_back(specs[static_cast<size_t>(rows[static_cast<size_t>(i)])]);
+      idx.push_back(rows[static_cast<size_t>(i)]);
+    }
+    const TrainBatch c = make_batch(data, data.train, part, text, n_tokens);
+    const torch::Tensor ti = torch::tensor(idx, torch::kInt64);
+    const torch::Tensor nc = noise.index_select(0, ti).narrow(1, 0, c.x0.size(1)).contiguous();
+    torch::Tensor loss = diffusion_loss_sum(net, c, t.index_select(0, ti), nc, sched, lo) / n;
+    if (q == k - 1 && before_last) before_last();
+    loss.backward();
+    value += loss.item<double>();
+  }
+  return value;
+}
+
+}  // namespace
+
 double Trainer::step() {
   State& s = *s_;
   std::vector<CropSpec> specs;
@@ -168,44 +220,61 @@ double Trainer::step() {
   }
   auto& m = s.net->module();
   m->zero_grad();
-  // t and noise are drawn for the whole batch in sampling order whatever micro_batches is, so
-  // the random streams (and, without dropout, the step) do not depend on it.
-  const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text, s.cfg.model.n_text_tokens);
-  const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
-  const torch::Tensor noise = torch::randn_like(b.x0);
   double loss_value = 0;
-  if (s.cfg.micro_batches <= 1) {
-    torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.loss);
-    loss.backward();
-    loss_value = loss.item<double>();
+  if (s.group) {
+    // The global batch's t and noise, drawn as one process draws them ([B, longest crop, 205]),
+    // then this rank's rows.
+    int64_t n_l = 1, frames = 0;
+    for (const CropSpec& c : specs) {
+      n_l = std::max<int64_t>(n_l, c.length);
+      frames += c.length;
+    }
+    const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
+    const torch::Tensor noise = torch::randn({s.cfg.batch_size, n_l, kNumFeatures});
+    const double n = static_cast<double>(std::max<int64_t>(1, frames * kNumFeatures));
+    const int world = s.group->world(), rank = s.group->rank();
+    const std::vector<int> sorted = rows_by_length(specs);
+    std::vector<int> mine;
+    for (size_t i = static_cast<size_t>(rank); i < sorted.size(); i += static_cast<size_t>(world))
+      mine.push_back(sorted[i]);
+    // Dropout from this rank's own stream; the shared one continues where the draws above left it.
+    at::Generator gen = at::detail::getDefaultCPUGenerator();
+    torch::Tensor shared_state;
+    {
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      shared_state = gen.get_state();
+      gen.set_current_seed(s.cfg.seed ^ kDropoutStream ^ (static_cast<uint64_t>(s.step) << 20) ^
+                           static_cast<uint64_t>(rank));
+    }
+    loss_value = chunked_backward(*m, s.data, specs, mine, s.cfg.micro_batches, t, noise, n, s.text,
+                                  s.cfg.model.n_text_tokens, s.schedule, s.loss,
+                                  [&] { s.reducer->prepare(); });
+    s.reducer->finish("the all-reduce of step " + std::to_string(s.step + 1) + "'s gradients");
+    {
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(shared_state);
+    }
+    std::vector<double> lv = {loss_value};
+    s.group->allreduce_sum(lv, "the loss of step " + std::to_string(s.step + 1));
+    loss_value = lv[0];
   } else {
-    // Examples sorted by length (stable), cut into micro_batches chunks of nearly equal size,
-    // each padded only to its own longest crop; each chunk's loss sum is divided by the whole
-    // batch's valid entries, so the accumulated gradient is the one-batch gradient.
-    const int n_b = static_cast<int>(specs.size());
-    std::vector<int> order(static_cast<size_t>(n_b));
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int c) {
-      return specs[static_cast<size_t>(a)].length < specs[static_cast<size_t>(c)].length;
-    });
-    const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
-    const int k = s.cfg.micro_batches;
-    for (int q = 0; q < k; ++q) {
-      const int lo = q * n_b / k, hi = (q + 1) * n_b / k;
-      if (hi <= lo) continue;
-      std::vector<int64_t> rows(order.begin() + lo, order.begin() + hi);
-      const int64_t len = specs[static_cast<size_t>(order[static_cast<size_t>(hi - 1)])].length;
-      const torch::Tensor idx = torch::tensor(rows, torch::kInt64);
-      TrainBatch c;
-      c.x0 = b.x0.index_select(0, idx).narrow(1, 0, len).contiguous();
-      c.mask = b.mask.index_select(0, idx).narrow(1, 0, len).contiguous();
-      c.tx = b.tx.index_select(0, idx);
-      c.tx_mask = b.tx_mask.index_select(0, idx);
-      const torch::Tensor nc = noise.index_select(0, idx).narrow(1, 0, len).contiguous();
-      torch::Tensor loss =
-          diffusion_loss_sum(*m, c, t.index_select(0, idx), nc, s.schedule, s.loss) / n;
+    // t and noise are drawn for the whole batch in sampling order whatever micro_batches is, so
+    // the random streams (and, without dropout, the step) do not depend on it.
+    const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text, s.cfg.model.n_text_tokens);
+    const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
+    const torch::Tensor noise = torch::randn_like(b.x0);
+    if (s.cfg.micro_batches <= 1) {
+      torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.loss);
       loss.backward();
-      loss_value += loss.item<double>();
+      loss_value = loss.item<double>();
+    } else {
+      // Examples sorted by length (stable), cut into micro_batches chunks of nearly equal size,
+      // each padded only to its own longest crop; each chunk's loss sum is divided by the whole
+      // batch's valid entries, so the accumulated gradient is the one-batch gradient.
+      const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
+      loss_value =
+          chunked_backward(*m, s.data, specs, rows_by_length(specs), s.cfg.micro_batches, t, noise,
+                           n, s.text, s.cfg.model.n_text_tokens, s.schedule, s.loss, nullptr);
     }
   }
   if (s.cfg.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, s.cfg.grad_clip);
@@ -215,39 +284,68 @@ double Trainer::step() {
   return loss_value;
 }
 
+void Trainer::set_distributed(dist::Group* group) {
+  State& s = *s_;
+  s.reducer.reset();
+  s.group = group;
+  if (!group) return;
+  if (s.cfg.batch_size < group->world())
+    throw_invalid("train --distributed: field \"train.batch_size\" (" +
+                  std::to_string(s.cfg.batch_size) + ") is smaller than the world size (" +
+                  std::to_string(group->world()) + "): every rank needs a row");
+  group->check_same(s.cfg.to_json().dump(), "the training config");
+  group->check_same(s.data.fingerprint(), "the training data (" + s.data.fingerprint() + ")");
+  s.reducer = std::make_unique<dist::GradientReducer>(*group, s.params);
+}
+
+int64_t Trainer::bytes_all_reduced_per_step() const {
+  return s_->reducer ? s_->reducer->bytes_per_step() : 0;
+}
+
 ValLoss Trainer::validate() {
   State& s = *s_;
   torch::NoGradGuard no_grad;
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(s.cfg.seed ^ kValStream);
-  double se_model = 0, se_ema = 0;
-  int64_t n = 0;
-  ValLoss out;
-  for (const int64_t tv : s.val_t) {
-    double se_t = 0;
-    int64_t n_t = 0;
-    for (const TrainBatch& b : s.val_batches) {
+  // Distributed: batch q is this rank's when q % world == rank (every rank draws every batch's
+  // noise, so the stream is one process's); the sums are then added over the ranks.
+  const size_t world = s.group ? static_cast<size_t>(s.group->world()) : 1;
+  const size_t rank = s.group ? static_cast<size_t>(s.group->rank()) : 0;
+  const size_t n_t_values = s.val_t.size();
+  // [se_model, se_ema, n, se_ema(t) per t, n(t) per t]
+  std::vector<double> sums(3 + 2 * n_t_values, 0.0);
+  for (size_t j = 0; j < n_t_values; ++j) {
+    const int64_t tv = s.val_t[j];
+    for (size_t q = 0; q < s.val_batches.size(); ++q) {
+      const TrainBatch& b = s.val_batches[q];
       const torch::Tensor noise = torch::randn(b.x0.sizes(), gen, torch::kFloat32);
+      if (q % world != rank) continue;
       const torch::Tensor t = torch::full({b.x0.size(0)}, tv, torch::kInt64);
       const torch::Tensor xt = q_sample(b, t, noise, s.schedule);
-      se_model += masked_sq_error_sum(s.net->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
-                      .item<double>();
+      sums[0] += masked_sq_error_sum(s.net->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
+                     .item<double>();
       const double se =
           masked_sq_error_sum(s.ema->module()->forward(xt, b.mask, t, b.tx, b.tx_mask), b)
               .item<double>();
-      se_ema += se;
-      se_t += se;
-      n += valid_entries(b);
-      n_t += valid_entries(b);
+      const double n = static_cast<double>(valid_entries(b));
+      sums[1] += se;
+      sums[2] += n;
+      sums[3 + j] += se;
+      sums[3 + n_t_values + j] += n;
     }
-    out.ema_by_t.push_back(se_t / static_cast<double>(n_t));
-    out.t.push_back(tv);
   }
-  out.model = se_model / static_cast<double>(n);
-  out.ema = se_ema / static_cast<double>(n);
+  if (s.group)
+    s.group->allreduce_sum(sums, "the validation losses of step " + std::to_string(s.step));
+  ValLoss out;
+  for (size_t j = 0; j < n_t_values; ++j) {
+    out.ema_by_t.push_back(sums[3 + j] / sums[3 + n_t_values + j]);
+    out.t.push_back(s.val_t[j]);
+  }
+  out.model = sums[0] / sums[2];
+  out.ema = sums[1] / sums[2];
   return out;
 }
 
-void Trainer::save_checkpoint(const std::string& path) const {
+io::SafeTensors Trainer::checkpoint_tensors() const {
   const State& s = *s_;
   io::SafeTensors st;
   for (size_t i = 0; i < s.params.size(); ++i) {
@@ -280,7 +378,15 @@ void Trainer::save_checkpoint(const std::string& path) const {
       {"seconds", s.seconds},
       {"history", history_json(s.history)}};
   st.set_metadata(kCheckpointKey, meta.dump());
-  st.save(path);  // temp file + rename: a kill leaves the previous checkpoint intact
+  return st;
+}
+
+void Trainer::save_checkpoint(const std::string& path) const {
+  checkpoint_tensors().save(path);  // temp file + rename: a kill leaves the previous one intact
+}
+
+std::string Trainer::checkpoint_bytes() const {
+  return checkpoint_tensors().serialize();
 }
 
 namespace {
@@ -307,8 +413,17 @@ TrainConfig checkpoint_config(const std::string& path) {
 }
 
 void Trainer::load_checkpoint(const std::string& path, bool fine_tune) {
+  load_checkpoint_tensors(io::SafeTensors::load(path), path, fine_tune);
+}
+
+void Trainer::load_checkpoint_bytes(const std::string& bytes, const std::string& label,
+                                    bool fine_tune) {
+  load_checkpoint_tensors(io::SafeTensors::parse(bytes, label), label, fine_tune);
+}
+
+void Trainer::load_checkpoint_tensors(const io::SafeTensors& st, const std::string& path,
+                                      bool fine_tune) {
   State& s = *s_;
-  const io::SafeTensors st = io::SafeTensors::load(path);
   const nlohmann::json j = checkpoint_meta(st, path);
   try {
     const TrainConfig saved = TrainConfig::from_json(j.at("config"), path + " (config)");

@@ -19,6 +19,10 @@
 #include "train/train_config.h"
 #include "train/training_set.h"
 
+namespace stmc::dist {
+class Group;
+}
+
 namespace stmc::train {
 
 struct ValLoss {
@@ -49,6 +53,18 @@ class Trainer {
 
   double step();  // one optimisation step; returns the batch loss
   ValLoss validate();
+
+  // Data-parallel training (docs/distributed.md): this trainer becomes one rank of `group`
+  // (which must outlive it). Every rank draws the whole global batch's crops, t and noise from
+  // the same streams (integers and one randn: cheap) and computes only its share of the rows
+  // (sorted by length and dealt round robin, then cut into micro_batches); the gradients are
+  // summed over the ranks by dist::GradientReducer, so each rank's AdamW and EMA make the same
+  // update, that of one process with the whole batch up to float summation order. Dropout masks
+  // come from a stream per rank and step, which leaves the shared stream alone; the checkpoint
+  // therefore does not depend on the world size, and a run resumes with any. validate() splits
+  // its batches over the ranks and sums. Throws when the ranks' configs or data differ.
+  void set_distributed(dist::Group* group);
+  int64_t bytes_all_reduced_per_step() const;  // 0 unless distributed
   int64_t steps_done() const;
   const TrainConfig& config() const;
   int64_t n_parameters() const;
@@ -69,6 +85,10 @@ class Trainer {
   // trainer's own (from its config seed). The motion normalizer is the data's: pass the base
   // run's stats (TrainingSet::load_dir stats_path) to keep the one the weights were trained with.
   void load_checkpoint(const std::string& path, bool fine_tune = false);
+  // The same as bytes (what a distributed run sends from rank 0 to the others).
+  std::string checkpoint_bytes() const;
+  void load_checkpoint_bytes(const std::string& bytes, const std::string& label,
+                             bool fine_tune = false);
 
   // The EMA weights as our model file, with the motion/text normalizers and the vocabulary.
   model::ModelFile export_model(bool ema = true) const;
@@ -78,6 +98,8 @@ class Trainer {
   io::SafeTensors gradients() const;
 
  private:
+  io::SafeTensors checkpoint_tensors() const;
+  void load_checkpoint_tensors(const io::SafeTensors& st, const std::string& label, bool fine_tune);
   struct State;
   std::unique_ptr<State> s_;
 };
