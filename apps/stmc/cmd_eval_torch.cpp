@@ -7,6 +7,7 @@
 #include <memory>
 #include <sstream>
 
+#include "cli_distributed.h"
 #include "cli_generation.h"
 #include "command.h"
 #include "engine/torch_runtime.h"
@@ -41,6 +42,7 @@ struct RunArgs {
   std::optional<double> overlap;  // unset: the timeline's, else 0.5 s
   std::string skeleton;           // empty: fit
   std::string precision = "fp32";
+  app::DistArgs dist;
 };
 
 void print_retrieval(const std::string& data, const std::string& evaluator_path,
@@ -94,6 +96,8 @@ int run_run(RunArgs& a) {
   if (o.out_dir.empty())
     o.out_dir = "eval_out/" + std::filesystem::path(o.benchmark).stem().string();
   engine::configure_torch_threads(o.threads);
+  const std::unique_ptr<dist::Group> group = app::connect_if_distributed(a.dist, "eval run");
+  o.group = group.get();
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   o.progress = [t0](int done, int total, const std::string& what) {
@@ -113,6 +117,11 @@ int run_run(RunArgs& a) {
     std::fflush(stderr);
   };
   const evaluator::BenchmarkRunResult r = evaluator::run_benchmark(o);
+  if (group && !group->is_root()) {
+    std::fprintf(stderr, "\neval run: %s done (rank 0 scores and writes the tables)\n",
+                 group->where().c_str());
+    return kExitOk;
+  }
   const std::string stem = o.out_dir + "/" + evaluator::results_stem(o);
   std::printf("%s\nresults: %s.json, %s.md\n", r.markdown.c_str(), stem.c_str(), stem.c_str());
   return kExitOk;
@@ -190,6 +199,7 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--out", rn->opt.out_dir,
                   "cache and results folder (default eval_out/<benchmark>); rerun to resume");
   run->add_option("--threads", rn->opt.threads, "libtorch threads")->capture_default_str();
+  app::add_distributed_options(run, rn->dist, "sharded generation");
   run->add_option("--precision", rn->precision,
                   "the denoiser's GEMMs: fp32 or bf16 (needs AVX512-BF16 or AMX; cached apart)")
       ->capture_default_str();

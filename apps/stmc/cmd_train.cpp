@@ -6,8 +6,8 @@
 #include <iostream>
 #include <memory>
 
+#include "cli_distributed.h"
 #include "command.h"
-#include "dist/group.h"
 #include "engine/torch_runtime.h"
 #include "stmc/error.h"
 #include "train/train_loop.h"
@@ -21,9 +21,7 @@ struct TrainArgs {
   int threads = 1;
   int64_t max_steps = -1;
   double max_minutes = 0;
-  bool distributed = false;
-  double dist_timeout = 1800;
-  std::string dist_backend = "gloo";
+  stmc::app::DistArgs dist;
 };
 
 STMC_REGISTER_COMMAND(
@@ -50,13 +48,7 @@ STMC_REGISTER_COMMAND(
       sub->add_option("--max-minutes", a->max_minutes,
                       "stop and checkpoint after this much wall time")
           ->check(CLI::NonNegativeNumber);
-      sub->add_flag("--distributed", a->distributed,
-                    "data-parallel over the ranks of RANK, WORLD_SIZE, MASTER_ADDR and "
-                    "MASTER_PORT (torchrun, srun; docs/distributed.md)");
-      sub->add_option("--dist-timeout", a->dist_timeout,
-                      "seconds a rank waits for the others before it fails (default 1800)")
-          ->check(CLI::PositiveNumber);
-      sub->add_option("--dist-backend", a->dist_backend, "c10d backend (gloo)");
+      stmc::app::add_distributed_options(sub, a->dist, "data-parallel training");
       return [a] {
         using namespace stmc;
         if (a->config.empty() && !a->resume)
@@ -65,16 +57,7 @@ STMC_REGISTER_COMMAND(
             a->config.empty() ? train::checkpoint_config(train::checkpoint_path(a->out))
                               : train::TrainConfig::load(a->config);
         engine::configure_torch_threads(a->threads);
-        std::unique_ptr<dist::Group> group;
-        if (a->distributed) {
-          const dist::LaunchEnv env = dist::launch_env_from_environment();
-          dist::GroupOptions go;
-          go.timeout_s = a->dist_timeout;
-          go.backend = a->dist_backend;
-          group = dist::Group::connect(env, go);
-          std::cerr << "train: " << group->where() << " joined at " << env.master_addr << ":"
-                    << env.master_port << std::endl;
-        }
+        const std::unique_ptr<dist::Group> group = app::connect_if_distributed(a->dist, "train");
         const bool root = !group || group->is_root();
         if (root) std::cerr << "train: loading " << a->data << " ..." << std::endl;
         const train::TrainingSet data =

@@ -25,6 +25,10 @@
 #include "eval/retrieval_metrics.h"
 #include "stmc/engine.h"
 
+namespace stmc::dist {
+class Group;
+}
+
 namespace stmc::evaluator {
 
 struct BenchmarkRunOptions {
@@ -49,6 +53,12 @@ struct BenchmarkRunOptions {
   Precision precision = Precision::kFp32;  // GenerateOptions::precision
   // done, total, what: called before each generation and once at the end.
   std::function<void(int, int, const std::string&)> progress;
+  // Sharded (docs/distributed.md): the ranks of `group` take the (timeline, method) generations
+  // one at a time from a counter in the group's store (so a fast rank takes more) and write each
+  // to the cache, which must be one folder all ranks see; rank 0 then scores everything from the
+  // cache, as one process does. Seeds are per timeline, so the table is one process's; the
+  // other ranks return no rows.
+  dist::Group* group = nullptr;
 };
 
 struct MethodRow {

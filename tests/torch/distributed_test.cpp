@@ -16,6 +16,7 @@
 #include <random>
 
 #include "core/file_util.h"
+#include "eval_fixture.h"
 #include "io/safetensors.h"
 #include "motion/smplrifke.h"
 #include "motion/synthetic_motion.h"
@@ -377,4 +378,144 @@ TEST(Distributed, BadLaunchesAreRefusedWithTheReason) {
             std::string::npos)
       << core::read_file(dir + "/m0");
   EXPECT_FALSE(fs::exists(dir + "/m/checkpoint.safetensors"));
+}
+
+namespace {
+
+// `stmc eval run` on the tiny benchmark into OUT: one process (world 0) or `world` ranks.
+std::vector<int> run_eval(int world, const std::string& out, const std::string& log) {
+  const test::EvalFixture& f = test::eval_fixture();
+  const std::string args = " eval run --benchmark " + q(f.manifest) + " --data " + q(f.data) +
+                           " --model " + q(f.model) + " --evaluator " + q(f.evaluator) + " --out " +
+                           q(out) + " --methods stmc,sinc,onetext,singletrack" + " --threads 1";
+  std::string script;
+  if (world == 0) {
+    script = q(test::stmc_binary()) + args + " > " + q(log + ".0") + " 2>&1; echo $? > " +
+             q(log + ".rc");
+  } else {
+    const int port = free_port();
+    script = "pids=''; ";
+    for (int r = 0; r < world; ++r)
+      script += "timeout 300 env RANK=" + std::to_string(r) +
+                " WORLD_SIZE=" + std::to_string(world) +
+                " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
+                q(test::stmc_binary()) + args + " --distributed --dist-timeout 60 > " +
+                q(log + "." + std::to_string(r)) + " 2>&1 & pids=\"$pids $!\"; ";
+    script += "for p in $pids; do wait $p; echo $?; done > " + q(log + ".rc");
+  }
+  EXPECT_EQ(run_script(script, log), 0);
+  std::vector<int> rc;
+  std::FILE* fp = std::fopen((log + ".rc").c_str(), "r");
+  int v = 0;
+  while (fp && std::fscanf(fp, "%d", &v) == 1) rc.push_back(v);
+  if (fp) std::fclose(fp);
+  return rc;
+}
+
+}  // namespace
+
+// Sharded evaluation: two ranks share the (timeline, method) generations through the store's
+// counter and the common cache, rank 0 scores; the table is one process's, every metric equal
+// (the generation time per timeline aside, which is measured).
+TEST(Distributed, ShardedEvaluationGivesTheOneProcessTable) {
+  STMC_SKIP_WITHOUT_STMC_BINARY();
+  const std::string dir = test::temp_dir("dist_eval");
+  ASSERT_EQ(run_eval(0, dir + "/single", dir + "/single.log"), std::vector<int>{0})
+      << core::read_file(dir + "/single.log.0");
+  const std::vector<int> rc = run_eval(2, dir + "/dist", dir + "/dist.log");
+  ASSERT_EQ(rc, (std::vector<int>{0, 0}))
+      << core::read_file(dir + "/dist.log.0") << core::read_file(dir + "/dist.log.1");
+  const json a = json::parse(core::read_file(dir + "/single/results.json"));
+  const json b = json::parse(core::read_file(dir + "/dist/results.json"));
+  ASSERT_EQ(a.at("rows").size(), 5u);
+  ASSERT_EQ(b.at("rows").size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    json ra = a["rows"][i], rb = b["rows"][i];
+    ra.erase("seconds_per_timeline");
+    rb.erase("seconds_per_timeline");
+    EXPECT_EQ(ra, rb) << "row " << i;
+  }
+  EXPECT_EQ(b["rows"][1]["generated"], 2) << "the ranks' generations are counted";
+  // Both ranks generated (8 jobs; a rank takes the next as soon as it is free).
+  const std::string l0 = core::read_file(dir + "/dist.log.0"),
+                    l1 = core::read_file(dir + "/dist.log.1");
+  EXPECT_NE(l1.find("rank 1 of 2 done"), std::string::npos) << l1;
+  EXPECT_FALSE(fs::exists(dir + "/dist.rank1"));
+  // The cached motions are the same files' contents.
+  const io::SafeTensors ma = io::SafeTensors::load(dir + "/single/stmc/0001.safetensors");
+  const io::SafeTensors mb = io::SafeTensors::load(dir + "/dist/stmc/0001.safetensors");
+  EXPECT_EQ(ma.get("joints").to_f64(), mb.get("joints").to_f64());
+  (void)l0;
+}
+
+// `generate --batch`: every line checked before any work (errors name the line and field); the
+// jobs of one process and of two ranks give the same files, each job's seed its own.
+TEST(Distributed, BatchGenerationSharesTheJobs) {
+  STMC_SKIP_WITHOUT_STMC_BINARY();
+  const test::EvalFixture& f = test::eval_fixture();
+  const std::string dir = test::temp_dir("dist_batch");
+  core::write_file_atomic(dir + "/t.txt", test::kTimelines);
+  const auto write_jobs = [&](const std::string& sub) {
+    fs::create_directories(dir + "/" + sub);
+    std::string jobs = "# four jobs\n";
+    for (int k = 0; k < 4; ++k)
+      jobs += "{\"timeline\": \"t.txt\", \"index\": " + std::to_string(k % 2) + ", \"output\": \"" +
+              sub + "/m" + std::to_string(k) + ".json\"" + (k == 3 ? ", \"seed\": 77" : "") + "}\n";
+    core::write_file_atomic(dir + "/" + sub + ".jsonl", jobs);
+    return dir + "/" + sub + ".jsonl";
+  };
+  const std::string gen = q(test::stmc_binary()) + " generate --model " + q(f.model) +
+                          " --threads 1 --seed 10 --batch ";
+  const std::string one = write_jobs("one");
+  ASSERT_EQ(std::system((gen + q(one) + " > " + q(dir + "/one.log") + " 2>&1").c_str()), 0)
+      << core::read_file(dir + "/one.log");
+  EXPECT_NE(core::read_file(dir + "/one.log").find("batch: 4 of 4 jobs done"), std::string::npos);
+  const std::string two = write_jobs("two");
+  const int port = free_port();
+  std::string script = "pids=''; ";
+  for (int r = 0; r < 2; ++r)
+    script += "timeout 300 env RANK=" + std::to_string(r) +
+              " WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
+              gen + q(two) + " --distributed --dist-timeout 60 > " +
+              q(dir + "/two.log." + std::to_string(r)) + " 2>&1 & pids=\"$pids $!\"; ";
+  script += "for p in $pids; do wait $p || exit 1; done";
+  ASSERT_EQ(run_script(script, dir + "/two"), 0)
+      << core::read_file(dir + "/two.log.0") << core::read_file(dir + "/two.log.1");
+  EXPECT_NE(core::read_file(dir + "/two.log.0").find("batch: 4 of 4 jobs done by 2 ranks"),
+            std::string::npos)
+      << core::read_file(dir + "/two.log.0");
+  std::vector<json> motions;
+  for (int k = 0; k < 4; ++k) {
+    const json a = json::parse(core::read_file(dir + "/one/m" + std::to_string(k) + ".json"));
+    const json b = json::parse(core::read_file(dir + "/two/m" + std::to_string(k) + ".json"));
+    EXPECT_EQ(a, b) << "job " << k;
+    motions.push_back(a);
+  }
+  // Jobs 0 and 2 are the same timeline with seeds 10 and 12: different motions.
+  EXPECT_NE(motions[0], motions[2]);
+
+  // Bad lines: refused before any job runs, naming the line and the field.
+  struct Case {
+    std::string line, expect;
+  };
+  const Case cases[] = {
+      {"{\"timeline\": \"t.txt\"}", "line 2: give one of the fields \"output\""},
+      {"{\"timeline\": \"t.txt\", \"output\": \"x.bvh\", \"speed\": 1}",
+       "line 2: unknown field \"speed\""},
+      {"not json", "line 2: not a JSON object"},
+      {"{\"timeline\": \"t.txt\", \"output\": \"ok.json\"}", "written by an earlier line"},
+      {"{\"timeline\": \"missing.txt\", \"output\": \"y.json\"}", "missing.txt"},
+  };
+  int k = 0;
+  for (const Case& c : cases) {
+    const std::string file = dir + "/bad" + std::to_string(k++) + ".jsonl";
+    core::write_file_atomic(
+        file, "{\"timeline\": \"t.txt\", \"output\": \"ok.json\", \"index\": 0}\n" + c.line + "\n");
+    const std::string err = file + ".err";
+    const int rc = std::system((gen + q(file) + " > /dev/null 2> " + q(err)).c_str());
+    EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) != 0) << c.line;
+    EXPECT_NE(core::read_file(err).find(c.expect), std::string::npos)
+        << c.line << ": " << core::read_file(err);
+    EXPECT_FALSE(fs::exists(dir + "/ok.json")) << "nothing is generated before every line is read";
+  }
 }
