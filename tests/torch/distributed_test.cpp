@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -140,13 +141,35 @@ int run_script(const std::string& script, const std::string& stem) {
   return std::system(("bash " + q(stem + ".sh")).c_str());
 }
 
+// torchrun's environment for rank `rank` of `world` on the loopback, as an `env` prefix.
+std::string launch_env(int rank, int world, int port) {
+  return "env RANK=" + std::to_string(rank) + " WORLD_SIZE=" + std::to_string(world) +
+         " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " ";
+}
+
+// Runs `world` commands at once (command_of(rank), each under `timeout 300`), logs in
+// LOG.<rank>; their exit codes in rank order.
+std::vector<int> run_together(int world, const std::function<std::string(int)>& command_of,
+                              const std::string& log) {
+  std::string script = "pids=''; ";
+  for (int r = 0; r < world; ++r)
+    script += "timeout 300 " + command_of(r) + " > " + q(log + "." + std::to_string(r)) +
+              " 2>&1 & pids=\"$pids $!\"; ";
+  script += "for p in $pids; do wait $p; echo $?; done > " + q(log + ".rc");
+  EXPECT_EQ(run_script(script, log), 0);
+  std::vector<int> rc;
+  std::FILE* f = std::fopen((log + ".rc").c_str(), "r");
+  int v = 0;
+  while (f && std::fscanf(f, "%d", &v) == 1) rc.push_back(v);
+  if (f) std::fclose(f);
+  return rc;
+}
+
 // `stmc train` as rank `rank` of `world` (world 0: a plain process without --distributed).
 std::string train_cmd(int rank, int world, int port, const std::string& config,
                       const std::string& out, const std::string& more = "", int timeout_s = 60) {
   std::string env;
-  if (world > 0)
-    env = "env RANK=" + std::to_string(rank) + " WORLD_SIZE=" + std::to_string(world) +
-          " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " ";
+  if (world > 0) env = launch_env(rank, world, port);
   return env + q(test::stmc_binary()) + " train --data " + q(fixture().data) + " --config " +
          q(config) + " --out " + q(out) + " --threads 1" +
          (world > 0 ? " --distributed --dist-timeout " + std::to_string(timeout_s) : "") + more;
@@ -156,20 +179,13 @@ std::string train_cmd(int rank, int world, int port, const std::string& config,
 std::vector<int> run_ranks(int world, const std::string& config, const std::string& out,
                            const std::string& log, const std::string& more = "") {
   const int port = free_port();
-  std::string script = "pids=''; ";
-  for (int r = 0; r < world; ++r)
-    script +=
-        "timeout 300 " +
-        train_cmd(r, world, port, config, r == 0 ? out : out + ".rank" + std::to_string(r), more) +
-        " > " + q(log + "." + std::to_string(r)) + " 2>&1 & pids=\"$pids $!\"; ";
-  script += "for p in $pids; do wait $p; echo $?; done > " + q(log + ".rc");
-  EXPECT_EQ(run_script(script, log), 0);
-  std::vector<int> rc;
-  std::FILE* f = std::fopen((log + ".rc").c_str(), "r");
-  int v = 0;
-  while (f && std::fscanf(f, "%d", &v) == 1) rc.push_back(v);
-  if (f) std::fclose(f);
-  return rc;
+  return run_together(
+      world,
+      [&](int r) {
+        return train_cmd(r, world, port, config, r == 0 ? out : out + ".rank" + std::to_string(r),
+                         more);
+      },
+      log);
 }
 
 int run_plain(const std::string& config, const std::string& out, const std::string& log,
@@ -385,31 +401,18 @@ namespace {
 // `stmc eval run` on the tiny benchmark into OUT: one process (world 0) or `world` ranks.
 std::vector<int> run_eval(int world, const std::string& out, const std::string& log) {
   const test::EvalFixture& f = test::eval_fixture();
-  const std::string args = " eval run --benchmark " + q(f.manifest) + " --data " + q(f.data) +
-                           " --model " + q(f.model) + " --evaluator " + q(f.evaluator) + " --out " +
-                           q(out) + " --methods stmc,sinc,onetext,singletrack" + " --threads 1";
-  std::string script;
-  if (world == 0) {
-    script = q(test::stmc_binary()) + args + " > " + q(log + ".0") + " 2>&1; echo $? > " +
-             q(log + ".rc");
-  } else {
-    const int port = free_port();
-    script = "pids=''; ";
-    for (int r = 0; r < world; ++r)
-      script += "timeout 300 env RANK=" + std::to_string(r) +
-                " WORLD_SIZE=" + std::to_string(world) +
-                " MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
-                q(test::stmc_binary()) + args + " --distributed --dist-timeout 60 > " +
-                q(log + "." + std::to_string(r)) + " 2>&1 & pids=\"$pids $!\"; ";
-    script += "for p in $pids; do wait $p; echo $?; done > " + q(log + ".rc");
-  }
-  EXPECT_EQ(run_script(script, log), 0);
-  std::vector<int> rc;
-  std::FILE* fp = std::fopen((log + ".rc").c_str(), "r");
-  int v = 0;
-  while (fp && std::fscanf(fp, "%d", &v) == 1) rc.push_back(v);
-  if (fp) std::fclose(fp);
-  return rc;
+  const std::string cmd = q(test::stmc_binary()) + " eval run --benchmark " + q(f.manifest) +
+                          " --data " + q(f.data) + " --model " + q(f.model) + " --evaluator " +
+                          q(f.evaluator) + " --out " + q(out) +
+                          " --methods stmc,sinc,onetext,singletrack --threads 1";
+  if (world == 0)
+    return run_together(
+        1, [&](int) { return cmd; }, log);
+  const int port = free_port();
+  return run_together(
+      world,
+      [&](int r) { return launch_env(r, world, port) + cmd + " --distributed --dist-timeout 60"; },
+      log);
 }
 
 }  // namespace
@@ -472,14 +475,13 @@ TEST(Distributed, BatchGenerationSharesTheJobs) {
   EXPECT_NE(core::read_file(dir + "/one.log").find("batch: 4 of 4 jobs done"), std::string::npos);
   const std::string two = write_jobs("two");
   const int port = free_port();
-  std::string script = "pids=''; ";
-  for (int r = 0; r < 2; ++r)
-    script += "timeout 300 env RANK=" + std::to_string(r) +
-              " WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=" + std::to_string(port) + " " +
-              gen + q(two) + " --distributed --dist-timeout 60 > " +
-              q(dir + "/two.log." + std::to_string(r)) + " 2>&1 & pids=\"$pids $!\"; ";
-  script += "for p in $pids; do wait $p || exit 1; done";
-  ASSERT_EQ(run_script(script, dir + "/two"), 0)
+  const std::vector<int> rc = run_together(
+      2,
+      [&](int r) {
+        return launch_env(r, 2, port) + gen + q(two) + " --distributed --dist-timeout 60";
+      },
+      dir + "/two.log");
+  ASSERT_EQ(rc, (std::vector<int>{0, 0}))
       << core::read_file(dir + "/two.log.0") << core::read_file(dir + "/two.log.1");
   EXPECT_NE(core::read_file(dir + "/two.log.0").find("batch: 4 of 4 jobs done by 2 ranks"),
             std::string::npos)
