@@ -5,8 +5,11 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+# Default: optimized without debug info (-g made the libtorch files ~40% slower to compile and
+# is most of the CI build's time); -O2 as before, so the numerics are the same.
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
-  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+  set(CMAKE_CXX_FLAGS_RELEASE "-O2 -DNDEBUG" CACHE STRING "" FORCE)
 endif()
 
 option(STMC_BUILD_TESTS "Build the unit and conformance tests" ON)
@@ -69,11 +72,9 @@ if(STMC_WITH_TORCH)
   add_library(stmc_torch STATIC ${STMC_TORCH_SOURCES})
   target_include_directories(stmc_torch PUBLIC include PRIVATE src)
   target_link_libraries(stmc_torch PUBLIC stmc_core ${TORCH_LIBRARIES})
-  # src/dist: libtorch's c10d (TCPStore, ProcessGroupGloo). Its Gloo header needs USE_C10D_GLOO
-  # and the Gloo headers and library it was built with.
+  # src/dist: libtorch's c10d (TCPStore, ProcessGroupGloo). Torch's CMake config defines
+  # USE_C10D_GLOO; its Gloo header needs the Gloo headers and library it was built with.
   find_library(GLOO_LIBRARY gloo REQUIRED)       # Debian: libgloo-dev
-  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/dist/group.cpp
-                              PROPERTIES COMPILE_DEFINITIONS USE_C10D_GLOO=1)
   target_link_libraries(stmc_torch PUBLIC ${GLOO_LIBRARY})
   target_compile_definitions(stmc_torch PUBLIC STMC_WITH_TORCH=1)
   # libtorch's headers are most of a torch file's compile time (18 of 30 s for a test file on a

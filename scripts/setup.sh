@@ -58,6 +58,6 @@ else
 fi
 
 # Warnings are errors (STMC_WERROR=OFF to build anyway), as in scripts/test.sh.
-cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTMC_WERROR="${STMC_WERROR:-ON}"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" -DSTMC_WERROR="${STMC_WERROR:-ON}"
 cmake --build build -j"$(nproc)"
 echo "setup: built ./build/stmc"

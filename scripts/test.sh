@@ -9,7 +9,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # The same configuration as scripts/setup.sh, so that CI builds once.
-cmake -S . -B build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DSTMC_WERROR="${STMC_WERROR:-ON}" > /dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" -DSTMC_WERROR="${STMC_WERROR:-ON}" > /dev/null
 cmake --build build -j"$(nproc)"
 ctest --test-dir build --output-on-failure -j"$(nproc)" "$@"
 if [ $# -eq 0 ] && [ "${STMC_SKIP_SANITIZERS:-0}" != 1 ]; then

@@ -497,13 +497,14 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
 
   for (const MethodRun& m : runs) fs::create_directories(m.dir);
   const int total = static_cast<int>(timelines.size() * runs.size());
-  if (o.group) {
+  if (o.group && !o.group->is_root()) {  // generations only; rank 0 checks and scores
     generate_sharded(*o.group, o, engine, timelines, runs);
-    if (!o.group->is_root()) return {};
+    return {};
   }
   const GroundTruth gt = load_ground_truth(bench, o.benchmark, index, store);
   const Reference ref = embed_reference(evaluator, bench, gt);
   std::vector<MethodRow> rows = {ground_truth_row(gt, ref, fps)};
+  if (o.group) generate_sharded(*o.group, o, engine, timelines, runs);
   int done = 0;
   // Timelines outer, methods inner: a drift in the machine's load hits every method alike, so
   // the seconds per timeline compare.
