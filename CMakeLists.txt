@@ -54,6 +54,9 @@ target_link_libraries(stmc_core PUBLIC nlohmann_json::nlohmann_json ZLIB::ZLIB P
 # src/text/clip_tokenizer.cpp: Unicode categories, lowercasing and case folding (CLIP's BPE).
 pkg_check_modules(ICU REQUIRED IMPORTED_TARGET icu-uc)              # Debian: libicu-dev
 target_link_libraries(stmc_core PRIVATE PkgConfig::ICU)
+# src/data/scene_source.cpp: FBX and glTF animations of the mocap-extra sets (issue 26).
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)           # Debian: libassimp-dev
+target_link_libraries(stmc_core PRIVATE PkgConfig::ASSIMP)
 
 stmc_module_sources(STMC_RENDER_SOURCES render)
 add_library(stmc_render STATIC ${STMC_RENDER_SOURCES})

@@ -53,6 +53,7 @@ struct DataArgs {
   uint64_t seed = 1;
   int limit = 0;
   int vocab_top = 20000;
+  double stylized_weight = 0.5;
 };
 
 // Lines of a text file; "text # body part # ..." keeps the text (the MTT texts.txt format).
@@ -101,6 +102,8 @@ int run(const DataArgs& a, bool write) {
       o.reverse_actions[pair.substr(0, eq)] = pair.substr(eq + 1);
     }
   }
+  if (!(a.stylized_weight >= 0)) stmc::throw_invalid("--stylized-weight must be a number >= 0");
+  o.stylized_weight = a.stylized_weight;
   o.val_fraction = a.val;
   o.test_fraction = a.test;
   o.seed = a.seed;
@@ -109,9 +112,11 @@ int run(const DataArgs& a, bool write) {
   if (!a.vocab_texts.empty()) o.vocab_texts = read_texts(a.vocab_texts);
   const auto t0 = Clock::now();
   ProgressBar bar;
-  const auto sum =
-      stmc::data::build_dataset(scan.clips, o, stmc::data::load_source_motion,
-                                [&](int d, int t, const std::string& id) { bar(d, t, id); });
+  const auto sum = stmc::data::build_dataset(
+      scan.clips, o, stmc::data::ClipLoader([](const stmc::data::ClipSource& c) {
+        return stmc::data::load_clip_motion(c, 20.0);
+      }),
+      [&](int d, int t, const std::string& id) { bar(d, t, id); });
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("%s", stmc::data::format_summary(sum).c_str());
   for (const auto& n : sum.notes) std::printf("note: %s\n", n.c_str());
@@ -153,6 +158,11 @@ STMC_REGISTER_COMMAND(
               "--reverse", args->reverse,
               "time-reversed copies: ACTION=ACTION[,...] (a clip of the first action, "
               "played backwards, captioned as the second; e.g. walk=walk_backwards), or 'none'")
+          ->capture_default_str();
+      build
+          ->add_option("--stylized-weight", args->stylized_weight,
+                       "sampling weight of artist-keyframed clips (Quaternius, KayKit) relative "
+                       "to captured ones, written to index.json for the trainer")
           ->capture_default_str();
       build->add_option("--val", args->val, "validation fraction of source clips")
           ->capture_default_str();

@@ -19,6 +19,16 @@ SourceMotion source_motion_from_bvh(const io::Bvh& bvh) {
   return s;
 }
 
+std::vector<double> bvh_rest_positions(const io::Bvh& bvh) {
+  std::vector<double> p(bvh.nodes.size() * 3, 0.0);
+  for (size_t i = 0; i < bvh.nodes.size(); ++i) {
+    const auto& n = bvh.nodes[i];
+    for (int c = 0; c < 3; ++c)
+      p[3 * i + c] = (n.parent < 0 ? 0.0 : p[3 * static_cast<size_t>(n.parent) + c]) + n.offset[c];
+  }
+  return p;
+}
+
 SourceMotion load_source_motion(const std::string& path) {
   return source_motion_from_bvh(io::load_bvh(path));
 }

@@ -70,6 +70,7 @@ std::string placeholder(const std::string& name, const ActionSpec& a) {
 }
 
 std::string render(const std::string& t, Voice v, const ActionSpec& a) {
+  if (!t.empty() && t[0] == '!') return t.substr(1);  // a fixed text ("applause")
   std::string out;
   for (size_t i = 0; i < t.size(); ++i) {
     const char c = t[i];
@@ -77,7 +78,10 @@ std::string render(const std::string& t, Voice v, const ActionSpec& a) {
       const size_t close = t.find(c == '[' ? ']' : '}', i);
       if (close == std::string::npos) throw_internal("caption template: unclosed in '" + t + "'");
       const std::string inner = t.substr(i + 1, close - i - 1);
-      out += c == '[' ? inflect(inner, v) : placeholder(inner, a);
+      if (c == '{' && inner == "your")  // "clap your hands" / "a person claps the hands"
+        out += v == Voice::kImperative ? "your" : "the";
+      else
+        out += c == '[' ? inflect(inner, v) : placeholder(inner, a);
       i = close;
     } else {
       out += c;
@@ -223,8 +227,12 @@ std::vector<Caption> make_captions(const ClipLabel& label, uint64_t seed, int n)
     const size_t r = pick(rng, 10);
     const Voice voice = r < 5 ? Voice::kThird : (r < 8 ? Voice::kImperative : Voice::kGerund);
     std::vector<std::string> vps;
-    for (size_t k = 0; k < label.actions.size(); ++k)
-      vps.push_back(render(phrases[k][pick(rng, phrases[k].size())], voice, label.actions[k]));
+    bool fixed = false;  // a fixed text ("!applause") of a one-action clip: no subject, no style
+    for (size_t k = 0; k < label.actions.size(); ++k) {
+      const std::string& p = phrases[k][pick(rng, phrases[k].size())];
+      fixed = label.actions.size() == 1 && !p.empty() && p[0] == '!';
+      vps.push_back(render(p, voice, label.actions[k]));
+    }
     std::string body = join_sequence(vps, rng);
     std::string adverb, adjective;
     if (style && pick(rng, 4) != 0) {
@@ -234,6 +242,10 @@ std::vector<Caption> make_captions(const ClipLabel& label, uint64_t seed, int n)
         adverb = style->adverbs[pick(rng, style->adverbs.size())];
     }
     std::string text;
+    if (fixed) {
+      add(body);
+      continue;
+    }
     if (voice == Voice::kThird) {
       if (!adjective.empty()) {
         const char* kAdjSubjects[] = {"a ", "the "};
@@ -259,17 +271,39 @@ Caption mirror_caption(const Caption& c) {
   return m;
 }
 
-std::vector<std::string> render_all_templates() {
-  std::vector<std::string> out;
+namespace {
+void render_templates(const ActionTemplates& e, std::vector<std::string>* out) {
   const Side sides[] = {Side::kNone, Side::kLeft, Side::kRight, Side::kBoth};
+  for (const char* p : e.phrases)
+    for (Side s : sides) {
+      const ActionSpec a{e.key, s, 90};
+      if (!usable(p, a)) continue;
+      for (Voice v : {Voice::kThird, Voice::kImperative, Voice::kGerund})
+        out->push_back(render(p, v, a));
+    }
+}
+}  // namespace
+
+bool is_extra_action(const std::string& key) {
+  static const char* kExtra[] = {"clap",       "sit_down",  "stand_up",  "jumping_jacks",
+                                 "throw",      "dodge",     "thumbs_up", "nod",
+                                 "shake_head", "fall_down", "roll",      "karate"};
+  for (const char* k : kExtra)
+    if (key == k) return true;
+  return false;
+}
+
+std::vector<std::string> render_action_templates(const std::string& key) {
+  std::vector<std::string> out;
   for (const auto& e : action_templates())
-    for (const char* p : e.phrases)
-      for (Side s : sides) {
-        const ActionSpec a{e.key, s, 90};
-        if (!usable(p, a)) continue;
-        for (Voice v : {Voice::kThird, Voice::kImperative, Voice::kGerund})
-          out.push_back(render(p, v, a));
-      }
+    if (key == e.key) render_templates(e, &out);
+  return out;
+}
+
+std::vector<std::string> render_all_templates(bool with_extra_actions) {
+  std::vector<std::string> out;
+  for (const auto& e : action_templates())
+    if (with_extra_actions || !is_extra_action(e.key)) render_templates(e, &out);
   for (const auto& s : style_words()) {
     for (const char* w : s.adverbs) out.emplace_back(w);
     for (const char* w : s.adjectives) out.emplace_back(std::string(w) + " person");

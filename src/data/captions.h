@@ -60,7 +60,13 @@ Caption mirror_caption(const Caption& c);
 
 // Every template of every action, every style word and subject rendered once in each voice and
 // each applicable side (for the tests and the text vocabulary).
-std::vector<std::string> render_all_templates();
+// `with_extra_actions` false: without the actions added for ../shared/mocap-extra (issue 26;
+// is_extra_action), so that a vocabulary built from data without them is what it was before.
+std::vector<std::string> render_all_templates(bool with_extra_actions = true);
+// The templates of one action rendered in every voice and applicable side.
+std::vector<std::string> render_action_templates(const std::string& key);
+// The actions added for ../shared/mocap-extra (clap, sit_down, jumping_jacks, throw, ...).
+bool is_extra_action(const std::string& key);
 
 // Inflection of a verb for the three voices: "walk" -> "walks" / "walking"; "run" -> "running";
 // "wave" -> "waving"; "lie" -> "lying"; "punch" -> "punches".

@@ -1,5 +1,6 @@
 #include "data/clip_index.h"
 
+#include <cmath>
 #include <cstring>
 #include <nlohmann/json.hpp>
 
@@ -61,6 +62,13 @@ ClipIndex ClipIndex::load(const std::string& dir) {
     c.mirrored = jc.value("mirrored", false);
     c.reversed = jc.value("reversed", false);
     c.multi_action = jc.value("multi_action", false);
+    c.stylized = jc.value("stylized", false);
+    if (jc.contains("weight")) {
+      const auto& w = jc["weight"];
+      if (!w.is_number() || !std::isfinite(w.get<double>()) || w.get<double>() < 0)
+        throw_format(where + " (" + c.id + "): \"weight\" must be a number >= 0");
+      c.weight = w.get<double>();
+    }
     c.offset = field<int64_t>(jc, "offset", where);
     c.n_frames = field<int>(jc, "n_frames", where);
     if (c.offset < 0 || c.n_frames < 1 || (ix.n_rows > 0 && c.offset + c.n_frames > ix.n_rows))

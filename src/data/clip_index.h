@@ -25,6 +25,10 @@ struct IndexedClip {
   bool mirrored = false;
   bool reversed = false;  // a time-reversed copy (docs/data.md): training data, not ground truth
   bool multi_action = false;
+  // Keyframed by an artist (Quaternius, KayKit; docs/data.md), and the sampling weight the
+  // build gave it relative to captured clips (`data build --stylized-weight`); 1 for others.
+  bool stylized = false;
+  double weight = 1.0;
   int64_t offset = 0;  // first row in features.safetensors
   int n_frames = 0;
   // The clip's actions joined with '+', with left/right swapped for mirrored clips (the builder

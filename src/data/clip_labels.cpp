@@ -322,3 +322,87 @@ void resolve_unknown_sides(ClipLabel* label, const Motion& motion) {
 }
 
 }  // namespace stmc::data
+
+namespace stmc::data {
+
+bool extra_clip_label(const std::string& source, const std::string& name_in, ClipLabel* label) {
+  // The clip's own name: after the armature ("Armature|Clip"), without a character prefix
+  // (Man_, Female_, Robot_, Alien_) or the Cowboy's leading ordinal ("11Point").
+  std::string name = name_in;
+  if (const size_t bar = name.rfind('|'); bar != std::string::npos) name = name.substr(bar + 1);
+  for (const char* prefix : {"Man_", "Female_", "Robot_", "Alien_"})
+    if (name.rfind(prefix, 0) == 0) name = name.substr(std::string(prefix).size());
+  size_t digits = 0;
+  while (digits < name.size() && std::isdigit(static_cast<unsigned char>(name[digits]))) ++digits;
+  if (digits < name.size()) name = name.substr(digits);
+  for (auto& c : name) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  struct Entry {
+    const char* name;
+    const char* action;
+    Side side;
+  };
+  static const Entry kEntries[] = {
+      // Quaternius (Men, Women, Alien, Robot, Cowboy, Knight)
+      {"clapping", "clap", Side::kNone},
+      {"sitting", "sit_down", Side::kNone},
+      {"standing", "stand_up", Side::kNone},
+      {"punch", "punch", Side::kUnknown},
+      {"jump", "jump", Side::kNone},
+      {"runningjump", "leap", Side::kNone},
+      {"walkjump", "leap", Side::kNone},
+      {"swordslash", "slash", Side::kUnknown},
+      {"walk", "walk", Side::kNone},
+      {"walking", "walk", Side::kNone},
+      {"run", "run", Side::kNone},
+      {"running", "run", Side::kNone},
+      {"idle", "stand", Side::kNone},
+      {"death", "fall_down", Side::kNone},
+      {"wave", "wave", Side::kUnknown},
+      {"thumbsup", "thumbs_up", Side::kUnknown},
+      {"yes", "nod", Side::kNone},
+      {"no", "shake_head", Side::kNone},
+      {"dance", "dance", Side::kNone},
+      {"russiandance", "dance", Side::kNone},
+      {"point", "point", Side::kUnknown},
+      {"dodge", "dodge", Side::kNone},
+      {"frontdodge", "dodge", Side::kNone},
+      {"roll", "roll", Side::kNone},
+      // KayKit
+      {"throw", "throw", Side::kUnknown},
+      {"pickup", "pick_up", Side::kUnknown},
+      {"jump_full_long", "jump", Side::kNone},
+      {"jump_full_short", "jump", Side::kNone},
+      {"walking_a", "walk", Side::kNone},
+      {"walking_b", "walk", Side::kNone},
+      {"walking_c", "walk", Side::kNone},
+      {"running_a", "run", Side::kNone},
+      {"running_b", "run", Side::kNone},
+      {"idle_a", "stand", Side::kNone},
+      {"idle_b", "stand", Side::kNone},
+      {"death_a", "fall_down", Side::kNone},
+      {"death_b", "fall_down", Side::kNone},
+      // labels.json actions (DeepMimic, AnimatedDrawings)
+      {"kick", "kick", Side::kNone},
+      {"kick (spin kick)", "kick", Side::kNone},
+      {"jog", "run", Side::kNone},
+      {"jump forward", "jump", Side::kNone},
+      {"get up", "get_up", Side::kNone},
+      {"crawl", "crawl", Side::kNone},
+      {"dance (spin)", "dance", Side::kNone},
+      {"walk (stealthy/slow)", "walk_slow", Side::kNone},
+      {"jumping jacks", "jumping_jacks", Side::kNone},
+      // CMU 135 (keijiro/CMUMocap labels.json): whole kata, not segmented
+      {"martial arts kata (punches, kicks, blocks mixed)", "karate", Side::kNone},
+  };
+  for (const auto& e : kEntries)
+    if (name == e.name) {
+      ClipLabel l;
+      l.source = source;
+      l.actions.push_back({e.action, e.side, 0});
+      *label = l;
+      return true;
+    }
+  return false;
+}
+
+}  // namespace stmc::data

@@ -23,6 +23,15 @@ ClipLabel reactidle_label(const std::string& folder);
 // description is kept as a free text too. Actions come from keywords (parse_action_words).
 ClipLabel cmu_label(const std::string& description, const std::vector<std::string>& kit_sentences);
 
+// The actions of a ../shared/mocap-extra clip from its name (docs/data.md, "Extra sources"):
+// Quaternius stack names ("HumanArmature|Man_Clapping", "CowBoyArmature|11Point": the
+// armature, a character prefix and the Cowboy's ordinal are dropped), KayKit animation names
+// ("Throw", "Jump_Full_Long"), and the "action" of the DeepMimic and AnimatedDrawings
+// labels.json files ("jump forward", "kick (spin kick)"). Handed actions get Side::kUnknown (the
+// builder reads the side from the motion). False, with *label untouched, for a clip whose name
+// gives no action of the caption catalogue (weapon moves, poses, flips).
+bool extra_clip_label(const std::string& source, const std::string& name, ClipLabel* label);
+
 // Keyword parse of a short English action description into actions in time order, e.g.
 // "Run Back Turn Run Forward" -> run_backwards, turn_around, run. Unknown words are ignored.
 std::vector<ActionSpec> parse_action_words(const std::string& text);

@@ -172,6 +172,12 @@ std::string split_of(const std::string& id, double val_fraction, double test_fra
 
 DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const DatasetBuildOptions& opts,
                              const SourceLoader& load, const ProgressFn& progress) {
+  return build_dataset(clips, opts, ClipLoader([&](const ClipSource& c) { return load(c.path); }),
+                       progress);
+}
+
+DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const DatasetBuildOptions& opts,
+                             const ClipLoader& load, const ProgressFn& progress) {
   if (opts.rest_joints.size() != kNumJoints * 3)
     throw_invalid("build_dataset: rest_joints must be [24, 3]");
   if (opts.captions_per_clip < 1) throw_invalid("--captions must be at least 1");
@@ -204,22 +210,38 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     Motion m;
     RetargetReport rep;
     try {
-      const SourceMotion src = load(clip.path);
-      m = retarget(src, retarget_table(clip.table), ropts, &rep);
+      const SourceMotion src = load(clip);
+      const RetargetTable& table = retarget_table(clip.table);
+      if (!src.rest_positions.empty()) {
+        // Where the file came from, without the clip: one rest pose per file.
+        const std::string file =
+            clip.format == "scene" ? clip.id.substr(0, clip.id.rfind('/')) : clip.id;
+        if (!sum.rest_poses.count(file)) {
+          const RestPoseCheck rc = check_rest_pose(src, table);
+          char buf[160];
+          std::snprintf(buf, sizeof(buf), "%s (arms %.0f deg below the horizontal)",
+                        rc.kind.c_str(), rc.arm_angle_deg);
+          sum.rest_poses[file] = buf;
+        }
+      }
+      m = retarget(src, table, ropts, &rep);
     } catch (const Error& e) {
       sum.notes.push_back(clip.id + ": " + e.what() + " (skipped)");
       ++sum.skipped;
       continue;
     }
     const double seconds = (m.n_frames - 1) / 20.0;
-    if (seconds < opts.min_seconds || m.n_frames < sr::kMinEncodeFrames + 1) {
-      sum.notes.push_back(clip.id + ": " + std::to_string(seconds) +
-                          " s, shorter than --min-seconds (skipped)");
+    const double min_seconds = clip.stylized ? opts.stylized_min_seconds : opts.min_seconds;
+    if (seconds < min_seconds - 1e-9 || m.n_frames < sr::kMinEncodeFrames + 1) {
+      sum.notes.push_back(clip.id + ": " + std::to_string(seconds) + " s, shorter than " +
+                          (clip.stylized ? "the stylized minimum" : "--min-seconds") +
+                          " (skipped)");
       ++sum.skipped;
       continue;
     }
     ClipLabel label = clip.label;
     resolve_unknown_sides(&label, m);
+    if (opts.on_clip) opts.on_clip(clip, label, m);
     bool thin = false;
     for (const auto& a : label.actions)
       thin = thin || clips_per_action[a.action] < opts.thin_action_clips;
@@ -258,6 +280,7 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     ++q.clips;
 
     ++sum.source_clips;
+    if (clip.stylized) ++sum.stylized_clips;
     ++sum.split_clips[split];
     sum.seconds += seconds;
     double fwd = 0, lr = 0, turn = 0;
@@ -330,6 +353,10 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
         jc["multi_action"] = v.actions.size() > 1;
         jc["actions"] = v.actions;
         jc["style"] = label.style;
+        if (clip.stylized) {  // only here, so indexes without such clips are as before
+          jc["stylized"] = true;
+          jc["weight"] = opts.stylized_weight;
+        }
         nlohmann::json jcap = nlohmann::json::array();
         for (const auto& c : caps) {
           jcap.push_back({{"text", c.text}, {"parts", parts_json(c.parts)}});
@@ -392,7 +419,14 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
   }
   if (!opts.glove_path.empty()) {
     const auto glove = text::WordVectors::load(opts.glove_path);
-    std::vector<std::string> texts = render_all_templates();
+    // The templates of the mocap-extra actions only when the data has them: a build of the
+    // earlier sources keeps the vocabulary it had.
+    std::vector<std::string> texts = render_all_templates(/*with_extra_actions=*/false);
+    for (const auto& [action, n] : clips_per_action)
+      if (is_extra_action(action)) {
+        const auto t = render_action_templates(action);
+        texts.insert(texts.end(), t.begin(), t.end());
+      }
     texts.insert(texts.end(), all_captions.begin(), all_captions.end());
     texts.insert(texts.end(), opts.vocab_texts.begin(), opts.vocab_texts.end());
     // The motion words at the end of our GloVe file (after its 40,000 most frequent words).
@@ -428,6 +462,8 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
                         {"wrist_left_minus_right", a.wrist_left_minus_right},
                         {"turn_degrees", a.turn_degrees}};
   js["notes"] = sum.notes;
+  if (sum.stylized_clips) js["stylized_clips"] = sum.stylized_clips;
+  if (!sum.rest_poses.empty()) js["rest_poses"] = sum.rest_poses;
   index["summary"] = js;
   core::write_file_atomic(opts.out_dir + "/index.json", index.dump(1));
   return sum;
@@ -488,6 +524,15 @@ std::string format_summary(const DatasetSummary& s) {
       out += buf;
     }
     out += "\n";
+  }
+  if (s.stylized_clips) {
+    std::snprintf(buf, sizeof(buf), "\nstylized (artist-keyframed) source clips: %d\n",
+                  s.stylized_clips);
+    out += buf;
+  }
+  if (!s.rest_poses.empty()) {
+    out += "\nrest pose of each non-BVH source file (detected from its rest skeleton)\n";
+    for (const auto& [file, pose] : s.rest_poses) out += "  " + file + ": " + pose + "\n";
   }
   if (s.vocab_words) {
     std::snprintf(buf, sizeof(buf), "\nvocabulary: %d words; not in GloVe:", s.vocab_words);

@@ -12,7 +12,8 @@
 //   features.safetensors  "features" F32 [N_frames, 205] (unnormalized; clips back to back)
 //   stats.safetensors     "mean", "std" F64 [205] (train frames; a constant feature gets std 1)
 //   index.json            per clip: id, source, split, mirrored, offset, n_frames, captions with
-//                         body parts, actions, style, multi_action; plus the summary
+//                         body parts, actions, style, multi_action (stylized clips also
+//                         "stylized": true and "weight"); plus the summary
 //   test_clips.txt        the test clip ids (source clips, one per line), for evaluation
 //   vocab.safetensors     GloVe subset ("text.words", "text.vectors"), when a GloVe file is given
 #pragma once
@@ -44,14 +45,27 @@ struct DatasetBuildOptions {
   double val_fraction = 0.05;
   double test_fraction = 0.05;
   int thin_action_clips = 10;
-  double min_seconds = 1.0;              // shorter clips are skipped
+  double min_seconds = 1.0;  // shorter clips are skipped
+  // Artist-keyframed clips (ClipSource::stylized: Quaternius, KayKit) are short one-shots
+  // (a punch 0.9 s, stand up 0.8 s): they are kept down to this length instead.
+  double stylized_min_seconds = 0.6;
+  // The sampling weight the trainer should give a stylized clip relative to a captured one
+  // (index.json "weight" on stylized clips only; `--stylized-weight`). Default 0.5: the artist
+  // clips teach actions the captured data lacks without pulling natural motion towards their
+  // stylized timing.
+  double stylized_weight = 0.5;
   uint64_t seed = 1;                     // captions
   std::string glove_path;                // optional: write vocab.safetensors
   int vocab_top_words = 20000;           // most frequent GloVe words kept in the vocabulary
   std::vector<std::string> vocab_texts;  // more texts whose words the vocabulary must hold
+  // Called with each converted source clip (20 fps, its label's sides resolved), before its
+  // mirror; e.g. `stmc data check --probes` judges the new-action probes on the source clips.
+  std::function<void(const ClipSource&, const ClipLabel&, const Motion&)> on_clip;
 };
 
 using SourceLoader = std::function<SourceMotion(const std::string& path)>;
+// A loader that sees the whole clip (the scene formats need the animation index).
+using ClipLoader = std::function<SourceMotion(const ClipSource& clip)>;
 // done, total, current clip id.
 using ProgressFn = std::function<void(int, int, const std::string&)>;
 
@@ -97,12 +111,18 @@ struct DatasetSummary {
                                                // "walk_backwards (reversed walk)"
   std::map<std::string, SourceQuality> quality;
   std::vector<std::string> notes;
+  // The rest pose detected per source file of the non-BVH sources (check_rest_pose):
+  // "quaternius/Male_Casual" -> "A-pose (arms 41 deg below the horizontal)".
+  std::map<std::string, std::string> rest_poses;
+  int stylized_clips = 0;  // source clips keyframed by artists
   std::vector<std::string> vocab_missing;
   int vocab_words = 0;
 };
 
 DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const DatasetBuildOptions& opts,
                              const SourceLoader& load, const ProgressFn& progress = nullptr);
+DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const DatasetBuildOptions& opts,
+                             const ClipLoader& load, const ProgressFn& progress = nullptr);
 
 // The split of a source clip id: "train", "val" or "test" (FNV-1a hash of the id).
 std::string split_of(const std::string& id, double val_fraction, double test_fraction);

@@ -5,9 +5,15 @@
 #include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <tuple>
 
 #include "core/file_util.h"
+#include "core/json_input.h"
+#include "data/bvh_source.h"
 #include "data/clip_labels.h"
+#include "data/deepmimic_source.h"
+#include "data/scene_source.h"
+#include "io/bvh_reader.h"
 #include "stmc/error.h"
 
 namespace stmc::data {
@@ -15,14 +21,55 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<fs::path> bvh_files(const fs::path& root) {
+std::vector<fs::path> files_with_extension(const fs::path& root, const std::string& ext) {
   std::vector<fs::path> v;
   if (!fs::is_directory(root)) return v;
   for (const auto& e : fs::recursive_directory_iterator(root))
-    if (e.is_regular_file() && core::file_extension(e.path().string()) == "bvh")
+    if (e.is_regular_file() && core::file_extension(e.path().string()) == ext)
       v.push_back(e.path());
   std::sort(v.begin(), v.end());
   return v;
+}
+
+std::vector<fs::path> bvh_files(const fs::path& root) {
+  return files_with_extension(root, "bvh");
+}
+
+// The labels.json of an extra set: in its folder or one folder below (the tarballs keep the
+// repository's folder); "" when there is none.
+fs::path find_labels(const fs::path& root) {
+  if (fs::is_regular_file(root / "labels.json")) return root / "labels.json";
+  std::vector<fs::path> found;
+  for (const auto& e : fs::directory_iterator(root))
+    if (e.is_directory() && fs::is_regular_file(e.path() / "labels.json"))
+      found.push_back(e.path() / "labels.json");
+  std::sort(found.begin(), found.end());
+  return found.empty() ? fs::path() : found[0];
+}
+
+// labels.json: {"relative/path": {"action": "...", ...}, "_source": {...}} -> path -> action.
+std::vector<std::pair<fs::path, std::string>> read_labels(const fs::path& file) {
+  nlohmann::json j;
+  if (const auto err = core::parse_json_input(core::read_file(file.string()), j))
+    throw_format(file.string() + ": " + core::describe(*err));
+  if (!j.is_object()) throw_format(file.string() + ": not a JSON object of files");
+  std::vector<std::pair<fs::path, std::string>> out;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (it.key() == "_source") continue;
+    if (!it.value().is_object() || !it.value().contains("action") ||
+        !it.value()["action"].is_string())
+      throw_format(file.string() + ": \"" + it.key() + "\" has no \"action\" string");
+    out.emplace_back(file.parent_path() / it.key(), it.value()["action"].get<std::string>());
+  }
+  return out;
+}
+
+// The built-in retarget table of a skeleton, or "" (with a note) when none fits.
+std::string table_for(const std::vector<std::string>& joints, const std::string& what,
+                      std::vector<std::string>* notes) {
+  const RetargetTable* t = detect_retarget_table(joints);
+  if (!t) notes->push_back(what + ": no retarget table fits its joint names (skipped)");
+  return t ? t->name : "";
 }
 
 // "1","1","playground - ..." -> fields, with CSV quoting.
@@ -171,14 +218,116 @@ SourceScan scan_mocap_dir(const std::string& dir_str) {
   } else {
     note_missing("cmu-131-bvh11");
   }
+  // The extra sets (mocap_sources.h); absent ones are skipped silently.
+  const fs::path quaternius = dir / "quaternius-cc0", kaykit = dir / "kaykit-cc0";
+  for (const auto& [root, source, ext] :
+       {std::make_tuple(quaternius, std::string("quaternius"), std::string("fbx")),
+        std::make_tuple(kaykit, std::string("kaykit"), std::string("glb"))}) {
+    if (!fs::is_directory(root)) continue;
+    ++found;
+    for (const auto& p : files_with_extension(root, ext)) {
+      const std::string stem = p.stem().string();
+      SceneInfo info;
+      try {
+        info = inspect_scene(p.string());
+      } catch (const Error& e) {
+        scan.notes.push_back(source + ": " + e.what() + " (skipped)");
+        continue;
+      }
+      const std::string table = table_for(info.joint_names, source + "/" + stem, &scan.notes);
+      if (table.empty()) continue;
+      for (const auto& c : info.clips) {
+        const std::string clip_name = c.name.substr(c.name.rfind('|') + 1);
+        const std::string id = source + "/" + stem + "/" + clip_name;
+        if (c.end_s <= c.start_s) {
+          scan.notes.push_back(id + ": a single frame (a pose, not a motion; skipped)");
+          continue;
+        }
+        ClipLabel label;
+        if (!extra_clip_label(source, c.name, &label)) {
+          scan.notes.push_back(id + ": no catalogued action for the clip name (skipped)");
+          continue;
+        }
+        ClipSource cs{id, source, p.string(), table, label};
+        cs.format = "scene";
+        cs.animation = c.index;
+        cs.stylized = true;
+        add(std::move(cs));
+      }
+    }
+  }
+  // Sets with a labels.json: DeepMimic (its JSON), AnimatedDrawings (BVH), CMU 135 (FBX).
+  for (const auto& [folder, source] :
+       {std::make_pair(std::string("deepmimic-mit"), std::string("deepmimic")),
+        std::make_pair(std::string("animated-drawings-mit"), std::string("animdraw")),
+        std::make_pair(std::string("cmu-135-karate-fbx"), std::string("cmu135"))}) {
+    const fs::path root = dir / folder;
+    if (!fs::is_directory(root)) continue;
+    ++found;
+    const fs::path labels = find_labels(root);
+    if (labels.empty()) {
+      scan.notes.push_back(folder + ": no labels.json (skipped)");
+      continue;
+    }
+    std::vector<std::pair<fs::path, std::string>> entries;
+    try {
+      entries = read_labels(labels);
+    } catch (const Error& e) {
+      scan.notes.push_back(std::string(e.what()) + " (skipped)");
+      continue;
+    }
+    for (const auto& [path, action] : entries) {
+      const std::string id = source + "/" + path.stem().string();
+      ClipLabel label;
+      if (!extra_clip_label(source, action, &label)) {
+        scan.notes.push_back(id + ": no catalogued action for \"" + action + "\" (skipped)");
+        continue;
+      }
+      if (!fs::is_regular_file(path)) {
+        scan.notes.push_back(id + ": " + path.string() + " is missing (skipped)");
+        continue;
+      }
+      ClipSource cs{id, source, path.string(), "", label};
+      try {
+        if (source == "deepmimic") {
+          cs.format = "deepmimic";
+          cs.table = "deepmimic";
+        } else if (source == "animdraw") {
+          cs.table = table_for(source_motion_from_bvh(io::load_bvh(path.string())).joint_names, id,
+                               &scan.notes);
+        } else {
+          cs.format = "scene";
+          cs.animation = 0;
+          cs.table = table_for(inspect_scene(path.string()).joint_names, id, &scan.notes);
+        }
+      } catch (const Error& e) {
+        scan.notes.push_back(id + ": " + e.what() + " (skipped)");
+        continue;
+      }
+      if (!cs.table.empty()) add(std::move(cs));
+    }
+  }
   if (found == 0)
     throw_invalid(
         "--mocap: '" + dir_str +
         "' holds none of bandai-namco/, accad-male1/, reactidle/, cmu-subjects-1-7/, "
-        "cmu-131-bvh11/ (extract each tarball into a folder of its name; see docs/data.md)");
+        "cmu-131-bvh11/, quaternius-cc0/, kaykit-cc0/, deepmimic-mit/, animated-drawings-mit/, "
+        "cmu-135-karate-fbx/ (extract each tarball into a folder of its name; see docs/data.md)");
   std::sort(scan.clips.begin(), scan.clips.end(),
             [](const ClipSource& a, const ClipSource& b) { return a.id < b.id; });
   return scan;
+}
+
+SourceMotion load_clip_motion(const ClipSource& clip, double fps) {
+  if (clip.format == "scene") return load_scene_clip(clip.path, clip.animation, fps);
+  if (clip.format == "deepmimic") return load_deepmimic_motion(clip.path, fps);
+  if (clip.source == "animdraw") {  // its zero poses are the rigs' rest poses
+    const io::Bvh bvh = io::load_bvh(clip.path);
+    SourceMotion m = source_motion_from_bvh(bvh);
+    m.rest_positions = bvh_rest_positions(bvh);
+    return m;
+  }
+  return load_source_motion(clip.path);
 }
 
 }  // namespace stmc::data

@@ -9,12 +9,23 @@
 //   cmu-131-bvh11/      resources/131_0{1,2,3}.bvh + resources/README.md  (../shared/mocap-extra)
 // and optionally kitml-cmu-sentences.json (KIT sentences for CMU trials). Missing sources are
 // skipped with a note; a folder with none of them is an error.
+//
+// The sets of ../shared/mocap-extra (issue 26; docs/data.md, "Extra sources"), each extracted
+// into a folder named after its tarball; an absent one is skipped without a note:
+//   quaternius-cc0/         **/*.fbx, one clip per animation stack (Assimp), labels from the
+//                           stack names; stylized (artist keyframes)
+//   kaykit-cc0/             **/*.glb, one clip per glTF animation; stylized
+//   deepmimic-mit/          */labels.json + data/motions/humanoid3d_*.txt (DeepMimic JSON)
+//   animated-drawings-mit/  */labels.json + examples/bvh/**/*.bvh
+//   cmu-135-karate-fbx/     */labels.json + Animation/135_0?.fbx (Assimp)
+// Clips whose name or label gives no catalogued action are skipped with a note.
 #pragma once
 
 #include <string>
 #include <vector>
 
 #include "data/captions.h"
+#include "data/retarget.h"
 
 namespace stmc::data {
 
@@ -24,7 +35,18 @@ struct ClipSource {
   std::string path;    // the BVH file
   std::string table;   // the retarget table (retarget_table())
   ClipLabel label;
+  // How `path` is read: "bvh" (io/bvh_reader.h), "scene" (FBX/glTF through Assimp; `animation`
+  // is the clip's index in the file), "deepmimic" (data/deepmimic_source.h).
+  std::string format = "bvh";
+  int animation = -1;
+  // Keyframed by an artist (Quaternius, KayKit), not captured: the builder may weight these
+  // below captured clips (DatasetBuildOptions::stylized_weight).
+  bool stylized = false;
 };
+
+// The clip's source motion: BVH by its own frame rate, scenes and DeepMimic files sampled at
+// `fps` (the retargeter's output rate). Throws like the readers (kIo, kFormat naming the file).
+SourceMotion load_clip_motion(const ClipSource& clip, double fps);
 
 struct SourceScan {
   std::vector<ClipSource> clips;   // sorted by id

@@ -109,12 +109,70 @@ Vec3 along(const std::vector<Vec3>& pts, double t) {
   return pts.back();
 }
 
+// A source joint's position in frame `t` (t = -1: the rest pose; frame 0 when there is none).
+Vec3 raw_point(const SourceMotion& src, int t, int i) {
+  const int n_src = static_cast<int>(src.joint_names.size());
+  const double* p = t < 0 && src.rest_positions.size() == static_cast<size_t>(n_src) * 3
+                        ? &src.rest_positions[static_cast<size_t>(i) * 3]
+                        : &src.positions[(static_cast<size_t>(std::max(t, 0)) * n_src + i) * 3];
+  return {p[0], p[1], p[2]};
+}
+
+// UpAxis::kAuto: the proper rotation taking the axis of +-X, +-Y, +-Z nearest to the rest
+// pelvis -> neck direction onto +Z.
+Mat3 auto_up_rotation(const SourceMotion& src, int pelvis, int neck) {
+  const Vec3 up = raw_point(src, -1, neck) - raw_point(src, -1, pelvis);
+  int axis = 0;
+  for (int c = 1; c < 3; ++c)
+    if (std::abs(up[c]) > std::abs(up[axis])) axis = c;
+  Vec3 a{0, 0, 0};
+  a[axis] = up[axis] < 0 ? -1.0 : 1.0;
+  return minimal_rotation(a, Vec3{0, 0, 1});
+}
+
+// The rotation taking the source's axes to Z-up (retarget(), source_point).
+Mat3 to_z_up(const SourceMotion& src, const RetargetTable& table, int pelvis, int neck) {
+  if (table.up == UpAxis::kZ) return Mat3::identity();
+  if (table.up == UpAxis::kAuto) return auto_up_rotation(src, pelvis, neck);
+  // Y-up -> Z-up is a +90 degree turn about X: (x, y, z) -> (x, -z, y) (spec §12, issue #4).
+  return motion::rot_x(M_PI / 2);
+}
+
 double leg_length(const std::array<Vec3, kNumJoints>& p) {
   return 0.5 * (motion::norm(p[4] - p[1]) + motion::norm(p[7] - p[4]) + motion::norm(p[5] - p[2]) +
                 motion::norm(p[8] - p[5]));
 }
 
 }  // namespace
+
+RestPoseCheck check_rest_pose(const SourceMotion& src, const RetargetTable& table) {
+  std::map<std::string, int> by_name;
+  for (int i = 0; i < static_cast<int>(src.joint_names.size()); ++i)
+    by_name[src.joint_names[i]] = i;
+  if (src.positions.size() < src.joint_names.size() * 3 &&
+      src.rest_positions.size() != src.joint_names.size() * 3)
+    throw_invalid("rest pose (" + table.name + "): the source has no positions");
+  auto joint = [&](int smpl) {
+    if (table.joints[smpl].empty())
+      throw_internal("retarget table '" + table.name + "' has no target for " +
+                     std::string(motion::kSmplJointNames[smpl]));
+    return resolve(JointTarget{{table.joints[smpl].chain[0]}, 0}, by_name, table.name).idx[0];
+  };
+  const Mat3 r = to_z_up(src, table, joint(0), joint(12));
+  auto below_horizontal = [&](int shoulder, int elbow) {
+    const Vec3 d = r * (raw_point(src, -1, joint(elbow)) - raw_point(src, -1, joint(shoulder)));
+    const double len = motion::norm(d);
+    if (!(len > 0)) throw_invalid("rest pose (" + table.name + "): an upper arm has no length");
+    return std::asin(std::clamp(-d[2] / len, -1.0, 1.0)) * 180.0 / M_PI;
+  };
+  RestPoseCheck c;
+  c.left_deg = below_horizontal(16, 18);
+  c.right_deg = below_horizontal(17, 19);
+  c.arm_angle_deg = 0.5 * (c.left_deg + c.right_deg);
+  const double a = c.arm_angle_deg;
+  c.kind = a < -20 ? "arms up" : a < 20 ? "T-pose" : a <= 65 ? "A-pose" : "arms down";
+  return c;
+}
 
 std::vector<double> motion_joints_from_poses(const std::vector<double>& poses,
                                              const std::vector<double>& pelvis, int n_frames,
@@ -163,10 +221,14 @@ Motion retarget(const SourceMotion& src, const RetargetTable& table, const Retar
   if (!table.head_top.empty()) head_top = resolve(table.head_top, by_name, table.name);
 
   const int n = src.n_frames;
+  const Mat3 up_rotation = table.up == UpAxis::kAuto
+                               ? to_z_up(src, table, targets[0].idx[0], targets[12].idx[0])
+                               : Mat3::identity();
   auto source_point = [&](int t, int i) {
     const double* p = &src.positions[(static_cast<size_t>(t) * n_src + i) * 3];
     // Y-up -> Z-up is a +90 degree turn about X: (x, y, z) -> (x, -z, y) (spec §12, issue #4).
     if (table.up == UpAxis::kY) return Vec3{p[0], -p[2], p[1]};
+    if (table.up == UpAxis::kAuto) return up_rotation * Vec3{p[0], p[1], p[2]};
     return Vec3{p[0], p[1], p[2]};
   };
   auto target_point = [&](int t, const Resolved& res) {

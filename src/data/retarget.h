@@ -37,6 +37,10 @@ struct SourceMotion {
   int n_frames = 0;
   double fps = 0;
   std::vector<double> positions;  // [T, J, 3] in the source's units and axes
+  // Optional: the skeleton's rest (bind) pose [J, 3] in the same units and axes, as the file
+  // defines it (FBX/glTF node transforms, DeepMimic's zero rotations). Used to find the up axis
+  // of UpAxis::kAuto tables and by check_rest_pose(); empty: frame 0 stands in.
+  std::vector<double> rest_positions;
 };
 
 // A target point: the position of source joint chain[0] when the chain has one joint, else the
@@ -48,7 +52,9 @@ struct JointTarget {
   bool empty() const { return chain.empty(); }
 };
 
-enum class UpAxis { kY, kZ };
+// kAuto: the up axis is the one of +-X, +-Y, +-Z closest to pelvis -> neck in the rest pose
+// (FBX and glTF scenes differ in their axis conventions, and some BVH files are Z-up).
+enum class UpAxis { kY, kZ, kAuto };
 
 // How one source skeleton maps onto SMPL.
 struct RetargetTable {
@@ -67,6 +73,20 @@ const RetargetTable& retarget_table(const std::string& name);
 std::vector<std::string> retarget_table_names();
 // The first built-in table whose joints all exist in `joint_names`, or nullptr.
 const RetargetTable* detect_retarget_table(const std::vector<std::string>& joint_names);
+
+// The rest pose of a source skeleton, detected from its rest positions (SourceMotion::
+// rest_positions, or frame 0), not assumed: the mean angle of the two upper arms (shoulder ->
+// elbow) below the horizontal. T-pose: under 20 degrees; A-pose: 20 to 65; arms down: over 65;
+// arms up: above the horizontal by more than 20. The retargeter matches bone directions against
+// our own SMPL rest skeleton, so a T- or A-pose rest changes nothing in its result (a test
+// checks that both give the same motion); the check is reported per source so that a rig whose
+// rest is neither (or whose arms are mapped wrongly) is seen.
+struct RestPoseCheck {
+  std::string kind;          // "T-pose", "A-pose", "arms down", "arms up"
+  double arm_angle_deg = 0;  // mean of both arms, degrees below the horizontal
+  double left_deg = 0, right_deg = 0;
+};
+RestPoseCheck check_rest_pose(const SourceMotion& src, const RetargetTable& table);
 
 struct RetargetOptions {
   double out_fps = 20.0;

@@ -185,6 +185,140 @@ std::vector<RetargetTable> build_tables() {
                     "RightForeArm",   "LeftHand",
                     "RightHand",      "LeftFingerBase",
                     "RightFingerBase"}));
+  // The tables below are for the sources of ../shared/mocap-extra read through Assimp (FBX,
+  // glTF) or the DeepMimic reader; their axes differ per exporter, so they are UpAxis::kAuto.
+  // Finger bones, IK helpers (PoleTarget, FootIK), weapon slots (handslot) and mesh nodes are
+  // never named, so they are ignored.
+  //
+  // Quaternius Blender-style rig (Men, Women, Alien, Knight: "HumanArmature"/"AlienArmature"):
+  // Foot.L is the foot bone (head at the ankle, its end at the toes), the shin's end is the
+  // ankle. Palm.L is the wrist; the fingers are not used.
+  auto quaternius = [](const std::string& ankle_l, const std::string& ankle_r,
+                       const std::string& foot_l, const std::string& foot_r,
+                       const std::string& head_top, const std::string& wrist_l,
+                       const std::string& wrist_r) {
+    return Names{"Hips",
+                 "UpperLeg.L",
+                 "UpperLeg.R",
+                 "LowerLeg.L",
+                 "LowerLeg.R",
+                 ankle_l,
+                 ankle_r,
+                 foot_l,
+                 foot_r,
+                 {"Hips", "Abdomen", "Torso", "Neck"},
+                 "Neck",
+                 "Head",
+                 head_top,
+                 "Shoulder.L",
+                 "Shoulder.R",
+                 "UpperArm.L",
+                 "UpperArm.R",
+                 "LowerArm.L",
+                 "LowerArm.R",
+                 wrist_l,
+                 wrist_r,
+                 "",
+                 ""};
+  };
+  v.push_back(make("quaternius", UpAxis::kAuto,
+                   quaternius("LowerLeg.L_end", "LowerLeg.R_end", "Foot.L_end", "Foot.R_end",
+                              "Head_end", "Palm.L", "Palm.R")));
+  // The Robot ("RobotArmature"): the same core names; its hand has three palms (Palm1..3), the
+  // middle one is the wrist point.
+  v.push_back(make("quaternius-robot", UpAxis::kAuto,
+                   quaternius("LowerLeg.L_end", "LowerLeg.R_end", "Foot.L_end", "Foot.R_end",
+                              "Head_end", "Palm2.L", "Palm2.R")));
+  // The Cowboy ("CowBoyArmature"): no foot bone (only the FootIK helpers, ignored), so the
+  // SMPL feet follow the shins; the head top is HeadTop_end.
+  v.push_back(make(
+      "quaternius-cowboy", UpAxis::kAuto,
+      quaternius("LowerLeg.L_end", "LowerLeg.R_end", "", "", "HeadTop_end", "Palm.L", "Palm.R")));
+  // KayKit Adventurers "Rig_Medium" (glTF): no neck bone (the head joint is the neck point)
+  // and no collars; handslot.* are weapon slots.
+  v.push_back(make(
+      "kaykit", UpAxis::kAuto,
+      {"hips",       "upperleg.l", "upperleg.r", "lowerleg.l", "lowerleg.r",
+       "foot.l",     "foot.r",     "toes.l",     "toes.r",     {"hips", "spine", "chest", "head"},
+       "head",       "",           "",           "",           "",
+       "upperarm.l", "upperarm.r", "lowerarm.l", "lowerarm.r", "wrist.l",
+       "wrist.r",    "hand.l",     "hand.r"}));
+  // DeepMimic humanoid3d (data/deepmimic_source.h names its joints and the points it adds:
+  // toes, wrists, head and head top from the character's body shapes).
+  v.push_back(make("deepmimic", UpAxis::kAuto,
+                   {"root",
+                    "left_hip",
+                    "right_hip",
+                    "left_knee",
+                    "right_knee",
+                    "left_ankle",
+                    "right_ankle",
+                    "left_toe",
+                    "right_toe",
+                    {"root", "chest", "neck"},
+                    "neck",
+                    "head",
+                    "head_top",
+                    "",
+                    "",
+                    "left_shoulder",
+                    "right_shoulder",
+                    "left_elbow",
+                    "right_elbow",
+                    "left_wrist",
+                    "right_wrist",
+                    "",
+                    ""}));
+  // Mixamo-style names (AnimatedDrawings fair1/*.bvh; Z-up files among them).
+  v.push_back(make("mixamo", UpAxis::kAuto,
+                   {"Hips",
+                    "LeftUpLeg",
+                    "RightUpLeg",
+                    "LeftLeg",
+                    "RightLeg",
+                    "LeftFoot",
+                    "RightFoot",
+                    "LeftToeBase",
+                    "RightToeBase",
+                    {"Hips", "Spine", "Spine1", "Spine2", "Spine3", "Neck"},
+                    "Neck",
+                    "Head",
+                    "",
+                    "LeftShoulder",
+                    "RightShoulder",
+                    "LeftArm",
+                    "RightArm",
+                    "LeftForeArm",
+                    "RightForeArm",
+                    "LeftHand",
+                    "RightHand",
+                    "LeftHandEnd",
+                    "RightHandEnd"}));
+  // CMU subject 135 as FBX (keijiro/CMUMocap): Mecanim-style "Neo_" names, no end points.
+  v.push_back(make("cmu-neo", UpAxis::kAuto,
+                   {"Neo_Hips",
+                    "Neo_LeftUpLeg",
+                    "Neo_RightUpLeg",
+                    "Neo_LeftLeg",
+                    "Neo_RightLeg",
+                    "Neo_LeftFoot",
+                    "Neo_RightFoot",
+                    "Neo_LeftToeBase",
+                    "Neo_RightToeBase",
+                    {"Neo_Hips", "Neo_Spine", "Neo_Spine1", "Neo_Spine2", "Neo_Neck"},
+                    "Neo_Neck",
+                    "Neo_Head",
+                    "",
+                    "Neo_LeftShoulder",
+                    "Neo_RightShoulder",
+                    "Neo_LeftArm",
+                    "Neo_RightArm",
+                    "Neo_LeftForeArm",
+                    "Neo_RightForeArm",
+                    "Neo_LeftHand",
+                    "Neo_RightHand",
+                    "",
+                    ""}));
   return v;
 }
 
