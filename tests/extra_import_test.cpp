@@ -408,6 +408,25 @@ TEST(ExtraCaptions, ImperativeMttPhrasingAndBodyParts) {
   EXPECT_EQ(parts("throw", data::Side::kLeft), body_part_bit(BodyPart::kLeftArm));
   EXPECT_EQ(parts("nod", data::Side::kNone), body_part_bit(BodyPart::kHead));
   // Fixed texts have no subject or style; every caption of a clip carries the action's parts.
+  // The MTT texts are among the captions of every clip of an extra action.
+  auto captions_of = [](const std::string& action, data::Side side) {
+    ClipLabel l;
+    l.actions.push_back({action, side, 0});
+    std::vector<std::string> v;
+    for (const auto& c : data::make_captions(l, 3, 6)) v.push_back(c.text);
+    return v;
+  };
+  auto contains = [](const std::vector<std::string>& v, const std::string& t) {
+    return std::find(v.begin(), v.end(), t) != v.end();
+  };
+  EXPECT_TRUE(contains(captions_of("clap", data::Side::kNone), "applause"));
+  EXPECT_TRUE(contains(captions_of("clap", data::Side::kNone), "clap your hands"));
+  EXPECT_TRUE(contains(captions_of("sit_down", data::Side::kNone), "sit down"));
+  EXPECT_TRUE(contains(captions_of("jumping_jacks", data::Side::kNone), "jumping jacks"));
+  EXPECT_TRUE(contains(captions_of("dodge", data::Side::kNone), "dodge a hit to his head"));
+  EXPECT_TRUE(
+      contains(captions_of("throw", data::Side::kRight), "throw something with right hand"));
+  EXPECT_EQ(captions_of("clap", data::Side::kNone).size(), 6u);
   ClipLabel l;
   l.actions.push_back({"clap", data::Side::kNone, 0});
   l.style = "happy";

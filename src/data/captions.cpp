@@ -222,6 +222,14 @@ std::vector<Caption> make_captions(const ClipLabel& label, uint64_t seed, int n)
   if (!label.style.empty() && label.style != "normal" && !style)
     throw_invalid("captions: unknown style '" + label.style + "'");
 
+  // A clip of one mocap-extra action (issue 26: few clips each) always has its fixed texts and
+  // its first phrase in the imperative, the atomic MTT texts' voice ("applause", "clap your
+  // hands", "sit down", "throw something with right hand"), before the random captions.
+  if (label.actions.size() == 1 && is_extra_action(label.actions[0].action)) {
+    for (size_t i = 0; i < phrases[0].size(); ++i)
+      if (i == 0 || phrases[0][i][0] == '!')
+        add(render(phrases[0][i], Voice::kImperative, label.actions[0]));
+  }
   std::mt19937_64 rng(seed);
   for (int attempt = 0; attempt < 20 * n && static_cast<int>(out.size()) < n; ++attempt) {
     const size_t r = pick(rng, 10);
