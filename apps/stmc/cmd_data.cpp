@@ -14,6 +14,7 @@
 #include "data/bvh_source.h"
 #include "data/dataset_builder.h"
 #include "motion/rest_pose.h"
+#include "probe/probe_suite.h"
 #include "stmc/error.h"
 
 namespace {
@@ -54,6 +55,7 @@ struct DataArgs {
   int limit = 0;
   int vocab_top = 20000;
   double stylized_weight = 0.5;
+  bool probes = false;
 };
 
 // Lines of a text file; "text # body part # ..." keeps the text (the MTT texts.txt format).
@@ -110,6 +112,22 @@ int run(const DataArgs& a, bool write) {
   o.glove_path = a.glove;
   o.vocab_top_words = a.vocab_top;
   if (!a.vocab_texts.empty()) o.vocab_texts = read_texts(a.vocab_texts);
+  // --probes: the new-action probes on the source clips themselves (docs/probes.md).
+  struct ProbeTally {
+    int clips = 0, passed = 0;
+  };
+  std::map<std::string, ProbeTally> tally;  // "action / source"
+  if (a.probes)
+    o.on_clip = [&](const stmc::data::ClipSource& c, const stmc::data::ClipLabel& l,
+                    const stmc::Motion& m) {
+      for (const auto& act : l.actions) {
+        const auto* spec = stmc::probe::new_action_probe(act.action);
+        if (!spec) continue;
+        auto& t = tally[spec->name + " / " + c.source];
+        ++t.clips;
+        t.passed += stmc::probe::judge_samples(*spec, {m}).pass;
+      }
+    };
   const auto t0 = Clock::now();
   ProgressBar bar;
   const auto sum = stmc::data::build_dataset(
@@ -120,6 +138,12 @@ int run(const DataArgs& a, bool write) {
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("%s", stmc::data::format_summary(sum).c_str());
   for (const auto& n : sum.notes) std::printf("note: %s\n", n.c_str());
+  if (a.probes) {
+    std::printf("\nnew-action probes on the retargeted source clips\n");
+    std::printf("| probe / source | clips | pass |\n|---|---|---|\n");
+    for (const auto& [k, t] : tally)
+      std::printf("| %s | %d | %d |\n", k.c_str(), t.clips, t.passed);
+  }
   std::printf("%s in %.1f s%s\n", write ? "built" : "checked", secs,
               write ? (" -> " + a.out).c_str() : "");
   return stmc::app::kExitOk;
@@ -171,6 +195,8 @@ STMC_REGISTER_COMMAND(
       CLI::App* check =
           sub->add_subcommand("check", "Convert without writing; print quality tables");
       add_common(check);
+      check->add_flag("--probes", args->probes,
+                      "judge the new-action probes (kick, punch, clap, ...) on the source clips");
       return [args, build]() -> int { return run(*args, /*write=*/build->parsed()); };
     });
 

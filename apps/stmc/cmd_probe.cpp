@@ -68,9 +68,10 @@ void print_table(const std::vector<ProbeResult>& results) {
   for (const ProbeResult& r : results) {
     for (size_t i = 0; i < r.median_checks.size(); ++i) {
       const auto& c = r.median_checks[i];
-      const std::string verdict = i == 0 ? (r.pass        ? "PASS"
-                                            : r.thin_data ? "FAIL (thin data)"
-                                                          : "FAIL")
+      const std::string verdict = i == 0 ? (r.pass         ? "PASS"
+                                            : r.new_action ? "FAIL (new action, expected)"
+                                            : r.thin_data  ? "FAIL (thin data)"
+                                                           : "FAIL")
                                          : "";
       std::string passing = std::to_string(c.samples_passed) + "/" + std::to_string(r.samples);
       if (i == 0 && r.median_checks.size() > 1)
@@ -96,6 +97,7 @@ nlohmann::json to_json(const std::vector<ProbeResult>& results) {
                         {"pass", c.pass}});
     out.push_back({{"probe", r.name},
                    {"thin_data", r.thin_data},
+                   {"new_action", r.new_action},
                    {"samples", r.samples},
                    {"samples_passed", r.samples_passed},
                    {"pass", r.pass},
@@ -227,13 +229,19 @@ int run_probe(const ProbeCliOptions& o) {
   }
   results.push_back(probe::judge_realism(all));
   print_table(results);
-  int failed = 0, thin_failed = 0;
+  int failed = 0, thin_failed = 0, new_failed = 0;
   for (const auto& r : results) {
     if (r.pass) continue;
-    ++(r.thin_data ? thin_failed : failed);
+    ++(r.new_action ? new_failed : r.thin_data ? thin_failed : failed);
   }
   std::printf("\n%zu probes: %zu pass, %d fail, %d fail with thin data\n", results.size(),
-              results.size() - static_cast<size_t>(failed + thin_failed), failed, thin_failed);
+              results.size() - static_cast<size_t>(failed + thin_failed + new_failed), failed,
+              thin_failed);
+  if (new_failed)
+    std::printf(
+        "%d of the new-action probes fail, as expected: the model was never trained on these "
+        "actions (issue 26; docs/probes.md)\n",
+        new_failed);
   if (!held.empty()) {
     std::printf(
         "\narm action held (wrist above shoulder, and waving, in a majority of samples):\n");

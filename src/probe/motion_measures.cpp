@@ -207,6 +207,20 @@ DropReturn drop_and_return(const Motion& m, Range r, int j) {
   return d;
 }
 
+DropReturn drop_from_top(const Motion& m, Range r, int j, double lead_s) {
+  r = clamp(m, r);
+  DropReturn d;
+  if (r.f1 - r.f0 < 10) return d;
+  const int lead = std::clamp(static_cast<int>(std::lround(lead_s * m.fps)), 1, r.f1 - r.f0);
+  double top = z(m, r.f0, j), lo = top, end = 0;
+  for (int k = r.f0; k < r.f0 + lead; ++k) top = std::max(top, z(m, k, j));
+  for (int k = r.f0; k < r.f1; ++k) lo = std::min(lo, z(m, k, j));
+  for (int k = 0; k < 5; ++k) end += z(m, r.f1 - 1 - k, j) / 5;
+  d.drop = top - lo;
+  d.final_drop = std::max(0.0, top - end);
+  return d;
+}
+
 double max_pelvis_excursion(const Motion& m, Range r) {
   r = clamp(m, r);
   double mx = 0;
@@ -286,6 +300,125 @@ Penetration floor_penetration(const Motion& m, double tolerance) {
   }
   p.fraction = static_cast<double>(n) / m.n_frames;
   return p;
+}
+
+double foot_above_other_knee(const Motion& m, Range r) {
+  r = clamp(m, r);
+  double best = -1e9;
+  for (int k = r.f0; k < r.f1; ++k) {
+    const double lf = std::max(z(m, k, kLeftAnkle), z(m, k, kLeftFoot));
+    const double rf = std::max(z(m, k, kRightAnkle), z(m, k, kRightFoot));
+    best = std::max({best, lf - z(m, k, kRightKnee), rf - z(m, k, kLeftKnee)});
+  }
+  return r.f1 > r.f0 ? best : 0.0;
+}
+
+Reach forward_reach(const Motion& m, Range r) {
+  r = clamp(m, r);
+  Reach best;
+  best.peak = -1e9;
+  if (r.f1 - r.f0 < 5) return Reach{};
+  for (int side = 0; side < 2; ++side) {
+    const int w = side ? kRightWrist : kLeftWrist, sh = side ? kRightShoulder : kLeftShoulder;
+    auto ahead = [&](int k) {
+      const V3 f = facing(m, k), a = joint(m, k, w), b = joint(m, k, sh);
+      return (a[0] - b[0]) * f[0] + (a[1] - b[1]) * f[1];
+    };
+    Reach c;
+    c.wrist = w;
+    c.peak = -1e9;
+    for (int k = r.f0; k < r.f1; ++k) c.peak = std::max(c.peak, ahead(k));
+    for (int k = 0; k < 5; ++k) c.final += ahead(r.f1 - 1 - k) / 5;
+    if (c.peak > best.peak) best = c;
+  }
+  return best;
+}
+
+int wrist_meetings(const Motion& m, Range r, double meet, double open) {
+  r = clamp(m, r);
+  int n = 0;
+  bool closed = false;
+  for (int k = r.f0; k < r.f1; ++k) {
+    const V3 a = joint(m, k, kLeftWrist), b = joint(m, k, kRightWrist);
+    const double d = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                               (a[2] - b[2]) * (a[2] - b[2]));
+    if (!closed && d < meet) {
+      closed = true;
+      ++n;
+    } else if (closed && d > open) {
+      closed = false;
+    }
+  }
+  return n;
+}
+
+int jumping_jack_cycles(const Motion& m, Range r, double feet_apart) {
+  r = clamp(m, r);
+  int n = 0;
+  bool opened = false;
+  for (int k = r.f0; k < r.f1; ++k) {
+    const double head = z(m, k, kHead);
+    const bool up = z(m, k, kLeftWrist) > head && z(m, k, kRightWrist) > head;
+    const bool down = z(m, k, kLeftWrist) < z(m, k, kLeftShoulder) &&
+                      z(m, k, kRightWrist) < z(m, k, kRightShoulder);
+    const bool apart = hdist(joint(m, k, kLeftAnkle), joint(m, k, kRightAnkle)) > feet_apart;
+    if (!opened && up && apart) {
+      opened = true;
+    } else if (opened && down) {
+      opened = false;
+      ++n;
+    }
+  }
+  return n;
+}
+
+double wrist_below_knee(const Motion& m, Range r) {
+  r = clamp(m, r);
+  double best = 1e9;
+  for (int k = r.f0; k < r.f1; ++k) {
+    const double knee = 0.5 * (z(m, k, kLeftKnee) + z(m, k, kRightKnee));
+    best = std::min(best, std::min(z(m, k, kLeftWrist), z(m, k, kRightWrist)) - knee);
+  }
+  return r.f1 > r.f0 ? best : 0.0;
+}
+
+double throw_release_speed(const Motion& m, Range r) {
+  r = clamp(m, r);
+  double best = 0;
+  for (int side = 0; side < 2; ++side) {
+    const int w = side ? kRightWrist : kLeftWrist, sh = side ? kRightShoulder : kLeftShoulder;
+    bool wound = false;
+    for (int k = r.f0; k + 1 < r.f1; ++k) {
+      wound = wound || z(m, k, w) > z(m, k, sh);
+      if (!wound) continue;
+      const V3 f = facing(m, k), a = joint(m, k, w), b = joint(m, k + 1, w);
+      best = std::max(best, ((b[0] - a[0]) * f[0] + (b[1] - a[1]) * f[1]) * m.fps);
+    }
+  }
+  return best;
+}
+
+double pointing_seconds(const Motion& m, Range r) {
+  r = clamp(m, r);
+  int best = 0;
+  for (int side = 0; side < 2; ++side) {
+    const int w = side ? kRightWrist : kLeftWrist, e = side ? kRightElbow : kLeftElbow;
+    const int sh = side ? kRightShoulder : kLeftShoulder;
+    auto dist = [&](int k, int a, int b) {
+      const V3 p = joint(m, k, a), q = joint(m, k, b);
+      return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
+                       (p[2] - q[2]) * (p[2] - q[2]));
+    };
+    int run = 0;
+    for (int k = r.f0; k < r.f1; ++k) {
+      const double arm = dist(k, sh, e) + dist(k, e, w);
+      const double dz = z(m, k, w) - z(m, k, sh);
+      const bool ok = arm > 0 && dist(k, sh, w) >= 0.85 * arm && dz >= -0.35 && dz <= 0.30;
+      run = ok ? run + 1 : 0;
+      best = std::max(best, run);
+    }
+  }
+  return m.fps > 0 ? best / m.fps : 0.0;
 }
 
 }  // namespace stmc::probe

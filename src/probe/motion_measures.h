@@ -67,6 +67,10 @@ struct DropReturn {
   double drop = 0, final_drop = 0;
 };
 DropReturn drop_and_return(const Motion& m, Range r, int j);
+// The same from the highest point of the range's first `lead_s` seconds instead of the mean of
+// its first 5 frames: for motions that start at once (an artist's sit-down is seated within
+// 0.3 s, so the 5-frame mean is already on the way down).
+DropReturn drop_from_top(const Motion& m, Range r, int j, double lead_s = 0.5);
 // Largest horizontal distance of the pelvis from its first-frame position (m).
 double max_pelvis_excursion(const Motion& m, Range r);
 // Frames in which all four foot joints (ankles, feet) are more than `clearance` m above the
@@ -74,6 +78,35 @@ double max_pelvis_excursion(const Motion& m, Range r);
 int airborne_frames(const Motion& m, Range r, double clearance = 0.08);
 // Rise of the pelvis (m) above its median height: the maximum over the range.
 double pelvis_rise(const Motion& m, Range r);
+
+// The new actions of issue 26 (docs/probes.md, "New actions").
+// Kick: the largest height (m) of a foot joint (ankle or foot) above the other leg's knee over
+// the range, max over both legs (< 0: never above).
+double foot_above_other_knee(const Motion& m, Range r);
+// Punch: how far (m) a wrist gets ahead of its shoulder along the facing direction at its peak,
+// and how far ahead it still is over the range's last 5 frames (a punch comes back); the wrist
+// with the larger peak.
+struct Reach {
+  double peak = 0, final = 0;
+  int wrist = kRightWrist;
+};
+Reach forward_reach(const Motion& m, Range r);
+// Clap: how many times the wrists meet: their distance falls below `meet` m, counted again only
+// after it has opened to more than `open` m.
+int wrist_meetings(const Motion& m, Range r, double meet = 0.10, double open = 0.20);
+// Jumping jacks: cycles of "open" (both wrists above the head and the ankles more than
+// `feet_apart` m apart) then "closed" (both wrists below the shoulders).
+int jumping_jack_cycles(const Motion& m, Range r, double feet_apart = 0.40);
+// Pick up: the lowest wrist height minus the mean knee height at that frame (m, < 0: a wrist
+// went below knee height).
+double wrist_below_knee(const Motion& m, Range r);
+// Throw: the peak forward speed (m/s, along the facing direction) of a wrist in frames after it
+// was above its shoulder: the arm winds up high and releases forward. Max over both wrists.
+double throw_release_speed(const Motion& m, Range r);
+// Point: frames (s) in which one arm is stretched (wrist-shoulder distance at least 0.85 of the
+// arm's own upper-arm + forearm length) with the wrist between 0.35 m below and 0.3 m above
+// its shoulder, the longest run for either arm.
+double pointing_seconds(const Motion& m, Range r);
 
 // Realism.
 // Mean horizontal speed (m/s) of the supporting foot (the lower of the two toe-base joints) over

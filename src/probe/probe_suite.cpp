@@ -90,6 +90,63 @@ double median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+// The issue-26 probes, keyed by the caption action whose source clips they also judge.
+std::vector<std::pair<std::string, ProbeSpec>> new_action_specs() {
+  std::vector<std::pair<std::string, ProbeSpec>> v;
+  auto add = [&](const char* action, const char* name, const char* timeline, auto judge) {
+    ProbeSpec s{name, timeline, false, judge};
+    s.new_action = true;
+    v.emplace_back(action, std::move(s));
+  };
+  add("jump", "jump (both feet 10 cm up)", "jump forward # 0 # 3 # legs # spine\n",
+      [](const Motion& m) {
+        return std::vector<ProbeCheck>{check_at_least(
+            "frames with both feet >= 10 cm up", airborne_frames(m, whole(m), kJumpClearance), 1)};
+      });
+  add("kick", "kick", "high kick with the right foot # 0 # 3 # legs\n", [](const Motion& m) {
+    return std::vector<ProbeCheck>{check_at_least(
+        "foot above the other knee (m)", foot_above_other_knee(m, whole(m)), kKickAboveKnee)};
+  });
+  add("punch", "punch", "punch with the right hand # 0 # 3 # right arm\n", [](const Motion& m) {
+    const Reach r = forward_reach(m, whole(m));
+    return std::vector<ProbeCheck>{
+        check_at_least("wrist ahead of its shoulder, peak (m)", r.peak, kPunchReach),
+        check_at_least("wrist back from the peak by the end (m)", r.peak - r.final, kPunchBack)};
+  });
+  add("clap", "clap", "clap your hands # 0 # 4 # left arm # right arm\n", [](const Motion& m) {
+    return std::vector<ProbeCheck>{
+        check_at_least("wrists meet (< 10 cm)", wrist_meetings(m, whole(m)), kClapMeetings)};
+  });
+  add("sit_down", "sit down", "sit down # 0 # 5 # legs # spine\n", [](const Motion& m) {
+    const DropReturn d = drop_from_top(m, whole(m), kPelvis);
+    return std::vector<ProbeCheck>{
+        check_at_least("pelvis drop (m)", d.drop, kSitDrop),
+        check_at_least("pelvis still down at the end (m)", d.final_drop, kSitStays)};
+  });
+  add("jumping_jacks", "jumping jacks",
+      "jumping jacks # 0 # 6 # left arm # legs # right arm # spine\n", [](const Motion& m) {
+        return std::vector<ProbeCheck>{check_at_least(
+            "cycles (hands over head, feet apart)", jumping_jack_cycles(m, whole(m)), kJackCycles)};
+      });
+  add("pick_up", "pick up (wrist below knee)",
+      "pick something with the right hand # 0 # 5 # legs # right arm # spine\n",
+      [](const Motion& m) {
+        return std::vector<ProbeCheck>{check_at_most(
+            "lowest wrist minus knee height (m)", wrist_below_knee(m, whole(m)), kPickBelowKnee)};
+      });
+  add("throw", "throw", "throw something with right hand # 0 # 3 # right arm\n",
+      [](const Motion& m) {
+        return std::vector<ProbeCheck>{check_at_least("wrist forward speed after wind-up (m/s)",
+                                                      throw_release_speed(m, whole(m)),
+                                                      kThrowSpeed)};
+      });
+  add("point", "point", "point with his right hand # 0 # 4 # right arm\n", [](const Motion& m) {
+    return std::vector<ProbeCheck>{check_at_least("arm stretched at shoulder height (s)",
+                                                  pointing_seconds(m, whole(m)), kPointSeconds)};
+  });
+  return v;
+}
+
 std::vector<ProbeSpec> make_suite() {
   std::vector<ProbeSpec> s;
   s.push_back({"walk forward", "walk forwards # 0 # 6 # legs\n", false,
@@ -163,6 +220,7 @@ std::vector<ProbeSpec> make_suite() {
              check_at_least("walk speed (m/s)", walk, kWalkSpeed),
              check_at_least("run / walk speed", walk > 1e-6 ? run / walk : 0, kRunOverWalk)};
        }});
+  for (const auto& [action, spec] : new_action_specs()) s.push_back(spec);
   return s;
 }
 
@@ -171,6 +229,16 @@ std::vector<ProbeSpec> make_suite() {
 const std::vector<ProbeSpec>& probe_suite() {
   static const std::vector<ProbeSpec> suite = make_suite();
   return suite;
+}
+
+const ProbeSpec* new_action_probe(const std::string& action) {
+  static const auto specs = new_action_specs();
+  for (const auto& [a, spec] : specs)
+    if (a == action) {
+      for (const auto& s : probe_suite())
+        if (s.name == spec.name) return &s;
+    }
+  return nullptr;
 }
 
 namespace {
@@ -207,7 +275,9 @@ ProbeResult combine(const std::string& name, bool thin,
 ProbeResult judge_samples(const ProbeSpec& spec, const std::vector<Motion>& samples) {
   std::vector<std::vector<ProbeCheck>> per;
   for (const Motion& m : samples) per.push_back(spec.judge(m));
-  return combine(spec.name, spec.thin_data, per);
+  ProbeResult r = combine(spec.name, spec.thin_data, per);
+  r.new_action = spec.new_action;
+  return r;
 }
 
 std::vector<ProbeResult> judge_relations(const std::vector<NamedMotions>& all) {

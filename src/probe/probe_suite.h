@@ -30,7 +30,16 @@ struct ProbeSpec {
   // Actions whose data is a few clips (jump, hop, pick up): a failure is reported, not fatal.
   bool thin_data = false;
   std::function<std::vector<ProbeCheck>(const Motion&)> judge;
+  // An action the shipped model was never trained on (issue 26: kick, punch, clap, sit down,
+  // jumping jacks, throw, point, ...): expected to fail until a fine-tune on the mocap-extra
+  // sets; reported as "FAIL (new action, expected)" and counted apart.
+  bool new_action = false;
 };
+
+// The probes of the issue-26 actions, also in probe_suite() (after the others). Each judge also
+// applies to the retarget of a source clip of that action (`stmc data check --probes`), keyed
+// by its caption action: new_action_probe("clap") -> the clap probe, or nullptr.
+const ProbeSpec* new_action_probe(const std::string& action);
 
 // Every probe, in the order they are printed.
 const std::vector<ProbeSpec>& probe_suite();
@@ -40,6 +49,7 @@ const std::vector<ProbeSpec>& probe_suite();
 struct ProbeResult {
   std::string name;
   bool thin_data = false;
+  bool new_action = false;
   int samples = 0, samples_passed = 0;
   std::vector<ProbeCheck> median_checks;  // value = median over samples, pass = majority
   bool pass = false;
@@ -62,6 +72,19 @@ inline constexpr double kBackwardsSpeed = 0.2;  // m/s backwards (slower: ~0.6 i
 inline constexpr double kRunSpeed = 1.5;        // m/s (our data: walk 1.1, run 2.4)
 inline constexpr double kRaisedFraction = 0.3;  // frames with the wrist above its shoulder
 inline constexpr double kIdleSpeed = 0.15;      // m/s
+
+// New-action thresholds (issue 26; docs/probes.md, "New actions").
+inline constexpr double kJumpClearance = 0.10;  // m both feet leave the floor, at once
+inline constexpr double kKickAboveKnee = 0.0;   // m a foot above the other knee
+inline constexpr double kPunchReach = 0.40;     // m a wrist ahead of its shoulder
+inline constexpr double kPunchBack = 0.20;      // m it comes back from its peak by the end
+inline constexpr int kClapMeetings = 3;         // wrists within 10 cm
+inline constexpr double kSitDrop = 0.30;        // m the pelvis drops ...
+inline constexpr double kSitStays = 0.25;       // ... and is still down by at the end
+inline constexpr int kJackCycles = 3;           // hands above head with feet apart, then down
+inline constexpr double kPickBelowKnee = 0.0;   // m: a wrist below knee height
+inline constexpr double kThrowSpeed = 2.0;      // m/s forward wrist speed after a wind-up
+inline constexpr double kPointSeconds = 0.5;    // s an arm is held stretched at shoulder height
 
 // Realism thresholds (docs/probes.md).
 inline constexpr double kMaxFootSkating = 0.30;        // m/s, mean foot speed while in contact

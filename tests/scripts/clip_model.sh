@@ -112,7 +112,8 @@ fi
   --steps 3 -q
 [ -s r.png ]
 "$stmc" probe --model m.safetensors --seeds 1 > probe.txt 2>&1 || true  # a random model fails probes
-grep -q "19 probes:" probe.txt || { tail -5 probe.txt; exit 1; }
+# 19 probes and the 9 new-action probes of issue 26 (docs/probes.md)
+grep -q "28 probes:" probe.txt || { tail -5 probe.txt; exit 1; }
 if command -v curl > /dev/null; then
   port=$((20000 + RANDOM % 20000))
   "$stmc" serve --port "$port" --model m.safetensors > serve.txt 2>&1 &
