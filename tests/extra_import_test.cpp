@@ -1,8 +1,7 @@
 // The importers of ../shared/mocap-extra (issue 26): glTF/FBX through Assimp, DeepMimic JSON,
 // the new retarget tables, rest-pose detection, labels and the stylized flag. Every file is
-// written by the test; none is read from the data sets. FBX goes through the same Assimp scene
-// path (scene_source.cpp) as glTF: no FBX writer is at hand for a test, so the glTF file stands
-// for both.
+// written by the test (a glTF with an embedded buffer, an ASCII FBX, DeepMimic JSON); none is
+// read from the data sets.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -151,6 +150,101 @@ std::string kaykit_gltf(double arm_down_deg) {
   return doc.dump();
 }
 
+// A Quaternius-named armature as an ASCII FBX 7.4 (centimetres, Y-up, facing +Z, left at +X,
+// arms down 84 degrees, a PoleTarget IK helper), with one stack "HumanArmature|Man_Walk" whose
+// timeline is 5 s but whose only curve (Body's translation Z: 0, 20, 40 cm) has keys at 0.5,
+// 1.0 and 1.5 s.
+std::string quaternius_fbx() {
+  struct N {
+    const char* name;
+    const char* parent;
+    double x, y, z;
+  };
+  const std::vector<N> nodes = {
+      {"HumanArmature", "", 0, 0, 0},
+      {"Bone", "HumanArmature", 0, 0, 0},
+      {"Body", "Bone", 0, 95, 0},
+      {"Hips", "Body", 0, -5, 0},
+      {"Abdomen", "Hips", 0, 15, 0},
+      {"Torso", "Abdomen", 0, 15, 0},
+      {"Neck", "Torso", 0, 25, 0},
+      {"Head", "Neck", 0, 8, 0},
+      {"Head_end", "Head", 0, 20, 0},
+      {"Shoulder.L", "Torso", 8, 20, 0},
+      {"UpperArm.L", "Shoulder.L", 10, 0, 0},
+      {"LowerArm.L", "UpperArm.L", 3, -28, 0},
+      {"Palm.L", "LowerArm.L", 3, -25, 0},
+      {"Shoulder.R", "Torso", -8, 20, 0},
+      {"UpperArm.R", "Shoulder.R", -10, 0, 0},
+      {"LowerArm.R", "UpperArm.R", -3, -28, 0},
+      {"Palm.R", "LowerArm.R", -3, -25, 0},
+      {"UpperLeg.L", "Body", 10, -5, 0},
+      {"LowerLeg.L", "UpperLeg.L", 0, -42, 0},
+      {"LowerLeg.L_end", "LowerLeg.L", 0, -43, 0},
+      {"UpperLeg.R", "Body", -10, -5, 0},
+      {"LowerLeg.R", "UpperLeg.R", 0, -42, 0},
+      {"LowerLeg.R_end", "LowerLeg.R", 0, -43, 0},
+      {"Foot.L", "Bone", 10, 5, 0},
+      {"Foot.L_end", "Foot.L", 0, 0, 12},
+      {"Foot.R", "Bone", -10, 5, 0},
+      {"Foot.R_end", "Foot.R", 0, 0, 12},
+      {"PoleTarget.L", "Bone", 10, 50, 40},
+  };
+  const long long kTicks = 46186158000LL;  // FBX time units per second
+  std::string objects, connections;
+  auto id_of = [&](const std::string& n) {
+    for (size_t i = 0; i < nodes.size(); ++i)
+      if (n == nodes[i].name) return 1000 + static_cast<long long>(i);
+    return 0LL;
+  };
+  for (const auto& n : nodes) {
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "\tModel: %lld, \"Model::%s\", \"LimbNode\" {\n\t\tVersion: 232\n"
+                  "\t\tProperties70:  {\n\t\t\tP: \"Lcl Translation\", \"Lcl Translation\", "
+                  "\"\", \"A\",%g,%g,%g\n\t\t}\n\t}\n",
+                  id_of(n.name), n.name, n.x, n.y, n.z);
+    objects += buf;
+    connections += "\tC: \"OO\"," + std::to_string(id_of(n.name)) + "," +
+                   std::to_string(*n.parent ? id_of(n.parent) : 0) + "\n";
+  }
+  objects +=
+      "\tAnimationStack: 2001, \"AnimStack::HumanArmature|Man_Walk\", \"\" {\n"
+      "\t\tProperties70:  {\n\t\t\tP: \"LocalStart\", \"KTime\", \"Time\", \"\",0\n"
+      "\t\t\tP: \"LocalStop\", \"KTime\", \"Time\", \"\"," +
+      std::to_string(5 * kTicks) +
+      "\n\t\t}\n\t}\n"
+      "\tAnimationLayer: 2002, \"AnimLayer::BaseLayer\", \"\" {\n\t}\n"
+      "\tAnimationCurveNode: 2003, \"AnimCurveNode::T\", \"\" {\n\t\tProperties70:  {\n"
+      "\t\t\tP: \"d|X\", \"Number\", \"\", \"A\",0\n"
+      "\t\t\tP: \"d|Y\", \"Number\", \"\", \"A\",95\n"
+      "\t\t\tP: \"d|Z\", \"Number\", \"\", \"A\",0\n\t\t}\n\t}\n"
+      "\tAnimationCurve: 2004, \"AnimCurve::\", \"\" {\n\t\tDefault: 0\n"
+      "\t\tKeyVer: 4008\n\t\tKeyTime: *3 {\n\t\t\ta: " +
+      std::to_string(kTicks / 2) + "," + std::to_string(kTicks) + "," +
+      std::to_string(3 * kTicks / 2) +
+      "\n\t\t}\n\t\tKeyValueFloat: *3 {\n\t\t\ta: 0,20,40\n\t\t}\n"
+      "\t\tKeyAttrFlags: *1 {\n\t\t\ta: 24836\n\t\t}\n"
+      "\t\tKeyAttrDataFloat: *4 {\n\t\t\ta: 0,0,218434821,0\n\t\t}\n"
+      "\t\tKeyAttrRefCount: *1 {\n\t\t\ta: 3\n\t\t}\n\t}\n";
+  connections +=
+      "\tC: \"OO\",2002,2001\n\tC: \"OO\",2003,2002\n"
+      "\tC: \"OP\",2003,1002, \"Lcl Translation\"\n\tC: \"OP\",2004,2003, \"d|Z\"\n";
+  return "; FBX 7.4.0 project file\nFBXHeaderExtension:  {\n\tFBXHeaderVersion: 1003\n"
+         "\tFBXVersion: 7400\n}\nGlobalSettings:  {\n\tVersion: 1000\n\tProperties70:  {\n"
+         "\t\tP: \"UpAxis\", \"int\", \"Integer\", \"\",1\n"
+         "\t\tP: \"UpAxisSign\", \"int\", \"Integer\", \"\",1\n"
+         "\t\tP: \"FrontAxis\", \"int\", \"Integer\", \"\",2\n"
+         "\t\tP: \"FrontAxisSign\", \"int\", \"Integer\", \"\",1\n"
+         "\t\tP: \"CoordAxis\", \"int\", \"Integer\", \"\",0\n"
+         "\t\tP: \"CoordAxisSign\", \"int\", \"Integer\", \"\",1\n"
+         "\t\tP: \"UnitScaleFactor\", \"double\", \"Number\", \"\",1\n"
+         "\t\tP: \"TimeMode\", \"enum\", \"\", \"\",11\n"
+         "\t\tP: \"CustomFrameRate\", \"double\", \"Number\", \"\",24\n\t}\n}\n"
+         "Definitions:  {\n}\nObjects:  {\n" +
+         objects + "}\nConnections:  {\n" + connections + "}\n";
+}
+
 std::vector<double> rest() {
   return motion::rest_joints_from_lengths(motion::default_bone_lengths());
 }
@@ -201,6 +295,39 @@ TEST(SceneSource, GltfKeyRangeIsTheKeysNotTheTimeline) {
   EXPECT_NEAR(m.positions[(5 * j + hips) * 3 + 2], 0.1, 1e-5);
   EXPECT_NEAR(m.positions[(20 * j + hips) * 3 + 2], 0.4, 1e-5);
   EXPECT_NEAR(m.rest_positions[hips * 3 + 1], 1.0, 1e-6);
+}
+
+TEST(SceneSource, AsciiFbxStackKeyRangeTableAndRestPose) {
+  const std::string fbx = quaternius_fbx();
+  const auto info = data::inspect_scene_memory(fbx, "fbx");
+  ASSERT_EQ(info.clips.size(), 1u);
+  EXPECT_EQ(info.clips[0].name, "HumanArmature|Man_Walk");
+  EXPECT_NEAR(info.clips[0].file_seconds, 5.0, 1e-6);  // the stack's timeline ...
+  EXPECT_NEAR(info.clips[0].start_s, 0.5, 1e-6);       // ... is not the clip: its keys are
+  EXPECT_NEAR(info.clips[0].end_s, 1.5, 1e-6);
+  const auto m = data::load_scene_clip_memory(fbx, "fbx", 0, 20.0);
+  EXPECT_EQ(m.n_frames, 21);
+  const data::RetargetTable* t = data::detect_retarget_table(m.joint_names);
+  ASSERT_NE(t, nullptr);
+  EXPECT_EQ(t->name, "quaternius");
+  const auto rp = data::check_rest_pose(m, *t);
+  EXPECT_EQ(rp.kind, "arms down");
+  EXPECT_NEAR(rp.left_deg, std::atan2(28.0, 3.0) * 180 / M_PI, 1e-3);
+  data::ClipLabel label;
+  ASSERT_TRUE(data::extra_clip_label("quaternius", info.clips[0].name, &label));
+  EXPECT_EQ(label.actions.at(0).action, "walk");
+  // Retargeted: upright, left at +X, 40 cm forward (-Y) scaled to our legs (source 85 cm).
+  data::RetargetOptions o;
+  o.rest_joints = rest();
+  const Motion out = data::retarget(m, *t, o);
+  const auto& r = o.rest_joints;
+  const double leg = std::hypot(r[3] - r[12], r[4] - r[13], r[5] - r[14]) +
+                     std::hypot(r[12] - r[21], r[13] - r[22], r[14] - r[23]);
+  const auto p0 = joint(out.joints, 0, 0), p1 = joint(out.joints, 20, 0);
+  EXPECT_NEAR(p1[1] - p0[1], -0.4 * leg / 0.85, 1e-4);
+  EXPECT_NEAR(p1[0] - p0[0], 0.0, 1e-6);
+  EXPECT_GT(joint(out.joints, 0, 15)[2], joint(out.joints, 0, 0)[2]);
+  EXPECT_GT(joint(out.joints, 0, 1)[0], joint(out.joints, 0, 2)[0]);
 }
 
 TEST(SceneSource, KayKitTableAndRetargetedWristByHand) {
