@@ -623,5 +623,31 @@ TEST(ExtraSources, ScanBuildAndStylizedWeight) {
   ASSERT_EQ(cov.size(), 1u);
   EXPECT_FALSE(cov[0].covered());
   EXPECT_EQ(cov[0].reason(), "no test clip of \"kick\"");
+
+  // A stylized walk that stays in place (a game cycle) is skipped; one that moves is kept.
+  auto walk_clip = [&](const std::string& name, double step) {
+    auto f = nlohmann::json::array();
+    for (int k = 0; k < 31; ++k) f.push_back(deepmimic_frame(k < 30 ? 0.05 : 0, step * k, -0.3));
+    const std::string path = (dir / (name + ".txt")).string();
+    core::write_file_atomic(path, nlohmann::json{{"Frames", f}}.dump());
+    data::ClipSource w{"quaternius/x/" + name, "quaternius", path, "deepmimic", {}};
+    w.format = "deepmimic";
+    w.stylized = true;
+    w.label.source = "quaternius";
+    w.label.actions.push_back({"walk", data::Side::kNone, 0});
+    return w;
+  };
+  data::DatasetBuildOptions dry;
+  dry.rest_joints = rest();
+  const auto walks = data::build_dataset(
+      {walk_clip("in_place", 0.0), walk_clip("moving", 0.05)}, dry,
+      data::ClipLoader([](const data::ClipSource& s) { return data::load_clip_motion(s, 20.0); }));
+  EXPECT_EQ(walks.source_clips, 1);
+  EXPECT_EQ(walks.skipped, 1);
+  bool in_place_noted = false;
+  for (const auto& n : walks.notes)
+    in_place_noted = in_place_noted || (n.find("quaternius/x/in_place") != std::string::npos &&
+                                        n.find("in-place walk cycle") != std::string::npos);
+  EXPECT_TRUE(in_place_noted);
   fs::remove_all(dir);
 }

@@ -161,6 +161,17 @@ std::string reversed_action(const ClipLabel& label,
   return it == table.end() ? "" : it->second;
 }
 
+// A walk or run whose pelvis moves under 0.3 m/s horizontally (start to end).
+bool in_place_locomotion(const ClipLabel& label, const Motion& m) {
+  if (label.actions.size() != 1 || m.n_frames < 2) return false;
+  static const std::set<std::string> kLocomotion = {"walk", "walk_slow",      "walk_fast",    "run",
+                                                    "dash", "walk_backwards", "run_backwards"};
+  if (!kLocomotion.count(label.actions[0].action)) return false;
+  const size_t last = static_cast<size_t>(m.n_frames - 1) * 3;
+  const double d = std::hypot(m.trans[last] - m.trans[0], m.trans[last + 1] - m.trans[1]);
+  return d / ((m.n_frames - 1) / m.fps) < 0.3;
+}
+
 }  // namespace
 
 std::string split_of(const std::string& id, double val_fraction, double test_fraction) {
@@ -236,6 +247,14 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
       sum.notes.push_back(clip.id + ": " + std::to_string(seconds) + " s, shorter than " +
                           (clip.stylized ? "the stylized minimum" : "--min-seconds") +
                           " (skipped)");
+      ++sum.skipped;
+      continue;
+    }
+    if (clip.stylized && in_place_locomotion(clip.label, m)) {
+      // Game walk and run cycles animate in place (the feet slide back under a still pelvis):
+      // as walk or run examples they would teach gliding; the captured data has hundreds.
+      sum.notes.push_back(clip.id + ": an in-place " + clip.label.actions[0].action +
+                          " cycle (pelvis under 0.3 m/s; skipped)");
       ++sum.skipped;
       continue;
     }

@@ -54,6 +54,8 @@ struct DatasetBuildOptions {
   // clips teach actions the captured data lacks without pulling natural motion towards their
   // stylized timing.
   double stylized_weight = 0.5;
+  // Stylized walk and run clips whose pelvis moves under 0.3 m/s are skipped: game cycles
+  // animate in place, and would teach walking as gliding (always on; docs/data.md).
   uint64_t seed = 1;                     // captions
   std::string glove_path;                // optional: write vocab.safetensors
   int vocab_top_words = 20000;           // most frequent GloVe words kept in the vocabulary
