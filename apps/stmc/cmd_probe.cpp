@@ -175,11 +175,15 @@ int run_probe(const ProbeCliOptions& o) {
     std::vector<std::vector<Motion>> samples(jobs.size());
     double wall = 0;
     int steps = 0;
-    for (const GenerationMode mode : {GenerationMode::kStmc, GenerationMode::kSinc}) {
+    // The new-action probes (issue 26) are generated in batches of their own, so the other
+    // probes' batches, and so their motions, are what they were before them.
+    for (const auto& [mode, new_action] :
+         {std::pair{GenerationMode::kStmc, false}, std::pair{GenerationMode::kStmc, true},
+          std::pair{GenerationMode::kSinc, false}, std::pair{GenerationMode::kSinc, true}}) {
       std::vector<size_t> idx;
       std::vector<Timeline> batch;
       for (size_t i = 0; i < jobs.size(); ++i) {
-        if (jobs[i].mode != mode) continue;
+        if (jobs[i].mode != mode || jobs[i].spec->new_action != new_action) continue;
         const std::vector<Timeline> tl =
             parse_timelines(jobs[i].spec->timeline, "probe '" + jobs[i].spec->name + "'");
         idx.push_back(i);
@@ -222,7 +226,8 @@ int run_probe(const ProbeCliOptions& o) {
         comps.push_back(*jobs[i].composition);
         comp_samples.push_back(nm.motions);
       }
-      all.push_back(std::move(nm));
+      // Realism and the relations are judged over the earlier probes' motions, as before.
+      if (!jobs[i].spec->new_action) all.push_back(std::move(nm));
     }
     held = probe::count_held(comps, comp_samples);
     for (auto& r : probe::judge_relations(all)) results.push_back(std::move(r));
