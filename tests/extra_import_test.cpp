@@ -3,8 +3,11 @@
 // written by the test (a glTF with an embedded buffer, an ASCII FBX, DeepMimic JSON); none is
 // read from the data sets.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -22,6 +25,7 @@
 #include "motion/rest_pose.h"
 #include "motion/skeleton.h"
 #include "stmc/error.h"
+#include "test_support.h"
 
 using namespace stmc;
 
@@ -52,7 +56,8 @@ std::string base64(const std::string& in) {
 // `arm_down_deg`: the rest angle of the arms below the horizontal (0: T-pose, 45: A-pose).
 // Animation 0 "Walk": keys from 0.5 s to 1.5 s, the hips move 0.4 m forward and the left upper
 // arm turns 90 degrees up about +Z (the arm points straight up). Animation 1 "T-Pose": one key.
-std::string kaykit_gltf(double arm_down_deg) {
+// With `bin`, the buffer has no URI and its bytes go to *bin (a GLB's binary chunk).
+std::string kaykit_gltf(double arm_down_deg, std::string* bin = nullptr) {
   using nlohmann::json;
   const double a = arm_down_deg * M_PI / 180;
   const double ax = std::cos(a), ay = -std::sin(a);
@@ -147,6 +152,10 @@ std::string kaykit_gltf(double arm_down_deg) {
          {"samplers", {{{"input", 3}, {"output", 4}, {"interpolation", "LINEAR"}}}},
          {"channels", {{{"sampler", 0}, {"target", {{"node", 1}, {"path", "translation"}}}}}}}}},
   };
+  if (bin) {
+    doc["buffers"][0].erase("uri");
+    *bin = bytes;
+  }
   return doc.dump();
 }
 
@@ -650,4 +659,66 @@ TEST(ExtraSources, ScanBuildAndStylizedWeight) {
                                         n.find("in-place walk cycle") != std::string::npos);
   EXPECT_TRUE(in_place_noted);
   fs::remove_all(dir);
+}
+
+// `stmc data check --probes` and `stmc data build` on a folder of a DeepMimic set and a KayKit
+// GLB written by the test.
+TEST(ExtraSources, DataCommands) {
+  STMC_SKIP_WITHOUT_STMC_BINARY();
+  const std::string dir = test::temp_dir("extra_data_cmd");
+  const std::string mocap = dir + "/mocap";
+  std::filesystem::create_directories(mocap + "/deepmimic-mit/deepmimic/data/motions");
+  std::filesystem::create_directories(mocap + "/kaykit-cc0/Animations");
+  auto frames = nlohmann::json::array();
+  for (int k = 0; k < 31; ++k) frames.push_back(deepmimic_frame(k < 30 ? 0.05 : 0, 0.0, -0.2));
+  core::write_file_atomic(mocap + "/deepmimic-mit/deepmimic/data/motions/humanoid3d_kick.txt",
+                          nlohmann::json{{"Loop", "none"}, {"Frames", frames}}.dump());
+  core::write_file_atomic(mocap + "/deepmimic-mit/deepmimic/labels.json",
+                          R"({"data/motions/humanoid3d_kick.txt": {"action": "kick"}})");
+  // The glTF above as a GLB: header, the JSON chunk (padded with spaces), the binary chunk.
+  std::string bin;
+  std::string json = kaykit_gltf(0, &bin);
+  while (json.size() % 4) json += ' ';
+  while (bin.size() % 4) bin += '\0';
+  auto u32 = [](uint32_t v) {
+    std::string s(4, '\0');
+    for (int i = 0; i < 4; ++i) s[i] = static_cast<char>((v >> (8 * i)) & 0xff);
+    return s;
+  };
+  const std::string glb = "glTF" + u32(2) +
+                          u32(static_cast<uint32_t>(12 + 8 + json.size() + 8 + bin.size())) +
+                          u32(static_cast<uint32_t>(json.size())) + "JSON" + json +
+                          u32(static_cast<uint32_t>(bin.size())) + std::string("BIN\0", 4) + bin;
+  core::write_file_atomic(mocap + "/kaykit-cc0/Animations/Rig_Test.glb", glb);
+
+  const std::string check = "'" + test::stmc_binary() + "' data check --mocap '" + mocap +
+                            "' --probes > '" + dir + "/check.txt' 2>&1";
+  ASSERT_EQ(std::system(check.c_str()), 0) << core::read_file(dir + "/check.txt");
+  const std::string log = core::read_file(dir + "/check.txt");
+  EXPECT_NE(log.find("new-action probes on the retargeted source clips"), std::string::npos) << log;
+  EXPECT_NE(log.find("| kick / deepmimic | 1 | 0 |"), std::string::npos) << log;  // no kick
+  EXPECT_NE(log.find("kaykit/Rig_Test/T-Pose: a single frame"), std::string::npos) << log;
+  EXPECT_NE(log.find("kaykit/Rig_Test: T-pose"), std::string::npos) << log;
+
+  const std::string build = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
+                            "' --out '" + dir + "/out' --stylized-weight 0.3 > '" + dir +
+                            "/build.txt' 2>&1";
+  ASSERT_EQ(std::system(build.c_str()), 0) << core::read_file(dir + "/build.txt");
+  const auto index = nlohmann::json::parse(core::read_file(dir + "/out/index.json"));
+  int stylized = 0;
+  for (const auto& c : index["clips"]) {
+    if (!c.value("stylized", false)) continue;
+    ++stylized;
+    EXPECT_EQ(c["source"], "kaykit");
+    EXPECT_DOUBLE_EQ(c["weight"].get<double>(), 0.3);
+  }
+  EXPECT_EQ(stylized, 2);  // the KayKit walk and its mirror
+  EXPECT_EQ(index["summary"]["stylized_clips"], 1);
+  EXPECT_EQ(index["summary"]["rest_poses"]["kaykit/Rig_Test"].get<std::string>().rfind("T-pose", 0),
+            0u);
+  const std::string bad = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
+                          "' --out '" + dir + "/o2' --stylized-weight -1 > '" + dir +
+                          "/bad.txt' 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 2);
+  EXPECT_NE(core::read_file(dir + "/bad.txt").find("--stylized-weight"), std::string::npos);
 }
