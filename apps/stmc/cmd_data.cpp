@@ -14,6 +14,7 @@
 #include "data/bvh_source.h"
 #include "data/dataset_builder.h"
 #include "motion/rest_pose.h"
+#include "probe/probe_suite.h"
 #include "stmc/error.h"
 
 namespace {
@@ -53,6 +54,8 @@ struct DataArgs {
   uint64_t seed = 1;
   int limit = 0;
   int vocab_top = 20000;
+  double stylized_weight = 0.5;
+  bool probes = false;
 };
 
 // Lines of a text file; "text # body part # ..." keeps the text (the MTT texts.txt format).
@@ -101,20 +104,46 @@ int run(const DataArgs& a, bool write) {
       o.reverse_actions[pair.substr(0, eq)] = pair.substr(eq + 1);
     }
   }
+  if (!(a.stylized_weight >= 0)) stmc::throw_invalid("--stylized-weight must be a number >= 0");
+  o.stylized_weight = a.stylized_weight;
   o.val_fraction = a.val;
   o.test_fraction = a.test;
   o.seed = a.seed;
   o.glove_path = a.glove;
   o.vocab_top_words = a.vocab_top;
   if (!a.vocab_texts.empty()) o.vocab_texts = read_texts(a.vocab_texts);
+  // --probes: the new-action probes on the source clips themselves (docs/probes.md).
+  struct ProbeTally {
+    int clips = 0, passed = 0;
+  };
+  std::map<std::string, ProbeTally> tally;  // "action / source"
+  if (a.probes)
+    o.on_clip = [&](const stmc::data::ClipSource& c, const stmc::data::ClipLabel& l,
+                    const stmc::Motion& m) {
+      for (const auto& act : l.actions) {
+        const auto* spec = stmc::probe::new_action_probe(act.action);
+        if (!spec) continue;
+        auto& t = tally[spec->name + " / " + c.source];
+        ++t.clips;
+        t.passed += stmc::probe::judge_samples(*spec, {m}).pass;
+      }
+    };
   const auto t0 = Clock::now();
   ProgressBar bar;
-  const auto sum =
-      stmc::data::build_dataset(scan.clips, o, stmc::data::load_source_motion,
-                                [&](int d, int t, const std::string& id) { bar(d, t, id); });
+  const auto sum = stmc::data::build_dataset(
+      scan.clips, o, stmc::data::ClipLoader([](const stmc::data::ClipSource& c) {
+        return stmc::data::load_clip_motion(c, 20.0);
+      }),
+      [&](int d, int t, const std::string& id) { bar(d, t, id); });
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   std::printf("%s", stmc::data::format_summary(sum).c_str());
   for (const auto& n : sum.notes) std::printf("note: %s\n", n.c_str());
+  if (a.probes) {
+    std::printf("\nnew-action probes on the retargeted source clips\n");
+    std::printf("| probe / source | clips | pass |\n|---|---|---|\n");
+    for (const auto& [k, t] : tally)
+      std::printf("| %s | %d | %d |\n", k.c_str(), t.clips, t.passed);
+  }
   std::printf("%s in %.1f s%s\n", write ? "built" : "checked", secs,
               write ? (" -> " + a.out).c_str() : "");
   return stmc::app::kExitOk;
@@ -154,6 +183,11 @@ STMC_REGISTER_COMMAND(
               "time-reversed copies: ACTION=ACTION[,...] (a clip of the first action, "
               "played backwards, captioned as the second; e.g. walk=walk_backwards), or 'none'")
           ->capture_default_str();
+      build
+          ->add_option("--stylized-weight", args->stylized_weight,
+                       "sampling weight of artist-keyframed clips (Quaternius, KayKit) relative "
+                       "to captured ones, written to index.json for the trainer")
+          ->capture_default_str();
       build->add_option("--val", args->val, "validation fraction of source clips")
           ->capture_default_str();
       build->add_option("--test", args->test, "test fraction of source clips")
@@ -161,6 +195,8 @@ STMC_REGISTER_COMMAND(
       CLI::App* check =
           sub->add_subcommand("check", "Convert without writing; print quality tables");
       add_common(check);
+      check->add_flag("--probes", args->probes,
+                      "judge the new-action probes (kick, punch, clap, ...) on the source clips");
       return [args, build]() -> int { return run(*args, /*write=*/build->parsed()); };
     });
 

@@ -68,9 +68,10 @@ void print_table(const std::vector<ProbeResult>& results) {
   for (const ProbeResult& r : results) {
     for (size_t i = 0; i < r.median_checks.size(); ++i) {
       const auto& c = r.median_checks[i];
-      const std::string verdict = i == 0 ? (r.pass        ? "PASS"
-                                            : r.thin_data ? "FAIL (thin data)"
-                                                          : "FAIL")
+      const std::string verdict = i == 0 ? (r.pass         ? "PASS"
+                                            : r.new_action ? "FAIL (new action, expected)"
+                                            : r.thin_data  ? "FAIL (thin data)"
+                                                           : "FAIL")
                                          : "";
       std::string passing = std::to_string(c.samples_passed) + "/" + std::to_string(r.samples);
       if (i == 0 && r.median_checks.size() > 1)
@@ -96,6 +97,7 @@ nlohmann::json to_json(const std::vector<ProbeResult>& results) {
                         {"pass", c.pass}});
     out.push_back({{"probe", r.name},
                    {"thin_data", r.thin_data},
+                   {"new_action", r.new_action},
                    {"samples", r.samples},
                    {"samples_passed", r.samples_passed},
                    {"pass", r.pass},
@@ -173,11 +175,15 @@ int run_probe(const ProbeCliOptions& o) {
     std::vector<std::vector<Motion>> samples(jobs.size());
     double wall = 0;
     int steps = 0;
-    for (const GenerationMode mode : {GenerationMode::kStmc, GenerationMode::kSinc}) {
+    // The new-action probes (issue 26) are generated in batches of their own, so the other
+    // probes' batches, and so their motions, are what they were before them.
+    for (const auto& [mode, new_action] :
+         {std::pair{GenerationMode::kStmc, false}, std::pair{GenerationMode::kStmc, true},
+          std::pair{GenerationMode::kSinc, false}, std::pair{GenerationMode::kSinc, true}}) {
       std::vector<size_t> idx;
       std::vector<Timeline> batch;
       for (size_t i = 0; i < jobs.size(); ++i) {
-        if (jobs[i].mode != mode) continue;
+        if (jobs[i].mode != mode || jobs[i].spec->new_action != new_action) continue;
         const std::vector<Timeline> tl =
             parse_timelines(jobs[i].spec->timeline, "probe '" + jobs[i].spec->name + "'");
         idx.push_back(i);
@@ -220,20 +226,27 @@ int run_probe(const ProbeCliOptions& o) {
         comps.push_back(*jobs[i].composition);
         comp_samples.push_back(nm.motions);
       }
-      all.push_back(std::move(nm));
+      // Realism and the relations are judged over the earlier probes' motions, as before.
+      if (!jobs[i].spec->new_action) all.push_back(std::move(nm));
     }
     held = probe::count_held(comps, comp_samples);
     for (auto& r : probe::judge_relations(all)) results.push_back(std::move(r));
   }
   results.push_back(probe::judge_realism(all));
   print_table(results);
-  int failed = 0, thin_failed = 0;
+  int failed = 0, thin_failed = 0, new_failed = 0;
   for (const auto& r : results) {
     if (r.pass) continue;
-    ++(r.thin_data ? thin_failed : failed);
+    ++(r.new_action ? new_failed : r.thin_data ? thin_failed : failed);
   }
   std::printf("\n%zu probes: %zu pass, %d fail, %d fail with thin data\n", results.size(),
-              results.size() - static_cast<size_t>(failed + thin_failed), failed, thin_failed);
+              results.size() - static_cast<size_t>(failed + thin_failed + new_failed), failed,
+              thin_failed);
+  if (new_failed)
+    std::printf(
+        "%d of the new-action probes fail, as expected: the model was never trained on these "
+        "actions (issue 26; docs/probes.md)\n",
+        new_failed);
   if (!held.empty()) {
     std::printf(
         "\narm action held (wrist above shoulder, and waving, in a majority of samples):\n");
