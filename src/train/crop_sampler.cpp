@@ -1,6 +1,7 @@
 #include "train/crop_sampler.h"
 
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <numeric>
 #include <sstream>
@@ -147,9 +148,12 @@ std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips,
   for (size_t i = 0; i < clips.size(); ++i) {
     const std::string& key = clips[i].action_key;
     const int n = count[key];
-    const int repeat = min_clips <= 0 || key.empty() || n >= min_clips
-                           ? 1
-                           : std::min(max_repeat, (min_clips + n - 1) / n);
+    int repeat = min_clips <= 0 || key.empty() || n >= min_clips
+                     ? 1
+                     : std::min(max_repeat, (min_clips + n - 1) / n);
+    // A clip weighted below 1 (an artist's clip) gets its share of the visits, at least one.
+    if (clips[i].weight < 1.0)
+      repeat = std::max(1, static_cast<int>(std::lround(repeat * clips[i].weight)));
     for (int r = 0; r < repeat; ++r) slots.push_back(static_cast<int>(i));
   }
   return slots;

@@ -78,7 +78,8 @@ class ClipOrder {
 
 // The epoch's visit list: clip indices into `clips`, each clip once, except that with
 // min_clips > 0 the clips of an action key held by n < min_clips clips appear
-// min(max_repeat, ceil(min_clips / n)) times (clips without an action key once). In clip
+// min(max_repeat, ceil(min_clips / n)) times (clips without an action key once); a clip with
+// weight w < 1 (TrainClip::weight: an artist's clip) max(1, round(w · that)) times. In clip
 // order, so a ClipOrder over its size shuffles the repeats among the rest.
 inline constexpr int kMaxActionRepeat = 8;  // the default max_repeat (data.balance_max_repeat)
 std::vector<int> epoch_slots(const std::vector<TrainClip>& clips, int min_clips,

@@ -65,6 +65,7 @@ TrainingSet TrainingSet::load_dir(const std::string& dir, int max_tokens, int mi
     c.n_frames = ic.n_frames;
     c.multi_action = ic.multi_action;
     c.action_key = ic.action_key;
+    c.weight = ic.weight;
     for (const data::ClipCaption& cap : ic.captions) {
       c.captions.push_back(ts.make_caption(cap.text, max_tokens));
       c.captions.back().parts = cap.parts == 0 ? kAllBodyParts : cap.parts;  // none = all parts

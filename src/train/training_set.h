@@ -27,7 +27,10 @@ struct TrainClip {
   int64_t offset = 0;  // first row in TrainingSet::features
   int n_frames = 0;
   bool multi_action = false;  // several captioned actions in sequence: crop it whole
-  std::string action_key;     // index.json's actions joined with '+' ("" when unlabelled)
+  // The clip's sampling weight against captured clips (index.json "weight": the build's
+  // --stylized-weight for artist clips, else 1): scales its visits per epoch (epoch_slots).
+  double weight = 1.0;
+  std::string action_key;  // index.json's actions joined with '+' ("" when unlabelled)
   std::vector<TrainCaption> captions;
 };
 

@@ -489,6 +489,15 @@ TEST(TrainCrops, RareActionsAreRepeatedPerEpoch) {
   EXPECT_EQ(std::count(wide.begin(), wide.end(), 0), 17);
   EXPECT_EQ(std::count(wide.begin(), wide.end(), 7), 20);
   EXPECT_EQ(std::count(wide.begin(), wide.end(), 8), 1);
+  // Weighted clips (stylized, weight 0.5): bow's 3 repeats become round(1.5) = 2, and a
+  // weighted clip visited once stays once.
+  std::vector<TrainClip> weighted = clips;
+  weighted[7].weight = 0.5;
+  weighted[0].weight = 0.5;
+  EXPECT_EQ(epoch_slots(weighted, 5), (std::vector<int>{0, 1, 2, 3, 4, 5, 6, 6, 6, 7, 7, 8}));
+  const std::vector<int> wcapped = epoch_slots(weighted, 100);
+  EXPECT_EQ(std::count(wcapped.begin(), wcapped.end(), 7), kMaxActionRepeat / 2);
+  EXPECT_EQ(std::count(wcapped.begin(), wcapped.end(), 0), kMaxActionRepeat / 2);
   EXPECT_EQ(
       TrainConfig::from_json({{"data", {{"balance_max_repeat", 16}}}}, "c").balance_max_repeat, 16);
   EXPECT_NE(error_of([] {
