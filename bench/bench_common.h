@@ -54,12 +54,14 @@ inline void warn_if_openblas_env() {
 }
 
 // --precision's comma-separated list ("fp32,bf16", modified by strtok) into `out`; false, with
-// the message on stderr, for an unknown name or bf16 on a CPU without it.
+// the message on stderr, for an unknown name or bf16 on a CPU without it. "fp32-torch" is fp32
+// on the torch path (model::set_fast_path(false)); "fp32" takes the fast path where it is on.
 inline bool parse_precisions(char* list, std::vector<std::string>* out) {
   out->clear();
   for (char* s = std::strtok(list, ","); s; s = std::strtok(nullptr, ",")) {
-    if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16")) {
-      std::fprintf(stderr, "error: --precision: unknown precision '%s' (fp32 or bf16)\n", s);
+    if (std::strcmp(s, "fp32") && std::strcmp(s, "bf16") && std::strcmp(s, "fp32-torch")) {
+      std::fprintf(stderr,
+                   "error: --precision: unknown precision '%s' (fp32, fp32-torch or bf16)\n", s);
       return false;
     }
     if (!std::strcmp(s, "bf16") && !stmc::core::cpu_has_bf16()) {

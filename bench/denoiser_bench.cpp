@@ -121,17 +121,45 @@ int main(int argc, char** argv) {
         in.mask[i].narrow(0, 0, frames[i]).fill_(true);
         tokens.push_back(c.config.n_info_tokens() + frames[i]);
       }
+      const bool fast_on = stmc::model::fast_path_enabled();
+      stmc::model::set_fast_path(false);  // the torch path, both attentions
       stmc::model::set_blas_attention(false);
       const double t_torch_attn = median_time(reps, [&] { model->forward(in); });
       stmc::model::set_blas_attention(true);
       const double t = median_time(reps, [&] { model->forward(in); });
-      std::printf("  %-20s attention in place on BLAS (%s): %.1f ms/forward; torch bmm: %.1f ms\n",
-                  c.name, stmc::model::blas_attention_available() ? "on" : "unavailable", t * 1e3,
-                  t_torch_attn * 1e3);
+      std::printf(
+          "  %-20s torch path, attention in place on BLAS (%s): %.1f ms/forward; torch bmm: "
+          "%.1f ms\n",
+          c.name, stmc::model::blas_attention_available() ? "on" : "unavailable", t * 1e3,
+          t_torch_attn * 1e3);
+      if (fast_on) {
+        // The dispatch-free path (model/mdm_fast.h) and the torch path, alternating per rep.
+        const torch::Tensor y_torch = model->forward(in);
+        stmc::model::set_fast_path(true);
+        const torch::Tensor y_fast = model->forward(in);  // warm-up: repack, scratch
+        std::vector<double> tf, tt;
+        for (int r = 0; r < reps; ++r) {
+          stmc::model::set_fast_path(true);
+          tf.push_back(median_time(1, [&] { model->forward(in); }));
+          stmc::model::set_fast_path(false);
+          tt.push_back(median_time(1, [&] { model->forward(in); }));
+        }
+        std::sort(tf.begin(), tf.end());
+        std::sort(tt.begin(), tt.end());
+        const double tfm = tf[tf.size() / 2], ttm = tt[tt.size() / 2];
+        const double fl = forward_flops(c.config, tokens, frames, false);
+        std::printf(
+            "  %-20s fast path: %.2f ms/forward (%.1f GFLOP/s, %.0f%% of sgemm) against the torch "
+            "path %.2f ms (%.0f%%), alternating, %d reps: x%.2f; max |fast - torch| %.2e\n",
+            c.name, tfm * 1e3, fl / tfm / 1e9, 100.0 * fl / tfm / 1e9 / sq, ttm * 1e3,
+            100.0 * fl / ttm / 1e9 / sq, reps, ttm / tfm,
+            (y_fast - y_torch).abs().max().item<double>());
+      }
+      stmc::model::set_fast_path(fast_on);
       // The other precisions (bf16 GEMMs), timed in turn with fp32 again, and the x0 error.
       const torch::Tensor y32 = model->forward(in);
       for (const std::string& p : precisions) {
-        if (p == "fp32") continue;
+        if (p != "bf16") continue;
         model->set_bf16(true);
         const torch::Tensor y = model->forward(in);  // warm-up: oneDNN's primitives
         std::vector<double> tp, t32;

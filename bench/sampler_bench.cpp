@@ -10,7 +10,8 @@
 //   build/bench/sampler_bench [--timelines N] [--steps S] [--threads 1,2] [--small-only]
 //                             [--full-only] [--small-timelines N] [--small-steps S]
 //                             [--model FILE]   (instead of the random models; N, S of --small-*)
-//                             [--precision fp32,bf16]   (each, interleaved per timeline)
+//                             [--precision fp32,bf16]   (each, interleaved per timeline;
+//                                                        fp32-torch: fp32 without the fast path)
 //                             [--stmc-only]    (the STMC by-length variant only)
 //
 // With --steps S < 100 only the first S steps run (the loop is cancelled after S); the time per
@@ -295,6 +296,7 @@ int main(int argc, char** argv) {
       // Warm-up (first allocations, OpenBLAS buffers): one short run, not timed.
       for (const std::string& p : precisions) {  // oneDNN's bf16 primitives too
         model->set_bf16(p == "bf16");
+        stmc::model::set_fast_path(p != "fp32-torch");
         Bench w = b;
         w.steps = 1;
         run_one(w, plans_stmc[0], stmc::sampler::SamplingMode::kStmc,
@@ -327,6 +329,7 @@ int main(int argc, char** argv) {
         for (int v = 0; v < n_v; ++v) {
           for (int p = 0; p < n_p; ++p) {
             model->set_bf16(precisions[p] == "bf16");
+            stmc::model::set_fast_path(precisions[p] != "fp32-torch");
             const int k = p * n_v + v;
             const RunResult r =
                 run_one(b, (*variants[v].plans)[i], variants[v].mode, variants[v].policy);

@@ -1,13 +1,13 @@
 #include "model/mdm_denoiser.h"
 
-#include <dlfcn.h>
-
 #include <atomic>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 #include <mutex>
 
+#include "model/mdm_fast.h"
 #include "stmc/error.h"
 
 namespace stmc::model {
@@ -52,20 +52,19 @@ void need(bool ok, const std::string& what) {
   if (!ok) throw_invalid("denoiser input: " + what);
 }
 
-// The Fortran BLAS sgemm (column-major) that libtorch itself calls, looked up in the process
-// (libtorch loads libblas.so.3: OpenBLAS here) rather than linked; null where there is none (a
-// libtorch with MKL linked in statically), and attention then uses torch's bmm.
-using SgemmFn = void (*)(const char* transa, const char* transb, const int* m, const int* n,
-                         const int* k, const float* alpha, const float* a, const int* lda,
-                         const float* b, const int* ldb, const float* beta, float* c,
-                         const int* ldc);
+std::atomic<bool> g_blas_attention{true};
 
-SgemmFn blas_sgemm() {
-  static const SgemmFn fn = reinterpret_cast<SgemmFn>(dlsym(RTLD_DEFAULT, "sgemm_"));
-  return fn;
+std::atomic<bool>& fast_path_flag() {
+  static std::atomic<bool> on{[] {
+    const char* v = std::getenv("STMC_NO_FAST_PATH");
+    return !(v != nullptr && std::strcmp(v, "1") == 0);
+  }()};
+  return on;
 }
 
-std::atomic<bool> g_blas_attention{true};
+FloatSpan span_of(const torch::Tensor& t) {
+  return {t.data_ptr<float>(), t.numel()};
+}
 
 // Attention of one group straight on the packed projections, without copies: for each element e
 // (tokens offsets[e] .. +n) and head h, S = scale · Q Kᵀ, P = softmax(S), O = P V written into
@@ -109,6 +108,95 @@ bool blas_attention_available() {
 
 void set_blas_attention(bool on) {
   g_blas_attention = on;
+}
+
+bool fast_path_enabled() {
+  return fast_path_flag().load() && blas_sgemm() != nullptr;
+}
+
+void set_fast_path(bool on) {
+  fast_path_flag() = on;
+}
+
+std::shared_ptr<MdmFast> MdmDenoiserImpl::fast_weights() {
+  // Null where a parameter is not a contiguous float32 CPU tensor (the torch path runs then).
+  std::lock_guard<std::mutex> lock(fast_mu_);
+  if (fast_params_.empty()) fast_params_ = parameters(/*recurse=*/true);
+  std::vector<std::pair<const void*, int64_t>> sig;
+  sig.reserve(fast_params_.size());
+  for (const auto& p : fast_params_) {
+    if (!p.is_cpu() || p.scalar_type() != torch::kFloat32 || !p.is_contiguous()) return nullptr;
+    sig.emplace_back(p.data_ptr(), p._version());
+  }
+  if (fast_ && sig == fast_sig_) return fast_;
+  const MdmConfig& c = config_;
+  MdmFastDims dims;
+  dims.d = c.latent_dim;
+  dims.ff = c.ff_size;
+  dims.heads = c.num_heads;
+  dims.layers = c.num_layers;
+  dims.nfeats = c.nfeats;
+  dims.tx_dim = c.tx_dim;
+  dims.tx_hidden = c.tx_hidden();
+  dims.registers = c.nb_registers;
+  dims.max_len = c.max_len;
+  MdmFastSource w;
+  w.registers = span_of(registers_);
+  w.tx0_w = span_of(tx_lin0_->weight);
+  w.tx0_b = span_of(tx_lin0_->bias);
+  w.tx2_w = span_of(tx_lin2_->weight);
+  w.tx2_b = span_of(tx_lin2_->bias);
+  w.txn_w = span_of(tx_norm3_->weight);
+  w.txn_b = span_of(tx_norm3_->bias);
+  w.skel_w = span_of(skel_embedding_->weight);
+  w.skel_b = span_of(skel_embedding_->bias);
+  w.time0_w = span_of(time_lin0_->weight);
+  w.time0_b = span_of(time_lin0_->bias);
+  w.time2_w = span_of(time_lin2_->weight);
+  w.time2_b = span_of(time_lin2_->bias);
+  w.out_w = span_of(to_skel_layer_->weight);
+  w.out_b = span_of(to_skel_layer_->bias);
+  w.pe = span_of(pe_);
+  for (const auto& l : layers_) {
+    MdmFastLayerSource s;
+    s.norm1_w = span_of(l->norm1->weight);
+    s.norm1_b = span_of(l->norm1->bias);
+    s.in_w = span_of(l->self_attn->in_proj_weight);
+    s.in_b = span_of(l->self_attn->in_proj_bias);
+    s.out_w = span_of(l->self_attn->out_proj->weight);
+    s.out_b = span_of(l->self_attn->out_proj->bias);
+    s.norm2_w = span_of(l->norm2->weight);
+    s.norm2_b = span_of(l->norm2->bias);
+    s.lin1_w = span_of(l->linear1->weight);
+    s.lin1_b = span_of(l->linear1->bias);
+    s.lin2_w = span_of(l->linear2->weight);
+    s.lin2_b = span_of(l->linear2->bias);
+    w.layers.push_back(s);
+  }
+  fast_ = std::make_shared<MdmFast>(dims, w);
+  fast_sig_ = std::move(sig);
+  return fast_;
+}
+
+torch::Tensor MdmDenoiserImpl::fast_forward(const torch::Tensor& x, const torch::Tensor& mask,
+                                            const torch::Tensor& t, const torch::Tensor& tx,
+                                            const torch::Tensor& tx_mask) {
+  const std::shared_ptr<MdmFast> fast = fast_weights();
+  if (!fast) return torch::Tensor();
+  const torch::Tensor xc = x.contiguous(), mc = mask.contiguous(), tc = t.contiguous(),
+                      txc = tx.contiguous(), tmc = tx_mask.contiguous();
+  MdmFastInput in;
+  in.b = x.size(0);
+  in.l = x.size(1);
+  in.k = tx.size(1);
+  in.x = xc.data_ptr<float>();
+  in.mask = mc.data_ptr<bool>();
+  in.t = tc.data_ptr<int64_t>();
+  in.tx = txc.data_ptr<float>();
+  in.tx_mask = tmc.data_ptr<bool>();
+  torch::Tensor out = torch::empty({in.b, in.l, config_.nfeats}, x.options());
+  fast->forward(in, out.data_ptr<float>());
+  return out;
 }
 
 std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths) {
@@ -313,6 +401,11 @@ torch::Tensor MdmDenoiserImpl::forward(const torch::Tensor& x, const torch::Tens
   need(n_tok <= c.max_len, "sequence of " + std::to_string(n_tok) +
                                " tokens exceeds the positional table (" +
                                std::to_string(c.max_len) + ")");
+  if (debug == nullptr && bf16_layers_.empty() && x.is_cpu() && mask.is_cpu() && t.is_cpu() &&
+      tx.is_cpu() && tx_mask.is_cpu() && fast_path_enabled()) {
+    torch::Tensor y = fast_forward(x, mask, t, tx, tx_mask);
+    if (y.defined()) return y;
+  }
   if (n_b > 0) {
     const int64_t t_min = t.min().item<int64_t>(), t_max = t.max().item<int64_t>();
     need(t_min >= 0 && t_max < c.max_len, "diffusion step t out of range");

@@ -15,6 +15,8 @@
 #include <torch/torch.h>
 
 #include <memory>
+#include <mutex>
+#include <utility>
 #include <vector>
 
 #include "io/safetensors.h"
@@ -68,6 +70,15 @@ std::vector<AttentionGroup> attention_groups(const std::vector<int64_t>& lengths
 bool blas_attention_available();
 void set_blas_attention(bool on);
 
+// The dispatch-free float32 inference forward (mdm_fast.h): MdmDenoiserImpl::forward takes it
+// for float32 CPU weights without bf16 and without debug activations, where BLAS sgemm is found.
+// On by default; STMC_NO_FAST_PATH=1 in the environment (read once) or set_fast_path(false)
+// switches it off, and forward() is then the torch path (tests and benchmarks compare the two).
+bool fast_path_enabled();
+void set_fast_path(bool on);
+
+class MdmFast;
+
 class MdmDenoiserImpl : public torch::nn::Module {
  public:
   explicit MdmDenoiserImpl(const MdmConfig& config);
@@ -108,6 +119,13 @@ class MdmDenoiserImpl : public torch::nn::Module {
   struct Bf16Weights {
     torch::Tensor in_proj_t, out_proj_t, linear1_t, linear2_t, linear1_bias;
   };
+  // forward() on the fast path; the weights are repacked when a parameter changed (its version
+  // counter or storage) since the last call.
+  torch::Tensor fast_forward(const torch::Tensor& x, const torch::Tensor& mask,
+                             const torch::Tensor& t, const torch::Tensor& tx,
+                             const torch::Tensor& tx_mask);
+  std::shared_ptr<MdmFast> fast_weights();
+
   torch::Tensor encoder_layer(const EncoderLayer& layer, const Bf16Weights* bf16,
                               const torch::Tensor& h,
                               const std::vector<AttentionGroup>& groups) const;
@@ -123,6 +141,10 @@ class MdmDenoiserImpl : public torch::nn::Module {
   std::vector<Bf16Weights> bf16_layers_;  // one per layer while bf16 is on, else empty
   torch::nn::Linear to_skel_layer_{nullptr};
   torch::Tensor pe_;
+  std::mutex fast_mu_;
+  std::shared_ptr<MdmFast> fast_;
+  std::vector<torch::Tensor> fast_params_;                 // parameters(), taken on first use
+  std::vector<std::pair<const void*, int64_t>> fast_sig_;  // data pointer, version per parameter
 };
 TORCH_MODULE(MdmDenoiser);
 
