@@ -123,8 +123,11 @@ void check_against_golden(MdmModel& model, const GoldenCase& g, const std::strin
     std::snprintf(buf, sizeof buf, " %s=%.2e", it.name.c_str(), e);
     report += buf;
   }
-  std::printf("[ golden  ] denoiser %s from %s: max |err| on valid positions:%s\n", g.name.c_str(),
-              source.c_str(), report.c_str());
+  // forward() (the fast path where enabled) against the golden output too.
+  const double e_fast = max_err(model.forward(g.in), tensor(g.io.get("output")), g.in.mask);
+  EXPECT_LE(e_fast, kAtol) << g.name << " (" << source << ") forward()";
+  std::printf("[ golden  ] denoiser %s from %s: max |err| on valid positions:%s forward()=%.2e\n",
+              g.name.c_str(), source.c_str(), report.c_str(), e_fast);
 }
 
 }  // namespace
@@ -194,10 +197,13 @@ TEST(MdmDenoiser, BlasAttentionEqualsTorchAttention) {
                                   torch::randn({b, 3, 512}), torch::ones({b, 3}, torch::kBool)};
   for (int64_t i = 0; i < b; ++i) in.mask[i].narrow(0, 0, frames[i]).fill_(true);
   in.tx_mask[3].narrow(0, 1, 2).fill_(false);
+  const bool fast = stmc::model::fast_path_enabled();
+  stmc::model::set_fast_path(false);  // both on the torch path (mdm_fast_test.cpp: the fast one)
   stmc::model::set_blas_attention(false);
   const torch::Tensor ref = m->forward(in);
   stmc::model::set_blas_attention(true);
   const torch::Tensor out = m->forward(in);
+  stmc::model::set_fast_path(fast);
   const double err = (out - ref).abs().max().item<double>();
   std::printf("[ denoise ] BLAS attention vs torch bmm: max |diff| %.2e\n", err);
   EXPECT_LE(err, 1e-5);
