@@ -53,8 +53,10 @@ std::string checkpoint_path(const std::string& out_dir) {
 
 namespace {
 
-// The out folder's checks (rank 0's disk); an empty string when they pass.
-std::string check_out_dir(const RunOptions& opt, const std::string& ckpt) {
+// The out folder's checks (rank 0's disk); an empty string when they pass. *io: the problem is
+// a folder that cannot be created (Error kIo), not the options.
+std::string check_out_dir(const RunOptions& opt, const std::string& ckpt, bool* io) {
+  *io = false;
   namespace fs = std::filesystem;
   if (opt.out_dir.empty()) return "train: --out is required";
   if (opt.resume && !fs::exists(ckpt))
@@ -67,7 +69,10 @@ std::string check_out_dir(const RunOptions& opt, const std::string& ckpt) {
     return "train --init-from: " + opt.init_from + " does not exist";
   std::error_code ec;
   fs::create_directories(opt.out_dir, ec);
-  if (ec) return opt.out_dir + ": cannot create the folder: " + ec.message();
+  if (ec) {
+    *io = true;
+    return opt.out_dir + ": cannot create the folder: " + ec.message();
+  }
   return "";
 }
 
@@ -77,9 +82,14 @@ RunResult run_training(const TrainConfig& config, const TrainingSet& data, const
   dist::Group* group = opt.group;
   const bool root = !group || group->is_root();
   const std::string ckpt = checkpoint_path(opt.out_dir);
-  std::string problem = root ? check_out_dir(opt, ckpt) : "";
+  bool io = false;
+  // The problem's first byte says its kind ('i': a folder, 'o': the options) on its way to the
+  // other ranks.
+  std::string problem = root ? check_out_dir(opt, ckpt, &io) : "";
+  if (!problem.empty()) problem.insert(0, 1, io ? 'i' : 'o');
   if (group) group->broadcast_bytes(problem, 0, "rank 0's check of --out");
-  if (!problem.empty()) throw_invalid(problem);
+  if (!problem.empty())
+    throw Error(problem[0] == 'i' ? ErrorCode::kIo : ErrorCode::kInvalidInput, problem.substr(1));
 
   Trainer tr(config, data);
   if (group) tr.set_distributed(group);

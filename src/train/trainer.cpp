@@ -221,9 +221,22 @@ double Trainer::step() {
   auto& m = s.net->module();
   m->zero_grad();
   double loss_value = 0;
-  if (s.group) {
-    // The global batch's t and noise, drawn as one process draws them ([B, longest crop, 205]),
-    // then this rank's rows.
+  if (!s.group && s.cfg.micro_batches <= 1) {
+    // One padded batch. t and noise are drawn for the whole batch in sampling order whatever
+    // micro_batches and the world size are, so the random streams (and, without dropout, the
+    // step) do not depend on them.
+    const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text, s.cfg.model.n_text_tokens);
+    const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
+    const torch::Tensor noise = torch::randn_like(b.x0);
+    torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.loss);
+    loss.backward();
+    loss_value = loss.item<double>();
+  } else {
+    // Examples sorted by length (stable) and, distributed, dealt round robin to the ranks; each
+    // rank's rows cut into micro_batches chunks of nearly equal size, each padded only to its own
+    // longest crop. Each chunk's loss sum is divided by the whole global batch's valid entries,
+    // so the accumulated (and all-reduced) gradient is the one-batch gradient. t and noise
+    // ([B, longest crop, 205], what randn_like of the padded batch draws) are the whole batch's.
     int64_t n_l = 1, frames = 0;
     for (const CropSpec& c : specs) {
       n_l = std::max<int64_t>(n_l, c.length);
@@ -232,49 +245,36 @@ double Trainer::step() {
     const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
     const torch::Tensor noise = torch::randn({s.cfg.batch_size, n_l, kNumFeatures});
     const double n = static_cast<double>(std::max<int64_t>(1, frames * kNumFeatures));
-    const int world = s.group->world(), rank = s.group->rank();
     const std::vector<int> sorted = rows_by_length(specs);
-    std::vector<int> mine;
-    for (size_t i = static_cast<size_t>(rank); i < sorted.size(); i += static_cast<size_t>(world))
-      mine.push_back(sorted[i]);
-    // Dropout from this rank's own stream; the shared one continues where the draws above left it.
-    at::Generator gen = at::detail::getDefaultCPUGenerator();
-    torch::Tensor shared_state;
-    {
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      shared_state = gen.get_state();
-      gen.set_current_seed(s.cfg.seed ^ kDropoutStream ^ (static_cast<uint64_t>(s.step) << 20) ^
-                           static_cast<uint64_t>(rank));
-    }
-    loss_value = chunked_backward(*m, s.data, specs, mine, s.cfg.micro_batches, t, noise, n, s.text,
-                                  s.cfg.model.n_text_tokens, s.schedule, s.loss,
-                                  [&] { s.reducer->prepare(); });
-    s.reducer->finish("the all-reduce of step " + std::to_string(s.step + 1) + "'s gradients");
-    {
-      std::lock_guard<std::mutex> lock(gen.mutex());
-      gen.set_state(shared_state);
-    }
-    std::vector<double> lv = {loss_value};
-    s.group->allreduce_sum(lv, "the loss of step " + std::to_string(s.step + 1));
-    loss_value = lv[0];
-  } else {
-    // t and noise are drawn for the whole batch in sampling order whatever micro_batches is, so
-    // the random streams (and, without dropout, the step) do not depend on it.
-    const TrainBatch b = make_batch(s.data, s.data.train, specs, s.text, s.cfg.model.n_text_tokens);
-    const torch::Tensor t = torch::randint(0, s.cfg.timesteps, {s.cfg.batch_size}, torch::kInt64);
-    const torch::Tensor noise = torch::randn_like(b.x0);
-    if (s.cfg.micro_batches <= 1) {
-      torch::Tensor loss = diffusion_loss(*m, b, t, noise, s.schedule, s.loss);
-      loss.backward();
-      loss_value = loss.item<double>();
+    if (!s.group) {
+      loss_value = chunked_backward(*m, s.data, specs, sorted, s.cfg.micro_batches, t, noise, n,
+                                    s.text, s.cfg.model.n_text_tokens, s.schedule, s.loss, nullptr);
     } else {
-      // Examples sorted by length (stable), cut into micro_batches chunks of nearly equal size,
-      // each padded only to its own longest crop; each chunk's loss sum is divided by the whole
-      // batch's valid entries, so the accumulated gradient is the one-batch gradient.
-      const double n = static_cast<double>(std::max<int64_t>(1, valid_entries(b)));
-      loss_value =
-          chunked_backward(*m, s.data, specs, rows_by_length(specs), s.cfg.micro_batches, t, noise,
-                           n, s.text, s.cfg.model.n_text_tokens, s.schedule, s.loss, nullptr);
+      const int world = s.group->world(), rank = s.group->rank();
+      std::vector<int> mine;
+      for (size_t i = static_cast<size_t>(rank); i < sorted.size(); i += static_cast<size_t>(world))
+        mine.push_back(sorted[i]);
+      // Dropout from this rank's own stream; the shared one continues where the draws above left
+      // it.
+      at::Generator gen = at::detail::getDefaultCPUGenerator();
+      torch::Tensor shared_state;
+      {
+        std::lock_guard<std::mutex> lock(gen.mutex());
+        shared_state = gen.get_state();
+        gen.set_current_seed(s.cfg.seed ^ kDropoutStream ^ (static_cast<uint64_t>(s.step) << 20) ^
+                             static_cast<uint64_t>(rank));
+      }
+      loss_value = chunked_backward(*m, s.data, specs, mine, s.cfg.micro_batches, t, noise, n,
+                                    s.text, s.cfg.model.n_text_tokens, s.schedule, s.loss,
+                                    [&] { s.reducer->prepare(); });
+      s.reducer->finish("the all-reduce of step " + std::to_string(s.step + 1) + "'s gradients");
+      {
+        std::lock_guard<std::mutex> lock(gen.mutex());
+        gen.set_state(shared_state);
+      }
+      std::vector<double> lv = {loss_value};
+      s.group->allreduce_sum(lv, "the loss of step " + std::to_string(s.step + 1));
+      loss_value = lv[0];
     }
   }
   if (s.cfg.grad_clip > 0) torch::nn::utils::clip_grad_norm_(s.params, s.cfg.grad_clip);
