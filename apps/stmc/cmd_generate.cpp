@@ -132,12 +132,19 @@ Timeline job_timeline(const GenerateCliOptions& o, const Job& job) {
   return tl;
 }
 
-// Generates one job and writes its files (all or nothing); the summary lines on stdout.
+// The job's plan: its options (with its seed) and timeline checked, before any step.
+Plan job_plan(const Engine& engine, GenerateOptions g, const Job& job, const Timeline& tl) {
+  g.seed = job.seed;
+  return engine.plan(tl, g);
+}
+
+// Generates one job from its plan (job_plan) and writes its files (all or nothing); the summary
+// lines on stdout.
 void run_job(const GenerateCliOptions& o, Engine& engine, const std::string& model,
-             GenerateOptions g, const Job& job, const Timeline& tl, bool progress) {
+             GenerateOptions g, const Job& job, const Timeline& tl, const Plan& plan,
+             bool progress) {
   g.seed = job.seed;
   for (const auto& w : engine.text_warnings(tl)) std::fprintf(stderr, "warning: %s\n", w.c_str());
-  const Plan plan = engine.plan(tl, g);  // the options and the timeline, before any step
   app::ProgressBar bar;
   if (progress) g.progress = [&bar](int step, int total) { bar.update(step, total); };
   GenerateStats stats;
@@ -204,7 +211,7 @@ int run_generate(const GenerateCliOptions& o) {
     throw_invalid("--regenerate needs --edit BASE (the motion to edit)");
   }
   Engine engine = Engine::load(model, o.files.text_table);
-  run_job(o, engine, model, g, job, tl, !o.quiet);
+  run_job(o, engine, model, g, job, tl, job_plan(engine, g, job, tl), !o.quiet);
   return app::kExitOk;
 }
 
@@ -310,12 +317,11 @@ int run_batch(const GenerateCliOptions& o) {
   const GenerateOptions g = request_options(o);
   Engine engine = Engine::load(model, o.files.text_table);
   std::vector<Timeline> timelines;
+  std::vector<Plan> plans;
   for (size_t k = 0; k < jobs.size(); ++k) {
     try {
       timelines.push_back(job_timeline(o, jobs[k]));
-      GenerateOptions gk = g;
-      gk.seed = jobs[k].seed;
-      engine.plan(timelines.back(), gk);
+      plans.push_back(job_plan(engine, g, jobs[k], timelines.back()));
     } catch (const Error& e) {
       throw Error(e.code(), o.batch + " job " + std::to_string(k) + " (" + jobs[k].timeline +
                                 "): " + e.what());
@@ -337,7 +343,8 @@ int run_batch(const GenerateCliOptions& o) {
     std::printf("[%lld/%zu%s] %s (seed %llu)\n", static_cast<long long>(k + 1), jobs.size(),
                 group ? (", " + group->where()).c_str() : "", job.timeline.c_str(),
                 static_cast<unsigned long long>(job.seed));
-    run_job(o, engine, model, g, job, timelines[static_cast<size_t>(k)], false);
+    run_job(o, engine, model, g, job, timelines[static_cast<size_t>(k)],
+            plans[static_cast<size_t>(k)], false);
     std::fflush(stdout);
     ++mine;
   }
