@@ -328,16 +328,12 @@ int run_batch(const GenerateCliOptions& o) {
     }
   }
   const std::unique_ptr<dist::Group> group = app::connect_if_distributed(o.dist, "generate");
-  std::string key;
-  if (group) {
-    std::string run_id = group->is_root() ? std::to_string(group->store_add("batch/runs", 1)) : "";
-    group->broadcast_bytes(run_id, 0, "the batch's run id");
-    key = "batch/" + run_id + "/next";
-  }
+  std::unique_ptr<dist::SharedCounter> counter;
+  if (group) counter = std::make_unique<dist::SharedCounter>(*group, "batch");
   const auto t0 = std::chrono::steady_clock::now();
   int mine = 0;
   for (int64_t next = 0;; ++next) {
-    const int64_t k = group ? group->store_add(key, 1) - 1 : next;
+    const int64_t k = counter ? counter->next() : next;
     if (k >= static_cast<int64_t>(jobs.size())) break;
     const Job& job = jobs[static_cast<size_t>(k)];
     std::printf("[%lld/%zu%s] %s (seed %llu)\n", static_cast<long long>(k + 1), jobs.size(),

@@ -254,4 +254,14 @@ std::string Group::store_get(const std::string& key) {
   return out;
 }
 
+SharedCounter::SharedCounter(Group& group, const std::string& name) : group_(group) {
+  std::string run_id = group.is_root() ? std::to_string(group.store_add(name + "/runs", 1)) : "";
+  group.broadcast_bytes(run_id, 0, "the run id of \"" + name + "\"");
+  key_ = name + "/" + run_id + "/next";
+}
+
+int64_t SharedCounter::next() {
+  return group_.store_add(key_, 1) - 1;
+}
+
 }  // namespace stmc::dist

@@ -78,4 +78,17 @@ class Group {
   std::unique_ptr<Impl> impl_;
 };
 
+// Job numbers 0, 1, 2, … handed out over all ranks, each once, from the group's store (a rank
+// that is free takes the next). Every rank constructs it at the same point; each construction
+// with the same name is a fresh count (a run id from rank 0).
+class SharedCounter {
+ public:
+  SharedCounter(Group& group, const std::string& name);
+  int64_t next();
+
+ private:
+  Group& group_;
+  std::string key_;
+};
+
 }  // namespace stmc::dist

@@ -447,14 +447,11 @@ void generate_sharded(dist::Group& group, const BenchmarkRunOptions& o, Engine& 
                   std::to_string(static_cast<int>(missing[0]) - 1) +
                   " does not see rank 0's --out " + o.out_dir +
                   ": the cache must be one folder every rank shares");
-  // A fresh counter per run of the group (a run id from rank 0).
-  std::string run_id = group.is_root() ? std::to_string(group.store_add("eval/runs", 1)) : "";
-  group.broadcast_bytes(run_id, 0, "the run id");
-  const std::string key = "eval/" + run_id + "/next";
+  dist::SharedCounter jobs(group, "eval");
   const int total = static_cast<int>(timelines.size() * runs.size());
   std::vector<double> generated(runs.size(), 0.0);
   for (;;) {
-    const int64_t j = group.store_add(key, 1) - 1;
+    const int64_t j = jobs.next();
     if (j >= total) break;
     const size_t i = static_cast<size_t>(j) / runs.size();
     MethodRun& m = runs[static_cast<size_t>(j) % runs.size()];
