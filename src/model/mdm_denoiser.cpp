@@ -194,6 +194,7 @@ torch::Tensor MdmDenoiserImpl::fast_forward(const torch::Tensor& x, const torch:
   in.t = tc.data_ptr<int64_t>();
   in.tx = txc.data_ptr<float>();
   in.tx_mask = tmc.data_ptr<bool>();
+  in.threads = at::get_num_threads();
   torch::Tensor out = torch::empty({in.b, in.l, config_.nfeats}, x.options());
   fast->forward(in, out.data_ptr<float>());
   return out;

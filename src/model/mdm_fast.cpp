@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string>
 
+#include "core/thread_pool.h"
 #include "stmc/error.h"
 
 // The elementwise kernels use GCC/Clang vector extensions (16 floats, one AVX-512 register) and
@@ -30,6 +31,37 @@ SgemmFn blas_sgemm() {
 }
 
 namespace {
+
+// OpenBLAS's own thread count (pthreads build): run_parallel's threads each call a
+// single-threaded sgemm, so the count is 1 while they run and restored after. Absent (another
+// BLAS), nothing is changed.
+using BlasThreadsGet = int (*)();
+using BlasThreadsSet = void (*)(int);
+
+class SingleThreadedBlas {
+ public:
+  SingleThreadedBlas() {
+    static const BlasThreadsGet get =
+        reinterpret_cast<BlasThreadsGet>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+    static const BlasThreadsSet set =
+        reinterpret_cast<BlasThreadsSet>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+    if (get == nullptr || set == nullptr) return;
+    before_ = get();
+    if (before_ != 1) {
+      set_ = set;
+      set(1);
+    }
+  }
+  ~SingleThreadedBlas() {
+    if (set_ != nullptr) set_(before_);
+  }
+  SingleThreadedBlas(const SingleThreadedBlas&) = delete;
+  SingleThreadedBlas& operator=(const SingleThreadedBlas&) = delete;
+
+ private:
+  BlasThreadsSet set_ = nullptr;
+  int before_ = 1;
+};
 
 constexpr int kW = 16;
 typedef float vf __attribute__((vector_size(kW * sizeof(float))));
@@ -335,13 +367,67 @@ MdmFast::MdmFast(const MdmFastDims& dims, const MdmFastSource& w)
 }
 
 void MdmFast::forward(const MdmFastInput& in, float* out) {
+  const int threads =
+      static_cast<int>(std::clamp<int64_t>(in.threads, 1, std::max<int64_t>(in.b, 1)));
   std::unique_lock<std::mutex> lock(mu_, std::try_to_lock);
+  if (threads > 1) {
+    if (lock.owns_lock()) {
+      run_parallel(in, out, threads, worker_scratch_);
+      return;
+    }
+    std::vector<std::unique_ptr<Scratch>> own;
+    run_parallel(in, out, threads, own);
+    return;
+  }
   if (lock.owns_lock()) {
     run(in, out, *scratch_);
     return;
   }
   Scratch own;  // another thread is in forward: this call allocates its own buffers
   run(in, out, own);
+}
+
+void MdmFast::run_parallel(const MdmFastInput& in, float* out, int threads,
+                           std::vector<std::unique_ptr<Scratch>>& scratch) const {
+  const MdmFastDims& c = dims_;
+  const int64_t n_b = in.b, n_l = in.l, n_k = in.k, d = c.d;
+  // Cost per element, in multiply-adds: the projections and feed-forward per token, and the
+  // attention's two n x n x D products.
+  std::vector<double> prefix(static_cast<size_t>(n_b) + 1, 0.0);
+  for (int64_t e = 0; e < n_b; ++e) {
+    int64_t n = 1 + c.registers;
+    for (int64_t k = 0; k < n_k; ++k) n += in.tx_mask[e * n_k + k] ? 1 : 0;
+    for (int64_t l = 0; l < n_l; ++l) n += in.mask[e * n_l + l] ? 1 : 0;
+    const double nd = static_cast<double>(n);
+    const double cost = nd * static_cast<double>(4 * d * d + 2 * d * c.ff) + 2.0 * nd * nd * d;
+    prefix[static_cast<size_t>(e) + 1] = prefix[static_cast<size_t>(e)] + cost;
+  }
+  // Contiguous runs of elements cut where the running cost crosses w / threads of the total.
+  std::vector<int64_t> cut(static_cast<size_t>(threads) + 1, n_b);
+  cut[0] = 0;
+  for (int w = 1; w < threads; ++w) {
+    const double goal = prefix.back() * w / threads;
+    const auto it = std::lower_bound(prefix.begin(), prefix.end(), goal);
+    int64_t e = static_cast<int64_t>(it - prefix.begin());
+    if (e > 0 && goal - prefix[static_cast<size_t>(e) - 1] < prefix[static_cast<size_t>(e)] - goal)
+      --e;
+    cut[static_cast<size_t>(w)] = std::clamp(e, cut[static_cast<size_t>(w) - 1], n_b);
+  }
+  while (static_cast<int>(scratch.size()) < threads) scratch.push_back(std::make_unique<Scratch>());
+  const SingleThreadedBlas single;
+  core::ForkJoinPool::shared().run(threads, [&](int w) {
+    const int64_t e0 = cut[static_cast<size_t>(w)], e1 = cut[static_cast<size_t>(w) + 1];
+    if (e1 <= e0) return;
+    MdmFastInput part = in;
+    part.b = e1 - e0;
+    part.x = in.x + e0 * n_l * c.nfeats;
+    part.mask = in.mask + e0 * n_l;
+    part.t = in.t + e0;
+    part.tx = in.tx + e0 * n_k * c.tx_dim;
+    part.tx_mask = in.tx_mask + e0 * n_k;
+    part.threads = 1;
+    run(part, out + e0 * n_l * c.nfeats, *scratch[static_cast<size_t>(w)]);
+  });
 }
 
 void MdmFast::run(const MdmFastInput& in, float* out, Scratch& s) const {

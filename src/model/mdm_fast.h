@@ -63,6 +63,10 @@ struct MdmFastInput {
   const int64_t* t = nullptr;     // [B] in [0, max_len)
   const float* tx = nullptr;      // [B, K, tx_dim] normalized text tokens
   const bool* tx_mask = nullptr;  // [B, K]
+  // Threads to split the elements over (core::ForkJoinPool): each thread runs the whole network
+  // on a contiguous run of elements of about equal cost, with single-threaded BLAS; elements are
+  // independent (attention is per element), so the output does not depend on the count.
+  int threads = 1;
 };
 
 class MdmFast {
@@ -85,6 +89,8 @@ class MdmFast {
         *lin1_b, *lin2_w, *lin2_b;
   };
   void run(const MdmFastInput& in, float* out, Scratch& s) const;
+  void run_parallel(const MdmFastInput& in, float* out, int threads,
+                    std::vector<std::unique_ptr<Scratch>>& scratch) const;
 
   MdmFastDims dims_;
   SgemmFn gemm_ = nullptr;
@@ -96,6 +102,7 @@ class MdmFast {
   std::vector<Layer> layers_;
   std::mutex mu_;
   std::unique_ptr<Scratch> scratch_;
+  std::vector<std::unique_ptr<Scratch>> worker_scratch_;  // run_parallel's, one per thread
 };
 
 }  // namespace stmc::model

@@ -167,3 +167,40 @@ TEST(MdmFast, ShortGenerationMatchesTorchPath) {
   EXPECT_LE(err, 1e-4);
   EXPECT_LE(err_pose, 1e-3);
 }
+
+TEST(MdmFast, ThreadCountDoesNotChangeTheOutput) {
+  // --threads N splits the elements over core::ForkJoinPool (each thread the whole network on
+  // its elements, single-threaded BLAS). Elements are independent, so only the GEMMs differ:
+  // OpenBLAS picks its kernels (small-matrix ones among them) by the matrix sizes, which the
+  // split changes, so a few ulps move (measured 1.4e-6 to 1.5e-6 of max |out| ~3). Bound: the
+  // fast path's 1e-5, every thread count against 1 thread, and each count repeatable bit for bit.
+  if (!stmc::model::fast_path_enabled()) GTEST_SKIP() << "no sgemm_ or STMC_NO_FAST_PATH=1";
+  const auto file =
+      stmc::model::ModelFile::load(stmc::test::source_dir() + "/models/stmc-small.safetensors");
+  auto m = MdmModel::from_model_file(file, "stmc-small");
+  const MdmConfig& c = m->config();
+  const int64_t k = c.n_text_tokens;
+  std::vector<int64_t> frames = {177, 128, 99, 10, 10, 10}, texts = {4, 6, 3, 0, 0, 0};
+  for (int i = 0; i < 6; ++i) frames.push_back(frames[i]), texts.push_back(0);
+  const DenoiserInput in = batch(c, frames, texts, k, 9, true);
+  FastPath on(true);
+  const int before = at::get_num_threads();
+  at::set_num_threads(1);
+  const torch::Tensor ref = m->forward(in);
+  for (int threads : {2, 3, 5, 16}) {  // 16: more threads than elements with real work
+    at::set_num_threads(threads);
+    const torch::Tensor out = m->forward(in);
+    const torch::Tensor again = m->forward(in);
+    const double err = (out - ref).abs().max().item<double>();
+    std::printf("[ fast    ] %d threads: max |diff| against 1 thread %.2e\n", threads, err);
+    EXPECT_LE(err, kTol) << threads << " threads";
+    EXPECT_TRUE(torch::equal(out, again)) << threads << " threads, twice";
+  }
+  // A batch of one element and an empty batch stay on the caller's thread.
+  at::set_num_threads(4);
+  const DenoiserInput one = batch(c, {50}, {3}, k, 10, false);
+  const torch::Tensor one_out = m->forward(one);
+  at::set_num_threads(1);
+  EXPECT_TRUE(torch::equal(one_out, m->forward(one)));
+  at::set_num_threads(before);
+}
