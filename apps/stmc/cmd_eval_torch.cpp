@@ -199,6 +199,11 @@ std::function<int()> add_torch_eval_commands(CLI::App* eval) {
   run->add_option("--out", rn->opt.out_dir,
                   "cache and results folder (default eval_out/<benchmark>); rerun to resume");
   run->add_option("--threads", rn->opt.threads, "libtorch threads")->capture_default_str();
+  run->add_option("--batch", rn->opt.batch,
+                  "timelines generated together in the same denoiser forwards (each with its "
+                  "own seed: the same motions, more timelines per second)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   app::add_distributed_options(run, rn->dist, "sharded generation");
   run->add_option("--precision", rn->precision,
                   "the denoiser's GEMMs: fp32 or bf16 (needs AVX512-BF16 or AMX; cached apart)")

@@ -138,7 +138,15 @@ struct GenerateOptions {
   std::optional<CropContext> context;  // unset: the model's (Engine::default_context)
   int steps = 0;                       // 0: the model's T; DDPM and hybrid need exactly T
   uint64_t seed = 0;                   // noise and SINC tie-breaks; same seed, same motion
-  int threads = 0;                     // intra-op threads; 0 keeps the current setting
+  // A batch (several timelines in one call, sampled in the same denoiser forwards): one seed per
+  // timeline, each timeline's noise and tie-breaks from its own, so that it gets the motion it
+  // gets alone with that seed, up to the float rounding of the larger products (joints within
+  // 1e-4 m; tests/torch/batch_generation_test.cpp), in every mode and context. Waypoints'
+  // reconstruction guidance takes one step for the whole batch, so only there do timelines of a
+  // batch affect each other. Empty: `seed` drives the whole batch as one stream, as the
+  // reference's batch does.
+  std::vector<uint64_t> seeds;
+  int threads = 0;               // intra-op threads; 0 keeps the current setting
   bool reference_noise = false;  // the golden Irwin–Hall generator (conformance) instead of N(0,1)
   Precision precision = Precision::kFp32;  // the denoiser's GEMMs (see Precision)
   std::function<void(int step, int total)> progress;

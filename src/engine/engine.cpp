@@ -180,6 +180,10 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
   const GenerationLimits lim = limits();
   validate_generate_options(options, lim);
   if (plans.empty()) throw_invalid("no plan to sample");
+  if (!options.seeds.empty() && options.seeds.size() != plans.size())
+    throw OptionError("seeds", "gives " + std::to_string(options.seeds.size()) + " seeds for " +
+                                   std::to_string(plans.size()) +
+                                   " plans (one per timeline, or none)");
   const bool sinc =
       options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
   for (const Plan& p : plans) {
@@ -275,11 +279,21 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
       }
     };
   }
-  std::unique_ptr<sampler::NoiseSource> noise = sampler::make_noise_source(
-      options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian,
-      options.seed);
+  // One stream for the batch, or (GenerateOptions::seeds) one per timeline.
+  const sampler::NoiseKind noise_kind =
+      options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian;
+  std::unique_ptr<sampler::NoiseSource> noise =
+      options.seeds.empty() ? sampler::make_noise_source(noise_kind, options.seed)
+                            : sampler::make_batch_noise(noise_kind, options.seeds);
   // Inpainting draws from a stream of its own, so the sampler's draws are unchanged.
-  sampler::GaussianNoise impute_noise(options.seed ^ 0x5EED0ED17ull);
+  constexpr uint64_t kImputeSeedXor = 0x5EED0ED17ull;
+  std::vector<uint64_t> impute_seeds;
+  for (const uint64_t s : options.seeds) impute_seeds.push_back(s ^ kImputeSeedXor);
+  std::unique_ptr<sampler::NoiseSource> impute_noise_source =
+      options.seeds.empty()
+          ? sampler::make_noise_source(sampler::NoiseKind::kGaussian, options.seed ^ kImputeSeedXor)
+          : sampler::make_batch_noise(sampler::NoiseKind::kGaussian, impute_seeds);
+  sampler::NoiseSource& impute_noise = *impute_noise_source;
   // Normalizer constants of the root features, for the waypoint guidance.
   const int64_t n_feat = impl_->model->n_features();
   const torch::Tensor norm_mean = impl_->model->unnormalize_motion(torch::zeros({n_feat}));

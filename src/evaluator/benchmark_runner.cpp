@@ -304,25 +304,50 @@ std::vector<MethodRun> method_runs(const BenchmarkRunOptions& o, const Engine& e
   return runs;
 }
 
-// Timeline `i` by method `m`: the cached motion when one was made with the same settings, else
-// generated now and cached. Adds its generation time to the method's.
-Motion method_motion(Engine& engine, const Timeline& tl, size_t i, MethodRun& m) {
-  char name[32];
-  std::snprintf(name, sizeof name, "%04zu", i);
-  const std::string path = m.dir + "/" + name + ".safetensors";
-  double secs = 0;
-  std::optional<Motion> motion = load_cached(path, m.signature, &secs);
-  if (!motion) {
-    GenerateOptions g = m.options;
-    g.seed = i;
-    const auto t0 = std::chrono::steady_clock::now();
-    motion = engine.generate(tl, g);
-    secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    save_cached(path, *motion, m.signature, secs);
-    ++m.row.generated;
+// Timelines [i0, i1) by method `m`: the cached motions where they were made with the same
+// settings; the others generated now in one batch (each timeline with its own seed, its index)
+// and cached. Adds the generation time to the method's: a batch's wall time is shared evenly.
+std::vector<Motion> method_motions(Engine& engine, const std::vector<Timeline>& timelines,
+                                   size_t i0, size_t i1, MethodRun& m) {
+  std::vector<std::optional<Motion>> motions(i1 - i0);
+  std::vector<std::string> paths(i1 - i0);
+  std::vector<Timeline> todo;
+  std::vector<size_t> todo_at;
+  GenerateOptions g = m.options;
+  for (size_t i = i0; i < i1; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%04zu", i);
+    paths[i - i0] = m.dir + "/" + name + ".safetensors";
+    double secs = 0;
+    motions[i - i0] = load_cached(paths[i - i0], m.signature, &secs);
+    if (motions[i - i0]) {
+      m.seconds += secs;
+      continue;
+    }
+    todo.push_back(timelines[i]);
+    todo_at.push_back(i - i0);
+    g.seeds.push_back(i);
   }
-  m.seconds += secs;
-  return std::move(*motion);
+  if (!todo.empty()) {
+    if (todo.size() == 1) {  // alone: the seed itself (the same motion, the plain call)
+      g.seed = g.seeds.front();
+      g.seeds.clear();
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<Motion> made = engine.generate(todo, g);
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() /
+        static_cast<double>(made.size());
+    for (size_t k = 0; k < made.size(); ++k) {
+      save_cached(paths[todo_at[k]], made[k], m.signature, secs);
+      m.seconds += secs;
+      ++m.row.generated;
+      motions[todo_at[k]] = std::move(made[k]);
+    }
+  }
+  std::vector<Motion> out;
+  for (auto& mo : motions) out.push_back(std::move(*mo));
+  return out;
 }
 
 // The evaluator's embeddings of one motion's prompt crops (the whole motion for One Text) and
@@ -448,18 +473,22 @@ void generate_sharded(dist::Group& group, const BenchmarkRunOptions& o, Engine& 
                   " does not see rank 0's --out " + o.out_dir +
                   ": the cache must be one folder every rank shares");
   dist::SharedCounter jobs(group, "eval");
-  const int total = static_cast<int>(timelines.size() * runs.size());
+  // A job is one batch of timelines (o.batch of them) by one method.
+  const size_t batch = static_cast<size_t>(std::max(1, o.batch));
+  const size_t blocks = (timelines.size() + batch - 1) / batch;
+  const int total = static_cast<int>(blocks * runs.size());
   std::vector<double> generated(runs.size(), 0.0);
   for (;;) {
     const int64_t j = jobs.next();
     if (j >= total) break;
-    const size_t i = static_cast<size_t>(j) / runs.size();
+    const size_t i0 = static_cast<size_t>(j) / runs.size() * batch;
+    const size_t i1 = std::min(timelines.size(), i0 + batch);
     MethodRun& m = runs[static_cast<size_t>(j) % runs.size()];
     char name[32];
-    std::snprintf(name, sizeof name, "%04zu", i);
+    std::snprintf(name, sizeof name, "%04zu", i0);
     if (o.progress) o.progress(static_cast<int>(j), total, m.row.method + " " + name);
     const int before = m.row.generated;
-    method_motion(engine, timelines[i], i, m);
+    method_motions(engine, timelines, i0, i1, m);
     generated[static_cast<size_t>(j) % runs.size()] += m.row.generated - before;
   }
   group.allreduce_sum(generated, "waiting for the other ranks' generations");
@@ -480,6 +509,8 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   if (o.limit > 0 && static_cast<int>(timelines.size()) > o.limit) timelines.resize(o.limit);
   for (const auto& m : o.methods) parse_generation_mode(m);
   if (o.methods.empty()) throw_invalid("eval run: --methods names no method");
+  if (o.batch < 1)
+    throw OptionError("batch", "must be at least 1 (got " + std::to_string(o.batch) + ")");
   const Evaluator evaluator = Evaluator::load(o.evaluator);
   Engine engine = Engine::load(o.model);
   if (!o.guidance) o.guidance = engine.default_guidance();
@@ -505,15 +536,20 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   int done = 0;
   // Timelines outer, methods inner: a drift in the machine's load hits every method alike, so
   // the seconds per timeline compare.
-  for (size_t i = 0; i < timelines.size(); ++i) {
+  const size_t batch = static_cast<size_t>(std::max(1, o.batch));
+  for (size_t i0 = 0; i0 < timelines.size(); i0 += batch) {
+    const size_t i1 = std::min(timelines.size(), i0 + batch);
     char name[32];
-    std::snprintf(name, sizeof name, "%04zu", i);
+    std::snprintf(name, sizeof name, "%04zu", i0);
     for (MethodRun& m : runs) {
       if (o.progress) o.progress(done, total, m.row.method + " " + name);
-      Motion motion = method_motion(engine, timelines[i], i, m);
-      ++done;
-      if (o.cleanup) clean_motion(motion, o.cleanup_options);
-      score_motion(evaluator, bench, timelines[i], i, motion, fps, m);
+      std::vector<Motion> motions = method_motions(engine, timelines, i0, i1, m);
+      for (size_t i = i0; i < i1; ++i) {
+        Motion& motion = motions[i - i0];
+        ++done;
+        if (o.cleanup) clean_motion(motion, o.cleanup_options);
+        score_motion(evaluator, bench, timelines[i], i, motion, fps, m);
+      }
     }
   }
   for (MethodRun& m : runs) {

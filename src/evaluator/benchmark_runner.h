@@ -50,6 +50,11 @@ struct BenchmarkRunOptions {
   bool cleanup = false;
   CleanupOptions cleanup_options;
   int threads = 1;
+  // Timelines generated together, in the same denoiser forwards (GenerateOptions::seeds: each
+  // with its own seed, so each gets the motion it gets alone, up to float rounding). The cache
+  // and the table do not depend on it; the seconds per timeline are the batch's wall time over
+  // its size.
+  int batch = 1;
   Precision precision = Precision::kFp32;  // GenerateOptions::precision
   // done, total, what: called before each generation and once at the end.
   std::function<void(int, int, const std::string&)> progress;

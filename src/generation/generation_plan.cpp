@@ -1,6 +1,7 @@
 // The plans of a generation request (include/stmc/engine.h plan_generation), torch-free: what
 // Engine::generate samples and what the server checks a job with before queuing it.
 #include <memory>
+#include <string>
 
 #include "stmc/engine.h"
 #include "stmc/plan_builder.h"
@@ -16,10 +17,17 @@ std::vector<Plan> plan_generation(const std::vector<Timeline>& timelines,
     throw OptionError("edit", "edit one timeline at a time");
   const bool sinc =
       options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
-  // Ties: Python's stream seeded with the seed, continued across the timelines.
-  PythonTieBreaker ties(static_cast<int64_t>(options.seed));
+  if (!options.seeds.empty() && options.seeds.size() != timelines.size())
+    throw OptionError("seeds", "gives " + std::to_string(options.seeds.size()) + " seeds for " +
+                                   std::to_string(timelines.size()) +
+                                   " timelines (one per timeline, or none)");
+  // Ties: Python's stream seeded with the seed, continued across the timelines; with per-timeline
+  // seeds, a stream per timeline, as when each is planned alone.
+  auto ties = std::make_unique<PythonTieBreaker>(static_cast<int64_t>(options.seed));
   std::vector<Plan> plans;
   for (const Timeline& written : timelines) {
+    if (!options.seeds.empty())
+      ties = std::make_unique<PythonTieBreaker>(static_cast<int64_t>(options.seeds[plans.size()]));
     // The timeline as written first, so that messages name its intervals, not the baseline's.
     validate_timeline(written);
     const Timeline tl = options.mode == GenerationMode::kOneText       ? make_onetext(written)
@@ -32,7 +40,7 @@ std::vector<Plan> plan_generation(const std::vector<Timeline>& timelines,
     // Long texts: pieces that fit the models' training length and the positional table.
     po.max_text_frames =
         max_text_frames(tl.fps, overlap_frames(overlap, tl.fps), limits.crop_capacity);
-    plans.push_back(build_plan(tl, po, ties));
+    plans.push_back(build_plan(tl, po, *ties));
     plans.back().timeline = std::make_shared<const Timeline>(written);
     // The edit's and the constraints' rules, before any model work (a server: before queuing).
     check_constraints(written, plans.back().max_t, limits.fps, options,

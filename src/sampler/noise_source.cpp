@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <utility>
 
 #include "stmc/error.h"
 
@@ -66,6 +67,53 @@ void GaussianNoise::next(const std::vector<int64_t>& shape, float* out) {
 std::unique_ptr<NoiseSource> make_noise_source(NoiseKind kind, uint64_t seed) {
   if (kind == NoiseKind::kGolden) return std::make_unique<GoldenNoise>(seed);
   return std::make_unique<GaussianNoise>(seed);
+}
+
+BatchNoise::BatchNoise(std::vector<std::unique_ptr<NoiseSource>> timelines)
+    : sources_(std::move(timelines)) {
+  if (sources_.empty()) throw_internal("BatchNoise without timelines");
+}
+
+void BatchNoise::set_layout(const std::vector<int64_t>& shape,
+                            std::vector<TimelineNoiseLayout> layout) {
+  if (layout.size() != sources_.size())
+    throw_internal("BatchNoise: a layout of " + std::to_string(layout.size()) + " timelines for " +
+                   std::to_string(sources_.size()) + " streams");
+  const int64_t n = checked_numel(shape);
+  for (const TimelineNoiseLayout& l : layout)
+    for (const TimelineNoiseLayout::Run& r : l.runs)
+      if (r.length < 0 || r.alone < 0 || r.batch < 0 || r.alone + r.length > l.alone_numel ||
+          r.batch + r.length > n)
+        throw_internal("BatchNoise: a layout run outside its draw");
+  for (auto& [s, l] : layouts_)
+    if (s == shape) {
+      l = std::move(layout);
+      return;
+    }
+  layouts_.emplace_back(shape, std::move(layout));
+}
+
+void BatchNoise::next(const std::vector<int64_t>& shape, float* out) {
+  const std::vector<TimelineNoiseLayout>* layout = nullptr;
+  for (const auto& [s, l] : layouts_)
+    if (s == shape) layout = &l;
+  if (layout == nullptr) throw_internal("BatchNoise: a draw of a shape without a layout");
+  std::memset(out, 0, static_cast<size_t>(checked_numel(shape)) * sizeof(float));
+  for (size_t i = 0; i < sources_.size(); ++i) {
+    const TimelineNoiseLayout& l = (*layout)[i];
+    alone_.resize(static_cast<size_t>(l.alone_numel));
+    sources_[i]->next({l.alone_numel}, alone_.data());
+    for (const TimelineNoiseLayout::Run& r : l.runs)
+      std::memcpy(out + r.batch, alone_.data() + r.alone,
+                  static_cast<size_t>(r.length) * sizeof(float));
+  }
+  ++k_;
+}
+
+std::unique_ptr<BatchNoise> make_batch_noise(NoiseKind kind, const std::vector<uint64_t>& seeds) {
+  std::vector<std::unique_ptr<NoiseSource>> sources;
+  for (const uint64_t s : seeds) sources.push_back(make_noise_source(kind, s));
+  return std::make_unique<BatchNoise>(std::move(sources));
 }
 
 }  // namespace stmc::sampler

@@ -53,6 +53,38 @@ class GaussianNoise final : public NoiseSource {
 enum class NoiseKind { kGaussian, kGolden };
 std::unique_ptr<NoiseSource> make_noise_source(NoiseKind kind, uint64_t seed);
 
+// Where one timeline's draw alone lands in a batch's draw: runs of floats copied from the
+// timeline's own draw (`alone_numel` floats, flat) to the batch's. Places of the batch that no
+// run covers (padding beyond a timeline's frames or crops) are 0.
+struct TimelineNoiseLayout {
+  struct Run {
+    int64_t alone = 0, batch = 0, length = 0;
+  };
+  int64_t alone_numel = 0;
+  std::vector<Run> runs;
+};
+
+// A batch of timelines whose noise comes from a stream per timeline (GenerateOptions::seeds).
+// Both sources above make element e of a draw a function of (seed, k, e) alone, so a timeline
+// whose draw alone is put in its places of the batch's draw gets, at every step, the noise it
+// gets when it is sampled alone, whatever else shares the batch. The sampler, which knows the
+// state's layout, sets a layout per draw shape (set_layout) before its first draw.
+class BatchNoise final : public NoiseSource {
+ public:
+  explicit BatchNoise(std::vector<std::unique_ptr<NoiseSource>> timelines);
+  int timelines() const { return static_cast<int>(sources_.size()); }
+  void set_layout(const std::vector<int64_t>& shape, std::vector<TimelineNoiseLayout> layout);
+  void next(const std::vector<int64_t>& shape, float* out) override;
+  int64_t draws() const override { return k_; }
+
+ private:
+  std::vector<std::unique_ptr<NoiseSource>> sources_;
+  std::vector<std::pair<std::vector<int64_t>, std::vector<TimelineNoiseLayout>>> layouts_;
+  std::vector<float> alone_;
+  int64_t k_ = 0;
+};
+std::unique_ptr<BatchNoise> make_batch_noise(NoiseKind kind, const std::vector<uint64_t>& seeds);
+
 // The splitmix64 finaliser (Steele, Lea & Flood 2014) as in golden README §5: x + golden gamma,
 // then the two xor-shift-multiply rounds.
 inline uint64_t splitmix64(uint64_t x) {

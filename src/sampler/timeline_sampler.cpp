@@ -79,6 +79,45 @@ LoopCrops make_loop_crops(const std::vector<bool>& loop, const std::vector<int>&
 
 }  // namespace
 
+namespace {
+
+// GenerateOptions::seeds (BatchNoise): where each timeline's draw alone sits in a draw of the
+// batch's state. Alone, a timeline's state is its frames [1, max_t, F] (timelines), its crops
+// [n_i, its longest crop, F] (crops), or both, flat, frames first (the own context).
+enum class StatePart { kTimelines, kCrops, kBoth };
+
+std::vector<TimelineNoiseLayout> noise_layout(const CropLayout& layout, int64_t f, StatePart part) {
+  const int64_t n_seq = layout.n_seq(), n_frames = layout.n_frames();
+  const int64_t l_max = layout.max_crop_length();
+  const int64_t n_tl = n_seq * n_frames * f;
+  std::vector<TimelineNoiseLayout> out(static_cast<size_t>(n_seq));
+  for (int64_t i = 0; i < n_seq; ++i) {
+    TimelineNoiseLayout& l = out[static_cast<size_t>(i)];
+    int64_t a = 0;
+    if (part != StatePart::kCrops) {
+      const int64_t len = layout.max_t()[static_cast<size_t>(i)] * f;
+      l.runs.push_back({0, i * n_frames * f, len});
+      a = len;
+    }
+    if (part != StatePart::kTimelines) {
+      const int c0 = layout.offsets()[static_cast<size_t>(i)];
+      const int c1 = i + 1 < static_cast<int64_t>(layout.offsets().size())
+                         ? layout.offsets()[static_cast<size_t>(i) + 1]
+                         : layout.n_crops();
+      int64_t li = 0;
+      for (int c = c0; c < c1; ++c) li = std::max<int64_t>(li, layout.lengths()[c]);
+      const int64_t base = part == StatePart::kBoth ? n_tl : 0;
+      for (int c = c0; c < c1; ++c)
+        l.runs.push_back({a + (c - c0) * li * f, base + c * l_max * f, li * f});
+      a += (c1 - c0) * li * f;
+    }
+    l.alone_numel = a;
+  }
+  return out;
+}
+
+}  // namespace
+
 SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
                               const std::vector<Plan>& plans, const CropTexts& texts,
                               const BodyPartFeatures& features, NoiseSource& noise,
@@ -246,6 +285,21 @@ SampleResult sample_timelines(Denoiser& denoiser, const NoiseSchedule& schedule,
       if (!(g2 > 0.0) || !std::isfinite(g2)) return s;
       return (s - static_cast<float>(sg.strength * l / g2) * g).detach();
     };
+  }
+  // Per-timeline noise streams (GenerateOptions::seeds): each timeline's draw alone, put in
+  // its places of the batch's draws, so it gets the noise it gets when sampled alone.
+  if (auto* batch_noise = dynamic_cast<BatchNoise*>(&noise)) {
+    batch_noise->set_layout(shape, noise_layout(layout, n_features,
+                                                sinc          ? StatePart::kCrops
+                                                : own_context ? StatePart::kBoth
+                                                              : StatePart::kTimelines));
+  }
+  if (imp.defined()) {
+    if (auto* batch_noise = dynamic_cast<BatchNoise*>(imp.noise)) {
+      batch_noise->set_layout(
+          own_context ? seq_shape : shape,
+          noise_layout(layout, n_features, sinc ? StatePart::kCrops : StatePart::kTimelines));
+    }
   }
   torch::Tensor x0 =
       options.solver == Solver::kDdpm
