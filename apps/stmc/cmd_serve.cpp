@@ -39,6 +39,7 @@ struct ServeOptions {
   std::string web;
   int queue = 8;
   int keep = 32;
+  int batch = 4;
   int max_body_mib = 8;
   int threads = 0;
   bool no_cleanup = false;
@@ -115,16 +116,24 @@ int run_serve(const ServeOptions& o) {
     };
   const int threads = o.threads;
   const bool no_cleanup = o.no_cleanup;
+  // Waiting jobs of the same settings are sampled together, up to --batch (their motions are
+  // each job's own: GenerateOptions::seeds).
+  const auto worker_options = [threads, no_cleanup](const GenerateOptions& options) {
+    GenerateOptions g = options;
+    g.threads = threads;
+    if (no_cleanup) g.cleanup = false;
+    return g;
+  };
   server::JobQueue queue(
-      [&engine, threads, no_cleanup, &score](const server::JobRequest& job,
-                                             const GenerateOptions& options,
-                                             std::vector<std::string>&) {
-        GenerateOptions g = options;
-        g.threads = threads;
-        if (no_cleanup) g.cleanup = false;
-        return server::run_generation_job(engine, job, g, score);
+      [&engine, &score, worker_options](const server::JobRequest& job,
+                                        const GenerateOptions& options, std::vector<std::string>&) {
+        return server::run_generation_job(engine, job, worker_options(options), score);
       },
-      server::JobQueueLimits{o.queue, o.keep});
+      server::JobQueueLimits{o.queue, o.keep, o.batch},
+      [&engine, &score, worker_options](const std::vector<const server::JobRequest*>& jobs,
+                                        const GenerateOptions& options) {
+        return server::run_generation_batch(engine, jobs, worker_options(options), score);
+      });
   server::Api api(config, queue);
 
   server::HttpServerOptions ho;
@@ -155,9 +164,10 @@ int run_serve(const ServeOptions& o) {
                  "(there is no authentication)\n",
                  o.host.c_str());
   }
-  std::printf("stmc serve: listening on %s (model %s, %d diffusion steps; queue %d; web %s)\n",
-              http.url().c_str(), model_path.c_str(), engine.timesteps(), o.queue,
-              ho.web_root.empty() ? "not installed" : ho.web_root.c_str());
+  std::printf(
+      "stmc serve: listening on %s (model %s, %d diffusion steps; queue %d, batch %d; web %s)\n",
+      http.url().c_str(), model_path.c_str(), engine.timesteps(), o.queue, o.batch,
+      ho.web_root.empty() ? "not installed" : ho.web_root.c_str());
   std::fflush(stdout);
   http.run();
   done = true;
@@ -182,6 +192,10 @@ STMC_REGISTER_COMMAND(
           ->check(CLI::Range(1, 10000));
       sub->add_option("--keep", o->keep, "Finished jobs kept in memory, oldest evicted (32)")
           ->check(CLI::Range(1, 10000));
+      sub->add_option("--batch", o->batch,
+                      "Waiting jobs of the same settings sampled together, in the same denoiser "
+                      "forwards (4; 1: one at a time); each keeps its own seed's motion")
+          ->check(CLI::Range(1, 64));
       sub->add_option("--max-body", o->max_body_mib,
                       "Largest request body in MiB; more gets 413 (8: a motion of about 5 "
                       "minutes for POST /api/export)")

@@ -327,6 +327,13 @@ ApiResponse Api::submit(const ApiRequest& r) const {
   // Every planning error before queuing; the worker samples this plan (Engine::sample).
   job.plan = plan_for_options(p.timeline, g, false, config_.limits);
   job.options = g;
+  // Jobs of the same options but for the seed may share the denoiser's forwards (JobQueue);
+  // edits and constraints run alone.
+  if (base == nullptr && !p.timeline.has_constraints()) {
+    Json key = options.is_object() ? options : Json::object();
+    key.erase("seed");
+    job.batch_key = key.dump();
+  }
   job.total_steps = total;
   for (const auto& a : p.bodyparts)
     job.notes.push_back("body parts: " + a.note + " (write them in the timeline to override)");

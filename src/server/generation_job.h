@@ -20,4 +20,11 @@ using PromptScoring =
 JobResult run_generation_job(Engine& engine, const JobRequest& job, const GenerateOptions& options,
                              const PromptScoring& score = nullptr);
 
+// Samples the jobs' plans together (one Engine::sample call: the same denoiser forwards;
+// `options.seeds` holds each job's seed), each result with its own diagnostics.
+std::vector<JobResult> run_generation_batch(Engine& engine,
+                                            const std::vector<const JobRequest*>& jobs,
+                                            const GenerateOptions& options,
+                                            const PromptScoring& score = nullptr);
+
 }  // namespace stmc::server

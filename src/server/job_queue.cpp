@@ -37,9 +37,13 @@ const char* job_status_name(JobStatus status) {
   return "unknown";
 }
 
-JobQueue::JobQueue(JobRunner runner, JobQueueLimits limits)
-    : runner_(std::move(runner)), limits_(limits), id_rng_(std::random_device{}()) {
+JobQueue::JobQueue(JobRunner runner, JobQueueLimits limits, BatchJobRunner batch_runner)
+    : runner_(std::move(runner)),
+      batch_runner_(std::move(batch_runner)),
+      limits_(limits),
+      id_rng_(std::random_device{}()) {
   if (limits_.capacity < 1) throw_invalid("the job queue capacity must be at least 1");
+  if (limits_.batch < 1) throw_invalid("the batch size must be at least 1");
   if (limits_.max_finished < 1) throw_invalid("the number of kept results must be at least 1");
   worker_ = std::thread([this] { worker_loop(); });
 }
@@ -115,7 +119,7 @@ JobQueueCounts JobQueue::counts() const {
   std::lock_guard<std::mutex> lock(mu_);
   JobQueueCounts c;
   c.pending = static_cast<int>(pending_.size());
-  c.running = running_ ? 1 : 0;
+  c.running = static_cast<int>(running_.size());
   c.capacity = limits_.capacity;
   c.finished = static_cast<int>(finished_.size());
   return c;
@@ -139,7 +143,7 @@ void JobQueue::shutdown() {
       finish_locked(job);
     }
     pending_.clear();
-    if (running_) running_->cancel = true;
+    for (const auto& job : running_) job->cancel = true;
     cv_.notify_all();
   }
   if (worker_.joinable()) worker_.join();
@@ -147,33 +151,68 @@ void JobQueue::shutdown() {
 
 void JobQueue::worker_loop() {
   for (;;) {
-    std::shared_ptr<Job> job;
+    std::vector<std::shared_ptr<Job>> batch;
     {
       std::unique_lock<std::mutex> lock(mu_);
       cv_.wait(lock, [this] { return stopping_ || !pending_.empty(); });
       if (stopping_) return;  // shutdown() cancelled what was queued
-      job = pending_.front();
+      batch.push_back(pending_.front());
       pending_.pop_front();
-      job->status = JobStatus::kRunning;
-      running_ = job;
+      // The queued jobs of the same settings join it, in queue order.
+      const std::string& key = batch.front()->request.batch_key;
+      if (batch_runner_ && limits_.batch > 1 && !key.empty()) {
+        for (auto p = pending_.begin();
+             p != pending_.end() && static_cast<int>(batch.size()) < limits_.batch;) {
+          if ((*p)->request.batch_key == key) {
+            batch.push_back(*p);
+            p = pending_.erase(p);
+          } else {
+            ++p;
+          }
+        }
+      }
+      for (const auto& job : batch) job->status = JobStatus::kRunning;
+      running_ = batch;
     }
-    GenerateOptions options = job->request.options;
-    options.cancel = &job->cancel;
-    options.progress = [this, job](int step, int total) {
+    // The batch stops when every one of its jobs is cancelled (a lone job: when it is).
+    std::atomic<bool> all_cancelled{false};
+    GenerateOptions options = batch.front()->request.options;
+    options.cancel = batch.size() == 1 ? &batch.front()->cancel : &all_cancelled;
+    options.progress = [this, &batch, &all_cancelled](int step, int total) {
       std::lock_guard<std::mutex> lock(mu_);
-      job->step = step;
-      job->total = total;
+      bool all = true;
+      for (const auto& job : batch) {
+        job->step = step;
+        job->total = total;
+        all = all && job->cancel.load();
+      }
+      if (all) all_cancelled = true;
     };
-    std::vector<std::string> notes;
-    std::shared_ptr<const Motion> motion;
-    std::string diagnostics;
+    std::vector<std::vector<std::string>> notes(batch.size());
+    std::vector<std::shared_ptr<const Motion>> motions(batch.size());
+    std::vector<std::string> diagnostics(batch.size());
     JobStatus status = JobStatus::kDone;
     std::string error;
-    // The runner's failures become the job's status; nothing escapes the worker thread.
+    // The runner's failures become the jobs' status; nothing escapes the worker thread.
     try {
-      JobResult r = runner_(job->request, options, notes);
-      motion = std::make_shared<const Motion>(std::move(r.motion));
-      diagnostics = std::move(r.diagnostics);
+      std::vector<JobResult> results;
+      if (batch.size() == 1) {
+        results.push_back(runner_(batch.front()->request, options, notes.front()));
+      } else {
+        std::vector<const JobRequest*> requests;
+        for (const auto& job : batch) {
+          requests.push_back(&job->request);
+          options.seeds.push_back(job->request.options.seed);
+        }
+        results = batch_runner_(requests, options);
+        if (results.size() != batch.size())
+          throw_internal("the batch runner returned " + std::to_string(results.size()) +
+                         " results for " + std::to_string(batch.size()) + " jobs");
+      }
+      for (size_t i = 0; i < batch.size(); ++i) {
+        motions[i] = std::make_shared<const Motion>(std::move(results[i].motion));
+        diagnostics[i] = std::move(results[i].diagnostics);
+      }
     } catch (const Error& e) {
       status = e.code() == ErrorCode::kCancelled ? JobStatus::kCancelled : JobStatus::kFailed;
       error = e.code() == ErrorCode::kCancelled ? "cancelled" : e.what();
@@ -185,15 +224,23 @@ void JobQueue::worker_loop() {
       error = "internal error: unknown exception";
     }
     std::lock_guard<std::mutex> lock(mu_);
-    job->notes.insert(job->notes.end(), notes.begin(), notes.end());
-    job->status = status;
-    job->error = error;
-    job->motion = std::move(motion);
-    job->diagnostics = std::move(diagnostics);
-    job->skeleton_from = job->request.options.edit_base;  // an edit: written on its base's bones
-    job->request = JobRequest();                          // the timeline is no longer needed
-    running_.reset();
-    finish_locked(job);
+    for (size_t i = 0; i < batch.size(); ++i) {
+      const std::shared_ptr<Job>& job = batch[i];
+      job->notes.insert(job->notes.end(), notes[i].begin(), notes[i].end());
+      // A job cancelled while its batch ran on ends cancelled, its motion dropped.
+      const bool cancelled_alone =
+          batch.size() > 1 && status == JobStatus::kDone && job->cancel.load();
+      job->status = cancelled_alone ? JobStatus::kCancelled : status;
+      job->error = cancelled_alone ? "cancelled" : error;
+      if (!cancelled_alone) {
+        job->motion = std::move(motions[i]);
+        job->diagnostics = std::move(diagnostics[i]);
+      }
+      job->skeleton_from = job->request.options.edit_base;  // an edit: on its base's bones
+      job->request = JobRequest();                          // the timeline is no longer needed
+      finish_locked(job);
+    }
+    running_.clear();
   }
 }
 

@@ -1,7 +1,8 @@
-// The server's generation jobs (docs/api.md): one worker thread runs them one at a time, in
-// submission order, behind a bounded queue; finished jobs are kept in memory up to a cap (the
-// oldest finished one is evicted first). The queue knows nothing of HTTP or of the Engine: the
-// work is a JobRunner, so tests drive it with fake runners and no sockets.
+// The server's generation jobs (docs/api.md): one worker thread runs them one at a time (or, with
+// a BatchJobRunner, several of the same settings together), in submission order, behind a bounded
+// queue; finished jobs are kept in memory up to a cap (the oldest finished one is evicted first).
+// The queue knows nothing of HTTP or of the Engine: the work is a JobRunner, so tests drive it with
+// fake runners and no sockets.
 #pragma once
 
 #include <atomic>
@@ -35,6 +36,10 @@ struct JobRequest {
   GenerateOptions options;         // progress and cancel are set by the queue
   std::vector<std::string> notes;  // body-part autofill and text warnings, for the user
   int total_steps = 0;             // denoising steps it will run (progress before it starts)
+  // Jobs with the same non-empty key may be sampled together, in the same denoiser forwards
+  // (JobQueueLimits::batch; GenerateOptions::seeds keeps each job's motion its own). The API
+  // sets it to the job's options less the seed, for jobs without edits or constraints.
+  std::string batch_key;
 };
 
 struct JobSnapshot {
@@ -65,15 +70,23 @@ struct JobResult {
 // filled in; the runner may append notes (e.g. the model's text warnings).
 using JobRunner = std::function<JobResult(const JobRequest& request, const GenerateOptions& options,
                                           std::vector<std::string>& notes)>;
+// Runs several jobs of one batch_key together: `options` is the first job's with `seeds` (one
+// per request, each job's seed), progress and cancel; one result per request, in order. A throw
+// fails (or cancels) every job of the batch.
+using BatchJobRunner = std::function<std::vector<JobResult>(
+    const std::vector<const JobRequest*>& requests, const GenerateOptions& options)>;
 
 struct JobQueueLimits {
   int capacity = 8;       // jobs waiting (not counting the running one); more: rejected
   int max_finished = 32;  // finished jobs (done, failed, cancelled) kept; oldest evicted
+  // Jobs run together at most (with a BatchJobRunner): the running job takes the queued jobs of
+  // its batch_key, in queue order, up to this many in all. 1: one job at a time.
+  int batch = 1;
 };
 
 struct JobQueueCounts {
   int pending = 0;  // queued
-  int running = 0;  // 0 or 1
+  int running = 0;  // 0, or the jobs of the running batch
   int capacity = 0;
   int finished = 0;  // kept in memory
 };
@@ -81,7 +94,7 @@ struct JobQueueCounts {
 class JobQueue {
  public:
   // Starts the worker thread. Throws Error(kInvalidInput) for a capacity or cap below 1.
-  JobQueue(JobRunner runner, JobQueueLimits limits);
+  JobQueue(JobRunner runner, JobQueueLimits limits, BatchJobRunner batch_runner = nullptr);
   ~JobQueue();
   JobQueue(const JobQueue&) = delete;
   JobQueue& operator=(const JobQueue&) = delete;
@@ -91,7 +104,8 @@ class JobQueue {
   // nullopt: no such job (never submitted, or evicted).
   std::optional<JobSnapshot> find(const std::string& id) const;
   // A queued job is cancelled at once and never runs; a running one is asked to stop (it ends
-  // cancelled after its current denoising step); a finished one is left as it is.
+  // cancelled after its current denoising step; in a batch, the others run on, and the batch
+  // stops once all of its jobs are cancelled); a finished one is left as it is.
   std::optional<JobSnapshot> cancel(const std::string& id);
   JobQueueCounts counts() const;
   const JobQueueLimits& limits() const { return limits_; }
@@ -107,13 +121,14 @@ class JobQueue {
   std::string new_id_locked();
 
   JobRunner runner_;
+  BatchJobRunner batch_runner_;
   JobQueueLimits limits_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::shared_ptr<Job>> pending_;
   std::unordered_map<std::string, std::shared_ptr<Job>> jobs_;
   std::deque<std::string> finished_;  // ids, oldest first
-  std::shared_ptr<Job> running_;
+  std::vector<std::shared_ptr<Job>> running_;
   bool stopping_ = false;
   std::mt19937_64 id_rng_;
   std::thread worker_;  // last: started once everything above exists

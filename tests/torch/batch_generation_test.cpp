@@ -14,6 +14,7 @@
 #include "core/file_util.h"
 #include "eval_fixture.h"
 #include "evaluator/benchmark_runner.h"
+#include "server/generation_job.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
 #include "test_support.h"
@@ -156,4 +157,27 @@ TEST(BatchGeneration, EvalBatchGivesTheTableOfBatchOne) {
   bad.benchmark = f.manifest;
   bad.batch = 0;
   EXPECT_THROW(evaluator::run_benchmark(bad), OptionError);
+}
+
+// The server's batch runner (stmc serve --batch): the jobs' plans sampled in one call give each
+// job the motion its single run gives, and each its own diagnostics.
+TEST(BatchGeneration, ServerBatchRunnerGivesEachJobItsMotion) {
+  const std::vector<Timeline> tls = three_timelines();
+  std::vector<server::JobRequest> jobs(2);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    jobs[i].timeline = tls[i];
+    jobs[i].options = quick();
+    jobs[i].options.seed = 40 + i;
+    jobs[i].plan = shipped().plan(tls[i], jobs[i].options);
+  }
+  GenerateOptions o = quick();
+  o.seeds = {40, 41};
+  const std::vector<server::JobResult> batch =
+      server::run_generation_batch(shipped(), {&jobs[0], &jobs[1]}, o);
+  ASSERT_EQ(batch.size(), 2u);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    const server::JobResult alone = server::run_generation_job(shipped(), jobs[i], jobs[i].options);
+    EXPECT_LE(max_diff(batch[i].motion.joints, alone.motion.joints), 1e-4) << i;
+    EXPECT_NE(batch[i].diagnostics.find("skating"), std::string::npos) << batch[i].diagnostics;
+  }
 }

@@ -375,3 +375,109 @@ TEST(ServerValidation, JsonBodies) {
   EXPECT_EQ(err["errors"][0]["field"], "end");
   EXPECT_FALSE(err["errors"][0].contains("line"));
 }
+
+// --batch: the running job takes the waiting jobs of its batch_key, in queue order, up to the
+// limit; each gets its own seed in options.seeds and its own result; other keys, and jobs
+// without a key, wait their turn and run alone.
+TEST(ServerJobQueue, BatchesWaitingJobsOfTheSameSettings) {
+  Gate gate;
+  std::mutex mu;
+  std::vector<std::vector<std::string>> runs;  // the timelines' names of each runner call
+  std::vector<std::vector<uint64_t>> seeds;
+  JobRunner one = [&](const JobRequest& r, const GenerateOptions& o, std::vector<std::string>&) {
+    if (r.timeline.name == "hold") gate.wait(o);
+    std::lock_guard<std::mutex> l(mu);
+    runs.push_back({r.timeline.name});
+    seeds.push_back(o.seeds);
+    return JobResult(fake_motion(1));
+  };
+  BatchJobRunner many = [&](const std::vector<const JobRequest*>& rs, const GenerateOptions& o) {
+    std::vector<JobResult> out;
+    std::lock_guard<std::mutex> l(mu);
+    runs.emplace_back();
+    for (const JobRequest* r : rs) {
+      runs.back().push_back(r->timeline.name);
+      out.emplace_back(fake_motion(static_cast<int>(r->options.seed)));
+    }
+    seeds.push_back(o.seeds);
+    return out;
+  };
+  JobQueue q(one, JobQueueLimits{8, 32, 3}, many);
+  const std::string hold = *q.submit(request_named("hold"));
+  wait_running(q);
+  std::vector<std::string> ids;
+  const std::vector<std::pair<std::string, std::string>> jobs = {
+      {"a1", "A"}, {"b1", "B"}, {"a2", "A"}, {"none", ""}, {"a3", "A"}, {"a4", "A"}};
+  for (size_t k = 0; k < jobs.size(); ++k) {
+    JobRequest r = request_named(jobs[k].first);
+    r.batch_key = jobs[k].second;
+    r.options.seed = 100 + k;
+    ids.push_back(*q.submit(std::move(r)));
+  }
+  gate.open();
+  for (const std::string& id : ids) wait_for(q, id, JobStatus::kDone);
+  wait_for(q, hold, JobStatus::kDone);
+  std::lock_guard<std::mutex> l(mu);
+  const std::vector<std::vector<std::string>> want = {
+      {"hold"}, {"a1", "a2", "a3"}, {"b1"}, {"none"}, {"a4"}};
+  EXPECT_EQ(runs, want);
+  EXPECT_EQ(seeds[1], (std::vector<uint64_t>{100, 102, 104}));
+  EXPECT_TRUE(seeds[2].empty());  // alone: the plain call
+  // Each job got its own result.
+  EXPECT_EQ(q.find(ids[0])->motion->n_frames, 100);
+  EXPECT_EQ(q.find(ids[2])->motion->n_frames, 102);
+  EXPECT_EQ(q.find(ids[4])->motion->n_frames, 104);
+}
+
+// Cancelling one job of a running batch drops its result and lets the others finish; when every
+// job of the batch is cancelled, the batch itself is asked to stop.
+TEST(ServerJobQueue, CancellingInsideABatch) {
+  for (const bool all : {false, true}) {
+    Gate gate;
+    std::atomic<bool> stopped{false};
+    JobRunner one = [&](const JobRequest& r, const GenerateOptions& o, std::vector<std::string>&) {
+      if (r.timeline.name == "hold") gate.wait(o);
+      return JobResult(fake_motion(1));
+    };
+    BatchJobRunner many = [&](const std::vector<const JobRequest*>& rs, const GenerateOptions& o) {
+      // Denoising steps: report progress (where the queue checks the jobs' cancel flags) and
+      // stop like the engine when asked to.
+      for (int step = 0; step < 2000; ++step) {
+        o.progress(step, 2000);
+        if (o.cancel && o.cancel->load()) {
+          stopped = true;
+          throw Error(ErrorCode::kCancelled, "cancelled");
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        if (step == 50) gate.wait(o);  // the test cancels once the batch runs
+      }
+      return std::vector<JobResult>(rs.size(), JobResult(fake_motion(2)));
+    };
+    JobQueue q(one, JobQueueLimits{8, 32, 4}, many);
+    const std::string hold = *q.submit(request_named("hold"));
+    wait_running(q);
+    std::vector<std::string> ids;
+    for (int k = 0; k < 3; ++k) {
+      JobRequest r = request_named("j" + std::to_string(k));
+      r.batch_key = "same";
+      ids.push_back(*q.submit(std::move(r)));
+    }
+    Gate* g = &gate;
+    g->open();
+    wait_for(q, hold, JobStatus::kDone);
+    wait_for(q, ids[0], JobStatus::kRunning);
+    EXPECT_EQ(q.counts().running, 3);
+    q.cancel(ids[1]);
+    if (all) {
+      q.cancel(ids[0]);
+      q.cancel(ids[2]);
+    }
+    for (size_t k = 0; k < ids.size(); ++k) {
+      const bool cancelled = all || k == 1;
+      const JobSnapshot s =
+          wait_for(q, ids[k], cancelled ? JobStatus::kCancelled : JobStatus::kDone);
+      EXPECT_EQ(s.motion == nullptr, cancelled) << k;
+    }
+    EXPECT_EQ(stopped.load(), all);
+  }
+}
