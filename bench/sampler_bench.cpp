@@ -182,6 +182,17 @@ RunResult run_one(Bench& b, const stmc::Plan& plan, stmc::sampler::SamplingMode 
 
 }  // namespace
 
+// A precision's denoiser path with `threads` as the engine sets them (Engine::sample): the fp32
+// fast forward on its own pool and libtorch on one thread; bf16 and the torch path on
+// libtorch's threads.
+void use_precision(stmc::model::MdmModel& model, const std::string& p, int threads) {
+  model.set_bf16(p == "bf16");
+  stmc::model::set_fast_path(p != "fp32-torch");
+  const bool fast = p == "fp32" && stmc::model::fast_path_enabled();
+  stmc::engine::configure_torch_threads(fast ? 1 : threads);
+  stmc::model::set_fast_path_threads(fast ? threads : 0);
+}
+
 int main(int argc, char** argv) {
   int n_full = 5, n_small = 20, steps_full = 5, steps_small = 10;
   std::vector<int> threads = {1};
@@ -295,8 +306,7 @@ int main(int argc, char** argv) {
 
       // Warm-up (first allocations, OpenBLAS buffers): one short run, not timed.
       for (const std::string& p : precisions) {  // oneDNN's bf16 primitives too
-        model->set_bf16(p == "bf16");
-        stmc::model::set_fast_path(p != "fp32-torch");
+        use_precision(*model, p, nt);
         Bench w = b;
         w.steps = 1;
         run_one(w, plans_stmc[0], stmc::sampler::SamplingMode::kStmc,
@@ -328,8 +338,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < n; ++i) {
         for (int v = 0; v < n_v; ++v) {
           for (int p = 0; p < n_p; ++p) {
-            model->set_bf16(precisions[p] == "bf16");
-            stmc::model::set_fast_path(precisions[p] != "fp32-torch");
+            use_precision(*model, precisions[p], nt);
             const int k = p * n_v + v;
             const RunResult r =
                 run_one(b, (*variants[v].plans)[i], variants[v].mode, variants[v].policy);

@@ -39,7 +39,7 @@ struct ServeOptions {
   std::string web;
   int queue = 8;
   int keep = 32;
-  int batch = 4;
+  int batch = 1;
   int max_body_mib = 8;
   int threads = 0;
   bool no_cleanup = false;
@@ -194,7 +194,8 @@ STMC_REGISTER_COMMAND(
           ->check(CLI::Range(1, 10000));
       sub->add_option("--batch", o->batch,
                       "Waiting jobs of the same settings sampled together, in the same denoiser "
-                      "forwards (4; 1: one at a time); each keeps its own seed's motion")
+                      "forwards (1: one at a time); each keeps its own seed's motion. On this "
+                      "CPU engine it saves no time (docs/performance.md)")
           ->check(CLI::Range(1, 64));
       sub->add_option("--max-body", o->max_body_mib,
                       "Largest request body in MiB; more gets 413 (8: a motion of about 5 "

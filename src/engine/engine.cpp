@@ -214,10 +214,16 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
         engine::resolve_constraints(*tl, plans[i].max_t, fps(), options, edit && i == 0));
     any_constraint = any_constraint || constraints.back().any();
   }
-  if (options.threads > 0) engine::configure_torch_threads(options.threads);
   // The denoiser's GEMM precision (validated above: bf16 only where the CPU has it); its bf16
   // weights are made on the first bf16 request and kept while requests stay bf16.
   const bool bf16 = options.precision == Precision::kBf16;
+  if (options.threads > 0) {
+    // The fp32 fast forward takes the threads (its own pool, passive waiting); libtorch then
+    // runs the sampler's elementwise ops on one. bf16 and the torch path: libtorch's threads.
+    const bool fast = !bf16 && model::fast_path_enabled();
+    engine::configure_torch_threads(fast ? 1 : options.threads);
+    model::set_fast_path_threads(fast ? options.threads : 0);
+  }
   if (impl_->model->bf16() != bf16) impl_->model->set_bf16(bf16);
 
   // Text tokens per crop: the crop's text for cond, "" for uncond (and for transitions, both).

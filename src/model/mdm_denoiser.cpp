@@ -118,6 +118,21 @@ void set_fast_path(bool on) {
   fast_path_flag() = on;
 }
 
+namespace {
+std::atomic<int>& fast_threads_setting() {
+  static std::atomic<int> n{0};
+  return n;
+}
+}  // namespace
+
+int fast_path_threads() {
+  return fast_threads_setting().load();
+}
+
+void set_fast_path_threads(int n) {
+  fast_threads_setting() = n < 0 ? 0 : n;
+}
+
 std::shared_ptr<MdmFast> MdmDenoiserImpl::fast_weights() {
   // Null where a parameter is not a contiguous float32 CPU tensor (the torch path runs then).
   std::lock_guard<std::mutex> lock(fast_mu_);
@@ -194,7 +209,7 @@ torch::Tensor MdmDenoiserImpl::fast_forward(const torch::Tensor& x, const torch:
   in.t = tc.data_ptr<int64_t>();
   in.tx = txc.data_ptr<float>();
   in.tx_mask = tmc.data_ptr<bool>();
-  in.threads = at::get_num_threads();
+  in.threads = fast_path_threads() > 0 ? fast_path_threads() : at::get_num_threads();
   torch::Tensor out = torch::empty({in.b, in.l, config_.nfeats}, x.options());
   fast->forward(in, out.data_ptr<float>());
   return out;

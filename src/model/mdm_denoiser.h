@@ -76,6 +76,13 @@ void set_blas_attention(bool on);
 // switches it off, and forward() is then the torch path (tests and benchmarks compare the two).
 bool fast_path_enabled();
 void set_fast_path(bool on);
+// Threads of the fast forward (MdmFastInput::threads, core::ForkJoinPool); 0 (the default):
+// libtorch's intra-op count. The engine sets it and keeps libtorch at one thread, so the
+// sampler's small elementwise ops do not wake OpenMP's spinning team (measured: with libtorch
+// at 2 threads the shipped model's step was slower than at 1, although its forward was 1.5x
+// faster; docs/performance.md).
+int fast_path_threads();
+void set_fast_path_threads(int n);
 
 class MdmFast;
 
