@@ -293,7 +293,7 @@ std::vector<MethodRun> method_runs(const BenchmarkRunOptions& o, const Engine& e
     m.options.steps = o.steps;
     m.options.precision = o.precision;
     m.options.threads = o.threads;  // the engine splits them between libtorch and its forward
-    m.options.cleanup = false;  // cached as decoded; cleaned when scored, when asked for
+    m.options.cleanup = false;      // cached as decoded; cleaned when scored, when asked for
     engine.validate(m.options);
     m.dir = o.out_dir + "/" + name;
     m.signature = cache_signature(o, name);
