@@ -74,6 +74,20 @@ double compare(MdmModel& m, const DenoiserInput& in, const std::string& what) {
   return err;
 }
 
+// The shipped model, and an MTT-like STMC step for it: 3 text crops and 3 transition crops,
+// cond and uncond (B = 12).
+std::unique_ptr<MdmModel> shipped_model() {
+  const auto file =
+      stmc::model::ModelFile::load(stmc::test::source_dir() + "/models/stmc-small.safetensors");
+  return MdmModel::from_model_file(file, "stmc-small");
+}
+
+DenoiserInput mtt_like_step(const MdmConfig& c, uint64_t seed, bool hole) {
+  std::vector<int64_t> frames = {177, 128, 99, 10, 10, 10}, texts = {4, 6, 3, 0, 0, 0};
+  for (int i = 0; i < 6; ++i) frames.push_back(frames[i]), texts.push_back(0);
+  return batch(c, frames, texts, c.n_text_tokens, seed, hole);
+}
+
 }  // namespace
 
 TEST(MdmFast, EqualsTorchPathOnRandomModels) {
@@ -102,15 +116,10 @@ TEST(MdmFast, EqualsTorchPathOnRandomModels) {
 
 TEST(MdmFast, EqualsTorchPathOnShippedModel) {
   if (!stmc::model::fast_path_enabled()) GTEST_SKIP() << "no sgemm_ or STMC_NO_FAST_PATH=1";
-  const auto file =
-      stmc::model::ModelFile::load(stmc::test::source_dir() + "/models/stmc-small.safetensors");
-  auto m = MdmModel::from_model_file(file, "stmc-small");
+  auto m = shipped_model();
   const MdmConfig& c = m->config();
   const int64_t k = c.n_text_tokens;
-  // An MTT-like STMC step: 3 text crops and 3 transition crops, cond and uncond (B = 12).
-  std::vector<int64_t> frames = {177, 128, 99, 10, 10, 10}, texts = {4, 6, 3, 0, 0, 0};
-  for (int i = 0; i < 6; ++i) frames.push_back(frames[i]), texts.push_back(0);
-  compare(*m, batch(c, frames, texts, k, 4, false), "stmc-small MTT-like B=12");
+  compare(*m, mtt_like_step(c, 4, false), "stmc-small MTT-like B=12");
   compare(*m, batch(c, {140, 140, 41, 41}, {3, 0, 5, 0}, k, 5, true), "stmc-small walk+wave-like");
 }
 
@@ -175,14 +184,10 @@ TEST(MdmFast, ThreadCountDoesNotChangeTheOutput) {
   // split changes, so a few ulps move (measured 1.4e-6 to 1.5e-6 of max |out| ~3). Bound: the
   // fast path's 1e-5, every thread count against 1 thread, and each count repeatable bit for bit.
   if (!stmc::model::fast_path_enabled()) GTEST_SKIP() << "no sgemm_ or STMC_NO_FAST_PATH=1";
-  const auto file =
-      stmc::model::ModelFile::load(stmc::test::source_dir() + "/models/stmc-small.safetensors");
-  auto m = MdmModel::from_model_file(file, "stmc-small");
+  auto m = shipped_model();
   const MdmConfig& c = m->config();
   const int64_t k = c.n_text_tokens;
-  std::vector<int64_t> frames = {177, 128, 99, 10, 10, 10}, texts = {4, 6, 3, 0, 0, 0};
-  for (int i = 0; i < 6; ++i) frames.push_back(frames[i]), texts.push_back(0);
-  const DenoiserInput in = batch(c, frames, texts, k, 9, true);
+  const DenoiserInput in = mtt_like_step(c, 9, true);
   FastPath on(true);
   const int before = at::get_num_threads();
   at::set_num_threads(1);
