@@ -9,6 +9,7 @@
 #include "core/malloc_tuning.h"
 #include "engine/constraints.h"
 #include "engine/torch_runtime.h"
+#include "generation/request_text.h"
 #include "model/clip_text_encoder.h"
 #include "model/glove_text_encoder.h"
 #include "model/mdm_denoiser.h"
@@ -180,10 +181,7 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
   const GenerationLimits lim = limits();
   validate_generate_options(options, lim);
   if (plans.empty()) throw_invalid("no plan to sample");
-  if (!options.seeds.empty() && options.seeds.size() != plans.size())
-    throw OptionError("seeds", "gives " + std::to_string(options.seeds.size()) + " seeds for " +
-                                   std::to_string(plans.size()) +
-                                   " plans (one per timeline, or none)");
+  generation::check_seed_count(options, plans.size(), "plans");
   const bool sinc =
       options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
   for (const Plan& p : plans) {
@@ -285,20 +283,20 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
       }
     };
   }
-  // One stream for the batch, or (GenerateOptions::seeds) one per timeline.
-  const sampler::NoiseKind noise_kind =
-      options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian;
-  std::unique_ptr<sampler::NoiseSource> noise =
-      options.seeds.empty() ? sampler::make_noise_source(noise_kind, options.seed)
-                            : sampler::make_batch_noise(noise_kind, options.seeds);
+  // One stream for the batch, or (GenerateOptions::seeds) one per timeline; `salt` makes a
+  // stream of its own from the same seeds.
+  const auto make_noise = [&options](sampler::NoiseKind kind,
+                                     uint64_t salt) -> std::unique_ptr<sampler::NoiseSource> {
+    if (options.seeds.empty()) return sampler::make_noise_source(kind, options.seed ^ salt);
+    std::vector<uint64_t> seeds;
+    for (const uint64_t s : options.seeds) seeds.push_back(s ^ salt);
+    return sampler::make_batch_noise(kind, seeds);
+  };
+  std::unique_ptr<sampler::NoiseSource> noise = make_noise(
+      options.reference_noise ? sampler::NoiseKind::kGolden : sampler::NoiseKind::kGaussian, 0);
   // Inpainting draws from a stream of its own, so the sampler's draws are unchanged.
-  constexpr uint64_t kImputeSeedXor = 0x5EED0ED17ull;
-  std::vector<uint64_t> impute_seeds;
-  for (const uint64_t s : options.seeds) impute_seeds.push_back(s ^ kImputeSeedXor);
   std::unique_ptr<sampler::NoiseSource> impute_noise_source =
-      options.seeds.empty()
-          ? sampler::make_noise_source(sampler::NoiseKind::kGaussian, options.seed ^ kImputeSeedXor)
-          : sampler::make_batch_noise(sampler::NoiseKind::kGaussian, impute_seeds);
+      make_noise(sampler::NoiseKind::kGaussian, 0x5EED0ED17ull);
   sampler::NoiseSource& impute_noise = *impute_noise_source;
   // Normalizer constants of the root features, for the waypoint guidance.
   const int64_t n_feat = impl_->model->n_features();

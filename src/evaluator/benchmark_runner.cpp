@@ -330,10 +330,6 @@ std::vector<Motion> method_motions(Engine& engine, const std::vector<Timeline>& 
     g.seeds.push_back(i);
   }
   if (!todo.empty()) {
-    if (todo.size() == 1) {  // alone: the seed itself (the same motion, the plain call)
-      g.seed = g.seeds.front();
-      g.seeds.clear();
-    }
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<Motion> made = engine.generate(todo, g);
     const double secs =

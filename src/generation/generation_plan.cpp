@@ -1,8 +1,8 @@
 // The plans of a generation request (include/stmc/engine.h plan_generation), torch-free: what
 // Engine::generate samples and what the server checks a job with before queuing it.
 #include <memory>
-#include <string>
 
+#include "generation/request_text.h"
 #include "stmc/engine.h"
 #include "stmc/plan_builder.h"
 
@@ -17,10 +17,7 @@ std::vector<Plan> plan_generation(const std::vector<Timeline>& timelines,
     throw OptionError("edit", "edit one timeline at a time");
   const bool sinc =
       options.mode == GenerationMode::kSinc || options.mode == GenerationMode::kSincLerp;
-  if (!options.seeds.empty() && options.seeds.size() != timelines.size())
-    throw OptionError("seeds", "gives " + std::to_string(options.seeds.size()) + " seeds for " +
-                                   std::to_string(timelines.size()) +
-                                   " timelines (one per timeline, or none)");
+  generation::check_seed_count(options, timelines.size(), "timelines");
   // Ties: Python's stream seeded with the seed, continued across the timelines; with per-timeline
   // seeds, a stream per timeline, as when each is planned alone.
   auto ties = std::make_unique<PythonTieBreaker>(static_cast<int64_t>(options.seed));

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <string>
 
+#include "stmc/engine.h"
 #include "stmc/timeline.h"
 
 namespace stmc::generation {
@@ -24,6 +25,14 @@ inline double timeline_start(const Timeline& tl) {
   for (size_t i = 0; i < tl.intervals.size(); ++i)
     t0 = i == 0 ? tl.intervals[i].start : std::min(t0, tl.intervals[i].start);
   return t0;
+}
+
+// GenerateOptions::seeds: none, or one per timeline of the request (`n` of them, named `what`
+// in the message: "timelines", or "plans" for Engine::sample).
+inline void check_seed_count(const GenerateOptions& options, size_t n, const char* what) {
+  if (!options.seeds.empty() && options.seeds.size() != n)
+    throw OptionError("seeds", "gives " + std::to_string(options.seeds.size()) + " seeds for " +
+                                   std::to_string(n) + " " + what + " (one per timeline, or none)");
 }
 
 }  // namespace stmc::generation
