@@ -3,6 +3,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
 
@@ -417,6 +418,10 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
       // keyframe's own skeleton, so its joints land where it put them.
       CleanupOptions co = options.cleanup_options;
       co.wrap = co.wrap || constraints[i].loop;  // a loop's smoothing and contacts wrap
+      // User waypoints moved the pelvis off the legs' own path: hold the feet through it.
+      if (std::any_of(constraints[i].waypoints.begin(), constraints[i].waypoints.end(),
+                      [](const engine::ResolvedWaypoint& w) { return !w.anchor; }))
+        co.max_hold_shift = std::max(co.max_hold_shift, options.waypoint_hold_shift);
       if (!constraints[i].keyframes.empty() && !co.bone_lengths &&
           co.skeleton == SkeletonSource::kRotations)
         co.bone_lengths = constraints[i].keyframes.front().bones;

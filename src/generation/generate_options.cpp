@@ -97,6 +97,7 @@ void validate_generate_options(const GenerateOptions& o, const GenerationLimits&
   if (o.overlap_s) check_range("overlap", *o.overlap_s, 0.0, kMaxOverlapSeconds);
   if (o.guidance) check_range("guidance", *o.guidance, 0.0, kMaxGuidance);
   check_range("edit_margin", o.edit_margin_s, 0.0, kMaxEditMarginSeconds);
+  check_range("waypoint_hold_shift", o.waypoint_hold_shift, 0.0, 0.5);
   if (o.steps < 0 || o.steps > T)
     throw OptionError("steps", std::to_string(o.steps) + " is not in 0.." + std::to_string(T) +
                                    " (the model's diffusion steps; 0 means all)");

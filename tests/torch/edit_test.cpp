@@ -16,6 +16,7 @@
 #include "motion/smplrifke.h"
 #include "sampler/timeline_sampler.h"
 #include "sampler_fixtures.h"
+#include "stmc/cleanup.h"
 #include "stmc/engine.h"
 #include "stmc/error.h"
 #include "stmc/motion_files.h"
@@ -271,6 +272,91 @@ TEST(Edit, BadEditsAndConstraintsAreRejectedBeforeDenoising) {
   expect_parse_error(R"("constraints": {"keyframes": [{"time": 1, "motion": "a.json",
       "bodyparts": ["tail"]}]})",
                      "constraints.keyframes[0].bodyparts[0]");
+}
+
+// A motion with user waypoints is cleaned up with max_hold_shift raised to
+// GenerateOptions::waypoint_hold_shift (the waypoints move the pelvis off the legs' path); an
+// edit's window ends alone (anchors) and free timelines keep cleanup_options' value. The
+// shipped model (10 DDIM steps): its walks have foot contacts for the holds to act on.
+TEST(Edit, UserWaypointsHoldTheFeetThroughTheirOwnShift) {
+  Engine engine = Engine::load(test::source_dir() + "/models/stmc-small.safetensors");
+  const std::string dir = test::temp_dir("edit_hold_shift");
+  const std::string walk =
+      R"({"tracks": [{"intervals": [{"text": "walk forward", "start": 0, "end": 4,
+          "bodyparts": ["left arm", "right arm", "legs", "spine", "head"]}]}])";
+  core::write_file_atomic(dir + "/free.json", walk + "}");
+  const Timeline free_tl = read_timelines_file(dir + "/free.json").at(0);
+  GenerateOptions raw;
+  raw.seed = 3;
+  raw.steps = 10;
+  raw.sampler = SamplerKind::kDdim;
+  raw.cleanup = false;
+  // The waypoint: the free walk's pelvis at 2 s, moved 0.4 m sideways.
+  const Motion free_walk = engine.generate(free_tl, raw);
+  std::ostringstream wp;
+  wp << walk << R"(, "constraints": {"waypoints": [{"time": 2.0, "x": )"
+     << free_walk.trans[40 * 3] + 0.4 << R"(, "y": )" << free_walk.trans[40 * 3 + 1] << "}]}}";
+  core::write_file_atomic(dir + "/w.json", wp.str());
+  const Timeline tl = read_timelines_file(dir + "/w.json").at(0);
+  const Motion decoded = engine.generate(tl, raw);
+  const auto cleaned = [&](double shift) {
+    Motion m = decoded;
+    CleanupOptions co = raw.cleanup_options;
+    co.max_hold_shift = shift;
+    clean_motion(m, co);
+    return m;
+  };
+  const Motion narrow = cleaned(0.0), wide = cleaned(0.3);
+  // The two holds differ on this motion, so the comparisons below can fail.
+  ASSERT_NE(narrow.joints, wide.joints);
+  for (const double shift : {0.0, 0.3}) {
+    GenerateOptions o = raw;
+    o.cleanup = true;
+    o.cleanup_options.max_hold_shift = 0.0;
+    o.waypoint_hold_shift = shift;
+    EXPECT_EQ(engine.generate(tl, o).joints, (shift > 0 ? wide : narrow).joints) << shift;
+  }
+  // The user's larger max_hold_shift is not lowered.
+  {
+    GenerateOptions o = raw;
+    o.cleanup = true;
+    o.cleanup_options.max_hold_shift = 0.3;
+    o.waypoint_hold_shift = 0.0;
+    EXPECT_EQ(engine.generate(tl, o).joints, wide.joints);
+  }
+  // Out of range: refused naming the field, before any denoising.
+  {
+    GenerateOptions o = raw;
+    o.waypoint_hold_shift = 0.6;
+    try {
+      engine.generate(tl, o);
+      ADD_FAILURE() << "waypoint_hold_shift 0.6 was accepted";
+    } catch (const OptionError& e) {
+      EXPECT_EQ(e.field(), "waypoint_hold_shift");
+    }
+  }
+  // No user waypoint (a free timeline; an edit, whose window ends are anchors): no effect,
+  // where the clean-up's own value does change the motion.
+  GenerateOptions cleaned_free = raw;
+  cleaned_free.cleanup = true;
+  save_motion_files(engine.generate(free_tl, cleaned_free), {dir + "/base.npz"});
+  const auto base = std::make_shared<const Motion>(load_motion_file(dir + "/base.npz"));
+  for (const bool edit : {false, true}) {
+    GenerateOptions a = cleaned_free;
+    a.seed = 4;
+    if (edit) {
+      a.edit_base = base;
+      a.regenerate = parse_edit_windows("1.0-2.5", free_tl);
+    }
+    a.cleanup_options.max_hold_shift = 0.0;
+    GenerateOptions b = a, c = a;
+    a.waypoint_hold_shift = 0.0;
+    b.waypoint_hold_shift = 0.3;
+    c.cleanup_options.max_hold_shift = 0.3;
+    const Motion ma = engine.generate(free_tl, a);
+    EXPECT_EQ(ma.joints, engine.generate(free_tl, b).joints) << edit;
+    EXPECT_NE(ma.joints, engine.generate(free_tl, c).joints) << edit;
+  }
 }
 
 TEST(Edit, ContinuesAShorterBase) {

@@ -7,6 +7,7 @@
 import json, math, os, statistics, subprocess, sys, tempfile, time
 STMC = os.environ.get('STMC', 'build/stmc')
 SEEDS = int(sys.argv[1]) if len(sys.argv) > 1 else 4
+FIRST_SEED = int(os.environ.get("STMC_FIRST_SEED", "1"))  # held-out runs: 5
 METHODS = sys.argv[2:] or ['projection', 'reconstruction']
 TEXTS = [('walk forward', 6.0), ('walk in a circle', 8.0), ('jog forward', 5.0),
          ('walk forward and turn left', 7.0)]
@@ -24,7 +25,7 @@ def run(tl, seed, extra=()):
 rows = []
 for text, dur in TEXTS:
     tl = {'tracks': [{'intervals': [{'text': text, 'start': 0, 'end': dur, 'bodyparts': ALL}]}]}
-    for s in range(1, SEEDS + 1):
+    for s in range(FIRST_SEED, FIRST_SEED + SEEDS):
         ref, _, _ = run(tl, s + 50)
         a = math.radians(0 if s % 2 == 0 else 35)
         x0, y0 = ref['trans'][0][0], ref['trans'][0][1]
