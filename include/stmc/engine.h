@@ -179,7 +179,7 @@ struct GenerateOptions {
   // The clean-up's CleanupOptions::max_hold_shift (at least) for a motion with user waypoints:
   // the waypoints move the pelvis away from where the model's legs put it, so a planted foot
   // must be held through a larger shift than a free motion needs (0.15 m against 0.08: foot
-  // skating with waypoints 1.01x that without over 64 cases, against 1.21x; docs/editing.md).
+  // skating with waypoints 1.06x that without over 96 cases, against 1.21x; docs/editing.md).
   // An edit's window ends alone (anchors) keep cleanup_options' value. 0..0.5 m.
   double waypoint_hold_shift = 0.15;
   // Pose keyframes (Timeline::keyframes): the pose is imputed at its frame and, fading out,
