@@ -54,8 +54,14 @@ file(GLOB STMC_SCRIPT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/script
 foreach(script ${STMC_SCRIPT_TESTS})
   get_filename_component(name ${script} NAME_WE)
   add_test(NAME script.${name} COMMAND bash ${script} $<TARGET_FILE:stmc> ${CMAKE_CURRENT_BINARY_DIR}/script_${name})
-  set_tests_properties(script.${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600)
+  # COST: ctest starts the costliest tests first. A clean clone has no measured costs yet, and
+  # without this the browser test (~130-160 s), declared last, started last and ran alone at
+  # the end (CI's ctest: 309 s wall for 490 s of tests on 2 cores).
+  set_tests_properties(script.${name} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 COST 100)
 endforeach()
+if(TEST script.web_e2e)
+  set_tests_properties(script.web_e2e PROPERTIES COST 1000)
+endif()
 
 # The sanitizer build (STMC_FUZZ, scripts/fuzz.sh): the readers' unit tests once more in a binary
 # of their own, small enough to build and run under ASan + UBSan in CI (scripts/fuzz.sh --ci).
