@@ -305,6 +305,13 @@ std::vector<MethodRun> method_runs(const BenchmarkRunOptions& o, const Engine& e
   return runs;
 }
 
+// Timeline i's name in the cache and in progress messages: its index, 4 digits.
+std::string timeline_name(size_t i) {
+  char name[32];
+  std::snprintf(name, sizeof name, "%04zu", i);
+  return name;
+}
+
 // Timelines [i0, i1) by method `m`: the cached motions where they were made with the same
 // settings; the others generated now in one batch (each timeline with its own seed, its index)
 // and cached. Adds the generation time to the method's: a batch's wall time is shared evenly.
@@ -316,9 +323,7 @@ std::vector<Motion> method_motions(Engine& engine, const std::vector<Timeline>& 
   std::vector<size_t> todo_at;
   GenerateOptions g = m.options;
   for (size_t i = i0; i < i1; ++i) {
-    char name[32];
-    std::snprintf(name, sizeof name, "%04zu", i);
-    paths[i - i0] = m.dir + "/" + name + ".safetensors";
+    paths[i - i0] = m.dir + "/" + timeline_name(i) + ".safetensors";
     double secs = 0;
     motions[i - i0] = load_cached(paths[i - i0], m.signature, &secs);
     if (motions[i - i0]) {
@@ -471,7 +476,7 @@ void generate_sharded(dist::Group& group, const BenchmarkRunOptions& o, Engine& 
                   ": the cache must be one folder every rank shares");
   dist::SharedCounter jobs(group, "eval");
   // A job is one batch of timelines (o.batch of them) by one method.
-  const size_t batch = static_cast<size_t>(std::max(1, o.batch));
+  const size_t batch = static_cast<size_t>(o.batch);  // >= 1: run_benchmark checked it
   const size_t blocks = (timelines.size() + batch - 1) / batch;
   const int total = static_cast<int>(blocks * runs.size());
   std::vector<double> generated(runs.size(), 0.0);
@@ -481,8 +486,7 @@ void generate_sharded(dist::Group& group, const BenchmarkRunOptions& o, Engine& 
     const size_t i0 = static_cast<size_t>(j) / runs.size() * batch;
     const size_t i1 = std::min(timelines.size(), i0 + batch);
     MethodRun& m = runs[static_cast<size_t>(j) % runs.size()];
-    char name[32];
-    std::snprintf(name, sizeof name, "%04zu", i0);
+    const std::string name = timeline_name(i0);
     if (o.progress) o.progress(static_cast<int>(j), total, m.row.method + " " + name);
     const int before = m.row.generated;
     method_motions(engine, timelines, i0, i1, m);
@@ -533,11 +537,10 @@ BenchmarkRunResult run_benchmark(const BenchmarkRunOptions& options) {
   int done = 0;
   // Timelines outer, methods inner: a drift in the machine's load hits every method alike, so
   // the seconds per timeline compare.
-  const size_t batch = static_cast<size_t>(std::max(1, o.batch));
+  const size_t batch = static_cast<size_t>(o.batch);  // >= 1, checked above
   for (size_t i0 = 0; i0 < timelines.size(); i0 += batch) {
     const size_t i1 = std::min(timelines.size(), i0 + batch);
-    char name[32];
-    std::snprintf(name, sizeof name, "%04zu", i0);
+    const std::string name = timeline_name(i0);
     for (MethodRun& m : runs) {
       if (o.progress) o.progress(done, total, m.row.method + " " + name);
       std::vector<Motion> motions = method_motions(engine, timelines, i0, i1, m);

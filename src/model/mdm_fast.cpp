@@ -370,20 +370,17 @@ void MdmFast::forward(const MdmFastInput& in, float* out) {
   const int threads =
       static_cast<int>(std::clamp<int64_t>(in.threads, 1, std::max<int64_t>(in.b, 1)));
   std::unique_lock<std::mutex> lock(mu_, std::try_to_lock);
+  // Where another thread is in forward, this call allocates its own buffers.
   if (threads > 1) {
-    if (lock.owns_lock()) {
-      run_parallel(in, out, threads, worker_scratch_);
-      return;
-    }
     std::vector<std::unique_ptr<Scratch>> own;
-    run_parallel(in, out, threads, own);
+    run_parallel(in, out, threads, lock.owns_lock() ? worker_scratch_ : own);
     return;
   }
   if (lock.owns_lock()) {
     run(in, out, *scratch_);
     return;
   }
-  Scratch own;  // another thread is in forward: this call allocates its own buffers
+  Scratch own;
   run(in, out, own);
 }
 

@@ -77,10 +77,6 @@ LoopCrops make_loop_crops(const std::vector<bool>& loop, const std::vector<int>&
   return c;
 }
 
-}  // namespace
-
-namespace {
-
 // GenerateOptions::seeds (BatchNoise): where each timeline's draw alone sits in a draw of the
 // batch's state. Alone, a timeline's state is its frames [1, max_t, F] (timelines), its crops
 // [n_i, its longest crop, F] (crops), or both, flat, frames first (the own context).
