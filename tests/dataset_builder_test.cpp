@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "core/file_util.h"
@@ -30,11 +32,15 @@ data::SourceMotion synthetic_bandai(const std::string& path, const std::vector<d
   const int n = 45 + 3 * static_cast<int>(path.back() - '0');  // 1.5 s .. 2.4 s at 30 fps
   std::vector<double> poses(static_cast<size_t>(n) * 66, 0.0),
       transl(static_cast<size_t>(n) * 3, 0.0);
+  // A path with "still" in it: the figure stands and raises the arm with an eased start and
+  // stop, so both ends are at rest (the --pad-short test).
+  const bool still = path.find("still") != std::string::npos;
   for (int t = 0; t < n; ++t) {
-    poses[t * 66 + 16 * 3 + 1] = -1.2 * t / n;  // left shoulder up (about -Y... a rotation)
-    poses[t * 66 + 1 * 3 + 0] = 0.3 * std::sin(0.3 * t);
-    poses[t * 66 + 2 * 3 + 0] = -0.3 * std::sin(0.3 * t);
-    transl[t * 3 + 1] = -0.04 * t;
+    const double u = static_cast<double>(t) / (n - 1), ease = u * u * (3 - 2 * u);
+    poses[t * 66 + 16 * 3 + 1] = still ? -1.2 * ease : -1.2 * t / n;  // left shoulder up
+    poses[t * 66 + 1 * 3 + 0] = still ? 0 : 0.3 * std::sin(0.3 * t);
+    poses[t * 66 + 2 * 3 + 0] = still ? 0 : -0.3 * std::sin(0.3 * t);
+    transl[t * 3 + 1] = still ? 0 : -0.04 * t;
     transl[t * 3 + 2] = 1.0;
   }
   const auto j = motion::forward_kinematics(poses, transl, rest, n);
@@ -288,5 +294,64 @@ TEST(DatasetBuilder, TimeReversedCopiesOfForwardWalks) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("--reverse: 'moonwalk'"), std::string::npos) << e.what();
+  }
+}
+
+// --pad-short: clips shorter than S seconds whose ends are at rest are held there until they
+// last S; clips moving at both ends are left as they are; 0 (the default) changes nothing.
+TEST(DatasetBuilder, PadShortHoldsStillEndsOnly) {
+  const auto rest = golden_rest();
+  const std::string out = test::temp_dir("dataset_pad_short");
+  const std::string out0 = test::temp_dir("dataset_pad_short_off");
+  std::vector<data::ClipSource> clips;
+  for (int i = 0; i < 3; ++i) {  // standing raises, 1.5-2.1 s, still at both ends
+    const std::string stem = "dataset-2_raise-up-left-hand_happy_" + std::to_string(300 + i);
+    clips.push_back({"bandai/" + stem, "bandai", "/nowhere/still" + std::to_string(i * 2), "bandai",
+                     data::bandai_label(stem)});
+  }
+  const auto moving = synthetic_clips(2);  // walking raises, moving at both ends
+  clips.insert(clips.end(), moving.begin(), moving.end());
+  data::DatasetBuildOptions o;
+  o.rest_joints = rest;
+  o.captions_per_clip = 2;
+  o.thin_action_clips = 0;
+  const auto load = [&](const std::string& p) { return synthetic_bandai(p, rest); };
+  o.out_dir = out0;
+  const auto sum0 = data::build_dataset(clips, o, load);
+  EXPECT_EQ(sum0.padded_clips, 0);
+  o.out_dir = out;
+  o.pad_short_seconds = 3.0;
+  const auto sum = data::build_dataset(clips, o, load);
+  EXPECT_EQ(sum.padded_clips, 3);
+  EXPECT_EQ(sum.unpadded_short, 2);
+  EXPECT_DOUBLE_EQ(sum.seconds, sum0.seconds);  // source seconds, not padded ones
+  const auto i0 = nlohmann::json::parse(core::read_file(out0 + "/index.json"));
+  const auto i1 = nlohmann::json::parse(core::read_file(out + "/index.json"));
+  EXPECT_EQ(i1["summary"]["padded_clips"], 3);
+  EXPECT_FALSE(i0["summary"].contains("padded_clips"));
+  const auto f0 = io::SafeTensors::load(out0 + "/features.safetensors").get("features").to_f64();
+  const auto f1 = io::SafeTensors::load(out + "/features.safetensors").get("features").to_f64();
+  std::map<std::string, nlohmann::json> by_id;
+  for (const auto& c : i0["clips"]) by_id[c["id"]] = c;
+  ASSERT_EQ(i1["clips"].size(), by_id.size());
+  for (const auto& c : i1["clips"]) {
+    const std::string id = c["id"];
+    const auto& u = by_id.at(id);
+    const int64_t n0 = u["n_frames"], n1 = c["n_frames"], a = u["offset"], b = c["offset"];
+    if (id.find("_30") == std::string::npos) {  // a walking raise: unchanged
+      EXPECT_EQ(n1, n0) << id;
+      continue;
+    }
+    ASSERT_EQ(n1, 61) << id;  // 3 s at 20 fps, both ends held: half the frames before
+    const int64_t before = (61 - n0) / 2;
+    // The held frames stand still: no root or joint velocity there.
+    for (int64_t t = 0; t + 1 < before; ++t)
+      for (int d = 1; d <= 3; ++d) EXPECT_NEAR(f1[(b + t) * 205 + d], 0.0, 1e-9) << id << " " << t;
+    // The clip's own frames have the features they had unpadded (the last one's velocity aside).
+    double worst = 0;
+    for (int64_t t = 0; t + 1 < n0; ++t)
+      for (int d = 0; d < 205; ++d)
+        worst = std::max(worst, std::abs(f1[(b + before + t) * 205 + d] - f0[(a + t) * 205 + d]));
+    EXPECT_LT(worst, 1e-6) << id;
   }
 }

@@ -721,4 +721,10 @@ TEST(ExtraSources, DataCommands) {
                           "/bad.txt' 2>&1";
   EXPECT_EQ(WEXITSTATUS(std::system(bad.c_str())), 2);
   EXPECT_NE(core::read_file(dir + "/bad.txt").find("--stylized-weight"), std::string::npos);
+  const std::string bad_pad = "'" + test::stmc_binary() + "' data build --mocap '" + mocap +
+                              "' --out '" + dir + "/o3' --pad-short -2 > '" + dir +
+                              "/bad_pad.txt' 2>&1";
+  EXPECT_EQ(WEXITSTATUS(std::system(bad_pad.c_str())), 2);
+  EXPECT_NE(core::read_file(dir + "/bad_pad.txt").find("--pad-short"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o3/index.json"));
 }

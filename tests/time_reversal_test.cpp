@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 
 #include "motion/smplrifke.h"
@@ -73,4 +74,27 @@ TEST(TimeReversal, RejectsAMotionWhoseArraysDoNotMatchItsFrames) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("trans"), std::string::npos) << e.what();
   }
+}
+
+TEST(TimeReversal, HoldEndsRepeatsTheEdgeFramesAndTheClipStandsStillThere) {
+  const Motion m = turning_walk(25);
+  const Motion h = motion::hold_ends(m, 4, 7);
+  ASSERT_EQ(h.n_frames, 36);
+  EXPECT_EQ(h.fps, m.fps);
+  for (int t = 0; t < h.n_frames; ++t) {
+    const int u = std::clamp(t - 4, 0, m.n_frames - 1);
+    for (int k = 0; k < kNumBodyJoints * 3; ++k)
+      ASSERT_EQ(h.poses[t * kNumBodyJoints * 3 + k], m.poses[u * kNumBodyJoints * 3 + k]) << t;
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(h.trans[t * 3 + k], m.trans[u * 3 + k]) << t;
+    for (int k = 0; k < kNumJoints * 3; ++k)
+      ASSERT_EQ(h.joints[t * kNumJoints * 3 + k], m.joints[u * kNumJoints * 3 + k]) << t;
+  }
+  EXPECT_EQ(motion::mean_joint_speed(h, 0, 1), 0.0);
+  EXPECT_EQ(motion::mean_joint_speed(h, 34, 35), 0.0);
+  // The walk moves about 1 m/s: its edge frames are not at rest.
+  EXPECT_GT(motion::mean_joint_speed(m, 0, 1), 0.5);
+  const Motion same = motion::hold_ends(m, 0, 0);
+  EXPECT_EQ(same.joints, m.joints);
+  EXPECT_THROW(motion::hold_ends(m, -1, 0), Error);
+  EXPECT_THROW(motion::mean_joint_speed(m, 24, 25), Error);
 }

@@ -55,6 +55,7 @@ struct DataArgs {
   int limit = 0;
   int vocab_top = 20000;
   double stylized_weight = 0.5;
+  double pad_short = 0;
   bool probes = false;
 };
 
@@ -106,6 +107,9 @@ int run(const DataArgs& a, bool write) {
   }
   if (!(a.stylized_weight >= 0)) stmc::throw_invalid("--stylized-weight must be a number >= 0");
   o.stylized_weight = a.stylized_weight;
+  if (!(a.pad_short >= 0 && a.pad_short <= 30))
+    stmc::throw_invalid("--pad-short must be a number of seconds in 0..30 (0 = off)");
+  o.pad_short_seconds = a.pad_short;
   o.val_fraction = a.val;
   o.test_fraction = a.test;
   o.seed = a.seed;
@@ -187,6 +191,11 @@ STMC_REGISTER_COMMAND(
           ->add_option("--stylized-weight", args->stylized_weight,
                        "sampling weight of artist-keyframed clips (Quaternius, KayKit) relative "
                        "to captured ones, written to index.json for the trainer")
+          ->capture_default_str();
+      build
+          ->add_option("--pad-short", args->pad_short,
+                       "hold the still first/last frame of clips shorter than S seconds until "
+                       "they last S (0 = off; docs/data.md, \"Short clips\")")
           ->capture_default_str();
       build->add_option("--val", args->val, "validation fraction of source clips")
           ->capture_default_str();

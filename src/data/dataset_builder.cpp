@@ -261,6 +261,20 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     ClipLabel label = clip.label;
     resolve_unknown_sides(&label, m);
     if (opts.on_clip) opts.on_clip(clip, label, m);
+    const int pad_frames =
+        static_cast<int>(std::lround(opts.pad_short_seconds * 20.0)) + 1 - m.n_frames;
+    if (opts.pad_short_seconds > 0 && pad_frames > 0) {
+      const bool rest0 = motion::mean_joint_speed(m, 0, 1) < opts.pad_rest_speed;
+      const bool rest1 =
+          motion::mean_joint_speed(m, m.n_frames - 2, m.n_frames - 1) < opts.pad_rest_speed;
+      if (rest0 || rest1) {
+        const int before = rest0 && rest1 ? pad_frames / 2 : rest0 ? pad_frames : 0;
+        m = motion::hold_ends(m, before, pad_frames - before);
+        ++sum.padded_clips;
+      } else {
+        ++sum.unpadded_short;
+      }
+    }
     bool thin = false;
     for (const auto& a : label.actions)
       thin = thin || clips_per_action[a.action] < opts.thin_action_clips;
@@ -482,6 +496,11 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
                         {"turn_degrees", a.turn_degrees}};
   js["notes"] = sum.notes;
   if (sum.stylized_clips) js["stylized_clips"] = sum.stylized_clips;
+  if (opts.pad_short_seconds > 0) {
+    js["pad_short_seconds"] = opts.pad_short_seconds;
+    js["padded_clips"] = sum.padded_clips;
+    js["unpadded_short_clips"] = sum.unpadded_short;
+  }
   if (!sum.rest_poses.empty()) js["rest_poses"] = sum.rest_poses;
   index["summary"] = js;
   core::write_file_atomic(opts.out_dir + "/index.json", index.dump(1));
@@ -547,6 +566,13 @@ std::string format_summary(const DatasetSummary& s) {
   if (s.stylized_clips) {
     std::snprintf(buf, sizeof(buf), "\nstylized (artist-keyframed) source clips: %d\n",
                   s.stylized_clips);
+    out += buf;
+  }
+  if (s.padded_clips || s.unpadded_short) {
+    std::snprintf(buf, sizeof(buf),
+                  "short source clips held at a still end (--pad-short): %d; moving at both "
+                  "ends, left as they are: %d\n",
+                  s.padded_clips, s.unpadded_short);
     out += buf;
   }
   if (!s.rest_poses.empty()) {

@@ -54,6 +54,16 @@ struct DatasetBuildOptions {
   // clips teach actions the captured data lacks without pulling natural motion towards their
   // stylized timing.
   double stylized_weight = 0.5;
+  // Short clips padded with stillness (`--pad-short S`; 0 = off, the default, so earlier
+  // datasets build as they did). A clip shorter than S seconds has its first and last frames
+  // held until it lasts S, half the frames at each end, but only at an end where the body is at
+  // rest (mean joint speed under `pad_rest_speed` between the two edge frames); if one end is
+  // at rest it gets them all, if neither the clip stays as it is. Mirrors and reversed copies
+  // are made from the padded clip. Why: the artists' one-shots (a jump 0.75-1.2 s, a punch
+  // 0.9 s) are shorter than the 2-10 s training crops and than the 3-6 s a prompt asks for, so
+  // the model only ever sees them as whole, 1-s sequences (docs/data.md, "Short clips").
+  double pad_short_seconds = 0;
+  double pad_rest_speed = 0.5;  // m/s
   // Stylized walk and run clips whose pelvis moves under 0.3 m/s are skipped: game cycles
   // animate in place, and would teach walking as gliding (always on; docs/data.md).
   uint64_t seed = 1;                     // captions
@@ -117,6 +127,8 @@ struct DatasetSummary {
   // "quaternius/Male_Casual" -> "A-pose (arms 41 deg below the horizontal)".
   std::map<std::string, std::string> rest_poses;
   int stylized_clips = 0;  // source clips keyframed by artists
+  int padded_clips = 0;    // source clips held at an end by `pad_short_seconds`
+  int unpadded_short = 0;  // shorter than it, but moving at both ends (left as they are)
   std::vector<std::string> vocab_missing;
   int vocab_words = 0;
 };
