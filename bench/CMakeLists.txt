@@ -16,3 +16,9 @@ add_executable(compose_trace EXCLUDE_FROM_ALL compose_trace.cpp)
 add_dependencies(benchmarks compose_trace)
 target_include_directories(compose_trace PRIVATE ${CMAKE_SOURCE_DIR}/src)
 target_link_libraries(compose_trace PRIVATE stmc_torch)
+
+# Diagnostic run by hand (docs/training.md): how much a model's x0 prediction uses the text.
+add_executable(text_reliance EXCLUDE_FROM_ALL text_reliance.cpp)
+add_dependencies(benchmarks text_reliance)
+target_include_directories(text_reliance PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_link_libraries(text_reliance PRIVATE stmc_torch)
