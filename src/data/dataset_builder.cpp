@@ -262,7 +262,7 @@ DatasetSummary build_dataset(const std::vector<ClipSource>& clips, const Dataset
     resolve_unknown_sides(&label, m);
     if (opts.on_clip) opts.on_clip(clip, label, m);
     const int pad_frames =
-        static_cast<int>(std::lround(opts.pad_short_seconds * 20.0)) + 1 - m.n_frames;
+        static_cast<int>(std::lround(opts.pad_short_seconds * m.fps)) + 1 - m.n_frames;
     if (opts.pad_short_seconds > 0 && pad_frames > 0) {
       const bool rest0 = motion::mean_joint_speed(m, 0, 1) < opts.pad_rest_speed;
       const bool rest1 =

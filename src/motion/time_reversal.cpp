@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <string>
+#include <vector>
 
 #include "stmc/error.h"
 
@@ -22,21 +24,6 @@ std::vector<double> reverse_frames(const std::vector<double>& in, int n_frames) 
   return out;
 }
 
-}  // namespace
-
-Motion reverse_motion(const Motion& motion) {
-  motion.validate();
-  Motion out;
-  out.fps = motion.fps;
-  out.n_frames = motion.n_frames;
-  out.poses = reverse_frames(motion.poses, motion.n_frames);
-  out.trans = reverse_frames(motion.trans, motion.n_frames);
-  out.joints = reverse_frames(motion.joints, motion.n_frames);
-  return out;
-}
-
-namespace {
-
 std::vector<double> hold_frames(const std::vector<double>& in, int n_frames, int before,
                                 int after) {
   const size_t per = in.size() / static_cast<size_t>(n_frames);
@@ -51,6 +38,17 @@ std::vector<double> hold_frames(const std::vector<double>& in, int n_frames, int
 }
 
 }  // namespace
+
+Motion reverse_motion(const Motion& motion) {
+  motion.validate();
+  Motion out;
+  out.fps = motion.fps;
+  out.n_frames = motion.n_frames;
+  out.poses = reverse_frames(motion.poses, motion.n_frames);
+  out.trans = reverse_frames(motion.trans, motion.n_frames);
+  out.joints = reverse_frames(motion.joints, motion.n_frames);
+  return out;
+}
 
 Motion hold_ends(const Motion& motion, int before, int after) {
   motion.validate();
@@ -67,6 +65,7 @@ Motion hold_ends(const Motion& motion, int before, int after) {
 }
 
 double mean_joint_speed(const Motion& motion, int a, int b) {
+  motion.validate();
   if (a < 0 || b < 0 || a >= motion.n_frames || b >= motion.n_frames)
     throw_invalid("mean_joint_speed: frames " + std::to_string(a) + ", " + std::to_string(b) +
                   " are outside the motion's " + std::to_string(motion.n_frames));
