@@ -49,6 +49,12 @@ struct ResolvedConstraints {
   double start_pos[2] = {0, 0};
   bool loop = false;
   bool any() const { return base != nullptr || !keyframes.empty() || !waypoints.empty() || loop; }
+  // A waypoint the user gave (not an edit window's end anchor).
+  bool any_user_waypoint() const {
+    for (const ResolvedWaypoint& w : waypoints)
+      if (!w.anchor) return true;
+    return false;
+  }
 };
 
 // `timeline` as given (before onetext/singletrack), `max_t` the plan's frames.

@@ -356,9 +356,9 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
     for (const auto& rc : constraints) any_waypoint = any_waypoint || !rc.waypoints.empty();
     // Reconstruction guidance for the user's waypoints; an edit's window ends alone (anchors)
     // keep the projection, which the seam measurements were made with (docs/results.md).
-    bool any_user_waypoint = false;
-    for (const auto& rc : constraints)
-      for (const auto& w : rc.waypoints) any_user_waypoint = any_user_waypoint || !w.anchor;
+    const bool any_user_waypoint =
+        std::any_of(constraints.begin(), constraints.end(),
+                    [](const engine::ResolvedConstraints& rc) { return rc.any_user_waypoint(); });
     if (any_user_waypoint && options.waypoint_method == WaypointMethod::kReconstruction) {
       so.state_guidance.loss = [&](const torch::Tensor& x0) {
         return engine::waypoint_loss(x0, constraints, norm_mean, norm_scale);
@@ -419,8 +419,7 @@ std::vector<Motion> Engine::sample(const std::vector<Plan>& plans, const Generat
       CleanupOptions co = options.cleanup_options;
       co.wrap = co.wrap || constraints[i].loop;  // a loop's smoothing and contacts wrap
       // User waypoints moved the pelvis off the legs' own path: hold the feet through it.
-      if (std::any_of(constraints[i].waypoints.begin(), constraints[i].waypoints.end(),
-                      [](const engine::ResolvedWaypoint& w) { return !w.anchor; }))
+      if (constraints[i].any_user_waypoint())
         co.max_hold_shift = std::max(co.max_hold_shift, options.waypoint_hold_shift);
       if (!constraints[i].keyframes.empty() && !co.bone_lengths &&
           co.skeleton == SkeletonSource::kRotations)
